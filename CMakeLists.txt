@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+project(fvr VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(FVR_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(FVR_BUILD_IO "Build the ITK-based IO layer, the command line and their tests" ON)
+option(FVR_BUILD_TESTS "Build the test suite" ON)
+
+add_compile_options(-Wall -Wextra)
+if(FVR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
+find_package(Threads REQUIRED)
+
+# Library core: spectrum, kernels, slice, view. Knows nothing of files or command lines.
+add_library(fvr_core
+  src/core/volume.cpp
+  src/core/kernels.cpp
+  src/core/spectrum.cpp
+  src/core/slice.cpp
+  src/core/view.cpp
+  src/core/raysum.cpp
+  src/core/phantom.cpp
+  src/core/threads.cpp
+  src/core/memory.cpp
+  src/core/accuracy.cpp)
+target_include_directories(fvr_core PUBLIC include PRIVATE src/core)
+target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
+
+if(FVR_BUILD_IO)
+  find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI ITKIOMeta
+               ITKIOVTK ITKIOGDCM ITKIOPNG ITKIOTIFF)
+  include(${ITK_USE_FILE})
+  find_package(CLI11 CONFIG QUIET)
+
+  # File IO on ITK: volumes in, images out.
+  add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp)
+  target_include_directories(fvr_io PUBLIC src)
+  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES})
+
+  # The command line.
+  add_executable(fvr src/cli/main.cpp src/cli/render_command.cpp src/cli/info_command.cpp
+                     src/cli/progress.cpp src/cli/parse.cpp)
+  target_include_directories(fvr PRIVATE src)
+  target_link_libraries(fvr PRIVATE fvr_io fvr_core)
+
+  # Example: the library used directly.
+  add_executable(render_views examples/render_views.cpp)
+  target_link_libraries(render_views PRIVATE fvr_io fvr_core)
+endif()
+
+# Accuracy table generator (docs/accuracy.md).
+add_executable(accuracy_table tools/accuracy_table.cpp)
+target_link_libraries(accuracy_table PRIVATE fvr_core)
+
+if(FVR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,64 @@
+// Kernel: the resampling filter that interpolates the volume's spectrum onto the slice.
+//
+// A kernel K(u) is a real, even function of the offset u from a spectrum sample, in units of
+// the padded spectrum's grid spacing, zero for |u| > width/2. Its spatial response
+// K^(nu) = integral K(u) cos(2 pi nu u) du (nu in cycles per padded-grid sample) is what
+// interpolation multiplies the volume by; premultiplication divides it out beforehand.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace fvr {
+
+enum class KernelType { nearest, trilinear, hamming_sinc, kaiser_bessel };
+
+// "nearest", "trilinear", "hamming-sinc", "kaiser-bessel".
+std::string to_string(KernelType type);
+// Inverse of to_string; throws fvr::UsageError for an unknown name.
+KernelType parse_kernel_type(const std::string& name);
+
+class Kernel {
+ public:
+  // `oversampling` is the padding factor sigma (padded size / volume size); Kaiser-Bessel
+  // derives its shape parameter beta from it. Throws fvr::UsageError for a width the kernel
+  // does not support (nearest: 1, trilinear: 2, hamming-sinc: 2..16, kaiser-bessel: 2..16).
+  Kernel(KernelType type, int width, double oversampling);
+
+  KernelType type() const { return type_; }
+  int width() const { return width_; }
+  double beta() const { return beta_; }  // Kaiser-Bessel only
+  std::string name() const;              // e.g. "kaiser-bessel w=4 beta=9.0"
+
+  // K(u): zero outside |u| <= width/2.
+  double operator()(double u) const;
+  // Spatial response K^(nu), in closed form where there is one, otherwise by Gauss-Legendre
+  // quadrature of the kernel over its support.
+  double spatial(double nu) const;
+
+  // Piecewise-polynomial form used on the hot path. The taps of a sample at grid coordinate u
+  // are m0 + t, t = 0..width-1, with m0 = ceil(u - width/2); with x = u - m0 - (width/2 - 1)
+  // in (0, 1] and s = 2x - 1 in (-1, 1], tap t has weight sum_p coef(t, p) s^p.
+  int degree() const { return degree_; }
+  const std::vector<double>& coefficients() const { return coef_; }  // [t * (degree+1) + p]
+  // Evaluates the `width` tap weights of a sample at grid coordinate u; returns m0.
+  long taps(double u, double* weights) const;
+
+  // The default width of each kernel.
+  static int default_width(KernelType type);
+
+ private:
+  void fit_polynomials();
+
+  KernelType type_;
+  int width_;
+  double beta_ = 0;
+  double i0_beta_ = 1;
+  int degree_ = 0;
+  std::vector<double> coef_;
+};
+
+// Kaiser-Bessel shape parameter for a width and oversampling (Beatty, Nishimura, Pauly 2005).
+double kaiser_bessel_beta(int width, double oversampling);
+
+}  // namespace fvr

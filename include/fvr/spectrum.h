@@ -1,0 +1,84 @@
+// Spectrum: the volume padded, premultiplied and transformed once; every view is a slice of it.
+//
+// Like a NUFFT plan: the constructor does the O(N^3 log N) work (zero-padding by the
+// oversampling factor, division by the kernel's spatial response, 3-D real-to-complex FFT,
+// half spectrum kept); project() is const and thread-safe, resampling the central plane
+// perpendicular to the view with the kernel and inverse transforming it in 2-D.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "fvr/image.h"
+#include "fvr/kernel.h"
+#include "fvr/view.h"
+#include "fvr/volume.h"
+
+namespace fvr {
+
+enum class Precision { single, double_ };
+std::string to_string(Precision p);  // "float", "double"
+
+// The numerical settings of a spectrum, fully resolved.
+struct Settings {
+  KernelType kernel = KernelType::kaiser_bessel;
+  int width = 4;
+  double oversampling = 2;  // padded size / volume size, per axis (at least)
+  Precision precision = Precision::single;
+};
+
+// What a caller asks for. With `tolerance` > 0 the kernel, width, oversampling and precision
+// are chosen to meet it (relative max error on band-limited volumes); fields set explicitly
+// override that choice.
+struct SpectrumOptions {
+  std::optional<KernelType> kernel;
+  int kernel_width = 0;       // 0: the kernel's default
+  double oversampling = 0;    // 0: the kernel's default
+  std::optional<Precision> precision;
+  double tolerance = 0;
+  int threads = 0;            // 0: all hardware threads
+  std::size_t memory_limit = 0;  // bytes; 0: the memory available now
+  // Called with a stage name ("premultiply", "transform") and the fraction done.
+  std::function<void(const std::string& stage, double fraction)> progress;
+};
+
+// Resolves options to settings (the accuracy table lives in accuracy.cpp).
+Settings choose_settings(const SpectrumOptions& options);
+
+// Smallest size >= n of the form 2^a 3^b 5^c that is even.
+std::int64_t fft_size(std::int64_t n);
+
+class Spectrum {
+ public:
+  // Throws fvr::Error for an unusable volume (see validate()), NaN or infinite voxels (naming
+  // how many), or a spectrum larger than the memory limit (before allocating it).
+  explicit Spectrum(const Volume& volume, const SpectrumOptions& options = {});
+  ~Spectrum();
+  Spectrum(Spectrum&&) noexcept;
+  Spectrum& operator=(Spectrum&&) noexcept;
+
+  // Renders a view. Thread-safe. Throws fvr::UsageError for a view of size 0 and fvr::Error
+  // when the image buffers would not fit in memory.
+  Image project(const View& view) const;
+
+  const VolumeGeometry& geometry() const;
+  const Settings& settings() const;
+  const Kernel& kernel() const;
+  std::array<std::int64_t, 3> padded_size() const;
+  std::size_t bytes() const;  // memory held by the spectrum
+  int threads() const;
+
+  // Bytes a spectrum of a volume of this size would hold, with these settings.
+  static double estimate_bytes(std::array<std::int64_t, 3> size, const Settings& settings);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fvr

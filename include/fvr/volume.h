@@ -1,0 +1,63 @@
+// Volume: a 3-D scalar field sampled on a regular grid, with its place in the world.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fvr/geometry.h"
+
+namespace fvr {
+
+// Voxel index (i, j, k), i fastest, sits at origin + direction * diag(spacing) * (i, j, k).
+// Values are float32; the continuous volume is their band-limited (sinc) interpolant.
+struct Volume {
+  std::array<std::int64_t, 3> size{0, 0, 0};
+  Vec3 spacing{1, 1, 1};
+  Vec3 origin{0, 0, 0};
+  Mat3 direction;  // column a is the world direction of index axis a
+  std::vector<float> data;
+
+  Volume() = default;
+  Volume(std::array<std::int64_t, 3> n, Vec3 spacing_, Vec3 origin_ = {}, Mat3 direction_ = {});
+
+  std::int64_t voxel_count() const { return size[0] * size[1] * size[2]; }
+  float& at(std::int64_t i, std::int64_t j, std::int64_t k) {
+    return data[static_cast<std::size_t>((k * size[1] + j) * size[0] + i)];
+  }
+  float at(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return data[static_cast<std::size_t>((k * size[1] + j) * size[0] + i)];
+  }
+  // World position of a (possibly fractional) voxel index.
+  Vec3 world(Vec3 index) const;
+  // Continuous index of a world position (inverse of world()).
+  Vec3 index(Vec3 world_point) const;
+  // Centre of the bounding box of the voxel centres.
+  Vec3 center() const;
+};
+
+// Throws fvr::Error unless the geometry is usable: three positive sizes, positive finite
+// spacing, an invertible direction matrix, data of the right length.
+void validate(const Volume& v);
+
+// Number of NaN or infinite voxels.
+std::int64_t count_nonfinite(const Volume& v);
+// Replaces NaN and infinite voxels by `value`; returns how many were replaced.
+std::int64_t replace_nonfinite(Volume& v, float value);
+
+// CT Hounsfield units to linear attenuation per world unit: mu = mu_water * (1 + HU/1000),
+// clamped at 0.
+void hounsfield_to_attenuation(Volume& v, double mu_water);
+
+// Median of the voxels on the six faces of the grid.
+double border_median(const Volume& v);
+// Subtracts a constant from every voxel.
+void subtract(Volume& v, double value);
+
+// Minimum and maximum voxel value.
+std::pair<float, float> value_range(const Volume& v);
+
+}  // namespace fvr

@@ -1,0 +1,70 @@
+// Choosing kernel, width, padding and precision from a requested accuracy.
+//
+// The table is measured (tools/accuracy_table, docs/accuracy.md): each row is the cheapest
+// setting whose worst relative max error on the band-limited blob volumes stays below `error`.
+#include <cmath>
+
+#include "fvr/error.h"
+#include "fvr/spectrum.h"
+
+namespace fvr {
+
+namespace {
+
+struct Row {
+  double error;  // worst measured error, rounded up
+  int width;
+  double oversampling;
+  Precision precision;
+};
+
+// Kaiser-Bessel at 2x padding: worst measured error (docs/accuracy.md) with about 2x margin.
+// Below 2e-7 the float32 voxels themselves limit the accuracy.
+constexpr Row kTable[] = {
+    {7e-2, 2, 2.0, Precision::single}, {6e-3, 3, 2.0, Precision::single},
+    {5e-4, 4, 2.0, Precision::single}, {5e-5, 5, 2.0, Precision::single},
+    {5e-6, 6, 2.0, Precision::single}, {5e-7, 7, 2.0, Precision::double_},
+    {2e-7, 8, 2.0, Precision::double_},
+};
+
+double default_oversampling(KernelType) { return 2.0; }
+
+}  // namespace
+
+Settings choose_settings(const SpectrumOptions& opt) {
+  Settings s;
+  if (opt.tolerance < 0 || !std::isfinite(opt.tolerance))
+    throw UsageError("tolerance must be a positive number");
+  if (opt.tolerance > 0) {
+    // Cheapest Kaiser-Bessel row that meets the tolerance
+    const Row* pick = nullptr;
+    for (const Row& r : kTable)
+      if (r.error <= opt.tolerance) {
+        pick = &r;
+        break;
+      }
+    if (!pick)
+      throw UsageError("tolerance below 2e-7 cannot be met: float32 voxels limit the accuracy");
+    s.kernel = KernelType::kaiser_bessel;
+    s.width = pick->width;
+    s.oversampling = pick->oversampling;
+    s.precision = pick->precision;
+    if (opt.kernel && *opt.kernel != KernelType::kaiser_bessel)
+      throw UsageError("--tolerance chooses the kernel itself; leave out --kernel");
+  } else {
+    s.kernel = opt.kernel.value_or(KernelType::kaiser_bessel);
+    s.width = Kernel::default_width(s.kernel);
+    s.oversampling = default_oversampling(s.kernel);
+    s.precision = Precision::single;
+  }
+  if (opt.kernel_width > 0) s.width = opt.kernel_width;
+  if (opt.oversampling != 0) {
+    if (!(opt.oversampling >= 1) || !std::isfinite(opt.oversampling))
+      throw UsageError("padding factor must be at least 1");
+    s.oversampling = opt.oversampling;
+  }
+  if (opt.precision) s.precision = *opt.precision;
+  return s;
+}
+
+}  // namespace fvr

@@ -1,0 +1,202 @@
+#include "fvr/phantom.h"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "fvr/error.h"
+#include "fvr/threads.h"
+
+namespace fvr {
+
+namespace {
+
+Mat3 inverse_sym(const Mat3& a) {
+  const auto& m = a.m;
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  Mat3 r;
+  r.m[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
+  r.m[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
+  r.m[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
+  r.m[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
+  r.m[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
+  r.m[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
+  r.m[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
+  r.m[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
+  r.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
+  return r;
+}
+
+Mat3 multiply(const Mat3& a, const Mat3& b) {
+  Mat3 r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      r.m[i][j] = 0;
+      for (int k = 0; k < 3; ++k) r.m[i][j] += a.m[i][k] * b.m[k][j];
+    }
+  return r;
+}
+
+Mat3 rotation_zyx(double az, double ay, double ax) {
+  const auto rz = [](double t) {
+    Mat3 r;
+    r.m = {{{std::cos(t), -std::sin(t), 0}, {std::sin(t), std::cos(t), 0}, {0, 0, 1}}};
+    return r;
+  };
+  const auto ry = [](double t) {
+    Mat3 r;
+    r.m = {{{std::cos(t), 0, std::sin(t)}, {0, 1, 0}, {-std::sin(t), 0, std::cos(t)}}};
+    return r;
+  };
+  const auto rx = [](double t) {
+    Mat3 r;
+    r.m = {{{1, 0, 0}, {0, std::cos(t), -std::sin(t)}, {0, std::sin(t), std::cos(t)}}};
+    return r;
+  };
+  return multiply(rz(az), multiply(ry(ay), rx(ax)));
+}
+
+}  // namespace
+
+Volume sample_blobs(const std::vector<GaussianBlob>& blobs, const VolumeGeometry& g) {
+  Volume v(g.size, g.spacing, g.origin, g.direction);
+  std::vector<Mat3> q;
+  for (const auto& b : blobs) q.push_back(inverse_sym(b.covariance));
+  parallel_for(g.size[2], 0, [&](std::int64_t k0, std::int64_t k1) {
+    for (std::int64_t k = k0; k < k1; ++k)
+      for (std::int64_t j = 0; j < g.size[1]; ++j)
+        for (std::int64_t i = 0; i < g.size[0]; ++i) {
+          const Vec3 x = g.world({static_cast<double>(i), static_cast<double>(j),
+                                  static_cast<double>(k)});
+          double sum = 0;
+          for (std::size_t b = 0; b < blobs.size(); ++b) {
+            const Vec3 r = x - blobs[b].mean;
+            sum += blobs[b].amplitude * std::exp(-0.5 * dot(r, q[b] * r));
+          }
+          v.at(i, j, k) = static_cast<float>(sum);
+        }
+  });
+  return v;
+}
+
+double blob_line_integral(const std::vector<GaussianBlob>& blobs, Vec3 p, Vec3 d) {
+  double sum = 0;
+  for (const auto& b : blobs) {
+    const Mat3 q = inverse_sym(b.covariance);
+    const Vec3 r = p - b.mean, qr = q * r, qd = q * d;
+    const double dqd = dot(d, qd), dqr = dot(d, qr);
+    sum += b.amplitude * std::sqrt(2 * std::numbers::pi / dqd) *
+           std::exp(-0.5 * (dot(r, qr) - dqr * dqr / dqd));
+  }
+  return sum;
+}
+
+Image blob_projection(const std::vector<GaussianBlob>& blobs, const View& view) {
+  Image img(view.width, view.height, view.pixel_spacing);
+  for (int b = 0; b < view.height; ++b)
+    for (int a = 0; a < view.width; ++a)
+      img.at(a, b) = static_cast<float>(
+          blob_line_integral(blobs, view.pixel_center(a, b), view.direction));
+  return img;
+}
+
+std::vector<GaussianBlob> random_blobs(const VolumeGeometry& g, int count, unsigned seed,
+                                       bool anisotropic) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u01(0, 1);
+  const double smax = std::max({g.spacing.x, g.spacing.y, g.spacing.z});
+  double shortest = 1e300;
+  for (int a = 0; a < 3; ++a)
+    shortest = std::min(shortest, static_cast<double>(g.size[a] - 1) * g.spacing[a]);
+  const double sigma_lo = 2.2 * smax, sigma_hi = std::max(sigma_lo, shortest / 12.5);
+  std::vector<GaussianBlob> blobs;
+  for (int b = 0; b < count; ++b) {
+    // Shape: standard deviations and orientation
+    GaussianBlob blob;
+    blob.amplitude = 0.5 + u01(rng);
+    double s[3];
+    for (double& x : s) x = sigma_lo + (sigma_hi - sigma_lo) * u01(rng);
+    if (!anisotropic) s[1] = s[2] = s[0];
+    const Mat3 r = anisotropic ? rotation_zyx(6.3 * u01(rng), 6.3 * u01(rng), 6.3 * u01(rng))
+                               : Mat3{};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        blob.covariance.m[i][j] = 0;
+        for (int k = 0; k < 3; ++k) blob.covariance.m[i][j] += r.m[i][k] * s[k] * s[k] * r.m[j][k];
+      }
+    // Centre: at least 6 standard deviations (along each axis) inside the box
+    Vec3 idx;
+    for (int a = 0; a < 3; ++a) {
+      const Vec3 axis = g.direction.column(a);
+      const double sd = std::sqrt(dot(axis, blob.covariance * axis)) / g.spacing[a];
+      const double lo = 6 * sd, hi = static_cast<double>(g.size[a] - 1) - 6 * sd;
+      if (hi < lo) throw Error("grid too small for band-limited blobs 6 standard deviations inside");
+      idx[a] = lo + (hi - lo) * u01(rng);
+    }
+    blob.mean = g.world(idx);
+    blobs.push_back(blob);
+  }
+  return blobs;
+}
+
+Volume shepp_logan(int n) {
+  // Kak & Slaney, Principles of Computerized Tomographic Imaging, table for the 3-D phantom:
+  // semi-axes a, b, c; centre x0, y0, z0; rotation about z (degrees); density.
+  struct Ellipsoid {
+    double a, b, c, x0, y0, z0, phi, rho;
+  };
+  static const Ellipsoid table[] = {
+      {0.6900, 0.920, 0.900, 0.000, 0.000, 0.000, 0, 2.00},
+      {0.6624, 0.874, 0.880, 0.000, 0.000, 0.000, 0, -0.98},
+      {0.4100, 0.160, 0.210, -0.220, 0.000, -0.250, 108, -0.02},
+      {0.3100, 0.110, 0.220, 0.220, 0.000, -0.250, 72, -0.02},
+      {0.2100, 0.250, 0.500, 0.000, 0.350, -0.250, 0, 0.02},
+      {0.0460, 0.046, 0.046, 0.000, 0.100, -0.250, 0, 0.02},
+      {0.0460, 0.023, 0.020, -0.080, -0.650, -0.250, 0, 0.01},
+      {0.0460, 0.023, 0.020, 0.060, -0.650, -0.250, 90, 0.01},
+      {0.0560, 0.040, 0.100, 0.060, -0.105, 0.625, 90, 0.02},
+      {0.0560, 0.056, 0.100, 0.000, 0.100, 0.625, 0, -0.02},
+  };
+  const double o = -(n - 1) / 2.0;
+  Volume v({n, n, n}, {1, 1, 1}, {o, o, o});
+  parallel_for(n, 0, [&](std::int64_t k0, std::int64_t k1) {
+    for (std::int64_t k = k0; k < k1; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const double x = (i + o) / (n / 2.0), y = (j + o) / (n / 2.0), z = (k + o) / (n / 2.0);
+          double sum = 0;
+          for (const auto& e : table) {
+            const double t = e.phi * std::numbers::pi / 180, c = std::cos(t), s = std::sin(t);
+            const double dx = x - e.x0, dy = y - e.y0, dz = z - e.z0;
+            const double xr = c * dx + s * dy, yr = -s * dx + c * dy;
+            if (std::pow(xr / e.a, 2) + std::pow(yr / e.b, 2) + std::pow(dz / e.c, 2) <= 1)
+              sum += e.rho;
+          }
+          v.at(i, j, static_cast<std::int64_t>(k)) = static_cast<float>(sum);
+        }
+  });
+  return v;
+}
+
+std::vector<GaussianBlob> blob_phantom_blobs(int n) {
+  const double o = -(n - 1) / 2.0;
+  VolumeGeometry g{{n, n, n}, {1, 1, 1}, {o, o, o}, Mat3{}};
+  return random_blobs(g, 12, 1993, true);
+}
+
+Volume blob_phantom(int n) {
+  const double o = -(n - 1) / 2.0;
+  VolumeGeometry g{{n, n, n}, {1, 1, 1}, {o, o, o}, Mat3{}};
+  return sample_blobs(blob_phantom_blobs(n), g);
+}
+
+Volume make_phantom(const std::string& name, int n) {
+  if (n < 8) throw UsageError("phantom grid size must be at least 8 (got " + std::to_string(n) + ")");
+  if (name == "shepp-logan") return shepp_logan(n);
+  if (name == "blobs") return blob_phantom(n);
+  throw UsageError("unknown phantom '" + name + "' (choose shepp-logan or blobs)");
+}
+
+}  // namespace fvr

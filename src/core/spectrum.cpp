@@ -1,0 +1,227 @@
+// Spectrum: zero-pad, premultiply, 3-D FFT, phase-centre, Hermitian ghost columns.
+#include "fvr/spectrum.h"
+
+#include <cmath>
+#include <numbers>
+#include <variant>
+
+#include "fvr/error.h"
+#include "fvr/memory.h"
+#include "fvr/threads.h"
+#include "spectrum_grid.h"
+
+namespace fvr {
+
+namespace detail {
+
+std::mutex& fftw_planner_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+void fftw_init_threads_once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    fftwf_init_threads();
+    fftw_init_threads();
+  });
+}
+
+}  // namespace detail
+
+using detail::SpectrumGrid;
+
+std::string to_string(Precision p) { return p == Precision::single ? "float" : "double"; }
+
+std::int64_t fft_size(std::int64_t n) {
+  for (std::int64_t m = std::max<std::int64_t>(2, n + (n & 1));; m += 2) {
+    std::int64_t r = m;
+    for (int f : {2, 3, 5})
+      while (r % f == 0) r /= f;
+    if (r == 1) return m;
+  }
+}
+
+namespace {
+
+long ghost_columns(int width) { return width / 2 + 2; }
+
+std::array<long, 3> padded_size_for(std::array<std::int64_t, 3> n, const Settings& s) {
+  std::array<long, 3> m{};
+  const long min_size = 2 * ghost_columns(s.width) + 2;
+  for (int a = 0; a < 3; ++a)
+    m[a] = static_cast<long>(fft_size(std::max<std::int64_t>(
+        min_size, static_cast<std::int64_t>(std::ceil(s.oversampling * n[a] - 1e-9)))));
+  return m;
+}
+
+template <typename T>
+std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& kernel,
+                                            const Settings& settings, int threads,
+                                            const SpectrumOptions& opt) {
+  auto grid = std::make_unique<SpectrumGrid<T>>();
+  auto& G = *grid;
+  for (int a = 0; a < 3; ++a) {
+    G.n[a] = static_cast<long>(vol.size[a]);
+    G.centre[a] = G.n[a] / 2;
+  }
+  G.padded = padded_size_for(vol.size, settings);
+  G.ghost = ghost_columns(settings.width);
+  G.row = G.padded[0] / 2 + 1 + 2 * G.ghost;
+  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
+  G.data = detail::FftwArray<std::complex<T>>(static_cast<std::size_t>(Mz * My * G.row));
+  const auto report = [&](const char* stage, double f) {
+    if (opt.progress) opt.progress(stage, f);
+  };
+
+  // Premultiply by 1 / spatial response, on the true voxel positions, into the zero-padded grid
+  std::array<std::vector<double>, 3> inv_response;
+  for (int a = 0; a < 3; ++a) {
+    inv_response[a].resize(G.n[a]);
+    for (long i = 0; i < G.n[a]; ++i)
+      inv_response[a][i] =
+          1.0 / kernel.spatial(static_cast<double>(i - G.centre[a]) / G.padded[a]);
+  }
+  report("premultiply", 0);
+  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z)
+      for (long y = 0; y < My; ++y) {
+        std::complex<T>* row = G.at(-G.ghost, y, z);
+        std::fill(row, row + G.row, std::complex<T>(0));
+        if (z >= G.n[2] || y >= G.n[1]) continue;
+        T* real = reinterpret_cast<T*>(G.at(0, y, z));
+        const double wyz = inv_response[1][y] * inv_response[2][z];
+        const float* src = &vol.data[static_cast<std::size_t>((z * G.n[1] + y) * G.n[0])];
+        for (long x = 0; x < G.n[0]; ++x)
+          real[x] = static_cast<T>(src[x] * wyz * inv_response[0][x]);
+      }
+  });
+
+  // In-place 3-D real-to-complex transform
+  report("transform", 0.1);
+  typename detail::Fftw<T>::plan plan;
+  {
+    std::lock_guard lock(detail::fftw_planner_mutex());
+    detail::Fftw<T>::plan_with_nthreads(threads);
+    const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
+    const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * G.row)};
+    const int embed_cplx[3] = {n[0], n[1], static_cast<int>(G.row)};
+    plan = detail::Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx,
+                                            reinterpret_cast<T*>(G.at(0, 0, 0)), G.at(0, 0, 0));
+  }
+  if (!plan) throw Error("FFTW could not plan the 3-D transform");
+  detail::Fftw<T>::execute(plan);
+  {
+    std::lock_guard lock(detail::fftw_planner_mutex());
+    detail::Fftw<T>::destroy(plan);
+  }
+  report("transform", 0.9);
+
+  // Phase-centre on voxel c: multiply by exp(+2 pi i m.c / M)
+  constexpr double two_pi = 2 * std::numbers::pi;
+  std::array<std::vector<std::complex<double>>, 3> ramp;
+  for (int a = 0; a < 3; ++a) {
+    ramp[a].resize(G.padded[a]);
+    for (long m = 0; m < G.padded[a]; ++m)
+      ramp[a][m] = std::polar(1.0, two_pi * static_cast<double>((m * G.centre[a]) % G.padded[a]) /
+                                       G.padded[a]);
+  }
+  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z)
+      for (long y = 0; y < My; ++y) {
+        const std::complex<double> ryz = ramp[1][y] * ramp[2][z];
+        std::complex<T>* row = G.at(0, y, z);
+        for (long x = 0; x <= Mx / 2; ++x)
+          row[x] = std::complex<T>(std::complex<double>(row[x]) * ryz * ramp[0][x]);
+      }
+  });
+
+  // Hermitian ghost columns: G(m) = conj G(-m), periodic in every axis
+  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z)
+      for (long y = 0; y < My; ++y) {
+        const long ym = (My - y) % My, zm = (Mz - z) % Mz;
+        const std::complex<T>* mirror = G.at(0, ym, zm);
+        std::complex<T>* row = G.at(0, y, z);
+        for (long x = 1; x <= G.ghost; ++x) {
+          row[-x] = std::conj(mirror[x]);
+          row[Mx / 2 + x] = std::conj(mirror[Mx / 2 - x]);
+        }
+      }
+  });
+  report("transform", 1);
+  return grid;
+}
+
+}  // namespace
+
+struct Spectrum::Impl {
+  VolumeGeometry geometry;
+  Settings settings;
+  Kernel kernel;
+  int threads;
+  std::size_t memory_limit;
+  std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>> grid;
+};
+
+double Spectrum::estimate_bytes(std::array<std::int64_t, 3> size, const Settings& s) {
+  const auto m = padded_size_for(size, s);
+  const double row = static_cast<double>(m[0] / 2 + 1 + 2 * ghost_columns(s.width));
+  const double elem = s.precision == Precision::single ? 8 : 16;
+  return row * static_cast<double>(m[1]) * static_cast<double>(m[2]) * elem;
+}
+
+Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
+  // Check the volume and the request
+  validate(volume);
+  if (const auto bad = count_nonfinite(volume); bad > 0)
+    throw Error("the volume has " + std::to_string(bad) +
+                " NaN or infinite voxels; replace them before rendering");
+  const Settings settings = choose_settings(options);
+  Kernel kernel(settings.kernel, settings.width, settings.oversampling);
+  require_memory(estimate_bytes(volume.size, settings), options.memory_limit,
+                 "the " + to_string(settings.precision) + " spectrum");
+
+  impl_ = std::make_unique<Impl>(Impl{
+      VolumeGeometry{volume.size, volume.spacing, volume.origin, volume.direction}, settings,
+      kernel, options.threads > 0 ? options.threads : hardware_threads(), options.memory_limit,
+      {}});
+  detail::fftw_init_threads_once();
+  if (settings.precision == Precision::single)
+    impl_->grid = build_grid<float>(volume, kernel, settings, impl_->threads, options);
+  else
+    impl_->grid = build_grid<double>(volume, kernel, settings, impl_->threads, options);
+}
+
+Spectrum::~Spectrum() = default;
+Spectrum::Spectrum(Spectrum&&) noexcept = default;
+Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
+
+Image Spectrum::project(const View& view) const {
+  return std::visit(
+      [&](const auto& grid) {
+        return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, impl_->threads,
+                                    impl_->memory_limit);
+      },
+      impl_->grid);
+}
+
+const VolumeGeometry& Spectrum::geometry() const { return impl_->geometry; }
+const Settings& Spectrum::settings() const { return impl_->settings; }
+const Kernel& Spectrum::kernel() const { return impl_->kernel; }
+int Spectrum::threads() const { return impl_->threads; }
+
+std::array<std::int64_t, 3> Spectrum::padded_size() const {
+  return std::visit(
+      [](const auto& g) {
+        return std::array<std::int64_t, 3>{g->padded[0], g->padded[1], g->padded[2]};
+      },
+      impl_->grid);
+}
+
+std::size_t Spectrum::bytes() const {
+  return std::visit(
+      [](const auto& g) { return g->data.size() * sizeof(g->data[0]); }, impl_->grid);
+}
+
+}  // namespace fvr

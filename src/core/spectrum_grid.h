@@ -1,0 +1,51 @@
+// The stored half spectrum and the per-precision machinery shared by spectrum.cpp (building
+// it) and slice.cpp (resampling it). Internal.
+#pragma once
+
+#include <array>
+#include <complex>
+#include <map>
+#include <mutex>
+#include <utility>
+
+#include "fft.h"
+#include "fvr/image.h"
+#include "fvr/kernel.h"
+#include "fvr/view.h"
+
+namespace fvr::detail {
+
+// Half spectrum of the padded, premultiplied volume, phase-shifted so that it is the transform
+// of the volume centred on voxel c = floor(n/2):
+//   G(m) = sum_n g_n exp(-2 pi i sum_a m_a (n_a - c_a) / M_a),
+// stored for m_x in [-ghost, M_x/2 + ghost] (the columns outside [0, M_x/2] are Hermitian
+// copies, so kernel taps never branch), all m_y in [0, M_y), all m_z in [0, M_z), x fastest.
+template <typename T>
+struct SpectrumGrid {
+  std::array<long, 3> n{};       // volume size
+  std::array<long, 3> padded{};  // M
+  std::array<long, 3> centre{};  // c
+  long ghost = 0;
+  long row = 0;                  // complex elements per stored row: M_x/2 + 1 + 2 ghost
+  FftwArray<std::complex<T>> data;
+
+  // Element (m_x, m_y, m_z); m_x may be in [-ghost, M_x/2 + ghost], m_y, m_z in range.
+  std::complex<T>* at(long mx, long my, long mz) const {
+    return data.data() + (mz * padded[1] + my) * row + ghost + mx;
+  }
+
+  // 2-D inverse transforms, one plan per image size, made once.
+  mutable std::mutex plan_mutex;
+  mutable std::map<std::pair<int, int>, typename Fftw<T>::plan> c2r_plans;
+  ~SpectrumGrid() {
+    std::lock_guard lock(fftw_planner_mutex());
+    for (auto& [size, plan] : c2r_plans) Fftw<T>::destroy(plan);
+  }
+};
+
+// Renders one view from a spectrum grid (slice.cpp).
+template <typename T>
+Image project_view(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
+                   const View& view, int threads, std::size_t memory_limit);
+
+}  // namespace fvr::detail

@@ -1,0 +1,159 @@
+#include "io/image_output.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "fvr/error.h"
+#include "io/itk_support.h"
+#include "io/volume_io.h"
+#include "itkImage.h"
+#include "itkImageFileReader.h"
+#include "itkImageFileWriter.h"
+
+namespace fvr::io {
+
+namespace {
+
+constexpr std::initializer_list<const char*> kImageExtensions = {
+    ".png", ".nrrd", ".nhdr", ".mha", ".mhd", ".nii", ".nii.gz", ".tif", ".tiff"};
+
+// An ITK 2-D image of the fvr image's size, row 0 first, with the given geometry.
+template <typename Pixel>
+typename itk::Image<Pixel, 2>::Pointer make_itk_image(const Image& img, double spacing,
+                                                      double origin_x, double origin_y) {
+  using ItkImage = itk::Image<Pixel, 2>;
+  auto image = ItkImage::New();
+  typename ItkImage::SizeType size;
+  size[0] = static_cast<itk::SizeValueType>(img.width);
+  size[1] = static_cast<itk::SizeValueType>(img.height);
+  image->SetRegions(typename ItkImage::RegionType(size));
+  typename ItkImage::SpacingType s;
+  s.Fill(spacing);
+  image->SetSpacing(s);
+  typename ItkImage::PointType o;
+  o[0] = origin_x;
+  o[1] = origin_y;
+  image->SetOrigin(o);
+  image->Allocate();
+  return image;
+}
+
+template <typename ItkImagePointer>
+void write_itk(const ItkImagePointer& image, const std::string& path) {
+  write_atomically(path, [&](const std::string& tmp) {
+    try {
+      using ItkImage = typename ItkImagePointer::ObjectType;
+      auto writer = itk::ImageFileWriter<ItkImage>::New();
+      writer->SetFileName(tmp);
+      writer->SetInput(image);
+      writer->Update();
+    } catch (const itk::ExceptionObject& e) {
+      throw Error("cannot write '" + path + "': " + short_description(e));
+    }
+  });
+}
+
+// Windowed grey levels: v' = clamp((value - lo) / (hi - lo), 0, 1), dense = dark unless invert.
+template <typename Pixel>
+void write_png(const Image& img, const std::string& path, const OutputOptions& opt) {
+  const auto [lo, hi] = opt.window ? *opt.window : auto_window(img);
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) {
+    std::ostringstream s;
+    s << "window [" << lo << ", " << hi << "] is empty; the high end must exceed the low end";
+    throw UsageError(s.str());
+  }
+  constexpr double kMax = std::numeric_limits<Pixel>::max();
+  auto image = make_itk_image<Pixel>(img, 1.0, 0.0, 0.0);
+  Pixel* out = image->GetBufferPointer();
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+    double v = (img.pixels[i] - lo) / (hi - lo);
+    v = std::isnan(v) ? 0.0 : std::clamp(v, 0.0, 1.0);
+    if (!opt.invert) v = 1.0 - v;
+    out[i] = static_cast<Pixel>(std::lround(v * kMax));
+  }
+  write_itk(image, path);
+}
+
+}  // namespace
+
+bool is_supported_image_extension(const std::string& path) {
+  return has_extension(path, kImageExtensions);
+}
+
+std::pair<double, double> auto_window(const Image& img) {
+  // Step 1: finite pixels only.
+  std::vector<float> v;
+  v.reserve(img.pixels.size());
+  for (float x : img.pixels)
+    if (std::isfinite(x)) v.push_back(x);
+  if (v.empty()) return {0.0, 1.0};
+  // Step 2: percentiles with linear interpolation between order statistics.
+  auto percentile = [&](double p) {
+    const double pos = p * static_cast<double>(v.size() - 1);
+    const auto k = static_cast<std::size_t>(std::floor(pos));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    const double a = v[k];
+    if (k + 1 >= v.size()) return a;
+    const double b = *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(k + 1), v.end());
+    return a + (pos - static_cast<double>(k)) * (b - a);
+  };
+  const double lo = percentile(0.005);
+  double hi = percentile(0.995);
+  // Step 3: a flat image still gets a non-empty window.
+  if (!(hi > lo)) hi = lo + std::max(std::abs(lo), 1.0);
+  return {lo, hi};
+}
+
+void write_image(const Image& img, const std::string& path, const OutputOptions& opt) {
+  ensure_itk_ready();
+  check_writable_extension(path, kImageExtensions);
+  if (img.width <= 0 || img.height <= 0 ||
+      img.pixels.size() != static_cast<std::size_t>(img.width) * img.height)
+    throw UsageError("cannot write '" + path + "': the image is empty or inconsistent");
+  if (extension_of(path) == ".png") {
+    if (opt.bit_depth == 8) return write_png<std::uint8_t>(img, path, opt);
+    if (opt.bit_depth == 16) return write_png<std::uint16_t>(img, path, opt);
+    throw UsageError("PNG bit depth must be 8 or 16, not " + std::to_string(opt.bit_depth));
+  }
+  // Float formats: line integrals as they are, image centre at plane coordinate (0, 0).
+  const double ps = img.pixel_spacing;
+  auto image = make_itk_image<float>(img, ps, -(img.width - 1) / 2.0 * ps,
+                                     -(img.height - 1) / 2.0 * ps);
+  std::copy(img.pixels.begin(), img.pixels.end(), image->GetBufferPointer());
+  write_itk(image, path);
+}
+
+Image read_image(const std::string& path) {
+  ensure_itk_ready();
+  check_exists(path);
+  try {
+    // Step 1: header; a 3-D file with one slice counts as 2-D.
+    auto io = create_reader_io(path);
+    io->SetFileName(path);
+    io->ReadImageInformation();
+    const unsigned dims = io->GetNumberOfDimensions();
+    for (unsigned a = 2; a < dims; ++a)
+      if (io->GetDimensions(a) != 1)
+        throw Error("cannot read '" + path + "': it is not a 2-D image");
+    // Step 2: pixels as float (colour converted to grey by ITK).
+    using FloatImage2 = itk::Image<float, 2>;
+    auto reader = itk::ImageFileReader<FloatImage2>::New();
+    reader->SetImageIO(io);
+    reader->SetFileName(path);
+    reader->Update();
+    const FloatImage2* image = reader->GetOutput();
+    const auto size = image->GetLargestPossibleRegion().GetSize();
+    Image out(static_cast<int>(size[0]), static_cast<int>(size[1]), image->GetSpacing()[0]);
+    const float* buffer = image->GetBufferPointer();
+    std::copy(buffer, buffer + out.pixels.size(), out.pixels.begin());
+    return out;
+  } catch (const itk::ExceptionObject& e) {
+    throw Error("cannot read '" + path + "': " + short_description(e));
+  }
+}
+
+}  // namespace fvr::io

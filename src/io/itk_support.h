@@ -1,0 +1,133 @@
+// Private helpers shared by the ITK-based IO translation units (not part of the library API).
+#pragma once
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <initializer_list>
+#include <mutex>
+#include <string>
+
+#include "fvr/error.h"
+#include "itkGDCMImageIOFactory.h"
+#include "itkImageIOBase.h"
+#include "itkImageIOFactory.h"
+#include "itkMetaImageIOFactory.h"
+#include "itkNiftiImageIOFactory.h"
+#include "itkNrrdImageIOFactory.h"
+#include "itkObjectFactoryBase.h"
+#include "itkPNGImageIOFactory.h"
+#include "itkTIFFImageIOFactory.h"
+#include "itkVTKImageIOFactory.h"
+
+namespace fvr::io {
+
+inline constexpr const char* kVolumeExtensions =
+    ".nrrd .nhdr .mha .mhd .nii .nii.gz .vtk, or a DICOM folder";
+
+// Registers a factory unless it is already there (ITK_USE_FILE builds register at start-up).
+template <typename Factory>
+void register_factory_once() {
+  const std::string name = Factory::New()->GetNameOfClass();
+  for (auto* f : itk::ObjectFactoryBase::GetRegisteredFactories())
+    if (name == f->GetNameOfClass()) return;
+  Factory::RegisterOneFactory();
+}
+
+// Silences ITK's warnings on stderr and makes sure every format fvr uses is available.
+inline void ensure_itk_ready() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    itk::Object::GlobalWarningDisplayOff();
+    register_factory_once<itk::NrrdImageIOFactory>();
+    register_factory_once<itk::NiftiImageIOFactory>();
+    register_factory_once<itk::MetaImageIOFactory>();
+    register_factory_once<itk::VTKImageIOFactory>();
+    register_factory_once<itk::GDCMImageIOFactory>();
+    register_factory_once<itk::PNGImageIOFactory>();
+    register_factory_once<itk::TIFFImageIOFactory>();
+  });
+}
+
+// Lower-case extension, with ".nii.gz" kept whole.
+inline std::string extension_of(const std::string& path) {
+  std::string name = std::filesystem::path(path).filename().string();
+  std::transform(name.begin(), name.end(), name.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (name.size() > 7 && name.ends_with(".nii.gz")) return ".nii.gz";
+  return std::filesystem::path(name).extension().string();
+}
+
+inline bool has_extension(const std::string& path, std::initializer_list<const char*> exts) {
+  const std::string ext = extension_of(path);
+  return std::any_of(exts.begin(), exts.end(), [&](const char* e) { return ext == e; });
+}
+
+inline void check_writable_extension(const std::string& path,
+                                     std::initializer_list<const char*> exts) {
+  if (has_extension(path, exts)) return;
+  std::string list;
+  for (const char* e : exts) list += std::string(list.empty() ? "" : " ") + e;
+  throw UsageError("cannot write '" + path + "': unsupported file extension '" +
+                   extension_of(path) + "'; supported: " + list);
+}
+
+inline void check_exists(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw Error("cannot read '" + path + "': no such file or directory");
+}
+
+// One line of an ITK exception's description, without ITK's file/line decoration.
+inline std::string short_description(const itk::ExceptionObject& e) {
+  std::string d = e.GetDescription();
+  for (char& c : d)
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  std::string out;
+  for (char c : d)
+    if (!(c == ' ' && (out.empty() || out.back() == ' '))) out += c;
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  if (out.size() > 300) out = out.substr(0, 297) + "...";
+  return out.empty() ? "unreadable file" : out;
+}
+
+inline itk::ImageIOBase::Pointer create_reader_io(const std::string& path) {
+  auto io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::IOFileModeEnum::ReadMode);
+  if (!io) {
+    throw Error("cannot read '" + path +
+                "': the file format is not recognised (or the file is corrupt); supported: " +
+                kVolumeExtensions);
+  }
+  return io;
+}
+
+inline std::string format_name(const itk::ImageIOBase& io) {
+  const std::string cls = io.GetNameOfClass();
+  if (cls == "NrrdImageIO") return "NRRD";
+  if (cls == "NiftiImageIO") return "NIfTI";
+  if (cls == "MetaImageIO") return "MetaImage";
+  if (cls == "VTKImageIO") return "VTK";
+  if (cls == "GDCMImageIO") return "DICOM";
+  if (cls == "PNGImageIO") return "PNG";
+  if (cls == "TIFFImageIO") return "TIFF";
+  return cls.ends_with("ImageIO") ? cls.substr(0, cls.size() - 7) : cls;
+}
+
+// "uint16", "float32", ... from ITK's component type and size.
+inline std::string component_type_name(const itk::ImageIOBase& io) {
+  using C = itk::IOComponentEnum;
+  const auto t = io.GetComponentType();
+  const std::string bits = std::to_string(8 * io.GetComponentSize());
+  switch (t) {
+    case C::UCHAR: case C::USHORT: case C::UINT: case C::ULONG: case C::ULONGLONG:
+      return "uint" + bits;
+    case C::CHAR: case C::SHORT: case C::INT: case C::LONG: case C::LONGLONG:
+      return "int" + bits;
+    case C::FLOAT: case C::DOUBLE: case C::LDOUBLE:
+      return "float" + bits;
+    default:
+      return "unknown";
+  }
+}
+
+}  // namespace fvr::io

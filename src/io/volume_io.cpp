@@ -1,0 +1,391 @@
+#include "io/volume_io.h"
+
+#include <stdlib.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <new>
+#include <sstream>
+#include <system_error>
+#include <vector>
+
+#include <zlib.h>
+
+#include "fvr/error.h"
+#include "io/itk_support.h"
+#include "itkGDCMImageIO.h"
+#include "itkGDCMSeriesFileNames.h"
+#include "itkImage.h"
+#include "itkImageFileReader.h"
+#include "itkImageFileWriter.h"
+#include "itkImageIOFactory.h"
+#include "itkImageSeriesReader.h"
+#include "itkMetaImageIO.h"
+#include "itkNiftiImageIO.h"
+#include "itkVTKImageIO.h"
+
+namespace fvr::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using FloatImage3 = itk::Image<float, 3>;
+
+// The folder's DICOM series with the most files, sorted by slice position.
+std::vector<std::string> dicom_series_files(const std::string& dir) {
+  auto names = itk::GDCMSeriesFileNames::New();
+  names->SetUseSeriesDetails(true);
+  names->SetDirectory(dir);
+  std::vector<std::string> best;
+  for (const auto& uid : names->GetSeriesUIDs()) {
+    auto files = names->GetFileNames(uid);
+    if (files.size() > best.size()) best = files;
+  }
+  if (best.empty()) throw Error("cannot read '" + dir + "': the folder holds no DICOM series");
+  return best;
+}
+
+using SeriesReader = itk::ImageSeriesReader<FloatImage3>;
+
+SeriesReader::Pointer make_series_reader(const std::vector<std::string>& files) {
+  auto reader = SeriesReader::New();
+  reader->SetImageIO(itk::GDCMImageIO::New());
+  reader->SetFileNames(files);
+  reader->MetaDataDictionaryArrayUpdateOff();
+  return reader;
+}
+
+// Copies the geometry of an ITK image (or image IO) into the VolumeInfo fields.
+void copy_geometry(const FloatImage3* image, VolumeInfo& info) {
+  const auto region = image->GetLargestPossibleRegion().GetSize();
+  for (unsigned a = 0; a < 3; ++a) {
+    info.size[a] = static_cast<std::int64_t>(region[a]);
+    info.spacing[a] = image->GetSpacing()[a];
+    info.origin[a] = image->GetOrigin()[a];
+    for (unsigned c = 0; c < 3; ++c) info.direction.m[a][c] = image->GetDirection()(a, c);
+  }
+}
+
+void copy_geometry(itk::ImageIOBase& io, VolumeInfo& info) {
+  info.dimensions = static_cast<int>(io.GetNumberOfDimensions());
+  info.components = static_cast<int>(io.GetNumberOfComponents());
+  info.component_type = component_type_name(io);
+  const unsigned n = std::min(3u, io.GetNumberOfDimensions());
+  for (unsigned a = 0; a < 3; ++a) {
+    info.size[a] = a < n ? static_cast<std::int64_t>(io.GetDimensions(a)) : 1;
+    info.spacing[a] = a < n ? io.GetSpacing(a) : 1.0;
+    info.origin[a] = a < n ? io.GetOrigin(a) : 0.0;
+    for (unsigned c = 0; c < 3; ++c) {
+      const bool stored = a < n && c < n;
+      info.direction.m[a][c] = stored ? io.GetDirection(c)[a] : (a == c ? 1.0 : 0.0);
+    }
+  }
+}
+
+VolumeInfo read_dicom_info(const std::string& dir, SeriesReader::Pointer* keep = nullptr) {
+  const auto files = dicom_series_files(dir);
+  auto reader = make_series_reader(files);
+  reader->UpdateOutputInformation();
+  VolumeInfo info;
+  info.path = dir;
+  info.format = "DICOM series";
+  auto& io = *reader->GetImageIO();
+  info.dimensions = 3;
+  info.components = static_cast<int>(io.GetNumberOfComponents());
+  info.component_type = component_type_name(io);
+  copy_geometry(reader->GetOutput(), info);
+  info.slice_count = static_cast<int>(files.size());
+  if (keep) *keep = reader;
+  return info;
+}
+
+VolumeInfo read_file_info(const std::string& path, itk::ImageIOBase::Pointer* keep = nullptr) {
+  auto io = create_reader_io(path);
+  io->SetFileName(path);
+  io->ReadImageInformation();
+  VolumeInfo info;
+  info.path = path;
+  info.format = format_name(*io);
+  copy_geometry(*io, info);
+  if (keep) *keep = io;
+  return info;
+}
+
+std::string gib(double bytes) {
+  char buf[32];
+  const double g = bytes / (1024.0 * 1024.0 * 1024.0);
+  std::snprintf(buf, sizeof buf, g >= 0.1 || g == 0 ? "%.1f" : "%.2g", g);
+  return buf;
+}
+
+// Refuses what fvr cannot render, before any voxel is read.
+void check_readable(const VolumeInfo& info, std::size_t max_bytes) {
+  const std::string where = "'" + info.path + "'";
+  if (info.dimensions == 2)
+    throw Error(where + " is a 2-D image; fvr needs a 3-D volume");
+  if (info.dimensions != 3) {
+    throw Error(where + " is a " + std::to_string(info.dimensions) +
+                "-D image; fvr needs a 3-D volume");
+  }
+  if (info.components != 1) {
+    throw Error(where + " has " + std::to_string(info.components) +
+                " components (RGB/vector); fvr needs a scalar volume");
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!(info.spacing[a] > 0) || !std::isfinite(info.spacing[a])) {
+      std::ostringstream s;
+      s << where << " has voxel spacing " << info.spacing[a] << " on axis " << a
+        << "; spacing must be positive and finite";
+      throw Error(s.str());
+    }
+  }
+  const double voxels = static_cast<double>(info.size[0]) * static_cast<double>(info.size[1]) *
+                        static_cast<double>(info.size[2]);
+  const double bytes = voxels * sizeof(float);
+  if (bytes > static_cast<double>(max_bytes)) {
+    std::ostringstream s;
+    s << "cannot read " << where << ": needs " << gib(bytes) << " GiB for the volume ("
+      << info.size[0] << " x " << info.size[1] << " x " << info.size[2] << " float32), only "
+      << gib(static_cast<double>(max_bytes)) << " GiB available";
+    throw Error(s.str());
+  }
+}
+
+// ---- Truncated files. ITK's MetaImage, NIfTI and VTK readers leave the voxels a short file
+// lacks unset without an exception (MetaIO only prints), so sizes are checked before reading.
+
+void require_bytes(const std::string& path, const fs::path& file, std::uintmax_t needed) {
+  std::error_code ec;
+  const auto have = fs::file_size(file, ec);
+  if (ec || have < needed) {
+    std::ostringstream s;
+    s << "cannot read '" << path << "': the file is truncated ('" << file.string() << "' has "
+      << (ec ? 0 : have) << " bytes, the header needs " << needed << ")";
+    throw Error(s.str());
+  }
+}
+
+std::string read_head(const fs::path& file, std::size_t n) {
+  std::ifstream in(file, std::ios::binary);
+  std::string head(n, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(n));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head;
+}
+
+template <typename T>
+T load(const std::string& bytes, std::size_t at, bool swap) {
+  T value{};
+  if (at + sizeof(T) > bytes.size()) return value;
+  std::string b = bytes.substr(at, sizeof(T));
+  if (swap) std::reverse(b.begin(), b.end());
+  std::memcpy(&value, b.data(), sizeof(T));
+  return value;
+}
+
+// Where the voxels start in a NIfTI-1 or NIfTI-2 header (0 when it cannot tell).
+std::uintmax_t nifti_vox_offset(const std::string& h) {
+  for (bool swap : {false, true}) {
+    const auto sizeof_hdr = load<std::int32_t>(h, 0, swap);
+    if (sizeof_hdr == 348) return static_cast<std::uintmax_t>(load<float>(h, 108, swap));
+    if (sizeof_hdr == 540) return static_cast<std::uintmax_t>(load<std::int64_t>(h, 168, swap));
+  }
+  return 0;
+}
+
+// Uncompressed length of a gzip file: the trailer's ISIZE when it matches, else counted.
+std::uintmax_t gzip_length(const std::string& path, std::uintmax_t expected) {
+  const std::string all_tail = read_head(path, 0);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const auto size = static_cast<std::uintmax_t>(in.tellg());
+  if (size >= 4) {
+    std::uint32_t isize = 0;
+    in.seekg(static_cast<std::streamoff>(size - 4));
+    in.read(reinterpret_cast<char*>(&isize), 4);
+    if (isize == static_cast<std::uint32_t>(expected)) return expected;
+  }
+  gzFile gz = gzopen(path.c_str(), "rb");
+  if (!gz) return 0;
+  std::vector<char> buf(1 << 20);
+  std::uintmax_t total = 0;
+  for (int got; (got = gzread(gz, buf.data(), static_cast<unsigned>(buf.size()))) > 0;)
+    total += static_cast<std::uintmax_t>(got);
+  gzclose(gz);
+  return total;
+}
+
+void check_complete(itk::ImageIOBase& io, const std::string& path) {
+  const auto needed = static_cast<std::uintmax_t>(io.GetImageSizeInBytes());
+  const std::string ext = extension_of(path);
+  if (auto* vtk = dynamic_cast<itk::VTKImageIO*>(&io)) {
+    if (io.GetFileType() != itk::IOFileEnum::ASCII)
+      require_bytes(path, path, vtk->GetHeaderSize() + needed);
+  } else if (auto* meta = dynamic_cast<itk::MetaImageIO*>(&io)) {
+    const MetaImage* m = meta->GetMetaImagePointer();
+    const std::string data = m->ElementDataFileName();
+    if (m->CompressedData() || data == "LIST" || data.find_first_of("% ") != std::string::npos)
+      return;
+    if (data == "LOCAL") {
+      // The voxels follow the line "ElementDataFile = LOCAL".
+      const std::string head = read_head(path, 1 << 20);
+      const auto line = head.find("ElementDataFile");
+      const auto end = line == std::string::npos ? line : head.find('\n', line);
+      if (end != std::string::npos) require_bytes(path, path, end + 1 + needed);
+    } else {
+      const fs::path file = fs::path(path).parent_path() / data;
+      require_bytes(path, fs::path(data).is_absolute() ? fs::path(data) : file,
+                    needed + static_cast<std::uintmax_t>(std::max(0, m->HeaderSize())));
+    }
+  } else if (dynamic_cast<itk::NiftiImageIO*>(&io) && (ext == ".nii" || ext == ".nii.gz")) {
+    if (ext == ".nii") {
+      const auto offset = nifti_vox_offset(read_head(path, 544));
+      require_bytes(path, path, std::max<std::uintmax_t>(offset, 348) + needed);
+      return;
+    }
+    gzFile gz = gzopen(path.c_str(), "rb");
+    std::string head(544, '\0');
+    const int got = gz ? gzread(gz, head.data(), static_cast<unsigned>(head.size())) : 0;
+    if (gz) gzclose(gz);
+    head.resize(static_cast<std::size_t>(std::max(got, 0)));
+    const auto expected = std::max<std::uintmax_t>(nifti_vox_offset(head), 348) + needed;
+    const auto length = gzip_length(path, expected);
+    if (length < expected) {
+      std::ostringstream s;
+      s << "cannot read '" << path << "': the file is truncated (" << length
+        << " bytes uncompressed, the header needs " << expected << ")";
+      throw Error(s.str());
+    }
+  }
+}
+
+// Moves an ITK float image into an fvr::Volume (geometry and voxels, i fastest).
+Volume to_volume(const FloatImage3* image) {
+  VolumeInfo geo;
+  copy_geometry(image, geo);
+  Volume v;
+  v.size = geo.size;
+  v.spacing = geo.spacing;
+  v.origin = geo.origin;
+  v.direction = geo.direction;
+  const float* buffer = image->GetBufferPointer();
+  v.data.assign(buffer, buffer + v.voxel_count());
+  return v;
+}
+
+}  // namespace
+
+VolumeInfo read_volume_info(const std::string& path) {
+  ensure_itk_ready();
+  check_exists(path);
+  try {
+    return fs::is_directory(path) ? read_dicom_info(path) : read_file_info(path);
+  } catch (const itk::ExceptionObject& e) {
+    throw Error("cannot read '" + path + "': " + short_description(e));
+  }
+}
+
+Volume read_volume(const std::string& path, std::size_t max_bytes) {
+  ensure_itk_ready();
+  check_exists(path);
+  try {
+    // Step 1: header only; refuse early.
+    if (fs::is_directory(path)) {
+      SeriesReader::Pointer reader;
+      check_readable(read_dicom_info(path, &reader), max_bytes);
+      // Step 2: the slices, sorted by GDCMSeriesFileNames, stacked by ImageSeriesReader.
+      reader->Update();
+      return to_volume(reader->GetOutput());
+    }
+    itk::ImageIOBase::Pointer io;
+    check_readable(read_file_info(path, &io), max_bytes);
+    check_complete(*io, path);
+    // Step 2: the voxels, converted to float by ITK (NIfTI scaling applied).
+    auto reader = itk::ImageFileReader<FloatImage3>::New();
+    reader->SetImageIO(io);
+    reader->SetFileName(path);
+    reader->Update();
+    return to_volume(reader->GetOutput());
+  } catch (const itk::ExceptionObject& e) {
+    throw Error("cannot read '" + path + "': " + short_description(e));
+  } catch (const std::bad_alloc&) {
+    throw Error("cannot read '" + path + "': out of memory");
+  }
+}
+
+void write_volume(const Volume& v, const std::string& path) {
+  ensure_itk_ready();
+  validate(v);
+  check_writable_extension(path, {".nrrd", ".nhdr", ".mha", ".mhd", ".nii", ".nii.gz", ".vtk"});
+  // Step 1: an ITK image with the volume's geometry.
+  auto image = FloatImage3::New();
+  FloatImage3::SizeType size;
+  FloatImage3::SpacingType spacing;
+  FloatImage3::PointType origin;
+  FloatImage3::DirectionType direction;
+  for (unsigned a = 0; a < 3; ++a) {
+    size[a] = static_cast<itk::SizeValueType>(v.size[a]);
+    spacing[a] = v.spacing[a];
+    origin[a] = v.origin[a];
+    for (unsigned c = 0; c < 3; ++c) direction(a, c) = v.direction.m[a][c];
+  }
+  image->SetRegions(FloatImage3::RegionType(size));
+  image->SetSpacing(spacing);
+  image->SetOrigin(origin);
+  image->SetDirection(direction);
+  image->Allocate();
+  std::copy(v.data.begin(), v.data.end(), image->GetBufferPointer());
+  // Step 2: write through a temporary folder.
+  write_atomically(path, [&](const std::string& tmp) {
+    try {
+      auto writer = itk::ImageFileWriter<FloatImage3>::New();
+      writer->SetFileName(tmp);
+      writer->SetInput(image);
+      writer->Update();
+    } catch (const itk::ExceptionObject& e) {
+      throw Error("cannot write '" + path + "': " + short_description(e));
+    }
+  });
+}
+
+void write_atomically(const std::string& path,
+                      const std::function<void(const std::string&)>& write) {
+  // Step 1: a unique temporary folder beside the destination.
+  const fs::path dest(path);
+  const fs::path dir = dest.parent_path().empty() ? fs::path(".") : dest.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw Error("cannot write '" + path + "': folder '" + dir.string() + "' does not exist");
+  std::string tmpl = (dir / ".fvr-tmp-XXXXXX").string();
+  if (!mkdtemp(tmpl.data()))
+    throw Error("cannot write '" + path + "': " + std::strerror(errno));
+  const fs::path tmpdir(tmpl);
+  const fs::path main_tmp = tmpdir / dest.filename();
+  try {
+    // Step 2: the writer puts its file(s) there.
+    write(main_tmp.string());
+    if (!fs::exists(main_tmp))
+      throw Error("cannot write '" + path + "': the writer produced no file");
+    // Step 3: move companions (detached data files) first, the main file last.
+    std::vector<fs::path> created;
+    for (const auto& entry : fs::directory_iterator(tmpdir))
+      if (entry.path() != main_tmp) created.push_back(entry.path());
+    created.push_back(main_tmp);
+    for (const auto& file : created) {
+      fs::rename(file, dir / file.filename(), ec);
+      if (ec) throw Error("cannot write '" + path + "': " + ec.message());
+    }
+    fs::remove(tmpdir, ec);
+  } catch (...) {
+    fs::remove_all(tmpdir, ec);
+    throw;
+  }
+}
+
+}  // namespace fvr::io

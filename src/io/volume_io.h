@@ -1,0 +1,46 @@
+// Reading and writing volumes with ITK: every single-file format ITK reads, and DICOM series.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "fvr/volume.h"
+
+namespace fvr::io {
+
+// What a file holds, read from its header without loading the voxels.
+struct VolumeInfo {
+  std::string path;
+  std::string format;          // e.g. "NRRD", "NIfTI", "MetaImage", "VTK", "DICOM series"
+  int dimensions = 0;          // as stored
+  int components = 0;          // 1 for scalar images
+  std::string component_type;  // e.g. "uint16", "float32"
+  std::array<std::int64_t, 3> size{0, 0, 0};
+  Vec3 spacing{1, 1, 1};
+  Vec3 origin{0, 0, 0};
+  Mat3 direction;
+  int slice_count = 0;  // DICOM series only: files in the series
+};
+
+// Reads the header of a file, or of the first series in a DICOM folder. Throws fvr::Error
+// (missing file, unknown format, unreadable header) with a message naming the path.
+VolumeInfo read_volume_info(const std::string& path);
+
+// Reads a 3-D scalar volume of any pixel type, converted to float32. A folder is read as a
+// DICOM series, slices sorted by position. Refuses, with fvr::Error: a missing path, a
+// corrupt or truncated file, a 2-D image, a multi-component (RGB, vector) image, zero or
+// negative spacing, and a volume larger than `max_bytes` of float32 (checked before the
+// voxels are allocated; the message says how much it needs).
+Volume read_volume(const std::string& path, std::size_t max_bytes);
+
+// Writes a volume (float32) in the format its extension names. Used by tests and tools.
+void write_volume(const Volume& v, const std::string& path);
+
+// Writes files through a temporary name in the destination folder and renames them into place
+// when complete, so a failure leaves no partial output. `write` receives the temporary path
+// (same file name, inside a temporary folder) and may create several files there (a detached
+// header and its data file); all of them are moved.
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write);
+
+}  // namespace fvr::io

@@ -1,0 +1,94 @@
+// Measures the error of every kernel, width and padding on the band-limited blob volumes and
+// prints docs/accuracy.md's table. Rerun: build/accuracy_table > docs/accuracy.md
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "blob_cases.h"
+#include "fvr/error.h"
+#include "fvr/raysum.h"
+#include "fvr/spectrum.h"
+
+using namespace fvr;
+
+namespace {
+
+// Worst relative max error over all cases and views.
+double worst_error(const std::vector<cases::BlobCase>& cs, const SpectrumOptions& opt) {
+  double worst = 0;
+  for (const auto& c : cs) {
+    const Volume vol = sample_blobs(c.blobs, c.grid);
+    const Spectrum spectrum(vol, opt);
+    for (const auto& req : c.views) {
+      const View view = resolve_view(req, c.grid);
+      worst = std::max(worst, cases::relative_error(spectrum.project(view),
+                                                    blob_projection(c.blobs, view)));
+    }
+  }
+  return worst;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  const auto cs = cases::blob_cases();
+  std::printf("# Accuracy\n\n");
+  std::printf(
+      "Worst relative max error (max |image - truth| / max |truth|) over the band-limited "
+      "Gaussian-blob volumes of `tools/blob_cases.h` (non-cubic odd and even grids, anisotropic "
+      "blobs and voxels, a rotated frame, oblique views, odd and even image sizes, finer and "
+      "coarser pixels, a cropped field of view), against their closed-form projections. "
+      "Produced by `build/accuracy_table` (this file is its output).\n\n");
+  std::printf("| kernel | width | padding | float | double |\n|---|---|---|---|---|\n");
+  struct K {
+    KernelType type;
+    int w0, w1;
+  };
+  const K kernels[] = {{KernelType::nearest, 1, 1},
+                       {KernelType::trilinear, 2, 2},
+                       {KernelType::hamming_sinc, 2, 8},
+                       {KernelType::kaiser_bessel, 2, 8}};
+  const double pads[] = {1.25, 1.5, 2.0};
+  for (const auto& k : kernels)
+    for (int w = k.w0; w <= k.w1; ++w)
+      for (double pad : pads) {
+        if (quick && pad != 2.0) continue;
+        SpectrumOptions opt;
+        opt.kernel = k.type;
+        opt.kernel_width = w;
+        opt.oversampling = pad;
+        opt.precision = Precision::single;
+        const double ef = worst_error(cs, opt);
+        opt.precision = Precision::double_;
+        const double ed = worst_error(cs, opt);
+        std::printf("| %s | %d | %.2f | %.2e | %.2e |\n", to_string(k.type).c_str(), w, pad, ef, ed);
+        std::fflush(stdout);
+      }
+  std::printf("\n## Chosen by `--tolerance`\n\n| tolerance | kernel | width | padding | precision | measured |\n|---|---|---|---|---|---|\n");
+  for (double tol : {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}) {
+    SpectrumOptions opt;
+    opt.tolerance = tol;
+    const Settings s = choose_settings(opt);
+    std::printf("| %.0e | %s | %d | %.2f | %s | %.2e |\n", tol, to_string(s.kernel).c_str(),
+                s.width, s.oversampling, to_string(s.precision).c_str(), worst_error(cs, opt));
+  }
+  {
+    SpectrumOptions opt;
+    std::printf("| default | %s | %d | %.2f | %s | %.2e |\n",
+                to_string(choose_settings(opt).kernel).c_str(), choose_settings(opt).width,
+                choose_settings(opt).oversampling, to_string(choose_settings(opt).precision).c_str(),
+                worst_error(cs, opt));
+  }
+  // The spatial reference
+  double worst = 0;
+  for (const auto& c : cs) {
+    const Volume vol = sample_blobs(c.blobs, c.grid);
+    for (const auto& req : c.views) {
+      const View view = resolve_view(req, c.grid);
+      worst = std::max(worst, cases::relative_error(raysum(vol, view), blob_projection(c.blobs, view)));
+    }
+  }
+  std::printf("\n`--method raysum` (trilinear, half-voxel steps): %.2e\n", worst);
+  return 0;
+}
