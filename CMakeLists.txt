@@ -63,6 +63,7 @@ endif()
 # Accuracy table generator (docs/accuracy.md).
 add_executable(accuracy_table tools/accuracy_table.cpp)
 target_link_libraries(accuracy_table PRIVATE fvr_core)
+target_include_directories(accuracy_table PRIVATE tools)
 
 if(FVR_BUILD_TESTS)
   enable_testing()

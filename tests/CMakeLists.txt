@@ -5,7 +5,7 @@ set(FVR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of t
 function(fvr_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE fvr_core GTest::gtest GTest::gtest_main)
-  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/tools)
   target_compile_definitions(${name} PRIVATE FVR_SHARED_DATA="${FVR_SHARED_DATA}"
                                              FVR_BINARY="$<TARGET_FILE_DIR:${name}>/../fvr")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -186,10 +186,12 @@ TEST(VolumeIo, WriteOverwritesExisting) {
 // ---------------------------------------------------------------------------------------------
 // Real volumes from the shared data folder.
 
-std::string data_path(const std::string& rel) { return std::string(FVR_SHARED_DATA) + "/" + rel; }
+std::string data_path(const std::string& rel) {
+  return std::string(FVR_SHARED_DATA) + "/" + rel;
+}
 
-#define REQUIRE_SHARED_DATA()                  \
-  if (!fs::is_directory(FVR_SHARED_DATA))      \
+#define REQUIRE_SHARED_DATA()             \
+  if (!fs::is_directory(FVR_SHARED_DATA)) \
   GTEST_SKIP() << "shared data folder not found: " << FVR_SHARED_DATA
 
 void expect_grid(const Volume& v, std::array<std::int64_t, 3> n, Vec3 spacing, double tol) {
@@ -233,9 +235,11 @@ TEST(SharedData, IronProtVtk) {
   const Volume v = fvr::io::read_volume(data_path("ironProt.vtk"), kGiB);
   expect_grid(v, {68, 68, 68}, {1, 1, 1}, 1e-9);
   const std::string raw = read_bytes(data_path("ironProt.vtk"));
-  const std::string tail = raw.substr(raw.size() - v.data.size());  // uint8 voxels at the end
+  // uint8 voxels after the header line "LOOKUP_TABLE default\n".
+  const std::size_t start = raw.find("LOOKUP_TABLE default\n") + 21;
+  ASSERT_GE(raw.size(), start + v.data.size());
   for (std::size_t n = 0; n < v.data.size(); ++n)
-    ASSERT_EQ(v.data[n], float(static_cast<unsigned char>(tail[n]))) << "voxel " << n;
+    ASSERT_EQ(v.data[n], float(static_cast<unsigned char>(raw[start + n]))) << "voxel " << n;
 }
 
 TEST(SharedData, HeadMrMetaImage) {
@@ -258,9 +262,10 @@ TEST(SharedData, NiftiVolumes) {
     Vec3 spacing;
     double max_value;  // raw maximum times scl_slope
   };
-  const Case cases[] = {{"seg3D_MR.nii.gz", {160, 232, 160}, {1, 0.898437, 0.898437}, 255 * 2.007843},
-                        {"stroke_T1.nii.gz", {124, 160, 140}, {1, 1, 1}, 252},
-                        {"ch2.nii.gz", {181, 217, 181}, {1, 1, 1}, 254}};
+  const Case cases[] = {
+      {"seg3D_MR.nii.gz", {160, 232, 160}, {1, 0.898437, 0.898437}, 255 * 2.007843},
+      {"stroke_T1.nii.gz", {124, 160, 140}, {1, 1, 1}, 252},
+      {"ch2.nii.gz", {181, 217, 181}, {1, 1, 1}, 254}};
   for (const auto& c : cases) {
     SCOPED_TRACE(c.file);
     const Volume v = fvr::io::read_volume(data_path(c.file), kGiB);
@@ -326,6 +331,13 @@ TEST(VolumeErrors, UnknownFormat) {
   EXPECT_CONTAINS(msg, "DICOM");
 }
 
+TEST(VolumeErrors, FolderWithoutDicom) {
+  TempDir tmp;
+  write_bytes(tmp.file("readme.txt"), "not dicom");
+  EXPECT_CONTAINS(error_of([&] { fvr::io::read_volume(tmp.path().string(), kGiB); }),
+                  "no DICOM series");
+}
+
 class TruncatedFile : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(TruncatedFile, IsAnError) {
@@ -344,6 +356,20 @@ INSTANTIATE_TEST_SUITE_P(Formats, TruncatedFile,
                            std::replace(s.begin(), s.end(), '.', '_');
                            return s;
                          });
+
+TEST(VolumeErrors, TruncatedDetachedData) {
+  for (const char* ext : {".nhdr", ".mhd"}) {
+    TempDir tmp;
+    const std::string path = tmp.file(std::string("cut") + ext);
+    fvr::io::write_volume(random_volume({16, 16, 16}), path);
+    fs::resize_file(tmp.file("cut.raw"), fs::file_size(tmp.file("cut.raw")) - 100);
+    EXPECT_CONTAINS(error_of([&] { fvr::io::read_volume(path, kGiB); }),
+                    "cannot read '" + path + "'");
+    fs::remove(tmp.file("cut.raw"));
+    EXPECT_CONTAINS(error_of([&] { fvr::io::read_volume(path, kGiB); }),
+                    "cannot read '" + path + "'");
+  }
+}
 
 TEST(VolumeErrors, RandomBytes) {
   TempDir tmp;
@@ -457,8 +483,8 @@ TEST(WriteErrors, UsageErrors) {
 // Image output.
 
 TEST(ImageOutput, SupportedExtensions) {
-  for (const char* p : {"a.png", "b.NRRD", "c.nhdr", "d.mha", "e.mhd", "f.nii", "g.nii.gz",
-                        "h.tif", "dir.x/i.tiff"})
+  for (const char* p : {"a.png", "b.NRRD", "c.nhdr", "d.mha", "e.mhd", "f.nii", "g.nii.gz", "h.tif",
+                        "dir.x/i.tiff"})
     EXPECT_TRUE(fvr::io::is_supported_image_extension(p)) << p;
   for (const char* p : {"a.jpg", "b.gz", "c", "d.vtk", ".nii.gz", "png"})
     EXPECT_FALSE(fvr::io::is_supported_image_extension(p)) << p;

@@ -28,19 +28,32 @@ double worst_error(const std::vector<cases::BlobCase>& cs, const SpectrumOptions
   return worst;
 }
 
+double noise_error(const cases::NoiseCase& c, const SpectrumOptions& opt) {
+  const Spectrum spectrum(c.volume, opt);
+  double worst = 0;
+  for (std::size_t i = 0; i < c.views.size(); ++i)
+    worst = std::max(worst, cases::relative_error(spectrum.project(c.views[i]), c.truth[i]));
+  return worst;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const auto cs = cases::blob_cases();
+  const auto noise = cases::noise_case();
   std::printf("# Accuracy\n\n");
   std::printf(
       "Worst relative max error (max |image - truth| / max |truth|) over the band-limited "
       "Gaussian-blob volumes of `tools/blob_cases.h` (non-cubic odd and even grids, anisotropic "
       "blobs and voxels, a rotated frame, oblique views, odd and even image sizes, finer and "
       "coarser pixels, a cropped field of view), against their closed-form projections. "
+      "The noise column is the white-noise volume of the same file (non-zero borders, energy up "
+      "to the Nyquist faces), in its six axis-aligned views against exact voxel sums: the "
+      "harder case, and the one `--tolerance` is calibrated on with the blobs. "
       "Produced by `build/accuracy_table` (this file is its output).\n\n");
-  std::printf("| kernel | width | padding | float | double |\n|---|---|---|---|---|\n");
+  std::printf("| kernel | width | padding | blobs, float | blobs, double | noise, double |\n"
+              "|---|---|---|---|---|---|\n");
   struct K {
     KernelType type;
     int w0, w1;
@@ -61,24 +74,27 @@ int main(int argc, char** argv) {
         opt.precision = Precision::single;
         const double ef = worst_error(cs, opt);
         opt.precision = Precision::double_;
-        const double ed = worst_error(cs, opt);
-        std::printf("| %s | %d | %.2f | %.2e | %.2e |\n", to_string(k.type).c_str(), w, pad, ef, ed);
+        const double ed = worst_error(cs, opt), en = noise_error(noise, opt);
+        std::printf("| %s | %d | %.2f | %.2e | %.2e | %.2e |\n", to_string(k.type).c_str(), w,
+                    pad, ef, ed, en);
         std::fflush(stdout);
       }
-  std::printf("\n## Chosen by `--tolerance`\n\n| tolerance | kernel | width | padding | precision | measured |\n|---|---|---|---|---|---|\n");
-  for (double tol : {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8}) {
+  std::printf("\n## Chosen by `--tolerance`\n\n| tolerance | kernel | width | padding | "
+              "precision | blobs | noise |\n|---|---|---|---|---|---|---|\n");
+  for (double tol : {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 3e-7}) {
     SpectrumOptions opt;
     opt.tolerance = tol;
     const Settings s = choose_settings(opt);
-    std::printf("| %.0e | %s | %d | %.2f | %s | %.2e |\n", tol, to_string(s.kernel).c_str(),
-                s.width, s.oversampling, to_string(s.precision).c_str(), worst_error(cs, opt));
+    std::printf("| %.0e | %s | %d | %.2f | %s | %.2e | %.2e |\n", tol,
+                to_string(s.kernel).c_str(), s.width, s.oversampling,
+                to_string(s.precision).c_str(), worst_error(cs, opt), noise_error(noise, opt));
   }
   {
-    SpectrumOptions opt;
-    std::printf("| default | %s | %d | %.2f | %s | %.2e |\n",
-                to_string(choose_settings(opt).kernel).c_str(), choose_settings(opt).width,
-                choose_settings(opt).oversampling, to_string(choose_settings(opt).precision).c_str(),
-                worst_error(cs, opt));
+    const SpectrumOptions opt;
+    const Settings s = choose_settings(opt);
+    std::printf("| default | %s | %d | %.2f | %s | %.2e | %.2e |\n", to_string(s.kernel).c_str(),
+                s.width, s.oversampling, to_string(s.precision).c_str(), worst_error(cs, opt),
+                noise_error(noise, opt));
   }
   // The spatial reference
   double worst = 0;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "fvr/image.h"
 #include "fvr/phantom.h"
 #include "fvr/view.h"
+#include "fvr/volume.h"
 
 namespace fvr::cases {
 
@@ -86,6 +88,49 @@ inline std::vector<BlobCase> blob_cases() {
     cs.push_back(c);
   }
   return cs;
+}
+
+// A white-noise volume with non-zero borders (the hardest case for the kernel: energy up to
+// the Nyquist faces and out to the edges) and the exact voxel sums of its six axis views.
+struct NoiseCase {
+  Volume volume;
+  std::vector<View> views;
+  std::vector<Image> truth;
+};
+
+inline NoiseCase noise_case() {
+  NoiseCase c;
+  c.volume = Volume({19, 24, 13}, {1, 1, 1}, {-4, 7, 1.5});
+  std::uint32_t state = 12345;
+  for (float& x : c.volume.data) {
+    state = state * 1664525u + 1013904223u;
+    x = static_cast<float>(state >> 8) / static_cast<float>(1u << 24);
+  }
+  const Volume& v = c.volume;
+  const VolumeGeometry g{v.size, v.spacing, v.origin, v.direction};
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign : {1, -1}) {
+      ViewRequest req;
+      req.direction = Vec3{};
+      req.direction[axis] = sign;
+      req.up = axis == 2 ? Vec3{0, 1, 0} : Vec3{0, 0, 1};
+      const View view = resolve_view(req, g);
+      Image truth(view.width, view.height, view.pixel_spacing);
+      for (int b = 0; b < view.height; ++b)
+        for (int a = 0; a < view.width; ++a) {
+          const Vec3 idx = v.index(view.pixel_center(a, b));
+          double sum = 0;
+          for (std::int64_t t = 0; t < v.size[axis]; ++t) {
+            std::int64_t ijk[3] = {std::lround(idx.x), std::lround(idx.y), std::lround(idx.z)};
+            ijk[axis] = t;
+            sum += v.at(ijk[0], ijk[1], ijk[2]);
+          }
+          truth.at(a, b) = static_cast<float>(sum * v.spacing[axis]);
+        }
+      c.views.push_back(view);
+      c.truth.push_back(truth);
+    }
+  return c;
 }
 
 }  // namespace fvr::cases

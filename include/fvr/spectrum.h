@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <complex>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -64,6 +65,10 @@ class Spectrum {
   // Renders a view. Thread-safe. Throws fvr::UsageError for a view of size 0 and fvr::Error
   // when the image buffers would not fit in memory.
   Image project(const View& view) const;
+
+  // The continuous Fourier transform of the band-limited volume at world frequency eta
+  // (cycles per world unit): integral f(x) exp(-2 pi i eta.x) dx, zero outside the Nyquist box.
+  std::complex<double> transform(Vec3 eta) const;
 
   const VolumeGeometry& geometry() const;
   const Settings& settings() const;

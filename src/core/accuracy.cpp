@@ -18,13 +18,14 @@ struct Row {
   Precision precision;
 };
 
-// Kaiser-Bessel at 2x padding: worst measured error (docs/accuracy.md) with about 2x margin.
+// Kaiser-Bessel at 2x padding: the worst error measured (docs/accuracy.md) over the blob
+// volumes and the white-noise volume with non-zero borders (the harder case), rounded up.
 // Below 2e-7 the float32 voxels themselves limit the accuracy.
 constexpr Row kTable[] = {
-    {7e-2, 2, 2.0, Precision::single}, {6e-3, 3, 2.0, Precision::single},
-    {5e-4, 4, 2.0, Precision::single}, {5e-5, 5, 2.0, Precision::single},
-    {5e-6, 6, 2.0, Precision::single}, {5e-7, 7, 2.0, Precision::double_},
-    {2e-7, 8, 2.0, Precision::double_},
+    {4e-2, 2, 2.0, Precision::single}, {5e-3, 3, 2.0, Precision::single},
+    {2e-3, 4, 2.0, Precision::single}, {2e-4, 5, 2.0, Precision::single},
+    {3e-5, 6, 2.0, Precision::single}, {2e-6, 7, 2.0, Precision::single},
+    {5e-7, 8, 2.0, Precision::double_}, {2e-7, 10, 2.0, Precision::double_},
 };
 
 double default_oversampling(KernelType) { return 2.0; }

@@ -195,7 +195,10 @@ Volume blob_phantom(int n) {
 Volume make_phantom(const std::string& name, int n) {
   if (n < 8) throw UsageError("phantom grid size must be at least 8 (got " + std::to_string(n) + ")");
   if (name == "shepp-logan") return shepp_logan(n);
-  if (name == "blobs") return blob_phantom(n);
+  if (name == "blobs") {
+    if (n < 32) throw UsageError("the blobs phantom needs a grid of at least 32 (got " + std::to_string(n) + ")");
+    return blob_phantom(n);
+  }
   throw UsageError("unknown phantom '" + name + "' (choose shepp-logan or blobs)");
 }
 

@@ -206,6 +206,14 @@ Image Spectrum::project(const View& view) const {
       impl_->grid);
 }
 
+std::complex<double> Spectrum::transform(Vec3 eta) const {
+  return std::visit(
+      [&](const auto& grid) {
+        return detail::transform_at(*grid, impl_->kernel, impl_->geometry, eta);
+      },
+      impl_->grid);
+}
+
 const VolumeGeometry& Spectrum::geometry() const { return impl_->geometry; }
 const Settings& Spectrum::settings() const { return impl_->settings; }
 const Kernel& Spectrum::kernel() const { return impl_->kernel; }

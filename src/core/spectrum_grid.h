@@ -48,4 +48,9 @@ template <typename T>
 Image project_view(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
                    const View& view, int threads, std::size_t memory_limit);
 
+// The volume's continuous Fourier transform at world frequency eta (slice.cpp).
+template <typename T>
+std::complex<double> transform_at(const SpectrumGrid<T>& grid, const Kernel& kernel,
+                                  const VolumeGeometry& geom, Vec3 eta);
+
 }  // namespace fvr::detail

@@ -1,0 +1,141 @@
+// The spectrum against a direct (slow) DFT: the interpolated, premultiplied, phase-centred
+// half spectrum must equal the volume's DTFT at arbitrary frequencies.
+#include <gtest/gtest.h>
+
+#include <complex>
+#include <numbers>
+#include <random>
+
+#include "blob_cases.h"
+#include "fvr/error.h"
+#include "fvr/spectrum.h"
+
+using namespace fvr;
+
+namespace {
+
+Volume random_volume(std::array<std::int64_t, 3> n, Vec3 spacing, Vec3 origin, Mat3 dir,
+                     unsigned seed) {
+  Volume v(n, spacing, origin, dir);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1, 2);
+  for (float& x : v.data) x = u(rng);
+  return v;
+}
+
+// V sum_n f_n exp(-2 pi i eta . x_n), and V sum |f_n| (the error scale).
+std::pair<std::complex<double>, double> direct_transform(const Volume& v, Vec3 eta) {
+  std::complex<double> sum = 0;
+  double l1 = 0;
+  const double vox = v.spacing.x * v.spacing.y * v.spacing.z;
+  for (std::int64_t k = 0; k < v.size[2]; ++k)
+    for (std::int64_t j = 0; j < v.size[1]; ++j)
+      for (std::int64_t i = 0; i < v.size[0]; ++i) {
+        const Vec3 x = v.world({double(i), double(j), double(k)});
+        sum += double(v.at(i, j, k)) * std::polar(1.0, -2 * std::numbers::pi * dot(eta, x));
+        l1 += std::abs(v.at(i, j, k));
+      }
+  return {vox * sum, vox * l1};
+}
+
+struct Case {
+  KernelType kernel;
+  int width;
+  Precision precision;
+  double bound;  // relative to V sum |f|
+};
+
+}  // namespace
+
+TEST(Spectrum, MatchesDirectDft) {
+  const Volume vol = random_volume({9, 12, 7}, {0.7, 1.0, 1.3}, {3, -2, 1},
+                                   cases::rotation({1, -1, 2}, 33), 42);
+  const Case cs[] = {{KernelType::kaiser_bessel, 4, Precision::single, 5e-4},
+                     {KernelType::kaiser_bessel, 7, Precision::double_, 1e-6},
+                     {KernelType::kaiser_bessel, 10, Precision::double_, 1e-9},
+                     {KernelType::trilinear, 2, Precision::double_, 3e-2}};
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  const Mat3& D = vol.direction;
+  for (const auto& c : cs) {
+    SpectrumOptions opt;
+    opt.kernel = c.kernel;
+    opt.kernel_width = c.width;
+    opt.precision = c.precision;
+    const Spectrum sp(vol, opt);
+    double worst = 0;
+    for (int i = 0; i < 200; ++i) {
+      // A random index frequency in the Nyquist box, as a world frequency
+      const Vec3 kappa{u(rng), u(rng), u(rng)};
+      const Vec3 eta = D * Vec3{kappa.x / vol.spacing.x, kappa.y / vol.spacing.y,
+                                kappa.z / vol.spacing.z};
+      const auto [truth, scale] = direct_transform(vol, eta);
+      worst = std::max(worst, std::abs(sp.transform(eta) - truth) / scale);
+    }
+    EXPECT_LT(worst, c.bound) << to_string(c.kernel) << " w=" << c.width;
+    // The bound is not loose: each case is within 1000x of it.
+    EXPECT_GT(worst, c.bound * 1e-3) << to_string(c.kernel) << " w=" << c.width;
+  }
+}
+
+TEST(Spectrum, ZeroOutsideNyquistBox) {
+  const Volume vol = random_volume({8, 8, 8}, {1, 2, 1}, {}, Mat3{}, 1);
+  const Spectrum sp(vol);
+  EXPECT_EQ(sp.transform({0.51, 0, 0}), std::complex<double>(0));
+  EXPECT_EQ(sp.transform({0, 0.26, 0}), std::complex<double>(0));
+  EXPECT_NE(sp.transform({0, 0.24, 0}), std::complex<double>(0));
+}
+
+TEST(Spectrum, RefusesNonFiniteVoxels) {
+  Volume vol = random_volume({8, 8, 8}, {1, 1, 1}, {}, Mat3{}, 1);
+  vol.data[3] = std::numeric_limits<float>::quiet_NaN();
+  vol.data[7] = std::numeric_limits<float>::infinity();
+  try {
+    Spectrum sp(vol);
+    FAIL() << "accepted NaN voxels";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("2 NaN or infinite"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Spectrum, RefusesWhatDoesNotFitBeforeAllocating) {
+  const Volume vol = random_volume({16, 16, 16}, {1, 1, 1}, {}, Mat3{}, 1);
+  SpectrumOptions opt;
+  opt.memory_limit = 1000;  // bytes
+  try {
+    Spectrum sp(vol, opt);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("KiB"), std::string::npos) << e.what();
+  }
+  EXPECT_GT(Spectrum::estimate_bytes({512, 512, 512}, choose_settings({})), 5e8);
+}
+
+TEST(Spectrum, PaddedSizesAreFftFriendly) {
+  EXPECT_EQ(fft_size(37), 40);
+  EXPECT_EQ(fft_size(74), 80);
+  EXPECT_EQ(fft_size(97), 100);
+  EXPECT_EQ(fft_size(128), 128);
+  EXPECT_EQ(fft_size(1), 2);
+  const Volume vol = random_volume({37, 20, 9}, {1, 1, 1}, {}, Mat3{}, 1);
+  const Spectrum sp(vol);
+  const auto m = sp.padded_size();
+  EXPECT_GE(m[0], 74);
+  EXPECT_GE(m[1], 40);
+  EXPECT_GE(m[2], 18);
+}
+
+TEST(Spectrum, ToleranceChoosesSettings) {
+  SpectrumOptions opt;
+  opt.tolerance = 1e-5;
+  const Settings s = choose_settings(opt);
+  EXPECT_EQ(s.kernel, KernelType::kaiser_bessel);
+  EXPECT_GE(s.width, 6);
+  opt.tolerance = 3e-7;
+  EXPECT_EQ(choose_settings(opt).precision, Precision::double_);
+  opt.tolerance = 1e-9;
+  EXPECT_THROW(choose_settings(opt), UsageError);
+  opt.tolerance = -1;
+  EXPECT_THROW(choose_settings(opt), UsageError);
+}
