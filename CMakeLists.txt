@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(fvr VERSION 0.1.0 LANGUAGES CXX)
+project(fvr VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -47,11 +47,13 @@ if(FVR_BUILD_IO)
   # File IO on ITK: volumes in, images out.
   add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp)
   target_include_directories(fvr_io PUBLIC src)
-  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES})
+  find_package(ZLIB REQUIRED)
+  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
 
   # The command line.
   add_executable(fvr src/cli/main.cpp src/cli/render_command.cpp src/cli/info_command.cpp
-                     src/cli/progress.cpp src/cli/parse.cpp)
+                     src/cli/progress.cpp src/cli/parse.cpp
+                     src/cli/source.cpp)
   target_include_directories(fvr PRIVATE src)
   target_link_libraries(fvr PRIVATE fvr_io fvr_core)
 
@@ -64,6 +66,12 @@ endif()
 add_executable(accuracy_table tools/accuracy_table.cpp)
 target_link_libraries(accuracy_table PRIVATE fvr_core)
 target_include_directories(accuracy_table PRIVATE tools)
+target_compile_definitions(accuracy_table PRIVATE
+                           FVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+if(FVR_BUILD_IO)
+  target_link_libraries(accuracy_table PRIVATE fvr_io)
+  target_compile_definitions(accuracy_table PRIVATE FVR_HAVE_IO=1)
+endif()
 
 if(FVR_BUILD_TESTS)
   enable_testing()

@@ -151,6 +151,11 @@ TEST_P(VolumeRoundTrip, GeometryAndVoxels) {
   EXPECT_EQ(info.components, 1);
   EXPECT_EQ(info.component_type, "float32");
   EXPECT_EQ(info.size, v.size);
+  for (int a = 0; a < 3; ++a) {  // the header agrees with what was read
+    EXPECT_DOUBLE_EQ(info.spacing[a], r.spacing[a]);
+    EXPECT_DOUBLE_EQ(info.origin[a], r.origin[a]);
+    for (int c = 0; c < 3; ++c) EXPECT_DOUBLE_EQ(info.direction.m[a][c], r.direction.m[a][c]);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, VolumeRoundTrip,
@@ -468,6 +473,9 @@ TEST(WriteErrors, UsageErrors) {
   const Image img(4, 4, 1);
   OutputOptions opt;
   opt.bit_depth = 12;
+  EXPECT_THROW(fvr::io::write_image(img, tmp.file("a.png"), opt), fvr::UsageError);
+  opt.bit_depth = 8;
+  opt.window = std::make_pair(2.0, 2.0);
   EXPECT_THROW(fvr::io::write_image(img, tmp.file("a.png"), opt), fvr::UsageError);
   try {
     fvr::io::write_image(img, tmp.file("a.jpg"), {});

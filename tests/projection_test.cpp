@@ -35,29 +35,10 @@ Volume random_volume(std::array<std::int64_t, 3> n, Vec3 spacing, unsigned seed)
   return v;
 }
 
-// Exact axis-aligned projection: voxel sums times the spacing along the ray, in the image
-// layout of the view along `axis` (sign +1 or -1) with the default up.
+// Error of the axis view (sign +1 or -1) against exact voxel sums.
 double axis_error(const Spectrum& sp, const Volume& v, int axis, int sign) {
-  ViewRequest req;
-  req.direction = Vec3{};
-  req.direction[axis] = sign;
-  req.up = axis == 2 ? Vec3{0, 1, 0} : Vec3{0, 0, 1};
-  req.pixel_spacing = 1;  // tests use unit in-plane spacing
-  const View view = resolve_view(req, sp.geometry());
-  const Image img = sp.project(view);
-  Image truth(view.width, view.height, 1);
-  for (int b = 0; b < view.height; ++b)
-    for (int a = 0; a < view.width; ++a) {
-      const Vec3 idx = v.index(view.pixel_center(a, b));
-      double sum = 0;
-      for (std::int64_t t = 0; t < v.size[axis]; ++t) {
-        std::int64_t ijk[3] = {std::lround(idx.x), std::lround(idx.y), std::lround(idx.z)};
-        ijk[axis] = t;
-        sum += v.at(ijk[0], ijk[1], ijk[2]);
-      }
-      truth.at(a, b) = static_cast<float>(sum * v.spacing[axis]);
-    }
-  return cases::relative_error(img, truth);
+  const View view = cases::axis_view(v, axis, sign);
+  return cases::relative_error(sp.project(view), cases::voxel_sums(v, view, axis));
 }
 
 }  // namespace

@@ -12,8 +12,8 @@ TEST(Raysum, BlobsWithinThreePercent) {
     const Volume vol = sample_blobs(c.blobs, c.grid);
     for (const auto& req : c.views) {
       const View view = resolve_view(req, c.grid);
-      worst = std::max(worst,
-                       cases::relative_error(raysum(vol, view), blob_projection(c.blobs, view)));
+      worst =
+          std::max(worst, cases::relative_error(raysum(vol, view), blob_projection(c.blobs, view)));
     }
   }
   EXPECT_LE(worst, 3e-2);

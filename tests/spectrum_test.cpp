@@ -48,8 +48,8 @@ struct Case {
 }  // namespace
 
 TEST(Spectrum, MatchesDirectDft) {
-  const Volume vol = random_volume({9, 12, 7}, {0.7, 1.0, 1.3}, {3, -2, 1},
-                                   cases::rotation({1, -1, 2}, 33), 42);
+  const Volume vol =
+      random_volume({9, 12, 7}, {0.7, 1.0, 1.3}, {3, -2, 1}, cases::rotation({1, -1, 2}, 33), 42);
   const Case cs[] = {{KernelType::kaiser_bessel, 4, Precision::single, 5e-4},
                      {KernelType::kaiser_bessel, 7, Precision::double_, 1e-6},
                      {KernelType::kaiser_bessel, 10, Precision::double_, 1e-9},
@@ -62,13 +62,14 @@ TEST(Spectrum, MatchesDirectDft) {
     opt.kernel = c.kernel;
     opt.kernel_width = c.width;
     opt.precision = c.precision;
+    opt.oversampling = 2.0;
     const Spectrum sp(vol, opt);
     double worst = 0;
     for (int i = 0; i < 200; ++i) {
       // A random index frequency in the Nyquist box, as a world frequency
       const Vec3 kappa{u(rng), u(rng), u(rng)};
-      const Vec3 eta = D * Vec3{kappa.x / vol.spacing.x, kappa.y / vol.spacing.y,
-                                kappa.z / vol.spacing.z};
+      const Vec3 eta =
+          D * Vec3{kappa.x / vol.spacing.x, kappa.y / vol.spacing.y, kappa.z / vol.spacing.z};
       const auto [truth, scale] = direct_transform(vol, eta);
       worst = std::max(worst, std::abs(sp.transform(eta) - truth) / scale);
     }
@@ -120,10 +121,8 @@ TEST(Spectrum, PaddedSizesAreFftFriendly) {
   EXPECT_EQ(fft_size(1), 2);
   const Volume vol = random_volume({37, 20, 9}, {1, 1, 1}, {}, Mat3{}, 1);
   const Spectrum sp(vol);
-  const auto m = sp.padded_size();
-  EXPECT_GE(m[0], 74);
-  EXPECT_GE(m[1], 40);
-  EXPECT_GE(m[2], 18);
+  // Default padding 1.5: 55.5 -> 56 -> 60, 30 -> 30, 13.5 -> 14 -> 16.
+  EXPECT_EQ(sp.padded_size(), (std::array<std::int64_t, 3>{60, 30, 16}));
 }
 
 TEST(Spectrum, ToleranceChoosesSettings) {

@@ -6,8 +6,12 @@
 
 #include "blob_cases.h"
 #include "fvr/error.h"
+#include "fvr/memory.h"
 #include "fvr/raysum.h"
 #include "fvr/spectrum.h"
+#ifdef FVR_HAVE_IO
+#include "io/volume_io.h"
+#endif
 
 using namespace fvr;
 
@@ -21,8 +25,8 @@ double worst_error(const std::vector<cases::BlobCase>& cs, const SpectrumOptions
     const Spectrum spectrum(vol, opt);
     for (const auto& req : c.views) {
       const View view = resolve_view(req, c.grid);
-      worst = std::max(worst, cases::relative_error(spectrum.project(view),
-                                                    blob_projection(c.blobs, view)));
+      worst = std::max(
+          worst, cases::relative_error(spectrum.project(view), blob_projection(c.blobs, view)));
     }
   }
   return worst;
@@ -36,10 +40,45 @@ double noise_error(const cases::NoiseCase& c, const SpectrumOptions& opt) {
   return worst;
 }
 
+// Axis views with square pixels of a real volume against exact voxel sums.
+double real_error(const Volume& v, const SpectrumOptions& opt) {
+  if (v.data.empty()) return -1;
+  const Spectrum spectrum(v, opt);
+  double worst = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    if (cases::axis_has_square_pixels(v, axis)) {
+      const View view = cases::axis_view(v, axis);
+      worst = std::max(
+          worst, cases::relative_error(spectrum.project(view), cases::voxel_sums(v, view, axis)));
+    }
+  return worst;
+}
+
+std::string cell(double e) {
+  if (e < 0) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2e", e);
+  return b;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  bool quick = false;
+  std::string data = FVR_SHARED_DATA;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
+    if (std::strcmp(argv[i], "--data") == 0 && i + 1 < argc) data = argv[++i];
+  }
+  Volume real;
+  const std::string real_name = "stroke_T1.nii.gz";
+#ifdef FVR_HAVE_IO
+  try {
+    real = io::read_volume(data + "/" + real_name, available_memory());
+  } catch (const Error& e) {
+    std::fprintf(stderr, "no real volume (%s): that column is left empty\n", e.what());
+  }
+#endif
   const auto cs = cases::blob_cases();
   const auto noise = cases::noise_case();
   std::printf("# Accuracy\n\n");
@@ -50,10 +89,13 @@ int main(int argc, char** argv) {
       "coarser pixels, a cropped field of view), against their closed-form projections. "
       "The noise column is the white-noise volume of the same file (non-zero borders, energy up "
       "to the Nyquist faces), in its six axis-aligned views against exact voxel sums: the "
-      "harder case, and the one `--tolerance` is calibrated on with the blobs. "
+      "harder case. The real column is the MRI `stroke_T1.nii.gz` of the shared data (124 x "
+      "160 x 140, an oblique direction matrix), its three axis views against exact voxel sums, "
+      "in float. `--tolerance` is calibrated on the worst of all columns. "
       "Produced by `build/accuracy_table` (this file is its output).\n\n");
-  std::printf("| kernel | width | padding | blobs, float | blobs, double | noise, double |\n"
-              "|---|---|---|---|---|---|\n");
+  std::printf(
+      "| kernel | width | padding | blobs, float | blobs, double | noise, double | real, float |\n"
+      "|---|---|---|---|---|---|---|\n");
   struct K {
     KernelType type;
     int w0, w1;
@@ -75,26 +117,31 @@ int main(int argc, char** argv) {
         const double ef = worst_error(cs, opt);
         opt.precision = Precision::double_;
         const double ed = worst_error(cs, opt), en = noise_error(noise, opt);
-        std::printf("| %s | %d | %.2f | %.2e | %.2e | %.2e |\n", to_string(k.type).c_str(), w,
-                    pad, ef, ed, en);
+        opt.precision = Precision::single;
+        const double er = real_error(real, opt);
+        std::printf("| %s | %d | %.2f | %.2e | %.2e | %.2e | %s |\n", to_string(k.type).c_str(), w,
+                    pad, ef, ed, en, cell(er).c_str());
         std::fflush(stdout);
       }
-  std::printf("\n## Chosen by `--tolerance`\n\n| tolerance | kernel | width | padding | "
-              "precision | blobs | noise |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\n## Chosen by `--tolerance`\n\n| tolerance | kernel | width | padding | "
+      "precision | blobs | noise | real |\n|---|---|---|---|---|---|---|---|\n");
   for (double tol : {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 3e-7}) {
     SpectrumOptions opt;
     opt.tolerance = tol;
     const Settings s = choose_settings(opt);
-    std::printf("| %.0e | %s | %d | %.2f | %s | %.2e | %.2e |\n", tol,
+    std::printf("| %.0e | %s | %d | %.2f | %s | %.2e | %.2e | %s |\n", tol,
                 to_string(s.kernel).c_str(), s.width, s.oversampling,
-                to_string(s.precision).c_str(), worst_error(cs, opt), noise_error(noise, opt));
+                to_string(s.precision).c_str(), worst_error(cs, opt), noise_error(noise, opt),
+                cell(real_error(real, opt)).c_str());
   }
   {
     const SpectrumOptions opt;
     const Settings s = choose_settings(opt);
-    std::printf("| default | %s | %d | %.2f | %s | %.2e | %.2e |\n", to_string(s.kernel).c_str(),
-                s.width, s.oversampling, to_string(s.precision).c_str(), worst_error(cs, opt),
-                noise_error(noise, opt));
+    std::printf("| default | %s | %d | %.2f | %s | %.2e | %.2e | %s |\n",
+                to_string(s.kernel).c_str(), s.width, s.oversampling,
+                to_string(s.precision).c_str(), worst_error(cs, opt), noise_error(noise, opt),
+                cell(real_error(real, opt)).c_str());
   }
   // The spatial reference
   double worst = 0;
@@ -102,7 +149,8 @@ int main(int argc, char** argv) {
     const Volume vol = sample_blobs(c.blobs, c.grid);
     for (const auto& req : c.views) {
       const View view = resolve_view(req, c.grid);
-      worst = std::max(worst, cases::relative_error(raysum(vol, view), blob_projection(c.blobs, view)));
+      worst =
+          std::max(worst, cases::relative_error(raysum(vol, view), blob_projection(c.blobs, view)));
     }
   }
   std::printf("\n`--method raysum` (trilinear, half-voxel steps): %.2e\n", worst);

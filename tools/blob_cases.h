@@ -2,8 +2,8 @@
 #pragma once
 
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -68,7 +68,9 @@ inline std::vector<BlobCase> blob_cases() {
   {
     // Anisotropic voxel spacing in a rotated frame; finer and coarser pixels.
     BlobCase c{"70x50x36 spacing 0.8,1.1,1.6 rotated",
-               {{70, 50, 36}, {0.8, 1.1, 1.6}, {10, -20, 5}, rotation({1, 2, 3}, 25)}, {}, {}};
+               {{70, 50, 36}, {0.8, 1.1, 1.6}, {10, -20, 5}, rotation({1, 2, 3}, 25)},
+               {},
+               {}};
     c.blobs = random_blobs(c.grid, 5, 7, true);
     c.views = oblique_views();
     c.views[0].pixel_spacing = 0.6;
@@ -90,8 +92,44 @@ inline std::vector<BlobCase> blob_cases() {
   return cs;
 }
 
+// The view along index axis `axis` (world direction: column `axis` of the volume's direction),
+// up along the next-but-one index axis, one pixel per voxel of the in-plane spacing `ps`.
+inline View axis_view(const Volume& v, int axis, int sign = 1) {
+  const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+  ViewRequest req;
+  req.direction = static_cast<double>(sign) * v.direction.column(axis);
+  req.up = v.direction.column(a2);
+  req.pixel_spacing = v.spacing[a1];
+  req.width = static_cast<int>(v.size[a1]);
+  req.height = static_cast<int>(v.size[a2]);
+  return resolve_view(req, {v.size, v.spacing, v.origin, v.direction});
+}
+
+// True when the view along `axis` has square pixels on the voxel grid.
+inline bool axis_has_square_pixels(const Volume& v, int axis) {
+  const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+  return std::abs(v.spacing[a1] - v.spacing[a2]) <= 1e-6 * v.spacing[a1];
+}
+
+// The exact projection of an axis view: voxel sums along `axis` times the spacing.
+inline Image voxel_sums(const Volume& v, const View& view, int axis) {
+  Image truth(view.width, view.height, view.pixel_spacing);
+  for (int b = 0; b < view.height; ++b)
+    for (int a = 0; a < view.width; ++a) {
+      const Vec3 idx = v.index(view.pixel_center(a, b));
+      std::int64_t ijk[3] = {std::lround(idx.x), std::lround(idx.y), std::lround(idx.z)};
+      double sum = 0;
+      for (std::int64_t t = 0; t < v.size[axis]; ++t) {
+        ijk[axis] = t;
+        sum += v.at(ijk[0], ijk[1], ijk[2]);
+      }
+      truth.at(a, b) = static_cast<float>(sum * v.spacing[axis]);
+    }
+  return truth;
+}
+
 // A white-noise volume with non-zero borders (the hardest case for the kernel: energy up to
-// the Nyquist faces and out to the edges) and the exact voxel sums of its six axis views.
+// the Nyquist faces and out to the edges) and its six axis views.
 struct NoiseCase {
   Volume volume;
   std::vector<View> views;
@@ -106,29 +144,10 @@ inline NoiseCase noise_case() {
     state = state * 1664525u + 1013904223u;
     x = static_cast<float>(state >> 8) / static_cast<float>(1u << 24);
   }
-  const Volume& v = c.volume;
-  const VolumeGeometry g{v.size, v.spacing, v.origin, v.direction};
   for (int axis = 0; axis < 3; ++axis)
     for (int sign : {1, -1}) {
-      ViewRequest req;
-      req.direction = Vec3{};
-      req.direction[axis] = sign;
-      req.up = axis == 2 ? Vec3{0, 1, 0} : Vec3{0, 0, 1};
-      const View view = resolve_view(req, g);
-      Image truth(view.width, view.height, view.pixel_spacing);
-      for (int b = 0; b < view.height; ++b)
-        for (int a = 0; a < view.width; ++a) {
-          const Vec3 idx = v.index(view.pixel_center(a, b));
-          double sum = 0;
-          for (std::int64_t t = 0; t < v.size[axis]; ++t) {
-            std::int64_t ijk[3] = {std::lround(idx.x), std::lround(idx.y), std::lround(idx.z)};
-            ijk[axis] = t;
-            sum += v.at(ijk[0], ijk[1], ijk[2]);
-          }
-          truth.at(a, b) = static_cast<float>(sum * v.spacing[axis]);
-        }
-      c.views.push_back(view);
-      c.truth.push_back(truth);
+      c.views.push_back(axis_view(c.volume, axis, sign));
+      c.truth.push_back(voxel_sums(c.volume, c.views.back(), axis));
     }
   return c;
 }

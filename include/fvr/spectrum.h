@@ -37,11 +37,11 @@ struct Settings {
 // override that choice.
 struct SpectrumOptions {
   std::optional<KernelType> kernel;
-  int kernel_width = 0;       // 0: the kernel's default
-  double oversampling = 0;    // 0: the kernel's default
+  int kernel_width = 0;     // 0: the kernel's default
+  double oversampling = 0;  // 0: the kernel's default
   std::optional<Precision> precision;
   double tolerance = 0;
-  int threads = 0;            // 0: all hardware threads
+  int threads = 0;               // 0: all hardware threads
   std::size_t memory_limit = 0;  // bytes; 0: the memory available now
   // Called with a stage name ("premultiply", "transform") and the fraction done.
   std::function<void(const std::string& stage, double fraction)> progress;

@@ -48,9 +48,9 @@ struct ViewRequest {
   // vector (right-handed), elevation then tilts the camera up over the volume (positive looks
   // down onto it), roll then turns up about the view direction (right-handed).
   double azimuth = 0, elevation = 0, roll = 0;
-  std::optional<Vec3> center;          // default: the volume's centre
-  int width = 0, height = 0;           // 0: hold the whole projected volume
-  double pixel_spacing = 0;            // 0: the smallest voxel spacing
+  std::optional<Vec3> center;  // default: the volume's centre
+  int width = 0, height = 0;   // 0: hold the whole projected volume
+  double pixel_spacing = 0;    // 0: the smallest voxel spacing
 };
 
 // Resolves a request against a volume. Throws fvr::UsageError for a zero view vector, an up

@@ -18,17 +18,23 @@ struct Row {
   Precision precision;
 };
 
-// Kaiser-Bessel at 2x padding: the worst error measured (docs/accuracy.md) over the blob
-// volumes and the white-noise volume with non-zero borders (the harder case), rounded up.
-// Below 2e-7 the float32 voxels themselves limit the accuracy.
+// Kaiser-Bessel settings in order of cost per view (width, then padding), each with 1.5x the
+// worst error measured (docs/accuracy.md) over the blob volumes, the white-noise volume with
+// non-zero borders and a real MRI. Below 2e-7 the float32 voxels themselves limit accuracy.
 constexpr Row kTable[] = {
-    {4e-2, 2, 2.0, Precision::single}, {5e-3, 3, 2.0, Precision::single},
-    {2e-3, 4, 2.0, Precision::single}, {2e-4, 5, 2.0, Precision::single},
-    {3e-5, 6, 2.0, Precision::single}, {2e-6, 7, 2.0, Precision::single},
-    {5e-7, 8, 2.0, Precision::double_}, {2e-7, 10, 2.0, Precision::double_},
+    {1.2e-2, 3, 2.0, Precision::single}, {2.5e-3, 4, 2.0, Precision::single},
+    {7.5e-4, 5, 1.5, Precision::single}, {1.6e-4, 5, 2.0, Precision::single},
+    {8.5e-5, 6, 1.5, Precision::single}, {3.7e-5, 6, 2.0, Precision::single},
+    {9.6e-6, 7, 1.5, Precision::single}, {2.5e-6, 7, 2.0, Precision::single},
+    {1.8e-6, 8, 1.5, Precision::single}, {4.6e-7, 8, 2.0, Precision::double_},
+    {2e-7, 10, 2.0, Precision::double_},
 };
 
-double default_oversampling(KernelType) { return 2.0; }
+// The paper's 100% zero padding, except for the wider Kaiser-Bessel kernels, which reach the
+// same accuracy with 50% padding and less than half the memory.
+double default_oversampling(KernelType type, int width) {
+  return type == KernelType::kaiser_bessel && width >= 5 ? 1.5 : 2.0;
+}
 
 }  // namespace
 
@@ -54,8 +60,8 @@ Settings choose_settings(const SpectrumOptions& opt) {
       throw UsageError("--tolerance chooses the kernel itself; leave out --kernel");
   } else {
     s.kernel = opt.kernel.value_or(KernelType::kaiser_bessel);
-    s.width = Kernel::default_width(s.kernel);
-    s.oversampling = default_oversampling(s.kernel);
+    s.width = opt.kernel_width > 0 ? opt.kernel_width : Kernel::default_width(s.kernel);
+    s.oversampling = default_oversampling(s.kernel, s.width);
     s.precision = Precision::single;
   }
   if (opt.kernel_width > 0) s.width = opt.kernel_width;

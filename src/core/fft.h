@@ -60,9 +60,13 @@ struct Fftw<double> {
 };
 
 template <typename T>
-struct RealOf { using type = T; };
+struct RealOf {
+  using type = T;
+};
 template <typename T>
-struct RealOf<std::complex<T>> { using type = T; };
+struct RealOf<std::complex<T>> {
+  using type = T;
+};
 
 // An FFTW-allocated array (aligned for SIMD), freed on destruction.
 template <typename T>
@@ -74,9 +78,18 @@ class FftwArray {
     if (!p_) throw std::bad_alloc();
   }
   ~FftwArray() { reset(); }
-  FftwArray(FftwArray&& o) noexcept : p_(o.p_), n_(o.n_) { o.p_ = nullptr; o.n_ = 0; }
+  FftwArray(FftwArray&& o) noexcept : p_(o.p_), n_(o.n_) {
+    o.p_ = nullptr;
+    o.n_ = 0;
+  }
   FftwArray& operator=(FftwArray&& o) noexcept {
-    if (this != &o) { reset(); p_ = o.p_; n_ = o.n_; o.p_ = nullptr; o.n_ = 0; }
+    if (this != &o) {
+      reset();
+      p_ = o.p_;
+      n_ = o.n_;
+      o.p_ = nullptr;
+      o.n_ = 0;
+    }
     return *this;
   }
   T* data() const { return p_; }

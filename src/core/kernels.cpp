@@ -13,7 +13,9 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kHammingAlpha = 0.54348;  // the paper's section 5.2.2
 
-double sinc(double x) { return x == 0 ? 1.0 : std::sin(kPi * x) / (kPi * x); }
+double sinc(double x) {
+  return x == 0 ? 1.0 : std::sin(kPi * x) / (kPi * x);
+}
 
 // Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre recurrence).
 void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
@@ -42,10 +44,14 @@ void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
 
 std::string to_string(KernelType type) {
   switch (type) {
-    case KernelType::nearest: return "nearest";
-    case KernelType::trilinear: return "trilinear";
-    case KernelType::hamming_sinc: return "hamming-sinc";
-    case KernelType::kaiser_bessel: return "kaiser-bessel";
+    case KernelType::nearest:
+      return "nearest";
+    case KernelType::trilinear:
+      return "trilinear";
+    case KernelType::hamming_sinc:
+      return "hamming-sinc";
+    case KernelType::kaiser_bessel:
+      return "kaiser-bessel";
   }
   return "?";
 }
@@ -60,12 +66,16 @@ KernelType parse_kernel_type(const std::string& name) {
 
 int Kernel::default_width(KernelType type) {
   switch (type) {
-    case KernelType::nearest: return 1;
-    case KernelType::trilinear: return 2;
-    case KernelType::hamming_sinc: return 4;
-    case KernelType::kaiser_bessel: return 4;
+    case KernelType::nearest:
+      return 1;
+    case KernelType::trilinear:
+      return 2;
+    case KernelType::hamming_sinc:
+      return 4;
+    case KernelType::kaiser_bessel:
+      return 5;
   }
-  return 4;
+  return 5;
 }
 
 double kaiser_bessel_beta(int width, double sigma) {
@@ -113,8 +123,10 @@ double Kernel::operator()(double u) const {
   const double a = std::abs(u), half = 0.5 * width_;
   if (a > half) return 0;
   switch (type_) {
-    case KernelType::nearest: return 1;
-    case KernelType::trilinear: return 1 - a;
+    case KernelType::nearest:
+      return 1;
+    case KernelType::trilinear:
+      return 1 - a;
     case KernelType::hamming_sinc:
       return sinc(u) * (kHammingAlpha + (1 - kHammingAlpha) * std::cos(2 * kPi * u / width_));
     case KernelType::kaiser_bessel: {
@@ -127,16 +139,21 @@ double Kernel::operator()(double u) const {
 
 double Kernel::spatial(double nu) const {
   switch (type_) {
-    case KernelType::nearest: return sinc(nu);
-    case KernelType::trilinear: return sinc(nu) * sinc(nu);
+    case KernelType::nearest:
+      return sinc(nu);
+    case KernelType::trilinear:
+      return sinc(nu) * sinc(nu);
     case KernelType::kaiser_bessel: {
       // Fourier pair of the Kaiser-Bessel window of length w: w sinh(z)/z / I0(beta),
       // z = sqrt(beta^2 - (pi w nu)^2) (sin for imaginary z).
       const double q = beta_ * beta_ - std::pow(kPi * width_ * nu, 2);
       double f;
-      if (q > 1e-12) f = std::sinh(std::sqrt(q)) / std::sqrt(q);
-      else if (q < -1e-12) f = std::sin(std::sqrt(-q)) / std::sqrt(-q);
-      else f = 1;
+      if (q > 1e-12)
+        f = std::sinh(std::sqrt(q)) / std::sqrt(q);
+      else if (q < -1e-12)
+        f = std::sin(std::sqrt(-q)) / std::sqrt(-q);
+      else
+        f = 1;
       return width_ * f / i0_beta_;
     }
     case KernelType::hamming_sinc: {
@@ -148,7 +165,7 @@ double Kernel::spatial(double nu) const {
         const double a = -0.5 * width_ + j;
         for (std::size_t q = 0; q < x.size(); ++q) {
           const double u = a + 0.5 * (x[q] + 1);
-          sum += 0.5 * w[q] * (*this)(u) * std::cos(2 * kPi * nu * u);
+          sum += 0.5 * w[q] * (*this)(u)*std::cos(2 * kPi * nu * u);
         }
       }
       return sum;

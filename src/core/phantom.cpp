@@ -68,8 +68,8 @@ Volume sample_blobs(const std::vector<GaussianBlob>& blobs, const VolumeGeometry
     for (std::int64_t k = k0; k < k1; ++k)
       for (std::int64_t j = 0; j < g.size[1]; ++j)
         for (std::int64_t i = 0; i < g.size[0]; ++i) {
-          const Vec3 x = g.world({static_cast<double>(i), static_cast<double>(j),
-                                  static_cast<double>(k)});
+          const Vec3 x =
+              g.world({static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)});
           double sum = 0;
           for (std::size_t b = 0; b < blobs.size(); ++b) {
             const Vec3 r = x - blobs[b].mean;
@@ -97,8 +97,8 @@ Image blob_projection(const std::vector<GaussianBlob>& blobs, const View& view) 
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)
-      img.at(a, b) = static_cast<float>(
-          blob_line_integral(blobs, view.pixel_center(a, b), view.direction));
+      img.at(a, b) =
+          static_cast<float>(blob_line_integral(blobs, view.pixel_center(a, b), view.direction));
   return img;
 }
 
@@ -119,8 +119,8 @@ std::vector<GaussianBlob> random_blobs(const VolumeGeometry& g, int count, unsig
     double s[3];
     for (double& x : s) x = sigma_lo + (sigma_hi - sigma_lo) * u01(rng);
     if (!anisotropic) s[1] = s[2] = s[0];
-    const Mat3 r = anisotropic ? rotation_zyx(6.3 * u01(rng), 6.3 * u01(rng), 6.3 * u01(rng))
-                               : Mat3{};
+    const Mat3 r =
+        anisotropic ? rotation_zyx(6.3 * u01(rng), 6.3 * u01(rng), 6.3 * u01(rng)) : Mat3{};
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) {
         blob.covariance.m[i][j] = 0;
@@ -132,7 +132,8 @@ std::vector<GaussianBlob> random_blobs(const VolumeGeometry& g, int count, unsig
       const Vec3 axis = g.direction.column(a);
       const double sd = std::sqrt(dot(axis, blob.covariance * axis)) / g.spacing[a];
       const double lo = 6 * sd, hi = static_cast<double>(g.size[a] - 1) - 6 * sd;
-      if (hi < lo) throw Error("grid too small for band-limited blobs 6 standard deviations inside");
+      if (hi < lo)
+        throw Error("grid too small for band-limited blobs 6 standard deviations inside");
       idx[a] = lo + (hi - lo) * u01(rng);
     }
     blob.mean = g.world(idx);
@@ -193,10 +194,13 @@ Volume blob_phantom(int n) {
 }
 
 Volume make_phantom(const std::string& name, int n) {
-  if (n < 8) throw UsageError("phantom grid size must be at least 8 (got " + std::to_string(n) + ")");
+  if (n < 8)
+    throw UsageError("phantom grid size must be at least 8 (got " + std::to_string(n) + ")");
   if (name == "shepp-logan") return shepp_logan(n);
   if (name == "blobs") {
-    if (n < 32) throw UsageError("the blobs phantom needs a grid of at least 32 (got " + std::to_string(n) + ")");
+    if (n < 32)
+      throw UsageError("the blobs phantom needs a grid of at least 32 (got " + std::to_string(n) +
+                       ")");
     return blob_phantom(n);
   }
   throw UsageError("unknown phantom '" + name + "' (choose shepp-logan or blobs)");

@@ -14,9 +14,12 @@ namespace {
 // Trilinear interpolation at a continuous index inside [0, n-1]^3.
 inline float trilinear(const Volume& v, double x, double y, double z) {
   const std::int64_t nx = v.size[0], ny = v.size[1], nz = v.size[2];
-  const std::int64_t i = std::clamp<std::int64_t>(static_cast<std::int64_t>(x), 0, std::max<std::int64_t>(nx - 2, 0));
-  const std::int64_t j = std::clamp<std::int64_t>(static_cast<std::int64_t>(y), 0, std::max<std::int64_t>(ny - 2, 0));
-  const std::int64_t k = std::clamp<std::int64_t>(static_cast<std::int64_t>(z), 0, std::max<std::int64_t>(nz - 2, 0));
+  const std::int64_t i =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(x), 0, std::max<std::int64_t>(nx - 2, 0));
+  const std::int64_t j =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(y), 0, std::max<std::int64_t>(ny - 2, 0));
+  const std::int64_t k =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(z), 0, std::max<std::int64_t>(nz - 2, 0));
   const double fx = x - i, fy = y - j, fz = z - k;
   const std::int64_t i1 = std::min(i + 1, nx - 1), j1 = std::min(j + 1, ny - 1),
                      k1 = std::min(k + 1, nz - 1);

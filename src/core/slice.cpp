@@ -18,19 +18,19 @@ constexpr double kTwoPi = 2 * std::numbers::pi;
 // The 2-D frequency grid of one view: frequencies k_i / (L_i ps) along the image axes
 // e1 = right, e2 = -up (so that increasing k2 goes down the rows).
 struct SliceGrid {
-  int L1 = 0, L2 = 0;               // transform size (the image's period, in pixels)
-  Vec3 step1, step2;                // index-frequency (cycles per voxel) per unit k1, k2
+  int L1 = 0, L2 = 0;  // transform size (the image's period, in pixels)
+  Vec3 step1, step2;   // index-frequency (cycles per voxel) per unit k1, k2
   std::vector<std::complex<double>> phase1, phase2;  // centring phase per k1, per row
-  double scale = 1;                 // voxel volume x frequency cell
-  std::array<bool, 3> halve_face{};  // Nyquist faces sampled twice on this grid
+  double scale = 1;                                  // voxel volume x frequency cell
+  std::array<bool, 3> halve_face{};                  // Nyquist faces sampled twice on this grid
 };
 
 int period(double lo, double hi, int size) {
   // Copies of the projection's support [lo, hi] (pixels) shifted by the period must miss the
   // image [-0.5, size - 0.5] with a margin, and the period is at least twice the extent.
   const double margin = 2;
-  const double need = std::max({static_cast<double>(size), 2 * (hi - lo),
-                                size - 0.5 - lo + margin, hi + 0.5 + margin});
+  const double need = std::max(
+      {static_cast<double>(size), 2 * (hi - lo), size - 0.5 - lo + margin, hi + 0.5 + margin});
   return static_cast<int>(fft_size(static_cast<std::int64_t>(std::ceil(need - 1e-9))));
 }
 
@@ -76,9 +76,9 @@ SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<long, 3>&
   s.step2 = to_index(d2 * e2);
 
   // Phase that moves the transform's origin from the centre voxel to pixel (0, 0)
-  const Vec3 r = origin_pixel -
-                 geom.world({static_cast<double>(centre[0]), static_cast<double>(centre[1]),
-                             static_cast<double>(centre[2])});
+  const Vec3 r =
+      origin_pixel - geom.world({static_cast<double>(centre[0]), static_cast<double>(centre[1]),
+                                 static_cast<double>(centre[2])});
   s.phase1.resize(s.L1 / 2 + 1);
   for (int k = 0; k <= s.L1 / 2; ++k) s.phase1[k] = std::polar(1.0, kTwoPi * k * d1 * dot(e1, r));
   s.phase2.resize(s.L2);
@@ -95,7 +95,7 @@ SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<long, 3>&
   const Mat3 dual = inverse_transpose(D);
   for (int a = 0; a < 3; ++a) {
     const Vec3 eta = (1.0 / geom.spacing[a]) * dual.column(a);  // kappa_a += 1
-    if (std::abs(dot(eta, view.direction)) > 1e-9 * norm(eta)) continue;
+    if (std::abs(dot(eta, view.direction)) > 1e-6 * norm(eta)) continue;
     const double p1 = dot(eta, e1) / d1, p2 = dot(eta, e2) / d2;
     const auto is_int = [](double p) { return std::abs(p - std::round(p)) < 1e-6; };
     if (!is_int(p1) || !is_int(p2)) continue;
@@ -108,7 +108,7 @@ SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<long, 3>&
 // Range of k1 in [0, kmax] for which base + k1 step stays inside the Nyquist box |kappa| <= 1/2.
 std::pair<long, long> inside_box(Vec3 base, Vec3 step, long kmax) {
   double lo = 0, hi = static_cast<double>(kmax);
-  const double lim = 0.5 + 1e-9;
+  const double lim = 0.5 + 1e-6;  // faces hit to the precision of the geometry
   for (int a = 0; a < 3; ++a) {
     if (step[a] == 0) {
       if (std::abs(base[a]) > lim) return {1, 0};
@@ -172,13 +172,12 @@ template <typename T>
 Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
                    const View& view, int threads, std::size_t memory_limit) {
   // Check the request
-  if (view.width <= 0 || view.height <= 0)
-    throw UsageError("image size must be at least 1x1");
+  if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
   if (!(view.pixel_spacing > 0) || !std::isfinite(view.pixel_spacing))
     throw UsageError("pixel spacing must be positive");
   const double image_bytes = static_cast<double>(view.width) * view.height * sizeof(float);
-  require_memory(image_bytes * 6, memory_limit, "a " + std::to_string(view.width) + "x" +
-                                                    std::to_string(view.height) + " image");
+  require_memory(image_bytes * 6, memory_limit,
+                 "a " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
   const SliceGrid s = make_slice_grid(geom, G.centre, view);
   const long half = s.L1 / 2 + 1;
   require_memory(static_cast<double>(s.L2) * half * sizeof(std::complex<T>) +
@@ -202,7 +201,7 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
         if (mirrored) v = std::conj(v);
         double weight = s.scale;
         for (int a = 0; a < 3; ++a)
-          if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-9) weight *= 0.5;
+          if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) weight *= 0.5;
         out[k1] = std::complex<T>(std::complex<double>(v) * s.phase1[k1] * s.phase2[j] * weight);
       }
     }
@@ -224,7 +223,7 @@ std::complex<double> transform_at(const SpectrumGrid<T>& G, const Kernel& kernel
   const Vec3 t = geom.direction.transposed() * eta;
   Vec3 kappa{t.x * geom.spacing.x, t.y * geom.spacing.y, t.z * geom.spacing.z};
   for (int a = 0; a < 3; ++a)
-    if (std::abs(kappa[a]) > 0.5 + 1e-9) return 0;
+    if (std::abs(kappa[a]) > 0.5 + 1e-6) return 0;
   const bool mirrored = kappa.x < 0;
   std::complex<double> v(interpolate(G, kernel, mirrored ? -kappa : kappa));
   if (mirrored) v = std::conj(v);
@@ -240,8 +239,8 @@ template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, co
                                                   const VolumeGeometry&, Vec3);
 template std::complex<double> transform_at<double>(const SpectrumGrid<double>&, const Kernel&,
                                                    const VolumeGeometry&, Vec3);
-template Image project_view<float>(const SpectrumGrid<float>&, const Kernel&,
-                                   const VolumeGeometry&, const View&, int, std::size_t);
+template Image project_view<float>(const SpectrumGrid<float>&, const Kernel&, const VolumeGeometry&,
+                                   const View&, int, std::size_t);
 template Image project_view<double>(const SpectrumGrid<double>&, const Kernel&,
                                     const VolumeGeometry&, const View&, int, std::size_t);
 

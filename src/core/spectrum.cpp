@@ -31,7 +31,9 @@ void fftw_init_threads_once() {
 
 using detail::SpectrumGrid;
 
-std::string to_string(Precision p) { return p == Precision::single ? "float" : "double"; }
+std::string to_string(Precision p) {
+  return p == Precision::single ? "float" : "double";
+}
 
 std::int64_t fft_size(std::int64_t n) {
   for (std::int64_t m = std::max<std::int64_t>(2, n + (n & 1));; m += 2) {
@@ -44,7 +46,9 @@ std::int64_t fft_size(std::int64_t n) {
 
 namespace {
 
-long ghost_columns(int width) { return width / 2 + 2; }
+long ghost_columns(int width) {
+  return width / 2 + 2;
+}
 
 std::array<long, 3> padded_size_for(std::array<std::int64_t, 3> n, const Settings& s) {
   std::array<long, 3> m{};
@@ -79,8 +83,7 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
   for (int a = 0; a < 3; ++a) {
     inv_response[a].resize(G.n[a]);
     for (long i = 0; i < G.n[a]; ++i)
-      inv_response[a][i] =
-          1.0 / kernel.spatial(static_cast<double>(i - G.centre[a]) / G.padded[a]);
+      inv_response[a][i] = 1.0 / kernel.spatial(static_cast<double>(i - G.centre[a]) / G.padded[a]);
   }
   report("premultiply", 0);
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
@@ -107,7 +110,7 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
     const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * G.row)};
     const int embed_cplx[3] = {n[0], n[1], static_cast<int>(G.row)};
     plan = detail::Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx,
-                                            reinterpret_cast<T*>(G.at(0, 0, 0)), G.at(0, 0, 0));
+                                           reinterpret_cast<T*>(G.at(0, 0, 0)), G.at(0, 0, 0));
   }
   if (!plan) throw Error("FFTW could not plan the 3-D transform");
   detail::Fftw<T>::execute(plan);
@@ -123,8 +126,8 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
   for (int a = 0; a < 3; ++a) {
     ramp[a].resize(G.padded[a]);
     for (long m = 0; m < G.padded[a]; ++m)
-      ramp[a][m] = std::polar(1.0, two_pi * static_cast<double>((m * G.centre[a]) % G.padded[a]) /
-                                       G.padded[a]);
+      ramp[a][m] = std::polar(
+          1.0, two_pi * static_cast<double>((m * G.centre[a]) % G.padded[a]) / G.padded[a]);
   }
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
@@ -182,10 +185,13 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
   require_memory(estimate_bytes(volume.size, settings), options.memory_limit,
                  "the " + to_string(settings.precision) + " spectrum");
 
-  impl_ = std::make_unique<Impl>(Impl{
-      VolumeGeometry{volume.size, volume.spacing, volume.origin, volume.direction}, settings,
-      kernel, options.threads > 0 ? options.threads : hardware_threads(), options.memory_limit,
-      {}});
+  impl_ = std::make_unique<Impl>(
+      Impl{VolumeGeometry{volume.size, volume.spacing, volume.origin, volume.direction},
+           settings,
+           kernel,
+           options.threads > 0 ? options.threads : hardware_threads(),
+           options.memory_limit,
+           {}});
   detail::fftw_init_threads_once();
   if (settings.precision == Precision::single)
     impl_->grid = build_grid<float>(volume, kernel, settings, impl_->threads, options);
@@ -214,10 +220,18 @@ std::complex<double> Spectrum::transform(Vec3 eta) const {
       impl_->grid);
 }
 
-const VolumeGeometry& Spectrum::geometry() const { return impl_->geometry; }
-const Settings& Spectrum::settings() const { return impl_->settings; }
-const Kernel& Spectrum::kernel() const { return impl_->kernel; }
-int Spectrum::threads() const { return impl_->threads; }
+const VolumeGeometry& Spectrum::geometry() const {
+  return impl_->geometry;
+}
+const Settings& Spectrum::settings() const {
+  return impl_->settings;
+}
+const Kernel& Spectrum::kernel() const {
+  return impl_->kernel;
+}
+int Spectrum::threads() const {
+  return impl_->threads;
+}
 
 std::array<std::int64_t, 3> Spectrum::padded_size() const {
   return std::visit(
@@ -228,8 +242,7 @@ std::array<std::int64_t, 3> Spectrum::padded_size() const {
 }
 
 std::size_t Spectrum::bytes() const {
-  return std::visit(
-      [](const auto& g) { return g->data.size() * sizeof(g->data[0]); }, impl_->grid);
+  return std::visit([](const auto& g) { return g->data.size() * sizeof(g->data[0]); }, impl_->grid);
 }
 
 }  // namespace fvr

@@ -9,12 +9,15 @@
 
 namespace fvr {
 
-int hardware_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
+int hardware_threads() {
+  return std::max(1u, std::thread::hardware_concurrency());
+}
 
 void parallel_for(std::int64_t n, int threads,
                   const std::function<void(std::int64_t, std::int64_t)>& body) {
   if (n <= 0) return;
-  const int t = static_cast<int>(std::min<std::int64_t>(threads > 0 ? threads : hardware_threads(), n));
+  const int t =
+      static_cast<int>(std::min<std::int64_t>(threads > 0 ? threads : hardware_threads(), n));
   if (t == 1) {
     body(0, n);
     return;

@@ -40,7 +40,8 @@ View resolve_view(const ViewRequest& req, const VolumeGeometry& vol) {
   if (dn == 0) throw UsageError("the view direction is the zero vector");
   if (un == 0) throw UsageError("the up vector is the zero vector");
   Vec3 d = (1 / dn) * req.direction, up = (1 / un) * req.up;
-  if (norm(cross(d, up)) < 1e-6) throw UsageError("the up vector is parallel to the view direction");
+  if (norm(cross(d, up)) < 1e-6)
+    throw UsageError("the up vector is parallel to the view direction");
 
   // Turn by azimuth, elevation, roll
   if (!std::isfinite(req.azimuth) || !std::isfinite(req.elevation) || !std::isfinite(req.roll))

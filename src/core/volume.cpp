@@ -57,7 +57,8 @@ Vec3 Volume::center() const {
 
 void validate(const Volume& v) {
   for (int a = 0; a < 3; ++a) {
-    if (v.size[a] <= 0) throw Error("volume has an empty axis (size " + std::to_string(v.size[a]) + ")");
+    if (v.size[a] <= 0)
+      throw Error("volume has an empty axis (size " + std::to_string(v.size[a]) + ")");
     if (!(v.spacing[a] > 0) || !std::isfinite(v.spacing[a])) {
       std::ostringstream s;
       s << "voxel spacing must be positive and finite; axis " << a << " has " << v.spacing[a];
@@ -96,8 +97,10 @@ double border_median(const Volume& v) {
     for (std::int64_t j = 0; j < ny; ++j)
       for (std::int64_t i = 0; i < nx; ++i) {
         const bool edge = i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1;
-        if (edge) border.push_back(v.at(i, j, k));
-        else if (i == 1 && nx > 2) i = nx - 2;  // skip the interior of the row
+        if (edge)
+          border.push_back(v.at(i, j, k));
+        else if (i == 1 && nx > 2)
+          i = nx - 2;  // skip the interior of the row
       }
   if (border.empty()) return 0;
   auto mid = border.begin() + static_cast<std::ptrdiff_t>(border.size() / 2);

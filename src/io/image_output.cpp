@@ -45,6 +45,7 @@ typename itk::Image<Pixel, 2>::Pointer make_itk_image(const Image& img, double s
 template <typename ItkImagePointer>
 void write_itk(const ItkImagePointer& image, const std::string& path) {
   write_atomically(path, [&](const std::string& tmp) {
+    CaptureCerr printed;
     try {
       using ItkImage = typename ItkImagePointer::ObjectType;
       auto writer = itk::ImageFileWriter<ItkImage>::New();
@@ -52,7 +53,7 @@ void write_itk(const ItkImagePointer& image, const std::string& path) {
       writer->SetInput(image);
       writer->Update();
     } catch (const itk::ExceptionObject& e) {
-      throw Error("cannot write '" + path + "': " + short_description(e));
+      throw Error("cannot write '" + path + "': " + short_description(e, printed.text()));
     }
   });
 }
@@ -121,8 +122,8 @@ void write_image(const Image& img, const std::string& path, const OutputOptions&
   }
   // Float formats: line integrals as they are, image centre at plane coordinate (0, 0).
   const double ps = img.pixel_spacing;
-  auto image = make_itk_image<float>(img, ps, -(img.width - 1) / 2.0 * ps,
-                                     -(img.height - 1) / 2.0 * ps);
+  auto image =
+      make_itk_image<float>(img, ps, -(img.width - 1) / 2.0 * ps, -(img.height - 1) / 2.0 * ps);
   std::copy(img.pixels.begin(), img.pixels.end(), image->GetBufferPointer());
   write_itk(image, path);
 }
@@ -130,9 +131,10 @@ void write_image(const Image& img, const std::string& path, const OutputOptions&
 Image read_image(const std::string& path) {
   ensure_itk_ready();
   check_exists(path);
+  CaptureCerr printed;
   try {
     // Step 1: header; a 3-D file with one slice counts as 2-D.
-    auto io = create_reader_io(path);
+    auto io = create_reader_io(path, ".png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif .tiff");
     io->SetFileName(path);
     io->ReadImageInformation();
     const unsigned dims = io->GetNumberOfDimensions();
@@ -152,7 +154,7 @@ Image read_image(const std::string& path) {
     std::copy(buffer, buffer + out.pixels.size(), out.pixels.begin());
     return out;
   } catch (const itk::ExceptionObject& e) {
-    throw Error("cannot read '" + path + "': " + short_description(e));
+    throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
   }
 }
 

@@ -5,7 +5,9 @@
 #include <cctype>
 #include <filesystem>
 #include <initializer_list>
+#include <iostream>
 #include <mutex>
+#include <sstream>
 #include <string>
 
 #include "fvr/error.h"
@@ -78,25 +80,74 @@ inline void check_exists(const std::string& path) {
     throw Error("cannot read '" + path + "': no such file or directory");
 }
 
-// One line of an ITK exception's description, without ITK's file/line decoration.
-inline std::string short_description(const itk::ExceptionObject& e) {
-  std::string d = e.GetDescription();
-  for (char& c : d)
-    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+inline std::string one_line(std::string text) {
   std::string out;
-  for (char c : d)
+  for (char c : text) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
     if (!(c == ' ' && (out.empty() || out.back() == ' '))) out += c;
+  }
   while (!out.empty() && out.back() == ' ') out.pop_back();
-  if (out.size() > 300) out = out.substr(0, 297) + "...";
-  return out.empty() ? "unreadable file" : out;
+  return out.size() > 300 ? out.substr(0, 297) + "..." : out;
 }
 
-inline itk::ImageIOBase::Pointer create_reader_io(const std::string& path) {
+// The useful part of an ITK exception: no "itk::ERROR: Class(0x...):" decoration, only the
+// innermost message of a teem (NRRD) error chain; what MetaIO or GDCM printed is appended.
+inline std::string short_description(const itk::ExceptionObject& e,
+                                     const std::string& printed = "") {
+  std::string d = e.GetDescription();
+  for (const char* tag : {"itk::ERROR: ", "ITK ERROR: "})
+    if (d.starts_with(tag)) d.erase(0, std::string(tag).size());
+  const auto paren = d.find("): ");
+  if (paren != std::string::npos && d.find('(') < paren && d.find(' ') > d.find('('))
+    d.erase(0, paren + 3);
+  if (const auto nrrd = d.rfind("[nrrd] "); nrrd != std::string::npos) {
+    // Innermost non-empty teem line, without its function name.
+    std::string last;
+    for (auto at = d.find("[nrrd] "); at != std::string::npos; at = d.find("[nrrd] ", at + 1)) {
+      std::string line = d.substr(at + 7, d.find('\n', at) - at - 7);
+      if (const auto colon = line.find(": "); colon != std::string::npos)
+        line.erase(0, colon + 2);
+      else if (!line.empty() && line.back() == ':')
+        line.clear();
+      if (!one_line(line).empty()) last = line;
+    }
+    d = "NRRD: " + last;
+  } else {
+    d = d.substr(0, d.find('\n'));  // later lines are stale errno text
+  }
+  d = one_line(d);
+  if (!one_line(printed).empty())
+    d += (d.empty() ? "" : " (") + one_line(printed) + (d.empty() ? "" : ")");
+  return d.empty() ? "unreadable file" : d;
+}
+
+// Collects what ITK's bundled readers (MetaIO, GDCM) print on std::cerr, for error messages.
+// Nests; IO calls holding one are serialised.
+class CaptureCerr {
+ public:
+  CaptureCerr() : lock_(mutex()), old_(std::cerr.rdbuf(buffer_.rdbuf())) {}
+  ~CaptureCerr() { std::cerr.rdbuf(old_); }
+  CaptureCerr(const CaptureCerr&) = delete;
+  CaptureCerr& operator=(const CaptureCerr&) = delete;
+  std::string text() const { return buffer_.str(); }
+
+ private:
+  static std::recursive_mutex& mutex() {
+    static std::recursive_mutex m;
+    return m;
+  }
+  std::lock_guard<std::recursive_mutex> lock_;
+  std::ostringstream buffer_;
+  std::streambuf* old_;
+};
+
+inline itk::ImageIOBase::Pointer create_reader_io(const std::string& path,
+                                                  const char* supported = kVolumeExtensions) {
   auto io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::IOFileModeEnum::ReadMode);
   if (!io) {
-    throw Error("cannot read '" + path +
-                "': the file format is not recognised (or the file is corrupt); supported: " +
-                kVolumeExtensions);
+    throw Error(
+        "cannot read '" + path +
+        "': the file format is not recognised (or the file is corrupt); supported: " + supported);
   }
   return io;
 }
@@ -119,11 +170,21 @@ inline std::string component_type_name(const itk::ImageIOBase& io) {
   const auto t = io.GetComponentType();
   const std::string bits = std::to_string(8 * io.GetComponentSize());
   switch (t) {
-    case C::UCHAR: case C::USHORT: case C::UINT: case C::ULONG: case C::ULONGLONG:
+    case C::UCHAR:
+    case C::USHORT:
+    case C::UINT:
+    case C::ULONG:
+    case C::ULONGLONG:
       return "uint" + bits;
-    case C::CHAR: case C::SHORT: case C::INT: case C::LONG: case C::LONGLONG:
+    case C::CHAR:
+    case C::SHORT:
+    case C::INT:
+    case C::LONG:
+    case C::LONGLONG:
       return "int" + bits;
-    case C::FLOAT: case C::DOUBLE: case C::LDOUBLE:
+    case C::FLOAT:
+    case C::DOUBLE:
+    case C::LDOUBLE:
       return "float" + bits;
     default:
       return "unknown";

@@ -121,15 +121,15 @@ VolumeInfo read_file_info(const std::string& path, itk::ImageIOBase::Pointer* ke
 std::string gib(double bytes) {
   char buf[32];
   const double g = bytes / (1024.0 * 1024.0 * 1024.0);
-  std::snprintf(buf, sizeof buf, g >= 0.1 || g == 0 ? "%.1f" : "%.2g", g);
+  if (g > 0 && g < 0.001) return "< 0.001";
+  std::snprintf(buf, sizeof buf, g >= 0.1 || g == 0 ? "%.1f" : "%.3f", g);
   return buf;
 }
 
 // Refuses what fvr cannot render, before any voxel is read.
 void check_readable(const VolumeInfo& info, std::size_t max_bytes) {
   const std::string where = "'" + info.path + "'";
-  if (info.dimensions == 2)
-    throw Error(where + " is a 2-D image; fvr needs a 3-D volume");
+  if (info.dimensions == 2) throw Error(where + " is a 2-D image; fvr needs a 3-D volume");
   if (info.dimensions != 3) {
     throw Error(where + " is a " + std::to_string(info.dimensions) +
                 "-D image; fvr needs a 3-D volume");
@@ -190,25 +190,33 @@ T load(const std::string& bytes, std::size_t at, bool swap) {
   return value;
 }
 
-// Where the voxels start in a NIfTI-1 or NIfTI-2 header (0 when it cannot tell).
-std::uintmax_t nifti_vox_offset(const std::string& h) {
+// Bytes a NIfTI-1 or NIfTI-2 file needs: voxel offset plus voxels times bitpix / 8. (ITK
+// reports float for scaled files, so the stored type comes from the header itself.)
+std::uintmax_t nifti_bytes(const std::string& h, std::uintmax_t pixels) {
   for (bool swap : {false, true}) {
     const auto sizeof_hdr = load<std::int32_t>(h, 0, swap);
-    if (sizeof_hdr == 348) return static_cast<std::uintmax_t>(load<float>(h, 108, swap));
-    if (sizeof_hdr == 540) return static_cast<std::uintmax_t>(load<std::int64_t>(h, 168, swap));
+    if (sizeof_hdr == 348) {
+      const auto offset = static_cast<std::uintmax_t>(std::max(load<float>(h, 108, swap), 348.f));
+      return offset + pixels * static_cast<std::uintmax_t>(load<std::int16_t>(h, 72, swap)) / 8;
+    }
+    if (sizeof_hdr == 540) {
+      const auto offset = std::max<std::int64_t>(load<std::int64_t>(h, 168, swap), 540);
+      return static_cast<std::uintmax_t>(offset) +
+             pixels * static_cast<std::uintmax_t>(load<std::int16_t>(h, 14, swap)) / 8;
+    }
   }
   return 0;
 }
 
 // Uncompressed length of a gzip file: the trailer's ISIZE when it matches, else counted.
 std::uintmax_t gzip_length(const std::string& path, std::uintmax_t expected) {
-  const std::string all_tail = read_head(path, 0);
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   const auto size = static_cast<std::uintmax_t>(in.tellg());
   if (size >= 4) {
-    std::uint32_t isize = 0;
+    unsigned char t[4] = {};
     in.seekg(static_cast<std::streamoff>(size - 4));
-    in.read(reinterpret_cast<char*>(&isize), 4);
+    in.read(reinterpret_cast<char*>(t), 4);
+    const std::uint32_t isize = t[0] | t[1] << 8 | t[2] << 16 | std::uint32_t{t[3]} << 24;
     if (isize == static_cast<std::uint32_t>(expected)) return expected;
   }
   gzFile gz = gzopen(path.c_str(), "rb");
@@ -244,17 +252,14 @@ void check_complete(itk::ImageIOBase& io, const std::string& path) {
                     needed + static_cast<std::uintmax_t>(std::max(0, m->HeaderSize())));
     }
   } else if (dynamic_cast<itk::NiftiImageIO*>(&io) && (ext == ".nii" || ext == ".nii.gz")) {
-    if (ext == ".nii") {
-      const auto offset = nifti_vox_offset(read_head(path, 544));
-      require_bytes(path, path, std::max<std::uintmax_t>(offset, 348) + needed);
-      return;
-    }
+    const auto pixels = static_cast<std::uintmax_t>(io.GetImageSizeInPixels());
+    if (ext == ".nii") return require_bytes(path, path, nifti_bytes(read_head(path, 544), pixels));
     gzFile gz = gzopen(path.c_str(), "rb");
     std::string head(544, '\0');
     const int got = gz ? gzread(gz, head.data(), static_cast<unsigned>(head.size())) : 0;
     if (gz) gzclose(gz);
     head.resize(static_cast<std::size_t>(std::max(got, 0)));
-    const auto expected = std::max<std::uintmax_t>(nifti_vox_offset(head), 348) + needed;
+    const auto expected = nifti_bytes(head, pixels);
     const auto length = gzip_length(path, expected);
     if (length < expected) {
       std::ostringstream s;
@@ -284,16 +289,18 @@ Volume to_volume(const FloatImage3* image) {
 VolumeInfo read_volume_info(const std::string& path) {
   ensure_itk_ready();
   check_exists(path);
+  CaptureCerr printed;
   try {
     return fs::is_directory(path) ? read_dicom_info(path) : read_file_info(path);
   } catch (const itk::ExceptionObject& e) {
-    throw Error("cannot read '" + path + "': " + short_description(e));
+    throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
   }
 }
 
 Volume read_volume(const std::string& path, std::size_t max_bytes) {
   ensure_itk_ready();
   check_exists(path);
+  CaptureCerr printed;
   try {
     // Step 1: header only; refuse early.
     if (fs::is_directory(path)) {
@@ -313,7 +320,7 @@ Volume read_volume(const std::string& path, std::size_t max_bytes) {
     reader->Update();
     return to_volume(reader->GetOutput());
   } catch (const itk::ExceptionObject& e) {
-    throw Error("cannot read '" + path + "': " + short_description(e));
+    throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
   } catch (const std::bad_alloc&) {
     throw Error("cannot read '" + path + "': out of memory");
   }
@@ -343,13 +350,14 @@ void write_volume(const Volume& v, const std::string& path) {
   std::copy(v.data.begin(), v.data.end(), image->GetBufferPointer());
   // Step 2: write through a temporary folder.
   write_atomically(path, [&](const std::string& tmp) {
+    CaptureCerr printed;
     try {
       auto writer = itk::ImageFileWriter<FloatImage3>::New();
       writer->SetFileName(tmp);
       writer->SetInput(image);
       writer->Update();
     } catch (const itk::ExceptionObject& e) {
-      throw Error("cannot write '" + path + "': " + short_description(e));
+      throw Error("cannot write '" + path + "': " + short_description(e, printed.text()));
     }
   });
 }
@@ -362,9 +370,10 @@ void write_atomically(const std::string& path,
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
     throw Error("cannot write '" + path + "': folder '" + dir.string() + "' does not exist");
+  if (dest.filename().empty() || fs::is_directory(dest, ec))
+    throw Error("cannot write '" + path + "': it names a folder, not a file");
   std::string tmpl = (dir / ".fvr-tmp-XXXXXX").string();
-  if (!mkdtemp(tmpl.data()))
-    throw Error("cannot write '" + path + "': " + std::strerror(errno));
+  if (!mkdtemp(tmpl.data())) throw Error("cannot write '" + path + "': " + std::strerror(errno));
   const fs::path tmpdir(tmpl);
   const fs::path main_tmp = tmpdir / dest.filename();
   try {

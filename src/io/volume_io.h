@@ -41,6 +41,7 @@ void write_volume(const Volume& v, const std::string& path);
 // when complete, so a failure leaves no partial output. `write` receives the temporary path
 // (same file name, inside a temporary folder) and may create several files there (a detached
 // header and its data file); all of them are moved.
-void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write);
+void write_atomically(const std::string& path,
+                      const std::function<void(const std::string&)>& write);
 
 }  // namespace fvr::io

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs what fvr needs, builds it, and runs the whole test suite: the release build with
+# every test, then the library core under AddressSanitizer and UndefinedBehaviorSanitizer.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+jobs=$(nproc)
+
+echo "== release build and tests"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j "$jobs"
+ctest --test-dir build --output-on-failure -j 1
+
+echo "== sanitizer build of the core (ASan + UBSan) and its tests"
+cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DFVR_SANITIZE=ON \
+  -DFVR_BUILD_IO=OFF -DCMAKE_CXX_FLAGS="-O1"
+cmake --build build-sanitize -j "$jobs"
+UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  ctest --test-dir build-sanitize --output-on-failure -j 1

@@ -1,0 +1,32 @@
+// The subcommands of the fvr binary.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <optional>
+#include <string>
+
+#include "fvr/volume.h"
+#include "progress.h"
+
+namespace fvr::cli {
+
+// Where the volume comes from, and what is done to it on loading.
+struct SourceArgs {
+  std::string input;  // file or DICOM folder; empty: a phantom
+  std::string phantom = "shepp-logan";
+  int size_3d = 128;
+  bool hu = false;
+  double mu_water = 0.0194;  // per mm
+  std::string background;    // "", "auto" or a number
+  std::optional<double> nan_as;
+};
+void add_source_options(CLI::App& cmd, SourceArgs& args);
+// Reads or builds the volume, refusing (fvr::Error) what does not fit in memory, and applies
+// --nan-as, --hu and --background.
+Volume load_volume(const SourceArgs& args, Progress& progress, std::string* description);
+
+void add_render_command(CLI::App& app);
+void add_info_command(CLI::App& app);
+
+}  // namespace fvr::cli

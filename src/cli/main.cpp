@@ -1,0 +1,42 @@
+// fvr: Fourier volume rendering from the command line.
+// Exit status: 0 success, 1 runtime error (input, memory, output), 2 usage error.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <new>
+
+#include "commands.h"
+#include "fvr/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"fvr: Fourier volume rendering (Malzbender 1993): fast, exact X-ray projections"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "fvr 0.1.0");
+  fvr::cli::add_render_command(app);
+  fvr::cli::add_info_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "fvr: error: %s\nRun with --help for usage.\n", e.what());
+    return 2;
+  } catch (const fvr::UsageError& e) {
+    std::fprintf(stderr, "fvr: error: %s\n", e.what());
+    return 2;
+  } catch (const fvr::Error& e) {
+    std::fprintf(stderr, "fvr: error: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "fvr: error: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fvr: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,107 @@
+#include "parse.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <regex>
+#include <vector>
+
+#include "fvr/error.h"
+
+namespace fvr::cli {
+
+namespace {
+
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t pos = text.find(sep, start);
+    parts.push_back(text.substr(start, pos - start));
+    if (pos == std::string::npos) return parts;
+    start = pos + 1;
+  }
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+}  // namespace
+
+double parse_number(const std::string& text, const std::string& flag) {
+  const std::string t = trim(text);
+  double v = 0;
+  const char* end = t.data() + t.size();
+  const auto [ptr, ec] = std::from_chars(t.data(), end, v);
+  if (t.empty() || ec != std::errc() || ptr != end || !std::isfinite(v))
+    throw UsageError(flag + ": '" + text + "' is not a finite number");
+  return v;
+}
+
+Vec3 parse_vec3(const std::string& text, const std::string& flag) {
+  const auto parts = split(text, ',');
+  if (parts.size() != 3)
+    throw UsageError(flag + ": expected three numbers X,Y,Z, got '" + text + "'");
+  return {parse_number(parts[0], flag), parse_number(parts[1], flag), parse_number(parts[2], flag)};
+}
+
+std::pair<int, int> parse_size(const std::string& text, const std::string& flag) {
+  auto parts = split(text, 'x');
+  if (parts.size() == 1) parts.push_back(parts[0]);
+  if (parts.size() != 2) throw UsageError(flag + ": expected WIDTHxHEIGHT, got '" + text + "'");
+  int wh[2];
+  for (int i = 0; i < 2; ++i) {
+    const std::string t = trim(parts[i]);
+    long long v = 0;
+    const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (t.empty() || ec != std::errc() || ptr != t.data() + t.size())
+      throw UsageError(flag + ": expected WIDTHxHEIGHT in whole pixels, got '" + text + "'");
+    if (v <= 0) throw UsageError(flag + ": image size must be at least 1x1, got '" + text + "'");
+    if (v > 1000000) throw UsageError(flag + ": image size above 1000000 pixels per side");
+    wh[i] = static_cast<int>(v);
+  }
+  return {wh[0], wh[1]};
+}
+
+std::pair<double, double> parse_pair(const std::string& text, const std::string& flag) {
+  const auto parts = split(text, ',');
+  if (parts.size() != 2) throw UsageError(flag + ": expected LO,HI, got '" + text + "'");
+  const double lo = parse_number(parts[0], flag), hi = parse_number(parts[1], flag);
+  if (!(hi > lo)) throw UsageError(flag + ": HI must be greater than LO, got '" + text + "'");
+  return {lo, hi};
+}
+
+bool has_frame_field(const std::string& pattern) {
+  static const std::regex field("%0?[0-9]*d");
+  const std::string without_literal = std::regex_replace(pattern, std::regex("%%"), "");
+  const auto n =
+      std::distance(std::sregex_iterator(without_literal.begin(), without_literal.end(), field),
+                    std::sregex_iterator());
+  const auto percents = std::count(without_literal.begin(), without_literal.end(), '%');
+  return n == 1 && percents == 1;
+}
+
+std::string frame_path(const std::string& pattern, int index) {
+  if (!has_frame_field(pattern))
+    throw UsageError("output '" + pattern +
+                     "' needs one frame-number field such as %03d to number the views");
+  char buf[4096];
+  std::snprintf(buf, sizeof buf, pattern.c_str(), index);
+  return buf;
+}
+
+std::string extension(const std::string& path) {
+  std::string lower = path;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  const auto slash = lower.find_last_of('/');
+  const std::string name = slash == std::string::npos ? lower : lower.substr(slash + 1);
+  if (name.size() > 7 && name.ends_with(".nii.gz")) return ".nii.gz";
+  const auto dot = name.find_last_of('.');
+  return dot == std::string::npos ? "" : name.substr(dot);
+}
+
+}  // namespace fvr::cli

@@ -1,0 +1,179 @@
+// fvr render: load a volume, build its spectrum once, render one view or an orbit.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "commands.h"
+#include "fvr/error.h"
+#include "fvr/memory.h"
+#include "fvr/raysum.h"
+#include "fvr/spectrum.h"
+#include "fvr/threads.h"
+#include "io/image_output.h"
+#include "parse.h"
+
+namespace fvr::cli {
+
+namespace {
+
+struct RenderArgs {
+  SourceArgs source;
+  std::string output = "fvr.png";
+  std::string method = "fourier";
+  std::string kernel;
+  int kernel_width = 0;
+  double pad = 0;
+  double tolerance = 0;
+  std::string precision;
+  std::string view_dir, up, center, size;
+  double azimuth = 0, elevation = 0, roll = 0, pixel_spacing = 0;
+  int orbit = 0;
+  std::string window = "auto";
+  bool invert = false;
+  int bit_depth = 8;
+  int threads = 0;
+  bool quiet = false;
+};
+
+ViewRequest view_request(const RenderArgs& a) {
+  ViewRequest r;
+  if (!a.view_dir.empty()) r.direction = parse_vec3(a.view_dir, "--view-dir");
+  if (!a.up.empty()) r.up = parse_vec3(a.up, "--up");
+  if (!a.center.empty()) r.center = parse_vec3(a.center, "--center");
+  if (!a.size.empty()) std::tie(r.width, r.height) = parse_size(a.size, "--size");
+  for (auto [value, flag] : {std::pair{a.azimuth, "--azimuth"},
+                             {a.elevation, "--elevation"},
+                             {a.roll, "--roll"},
+                             {a.pixel_spacing, "--pixel-spacing"}})
+    if (!std::isfinite(value)) throw UsageError(std::string(flag) + ": not a finite number");
+  if (a.pixel_spacing < 0 || (a.pixel_spacing == 0 && std::signbit(a.pixel_spacing)))
+    throw UsageError("--pixel-spacing: must be positive");
+  r.azimuth = a.azimuth;
+  r.elevation = a.elevation;
+  r.roll = a.roll;
+  r.pixel_spacing = a.pixel_spacing;
+  return r;
+}
+
+SpectrumOptions spectrum_options(const RenderArgs& a) {
+  SpectrumOptions o;
+  if (!a.kernel.empty()) o.kernel = parse_kernel_type(a.kernel);
+  if (a.kernel_width < 0) throw UsageError("--kernel-width: must be positive");
+  o.kernel_width = a.kernel_width;
+  if (a.pad != 0 && !(a.pad >= 1)) throw UsageError("--pad: the padding factor must be at least 1");
+  o.oversampling = a.pad;
+  if (!(a.tolerance >= 0) || !std::isfinite(a.tolerance))
+    throw UsageError("--tolerance: must be a positive number");
+  if (a.tolerance > 0 && !a.kernel.empty())
+    throw UsageError("--tolerance chooses the kernel; give --tolerance or --kernel, not both");
+  o.tolerance = a.tolerance;
+  if (a.precision == "float") o.precision = Precision::single;
+  if (a.precision == "double") o.precision = Precision::double_;
+  o.threads = a.threads;
+  choose_settings(o);  // reject bad combinations before any work
+  return o;
+}
+
+void check_output(const std::string& path) {
+  if (!io::is_supported_image_extension(path))
+    throw UsageError("output '" + path +
+                     "': unsupported extension (use .png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif)");
+  const auto parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent))
+    throw Error("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
+  if (access(parent.empty() ? "." : parent.c_str(), W_OK) != 0)
+    throw Error("cannot write '" + path + "': folder is not writable");
+}
+
+void run(const RenderArgs& a) {
+  // Validate everything that needs no volume first
+  if (a.orbit < 0) throw UsageError("--orbit: must be positive");
+  if (a.bit_depth != 8 && a.bit_depth != 16) throw UsageError("--bit-depth: must be 8 or 16");
+  if (a.threads < 0) throw UsageError("--threads: must be positive");
+  const int frames = std::max(1, a.orbit);
+  if (a.orbit > 0) frame_path(a.output, 0);  // throws without a %d field
+  const std::string first = a.orbit > 0 ? frame_path(a.output, 0) : a.output;
+  check_output(first);
+  io::OutputOptions out;
+  out.invert = a.invert;
+  out.bit_depth = a.bit_depth;
+  if (a.window != "auto") out.window = parse_pair(a.window, "--window");
+  const ViewRequest request = view_request(a);
+  const SpectrumOptions options = spectrum_options(a);
+
+  // Load the volume and resolve the view
+  Progress progress(a.quiet);
+  std::string what;
+  const Volume vol = load_volume(a.source, progress, &what);
+  const VolumeGeometry geom{vol.size, vol.spacing, vol.origin, vol.direction};
+  const View base = resolve_view(request, geom);
+
+  // Render and write each frame
+  std::unique_ptr<Spectrum> spectrum;
+  std::string method = "raysum";
+  if (a.method == "fourier") {
+    SpectrumOptions o = options;
+    o.progress = [&](const std::string& stage, double f) { progress.update(stage, f); };
+    spectrum = std::make_unique<Spectrum>(vol, o);
+    const Settings& s = spectrum->settings();
+    method = spectrum->kernel().name() + ", pad " + std::to_string(s.oversampling).substr(0, 4) +
+             ", " + to_string(s.precision);
+  }
+  const double prepared = progress.seconds();
+  for (int i = 0; i < frames; ++i) {
+    const View view = a.orbit > 0 ? orbit(base, 360.0 * i / frames) : base;
+    const Image img = spectrum ? spectrum->project(view) : raysum(vol, view, a.threads);
+    io::write_image(img, a.orbit > 0 ? frame_path(a.output, i) : a.output, out);
+    if (frames > 1) progress.update("rendering views", (i + 1.0) / frames);
+  }
+  char line[512];
+  std::snprintf(line, sizeof line, "%d view%s %dx%d of %s (%s) in %.2f s (prepare %.2f s) -> %s",
+                frames, frames > 1 ? "s" : "", base.width, base.height, what.c_str(),
+                method.c_str(), progress.seconds(), prepared,
+                a.orbit > 0 ? a.output.c_str() : a.output.c_str());
+  progress.summary(line);
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  auto* cmd = app.add_subcommand("render", "Render X-ray projections of a volume");
+  add_source_options(*cmd, args->source);
+  cmd->add_option("-o,--output", args->output,
+                  "Output image: .png (windowed) or float line integrals .nrrd .nhdr .mha .mhd "
+                  ".nii .nii.gz .tif; with --orbit a pattern like out_%03d.png")
+      ->capture_default_str();
+  cmd->add_option("--method", args->method, "fourier (default) or raysum (spatial reference)")
+      ->check(CLI::IsMember({"fourier", "raysum"}));
+  cmd->add_option("--kernel", args->kernel,
+                  "nearest, trilinear, hamming-sinc or kaiser-bessel (default)");
+  cmd->add_option("--kernel-width", args->kernel_width, "Kernel width in spectrum samples");
+  cmd->add_option("--pad", args->pad, "Zero-padding (oversampling) factor, default 2");
+  cmd->add_option("--tolerance", args->tolerance,
+                  "Pick kernel, width, padding and precision to meet this relative error");
+  cmd->add_option("--precision", args->precision, "float or double")
+      ->check(CLI::IsMember({"float", "double"}));
+  cmd->add_option("--view-dir", args->view_dir, "Direction rays travel, X,Y,Z (default 0,1,0)");
+  cmd->add_option("--up", args->up, "Up vector X,Y,Z (default 0,0,1)");
+  cmd->add_option("--azimuth", args->azimuth, "Degrees about the up vector");
+  cmd->add_option("--elevation", args->elevation, "Degrees the camera rises over the volume");
+  cmd->add_option("--roll", args->roll, "Degrees about the view direction");
+  cmd->add_option("--size", args->size, "Image size WxH (default: holds the projected volume)");
+  cmd->add_option("--pixel-spacing", args->pixel_spacing,
+                  "Pixel size in world units (default: the smallest voxel spacing)");
+  cmd->add_option("--center", args->center, "Image centre X,Y,Z (default: the volume centre)");
+  cmd->add_option("--orbit", args->orbit, "Render N views around the up axis");
+  cmd->add_option("--window", args->window, "PNG window: auto (0.5-99.5 percentiles) or LO,HI")
+      ->capture_default_str();
+  cmd->add_flag("--invert", args->invert, "PNG: dense = white (the radiograph look)");
+  cmd->add_option("--bit-depth", args->bit_depth, "PNG bit depth, 8 or 16")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
+  cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary on stderr");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace fvr::cli

@@ -1,0 +1,315 @@
+// The command line: results, exit codes and messages for good and bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+
+#include "fvr/phantom.h"
+#include "io/image_output.h"
+#include "io/volume_io.h"
+
+namespace fs = std::filesystem;
+using namespace fvr;
+
+namespace {
+
+struct Result {
+  int status = -1;
+  std::string output;  // stdout and stderr together
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("fvr_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  Result run(const std::string& args) const {
+    const std::string log = path("log.txt");
+    const std::string cmd = std::string(FVR_BINARY) + " " + args + " > " + log + " 2>&1";
+    Result r;
+    const int raw = std::system(cmd.c_str());
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    std::ifstream in(log);
+    r.output.assign(std::istreambuf_iterator<char>(in), {});
+    return r;
+  }
+
+  // A hand-written NRRD header with raw data.
+  std::string nrrd(const std::string& name, const std::string& header, const std::string& data) {
+    std::ofstream out(path(name), std::ios::binary);
+    out << "NRRD0004\n" << header << "encoding: raw\nendian: little\n\n" << data;
+    return path(name);
+  }
+
+  std::string float_volume(const std::string& name, std::vector<float> values, int n) {
+    std::string data(reinterpret_cast<const char*>(values.data()), values.size() * 4);
+    const std::string s = std::to_string(n);
+    return nrrd(name, "type: float\ndimension: 3\nsizes: " + s + " " + s + " " + s + "\n", data);
+  }
+
+  fs::path dir_;
+};
+
+#define EXPECT_MESSAGE(result, text) \
+  EXPECT_NE((result).output.find(text), std::string::npos) << (result).output
+
+}  // namespace
+
+TEST_F(Cli, RendersThePhantomByDefault) {
+  const Result r = run("render --size-3d 32 -o " + path("p.png"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  const Image img = io::read_image(path("p.png"));
+  EXPECT_EQ(img.width, 32);
+  EXPECT_EQ(img.height, 32);
+  float lo = 1e9, hi = -1e9;
+  for (float p : img.pixels) lo = std::min(lo, p), hi = std::max(hi, p);
+  EXPECT_GT(hi - lo, 100);  // not blank
+  EXPECT_MESSAGE(r, "1 view 32x32");
+}
+
+TEST_F(Cli, FloatOutputIsTheLineIntegral) {
+  // A blob phantom rendered to NRRD equals its closed-form projection.
+  const Result r =
+      run("render --phantom blobs --size-3d 40 --view-dir 1,2,0.5 -o " + path("b.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const Image img = io::read_image(path("b.nrrd"));
+  const Volume v = blob_phantom(40);
+  ViewRequest req;
+  req.direction = {1, 2, 0.5};
+  const View view = resolve_view(req, {v.size, v.spacing, v.origin, v.direction});
+  const Image truth = blob_projection(blob_phantom_blobs(40), view);
+  ASSERT_EQ(img.width, truth.width);
+  ASSERT_EQ(img.height, truth.height);
+  double err = 0, peak = 0;
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+    err = std::max(err, std::abs(double(img.pixels[i]) - truth.pixels[i]));
+    peak = std::max(peak, double(truth.pixels[i]));
+  }
+  EXPECT_LE(err / peak, 1e-3);
+}
+
+TEST_F(Cli, OrbitWritesNumberedFrames) {
+  const Result r = run("render --size-3d 24 --orbit 3 -o " + path("o_%02d.png"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(fs::exists(path("o_0" + std::to_string(i) + ".png")));
+  EXPECT_FALSE(fs::exists(path("o_03.png")));
+  const Result bad = run("render --size-3d 24 --orbit 3 -o " + path("o.png"));
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_MESSAGE(bad, "%03d");
+}
+
+TEST_F(Cli, MissingFile) {
+  const Result r = run("render " + path("nope.nrrd") + " -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "nope.nrrd");
+  EXPECT_MESSAGE(r, "no such file");
+  EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, TruncatedFile) {
+  const std::string f = float_volume("t.nrrd", std::vector<float>(4096, 1.f), 16);
+  fs::resize_file(f, fs::file_size(f) / 2);
+  const Result r = run("render " + f + " -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "cannot read");
+  EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, CorruptFile) {
+  std::mt19937 rng(1);
+  for (const char* name : {"c.nrrd", "c.nii", "c.mha"}) {
+    std::ofstream out(path(name), std::ios::binary);
+    for (int i = 0; i < 3000; ++i) out.put(static_cast<char>(rng()));
+    out.close();
+    const Result r = run("render " + path(name) + " -o " + path("x.png"));
+    EXPECT_EQ(r.status, 1) << name << ": " << r.output;
+    EXPECT_MESSAGE(r, name);
+  }
+  EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, RgbImage) {
+  const std::string f =
+      nrrd("rgb.nrrd",
+           "type: uchar\ndimension: 4\nsizes: 3 8 8 8\nkinds: RGB-color domain domain domain\n",
+           std::string(3 * 512, '\x40'));
+  const Result r = run("render " + f + " -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "3 components");
+}
+
+TEST_F(Cli, TwoDimensionalImage) {
+  const std::string f =
+      nrrd("flat.nrrd", "type: uchar\ndimension: 2\nsizes: 8 8\n", std::string(64, '\x10'));
+  const Result r = run("render " + f + " -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "2-D");
+}
+
+TEST_F(Cli, ZeroAndNegativeSpacing) {
+  for (const char* sp : {"0 1 1", "1 -2 1"}) {
+    const std::string f = nrrd(
+        "s.nrrd", std::string("type: uchar\ndimension: 3\nsizes: 4 4 4\nspacings: ") + sp + "\n",
+        std::string(64, '\x10'));
+    const Result r = run("render " + f + " -o " + path("x.png"));
+    EXPECT_EQ(r.status, 1) << sp;
+    EXPECT_MESSAGE(r, "spacing");
+  }
+}
+
+TEST_F(Cli, NanVoxels) {
+  std::vector<float> v(512, 1.f);
+  v[5] = std::numeric_limits<float>::quiet_NaN();
+  v[77] = std::numeric_limits<float>::infinity();
+  v[300] = std::numeric_limits<float>::quiet_NaN();
+  const std::string f = float_volume("nan.nrrd", v, 8);
+  const Result r = run("render " + f + " -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "3 NaN or infinite voxels");
+  EXPECT_MESSAGE(r, "--nan-as");
+  const Result ok = run("render " + f + " --nan-as 0 -o " + path("x.png"));
+  EXPECT_EQ(ok.status, 0) << ok.output;
+}
+
+TEST_F(Cli, BadViews) {
+  const std::string base = "render --size-3d 16 -o " + path("x.png") + " ";
+  Result r = run(base + "--view-dir 0,0,0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_MESSAGE(r, "zero vector");
+  r = run(base + "--view-dir 0,0,1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_MESSAGE(r, "parallel");
+  r = run(base + "--size 0x10");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_MESSAGE(r, "at least 1x1");
+  EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, RefusesWhatDoesNotFitInMemory) {
+  Result r = run("render --size-3d 16 --size 1000000x1000000 -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "needs");
+  EXPECT_MESSAGE(r, "GiB");
+  r = run("render --size-3d 4000 -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "needs");
+  EXPECT_MESSAGE(r, "GiB");
+  EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, MalformedNumbers) {
+  const std::string base = "render --size-3d 16 -o " + path("x.png") + " ";
+  const std::pair<const char*, const char*> cases[] = {{"--view-dir 1,a,0", "--view-dir"},
+                                                       {"--view-dir 1,0", "--view-dir"},
+                                                       {"--up 0,0,1e999", "--up"},
+                                                       {"--azimuth abc", "--azimuth"},
+                                                       {"--azimuth nan", "--azimuth"},
+                                                       {"--size 12xq", "--size"},
+                                                       {"--size 12.5x3", "--size"},
+                                                       {"--tolerance x", "--tolerance"},
+                                                       {"--tolerance -1", "--tolerance"},
+                                                       {"--pixel-spacing -1", "--pixel-spacing"},
+                                                       {"--window 5,1", "--window"},
+                                                       {"--window 1,2,3", "--window"},
+                                                       {"--kernel-width 3.5", "--kernel-width"},
+                                                       {"--center 1,2,x", "--center"},
+                                                       {"--size-3d 1e3", "--size-3d"},
+                                                       {"--pad 0.5", "--pad"},
+                                                       {"--threads -2", "--threads"},
+                                                       {"--bit-depth 12", "--bit-depth"},
+                                                       {"--kernel gauss", "gauss"},
+                                                       {"--method magic", "--method"},
+                                                       {"--background abc", "--background"},
+                                                       {"--frobnicate", "frobnicate"}};
+  for (const auto& [flag, text] : cases) {
+    const Result r = run(base + flag);
+    EXPECT_EQ(r.status, 2) << flag << ": " << r.output;
+    EXPECT_MESSAGE(r, text);
+  }
+  EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, BadOutput) {
+  Result r = run("render --size-3d 16 -o " + path("x.jpg"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_MESSAGE(r, "unsupported extension");
+  r = run("render --size-3d 16 -o " + path("missing/x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "does not exist");
+}
+
+TEST_F(Cli, InputIsNotModified) {
+  const std::string f = float_volume("in.nrrd", std::vector<float>(4096, 2.f), 16);
+  const auto before = fs::last_write_time(f);
+  std::ifstream a(f, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(a)), {});
+  const Result r = run("render " + f + " --background auto --hu -o " + path("x.nrrd"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  std::ifstream b(f, std::ios::binary);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(b)), {}), bytes);
+  EXPECT_EQ(fs::last_write_time(f), before);
+}
+
+TEST_F(Cli, HounsfieldAndBackground) {
+  // A constant -1000 HU (air) volume is zero attenuation; +1000 HU is twice water.
+  const std::string air = float_volume("air.nrrd", std::vector<float>(4096, -1000.f), 16);
+  Result r = run("render " + air + " --hu -o " + path("air_out.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (float p : io::read_image(path("air_out.nrrd")).pixels) EXPECT_NEAR(p, 0, 1e-6);
+  const std::string bone = float_volume("bone.nrrd", std::vector<float>(4096, 1000.f), 16);
+  r = run("render " + bone + " --hu --mu-water 0.02 -o " + path("bone_out.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const Image img = io::read_image(path("bone_out.nrrd"));
+  EXPECT_NEAR(img.at(8, 8), 16 * 0.04, 1e-3);  // 16 voxels of unit spacing at 0.04 per mm
+  // --background auto removes the constant surround entirely
+  r = run("render " + bone + " --background auto -o " + path("flat.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (float p : io::read_image(path("flat.nrrd")).pixels) EXPECT_NEAR(p, 0, 1e-3);
+}
+
+TEST_F(Cli, RaysumMatchesFourier) {
+  ASSERT_EQ(run("render --phantom blobs --size-3d 40 --view-dir 1,1,0 -o " + path("f.nrrd")).status,
+            0);
+  ASSERT_EQ(run("render --phantom blobs --size-3d 40 --view-dir 1,1,0 --method raysum -o " +
+                path("r.nrrd"))
+                .status,
+            0);
+  const Image f = io::read_image(path("f.nrrd")), r = io::read_image(path("r.nrrd"));
+  double err = 0, peak = 0;
+  for (std::size_t i = 0; i < f.pixels.size(); ++i) {
+    err = std::max(err, std::abs(double(f.pixels[i]) - r.pixels[i]));
+    peak = std::max(peak, double(f.pixels[i]));
+  }
+  EXPECT_LE(err / peak, 3e-2);
+  EXPECT_GT(err / peak, 1e-5);  // two different methods
+}
+
+TEST_F(Cli, InfoDescribesTheVolume) {
+  const std::string f =
+      nrrd("i.nrrd", "type: ushort\ndimension: 3\nsizes: 4 5 6\nspacings: 0.5 1 2\n",
+           std::string(240, '\x01'));
+  const Result r = run("info " + f);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_MESSAGE(r, "4 x 5 x 6");
+  EXPECT_MESSAGE(r, "0.5 1 2");
+  EXPECT_MESSAGE(r, "uint16");
+  EXPECT_MESSAGE(r, "257 .. 257");
+  EXPECT_MESSAGE(r, "spectrum");
+  EXPECT_EQ(run("info").status, 0);  // the default phantom
+  EXPECT_EQ(run("").status, 2);      // no subcommand
+  EXPECT_EQ(run("render --help").status, 0);
+}

@@ -1,0 +1,108 @@
+// Real volumes (CT, MRI, simulation, DICOM) from the shared data folder: axis-aligned views
+// equal exact voxel sums, and every file format renders to the same image.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "blob_cases.h"
+#include "fvr/memory.h"
+#include "fvr/spectrum.h"
+#include "io/volume_io.h"
+
+namespace fs = std::filesystem;
+using namespace fvr;
+
+namespace {
+
+const std::string kData = FVR_SHARED_DATA;
+
+Volume load(const std::string& rel) {
+  return io::read_volume(kData + "/" + rel, available_memory());
+}
+
+#define REQUIRE_DATA(rel)                                            \
+  if (!fs::exists(kData + "/" + (rel)))                              \
+  GTEST_SKIP() << "shared data not found: " << kData << "/" << (rel) \
+               << " (the real-volume tests need the shared data folder beside the checkout)"
+
+// Worst error of the axis views with square pixels against exact voxel sums (-1: none).
+double worst_axis_error(const Volume& v, const Spectrum& sp) {
+  double worst = -1;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (!cases::axis_has_square_pixels(v, axis)) continue;
+    const View view = cases::axis_view(v, axis);
+    worst =
+        std::max(worst, cases::relative_error(sp.project(view), cases::voxel_sums(v, view, axis)));
+  }
+  return worst;
+}
+
+class RealVolume : public ::testing::TestWithParam<const char*> {};
+
+}  // namespace
+
+TEST_P(RealVolume, AxisAlignedViewsAreExactVoxelSums) {
+  REQUIRE_DATA(GetParam());
+  const Volume v = load(GetParam());
+  const Spectrum def(v);
+  const double e_default = worst_axis_error(v, def);
+  if (e_default < 0) GTEST_SKIP() << "no axis of " << GetParam() << " has square pixels";
+  EXPECT_LE(e_default, 1e-3) << GetParam();
+  SpectrumOptions opt;
+  opt.tolerance = 1e-5;
+  const Spectrum tight(v, opt);
+  EXPECT_LE(worst_axis_error(v, tight), 2e-5) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedData, RealVolume,
+                         ::testing::Values("headsq/headsq.nhdr", "tooth/tooth.nhdr", "ironProt.vtk",
+                                           "headmr/HeadMRVolume.mhd", "seg3D_MR.nii.gz",
+                                           "stroke_T1.nii.gz", "ch2.nii.gz"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
+TEST(RealVolumeFormats, EveryFormatRendersTheSameImage) {
+  REQUIRE_DATA("headmr/HeadMRVolume.mhd");
+  const Volume original = load("headmr/HeadMRVolume.mhd");
+  const fs::path dir = fs::temp_directory_path() / ("fvr_formats_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  ViewRequest req;
+  req.direction = {0.4, 1, -0.3};
+  req.up = {0.1, 0, 1};
+  const Spectrum ref_spectrum(original);
+  const View view = resolve_view(req, ref_spectrum.geometry());
+  const Image ref = ref_spectrum.project(view);
+  for (const char* ext : {".nrrd", ".nhdr", ".mha", ".mhd", ".nii", ".nii.gz", ".vtk"}) {
+    const std::string path = (dir / (std::string("v") + ext)).string();
+    io::write_volume(original, path);
+    const Volume back = io::read_volume(path, available_memory());
+    const Spectrum sp(back);
+    // The same view of the world, resolved against the re-read geometry
+    const Image img = sp.project(resolve_view(req, sp.geometry()));
+    ASSERT_EQ(img.width, ref.width) << ext;
+    ASSERT_EQ(img.height, ref.height) << ext;
+    EXPECT_LE(cases::relative_error(img, ref), 1e-5) << ext;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(RealVolumeFormats, DicomSeriesLoadsAndRenders) {
+  REQUIRE_DATA("mr-dicom-series");
+  const Volume v = load("mr-dicom-series");
+  EXPECT_EQ(v.size[0], 640);
+  EXPECT_EQ(v.size[1], 640);
+  EXPECT_EQ(v.size[2], 44);
+  EXPECT_NEAR(v.spacing[2], 2.5, 1e-3);
+  // One axial projection (along the slice normal), checked against the voxel sums.
+  const Spectrum sp(v);
+  const View view = cases::axis_view(v, 2);
+  const Image img = sp.project(view), truth = cases::voxel_sums(v, view, 2);
+  double peak = 0;
+  for (float p : truth.pixels) peak = std::max(peak, double(p));
+  EXPECT_GT(peak, 0);
+  EXPECT_LE(cases::relative_error(img, truth), 1e-3);
+}
