@@ -155,3 +155,30 @@ TEST(Projection, RefusesHugeImageBeforeAllocating) {
     EXPECT_NE(std::string(e.what()).find("needs"), std::string::npos) << e.what();
   }
 }
+
+TEST(Projection, CoarsePixelsLowPassInsteadOfAliasing) {
+  // A Gaussian-windowed cosine of 0.4 cycles per voxel along x. Pixels of two voxels can only
+  // carry 0.25 cycles per voxel: the coarse image must be empty (an aliasing renderer would
+  // show the pattern at 0.1 cycles), while one-voxel pixels show it at full strength.
+  const VolumeGeometry g{{48, 48, 48}, {1, 1, 1}, {0, 0, 0}, Mat3{}};
+  Volume v(g.size, g.spacing);
+  const double c = 23.5, sigma = 5;
+  for (int k = 0; k < 48; ++k)
+    for (int j = 0; j < 48; ++j)
+      for (int i = 0; i < 48; ++i) {
+        const double r2 = (i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c);
+        v.at(i, j, k) = static_cast<float>(std::cos(2 * M_PI * 0.4 * (i - c)) *
+                                           std::exp(-r2 / (2 * sigma * sigma)));
+      }
+  const Spectrum sp(v);
+  ViewRequest req;
+  req.pixel_spacing = 1;
+  const Image fine = sp.project(resolve_view(req, g));
+  req.pixel_spacing = 2;
+  const Image coarse = sp.project(resolve_view(req, g));
+  double fine_max = 0, coarse_max = 0;
+  for (float p : fine.pixels) fine_max = std::max(fine_max, double(std::abs(p)));
+  for (float p : coarse.pixels) coarse_max = std::max(coarse_max, double(std::abs(p)));
+  EXPECT_GT(fine_max, 5.0);  // sqrt(2 pi) sigma at the centre: 12.5
+  EXPECT_LT(coarse_max, 1e-3 * fine_max);
+}
