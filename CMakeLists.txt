@@ -36,6 +36,8 @@ add_library(fvr_core
   src/core/memory.cpp
   src/core/accuracy.cpp)
 target_include_directories(fvr_core PUBLIC include PRIVATE src/core)
+# The resampler passes fixed-size SIMD vectors between always-inlined helpers.
+set_source_files_properties(src/core/slice.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 
 if(FVR_BUILD_IO)
@@ -53,7 +55,7 @@ if(FVR_BUILD_IO)
   # The command line.
   add_executable(fvr src/cli/main.cpp src/cli/render_command.cpp src/cli/info_command.cpp
                      src/cli/progress.cpp src/cli/parse.cpp
-                     src/cli/source.cpp)
+                     src/cli/source.cpp src/cli/bench_command.cpp)
   target_include_directories(fvr PRIVATE src)
   target_link_libraries(fvr PRIVATE fvr_io fvr_core)
 

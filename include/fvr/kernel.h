@@ -39,8 +39,18 @@ class Kernel {
   // Piecewise-polynomial form used on the hot path. The taps of a sample at grid coordinate u
   // are m0 + t, t = 0..width-1, with m0 = ceil(u - width/2); with x = u - m0 - (width/2 - 1)
   // in (0, 1] and s = 2x - 1 in (-1, 1], tap t has weight sum_p coef(t, p) s^p.
-  int degree() const { return degree_; }
-  const std::vector<double>& coefficients() const { return coef_; }  // [t * (degree+1) + p]
+  struct Polynomials {
+    int degree = 0;
+    std::vector<double> by_tap;    // [t * (degree + 1) + p]
+    std::vector<double> by_power;  // [p * width + t] (for evaluating all taps at once)
+  };
+  // Fitted to 1e-12 of the kernel's peak (double precision work) or to 3e-8 (float work,
+  // a lower degree).
+  const Polynomials& polynomials(bool single_precision = false) const {
+    return single_precision ? fast_ : precise_;
+  }
+  int degree() const { return precise_.degree; }
+  const std::vector<double>& coefficients() const { return precise_.by_tap; }
   // Evaluates the `width` tap weights of a sample at grid coordinate u; returns m0.
   long taps(double u, double* weights) const;
 
@@ -48,14 +58,13 @@ class Kernel {
   static int default_width(KernelType type);
 
  private:
-  void fit_polynomials();
+  Polynomials fit_polynomials(double tolerance) const;
 
   KernelType type_;
   int width_;
   double beta_ = 0;
   double i0_beta_ = 1;
-  int degree_ = 0;
-  std::vector<double> coef_;
+  Polynomials precise_, fast_;
 };
 
 // Kaiser-Bessel shape parameter for a width and oversampling (Beatty, Nishimura, Pauly 2005).

@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "fvr/image.h"
 #include "fvr/kernel.h"
@@ -65,6 +66,11 @@ class Spectrum {
   // Renders a view. Thread-safe. Throws fvr::UsageError for a view of size 0 and fvr::Error
   // when the image buffers would not fit in memory.
   Image project(const View& view) const;
+
+  // Renders many views in parallel, one view per thread at a time (the throughput path used
+  // by orbits and batches). `done` (optional) is called after each view with its index.
+  std::vector<Image> project(const std::vector<View>& views,
+                             const std::function<void(std::size_t)>& done = {}) const;
 
   // The continuous Fourier transform of the band-limited volume at world frequency eta
   // (cycles per world unit): integral f(x) exp(-2 pi i eta.x) dx, zero outside the Nyquist box.

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "fvr 0.1.0");
   fvr::cli::add_render_command(app);
   fvr::cli::add_info_command(app);
+  fvr::cli::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -3,8 +3,12 @@
 
 #include <fftw3.h>
 
+#include <sys/mman.h>
+
 #include <complex>
+#include <cstdlib>
 #include <mutex>
+#include <new>
 
 namespace fvr::detail {
 
@@ -99,6 +103,53 @@ class FftwArray {
     if (p_) Fftw<typename RealOf<T>::type>::free(p_);
     p_ = nullptr;
     n_ = 0;
+  }
+
+ private:
+  T* p_ = nullptr;
+  std::size_t n_ = 0;
+};
+
+// A large array on 2 MiB-aligned memory advised to use transparent huge pages: the spectrum,
+// whose kernel taps jump between planes, would otherwise miss the TLB on most of them.
+template <typename T>
+class HugeArray {
+ public:
+  static constexpr std::size_t kPage = 2u << 20;
+  HugeArray() = default;
+  explicit HugeArray(std::size_t n) : n_(n) {
+    const std::size_t bytes = (n * sizeof(T) + kPage - 1) / kPage * kPage;
+    p_ = static_cast<T*>(std::aligned_alloc(kPage, bytes));
+    if (!p_) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    madvise(p_, bytes, MADV_HUGEPAGE);
+#endif
+  }
+  ~HugeArray() {
+    std::free(p_);
+  }
+  HugeArray(HugeArray&& o) noexcept : p_(o.p_), n_(o.n_) {
+    o.p_ = nullptr;
+    o.n_ = 0;
+  }
+  HugeArray& operator=(HugeArray&& o) noexcept {
+    if (this != &o) {
+      std::free(p_);
+      p_ = o.p_;
+      n_ = o.n_;
+      o.p_ = nullptr;
+      o.n_ = 0;
+    }
+    return *this;
+  }
+  T* data() const {
+    return p_;
+  }
+  std::size_t size() const {
+    return n_;
+  }
+  T& operator[](std::size_t i) const {
+    return p_[i];
   }
 
  private:

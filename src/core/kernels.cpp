@@ -106,7 +106,8 @@ Kernel::Kernel(KernelType type, int width, double oversampling) : type_(type), w
     beta_ = kaiser_bessel_beta(width, oversampling);
     i0_beta_ = std::cyl_bessel_i(0.0, beta_);
   }
-  fit_polynomials();
+  precise_ = fit_polynomials(1e-12);
+  fast_ = fit_polynomials(3e-8);
 }
 
 std::string Kernel::name() const {
@@ -174,10 +175,11 @@ double Kernel::spatial(double nu) const {
   return 0;
 }
 
-void Kernel::fit_polynomials() {
+Kernel::Polynomials Kernel::fit_polynomials(double tolerance) const {
   // Chebyshev interpolation of each tap's weight on s in [-1, 1], converted to monomials in s;
-  // the degree grows until the fit is within 1e-12 of the kernel's peak.
+  // the degree grows until the fit is within `tolerance` of the kernel's peak.
   const auto tap_arg = [&](int t, double s) { return 0.5 * (s + 1) + 0.5 * width_ - 1 - t; };
+  Polynomials fit;
   for (int degree = (type_ == KernelType::nearest ? 0 : 1); degree <= 24; ++degree) {
     const int n = degree + 1;
     std::vector<double> coef(static_cast<std::size_t>(width_) * n, 0.0);
@@ -212,20 +214,25 @@ void Kernel::fit_polynomials() {
         for (int p = degree; p >= 0; --p) v = v * s + coef[t * n + p];
         err = std::max(err, std::abs(v - (*this)(tap_arg(t, s))));
       }
-    degree_ = degree;
-    coef_ = std::move(coef);
-    if (err < 1e-12) break;
+    fit.degree = degree;
+    fit.by_tap = std::move(coef);
+    if (err < tolerance) break;
   }
+  fit.by_power.resize(fit.by_tap.size());
+  for (int t = 0; t < width_; ++t)
+    for (int p = 0; p <= fit.degree; ++p)
+      fit.by_power[static_cast<std::size_t>(p) * width_ + t] = fit.by_tap[t * (fit.degree + 1) + p];
+  return fit;
 }
 
 long Kernel::taps(double u, double* weights) const {
   const long m0 = static_cast<long>(std::ceil(u - 0.5 * width_));
   const double s = 2 * (u - m0 - (0.5 * width_ - 1)) - 1;
-  const int n = degree_ + 1;
+  const int degree = precise_.degree, n = degree + 1;
   for (int t = 0; t < width_; ++t) {
-    const double* c = &coef_[static_cast<std::size_t>(t) * n];
-    double v = c[degree_];
-    for (int p = degree_ - 1; p >= 0; --p) v = v * s + c[p];
+    const double* c = &precise_.by_tap[static_cast<std::size_t>(t) * n];
+    double v = c[degree];
+    for (int p = degree - 1; p >= 0; --p) v = v * s + c[p];
     weights[t] = v;
   }
   return m0;

@@ -1,7 +1,13 @@
 // Central-slice resampling: sample the spectrum on the plane perpendicular to the view, then
 // inverse 2-D transform it into the projection (Fourier projection-slice theorem).
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <numbers>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include "fvr/error.h"
 #include "fvr/memory.h"
@@ -25,12 +31,13 @@ struct SliceGrid {
   std::array<bool, 3> halve_face{};                  // Nyquist faces sampled twice on this grid
 };
 
-int period(double lo, double hi, int size) {
-  // Copies of the projection's support [lo, hi] (pixels) shifted by the period must miss the
-  // image [-0.5, size - 0.5] with a margin, and the period is at least twice the extent.
+int period(double lo, double hi, int size, double twice_extent) {
+  // The period (pixels) is at least twice the volume's largest side (the paper's slice
+  // sampling at twice the grid density, section 5.2.1), and copies of the projection's support
+  // [lo, hi] shifted by it miss the image [-0.5, size - 0.5] with a margin.
   const double margin = 2;
   const double need = std::max(
-      {static_cast<double>(size), 2 * (hi - lo), size - 0.5 - lo + margin, hi + 0.5 + margin});
+      {static_cast<double>(size), twice_extent, size - 0.5 - lo + margin, hi + 0.5 + margin});
   return static_cast<int>(fft_size(static_cast<std::int64_t>(std::ceil(need - 1e-9))));
 }
 
@@ -58,10 +65,13 @@ SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<long, 3>&
 
   // Period of the transform along each image axis
   const Vec3 box_centre = geom.center();
+  double side = 0;
+  for (int a = 0; a < 3; ++a)
+    side = std::max(side, static_cast<double>(geom.size[a]) * geom.spacing[a]);
   const auto axis_period = [&](Vec3 e, int size) {
     const double c = dot(e, box_centre - origin_pixel) / ps;
     const double h = geom.projected_half_extent(e) / ps;
-    return period(c - h, c + h, size);
+    return period(c - h, c + h, size, 2 * side / ps);
   };
   s.L1 = axis_period(e1, view.width);
   s.L2 = axis_period(e2, view.height);
@@ -122,7 +132,154 @@ std::pair<long, long> inside_box(Vec3 base, Vec3 step, long kmax) {
   return {static_cast<long>(std::ceil(lo)), static_cast<long>(std::floor(hi))};
 }
 
-// Kernel-weighted sum of the grid around index-frequency kappa (kappa_x >= 0).
+// Taps per axis rounded up to whole vectors: the extra taps have weight 0.
+constexpr int padded_width(int w) {
+  return (w + 7) / 8 * 8;
+}
+
+// Fixed-size SIMD vectors (GCC vector extensions: the compiler maps them to the widest
+// registers of each target clone).
+template <typename T, int N>
+struct Simd {
+  typedef T type __attribute__((vector_size(N * sizeof(T))));
+};
+template <typename T, int N>
+using simd = typename Simd<T, N>::type;
+
+template <typename V>
+[[gnu::always_inline]] inline V load(const void* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// The kernel's tap polynomials in the working precision T, by power, taps padded to whole
+// vectors; `x` holds every tap twice (interleaved re, im) to weight complex samples directly.
+template <typename T>
+struct TapTables {
+  int degree = 0;
+  std::vector<T> yz, x;
+  TapTables(const Kernel& kernel) {
+    const auto& poly = kernel.polynomials(std::is_same_v<T, float>);
+    const int w = kernel.width(), wp = padded_width(w);
+    degree = poly.degree;
+    yz.assign(static_cast<std::size_t>(degree + 1) * wp, T(0));
+    x.assign(2 * yz.size(), T(0));
+    for (int p = 0; p <= degree; ++p)
+      for (int t = 0; t < w; ++t) {
+        const T c = static_cast<T>(poly.by_power[p * w + t]);
+        yz[p * wp + t] = c;
+        x[2 * (p * wp + t)] = x[2 * (p * wp + t) + 1] = c;
+      }
+  }
+};
+
+// Tap weights of a kernel at grid coordinate u, all taps at once: Horner over coefficient
+// vectors (one per power, N lanes); returns the first tap m0 (see Kernel::taps).
+template <int W, int N, typename T>
+[[gnu::always_inline]] inline simd<T, N> tap_weights(const T* coef, int degree, double u,
+                                                     long& m0) {
+  m0 = static_cast<long>(std::ceil(u - 0.5 * W));
+  const T s = static_cast<T>(2 * (u - static_cast<double>(m0) - (0.5 * W - 1)) - 1);
+  auto w = load<simd<T, N>>(coef + degree * N);
+  for (int p = degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * N);
+  return w;
+}
+
+// Indices m0 .. m0 + W - 1 wrapped into [0, M); m0 is within M/2 + W of 0 (|kappa| <= 1/2)
+// and M > 2W, so one conditional add or subtract suffices (no division).
+template <int W>
+[[gnu::always_inline]] inline void wrapped(long m0, long M, long* idx) {
+  for (int t = 0; t < W; ++t) {
+    const long m = m0 + t;
+    idx[t] = m < 0 ? m + M : (m >= M ? m - M : m);
+  }
+}
+
+// Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the W x W rows
+// of WP consecutive x samples are accumulated as one vector of 2 WP reals, then weighted along
+// x by the interleaved x weights (coef_x holds each tap's coefficients twice, for re and im).
+template <int W, typename T, int WP = padded_width(W)>
+[[gnu::always_inline]] inline std::complex<T> interpolate_w(const SpectrumGrid<T>& G,
+                                                            const TapTables<T>& taps, Vec3 kappa) {
+  const int degree = taps.degree;
+  const T* coef = taps.yz.data();
+  const T* coef_x = taps.x.data();
+  using Acc = simd<T, 2 * WP>;
+  long mx, my, mz;
+  const auto wxx = tap_weights<W, 2 * WP>(coef_x, degree, kappa.x * G.padded[0], mx);
+  const auto wy = tap_weights<W, WP>(coef, degree, kappa.y * G.padded[1], my);
+  const auto wz = tap_weights<W, WP>(coef, degree, kappa.z * G.padded[2], mz);
+  long iy[W], iz[W];
+  wrapped<W>(my, G.padded[1], iy);
+  wrapped<W>(mz, G.padded[2], iz);
+  Acc acc = {};
+  const std::complex<T>* base = G.data.data() + G.ghost + mx;
+  const long plane = G.padded[1] * G.row;
+  for (int tz = 0; tz < W; ++tz) {
+    const std::complex<T>* pz = base + iz[tz] * plane;
+    for (int ty = 0; ty < W; ++ty) {
+      const T w = wz[tz] * wy[ty];
+      acc += w * load<Acc>(pz + iy[ty] * G.row);
+    }
+  }
+  acc *= wxx;
+  T re = 0, im = 0;
+  for (int i = 0; i < 2 * WP; i += 2) {
+    re += acc[i];
+    im += acc[i + 1];
+  }
+  return {re, im};
+}
+
+// Compiled for AVX-512 and AVX2+FMA as well as the baseline, chosen at load time by the CPU.
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define FVR_TARGET_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define FVR_TARGET_CLONES
+#endif
+
+// Samples [k1a, k1b) of row j (k2) of the slice; those outside the Nyquist box are zero.
+template <int W, typename T>
+FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>& taps,
+                                    const SliceGrid& s, long j, long k1a, long k1b,
+                                    std::complex<T>* out) {
+  const long k2 = j < s.L2 / 2 ? j : j - s.L2;
+  const Vec3 base = static_cast<double>(k2) * s.step2;
+  const auto [k1_begin, k1_end] = inside_box(base, s.step1, s.L1 / 2);
+  const long b = std::clamp<long>(k1_begin, k1a, k1b), e = std::clamp<long>(k1_end + 1, b, k1b);
+  std::fill(out + k1a, out + b, std::complex<T>(0));
+  std::fill(out + e, out + k1b, std::complex<T>(0));
+  const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
+  const std::complex<double> row_factor = s.phase2[j] * s.scale;
+  for (long k1 = b; k1 < e; ++k1) {
+    Vec3 kappa = base + static_cast<double>(k1) * s.step1;
+    const bool mirrored = kappa.x < 0;
+    if (mirrored) kappa = -kappa;
+    std::complex<T> v = interpolate_w<W>(G, taps, kappa);
+    if (mirrored) v = std::conj(v);
+    std::complex<double> f = row_factor * s.phase1[k1];
+    if (any_face)
+      for (int a = 0; a < 3; ++a)
+        if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) f *= 0.5;
+    out[k1] = v * std::complex<T>(f);
+  }
+}
+
+template <typename T>
+using RowFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceGrid&, long, long,
+                       long, std::complex<T>*);
+
+// The row resampler compiled for the kernel's width (runtime width dispatched once per view).
+template <typename T, int... Ws>
+RowFn<T> row_function(int width, std::integer_sequence<int, Ws...>) {
+  RowFn<T> fn = nullptr;
+  ((width == Ws + 1 ? (fn = &resample_row<Ws + 1, T>, 0) : 0), ...);
+  return fn;
+}
+
+// Kernel-weighted sum at one index frequency, any width (for single evaluations).
 template <typename T>
 std::complex<T> interpolate(const SpectrumGrid<T>& G, const Kernel& kernel, Vec3 kappa) {
   const int w = kernel.width();
@@ -130,26 +287,27 @@ std::complex<T> interpolate(const SpectrumGrid<T>& G, const Kernel& kernel, Vec3
   const long mx = kernel.taps(kappa.x * G.padded[0], wx);
   const long my = kernel.taps(kappa.y * G.padded[1], wy);
   const long mz = kernel.taps(kappa.z * G.padded[2], wz);
-  long iy[16], iz[16];
-  for (int t = 0; t < w; ++t) {
-    iy[t] = ((my + t) % G.padded[1] + G.padded[1]) % G.padded[1];
-    iz[t] = ((mz + t) % G.padded[2] + G.padded[2]) % G.padded[2];
-  }
-  T wxt[16];
-  for (int t = 0; t < w; ++t) wxt[t] = static_cast<T>(wx[t]);
-  std::complex<T> sum_z(0);
-  for (int tz = 0; tz < w; ++tz) {
-    std::complex<T> sum_y(0);
+  std::complex<double> sum = 0;
+  for (int tz = 0; tz < w; ++tz)
     for (int ty = 0; ty < w; ++ty) {
-      const std::complex<T>* p = G.at(mx, iy[ty], iz[tz]);
-      std::complex<T> sum_x(0);
-      for (int tx = 0; tx < w; ++tx) sum_x += wxt[tx] * p[tx];
-      sum_y += static_cast<T>(wy[ty]) * sum_x;
+      const long y = ((my + ty) % G.padded[1] + G.padded[1]) % G.padded[1];
+      const long z = ((mz + tz) % G.padded[2] + G.padded[2]) % G.padded[2];
+      const std::complex<T>* p = G.at(mx, y, z);
+      for (int tx = 0; tx < w; ++tx) sum += wz[tz] * wy[ty] * wx[tx] * std::complex<double>(p[tx]);
     }
-    sum_z += static_cast<T>(wz[tz]) * sum_y;
-  }
-  return sum_z;
+  return std::complex<T>(sum);
 }
+
+// Per-thread buffers of one precision, reused across views (no allocation per view).
+template <typename T>
+struct Workspace {
+  FftwArray<std::complex<T>> slice;
+  FftwArray<T> plane;
+  void reserve(std::size_t complex_count, std::size_t real_count) {
+    if (slice.size() < complex_count) slice = FftwArray<std::complex<T>>(complex_count);
+    if (plane.size() < real_count) plane = FftwArray<T>(real_count);
+  }
+};
 
 template <typename T>
 typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int threads) {
@@ -179,37 +337,32 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
   require_memory(image_bytes * 6, memory_limit,
                  "a " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
   const SliceGrid s = make_slice_grid(geom, G.centre, view);
+  const TapTables<T> taps(kernel);
   const long half = s.L1 / 2 + 1;
   require_memory(static_cast<double>(s.L2) * half * sizeof(std::complex<T>) +
                      static_cast<double>(s.L2) * s.L1 * sizeof(T) + image_bytes,
                  memory_limit, "the slice of this view");
 
   // Resample the central plane, row by row (k2), over the Hermitian half k1 >= 0
-  FftwArray<std::complex<T>> slice(static_cast<std::size_t>(s.L2) * half);
-  parallel_for(s.L2, threads, [&](std::int64_t j0, std::int64_t j1) {
-    for (long j = j0; j < j1; ++j) {
-      std::complex<T>* out = slice.data() + j * half;
-      std::fill(out, out + half, std::complex<T>(0));
-      const long k2 = j < s.L2 / 2 ? j : j - s.L2;
-      const Vec3 base = static_cast<double>(k2) * s.step2;
-      const auto [k1_begin, k1_end] = inside_box(base, s.step1, s.L1 / 2);
-      for (long k1 = k1_begin; k1 <= k1_end; ++k1) {
-        Vec3 kappa = base + static_cast<double>(k1) * s.step1;
-        const bool mirrored = kappa.x < 0;
-        if (mirrored) kappa = -kappa;
-        std::complex<T> v = interpolate(G, kernel, kappa);
-        if (mirrored) v = std::conj(v);
-        double weight = s.scale;
-        for (int a = 0; a < 3; ++a)
-          if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) weight *= 0.5;
-        out[k1] = std::complex<T>(std::complex<double>(v) * s.phase1[k1] * s.phase2[j] * weight);
-      }
+  thread_local Workspace<T> work;
+  work.reserve(static_cast<std::size_t>(s.L2) * half, static_cast<std::size_t>(s.L2) * s.L1);
+  const RowFn<T> row = row_function<T>(kernel.width(), std::make_integer_sequence<int, 16>{});
+  std::complex<T>* slice = work.slice.data();
+  // Tiles of the slice map to compact patches of the spectrum, which stay in cache while the
+  // tile's samples, whose kernel footprints overlap, are gathered.
+  constexpr long tile = 32;
+  const long tiles1 = (half + tile - 1) / tile, tiles2 = (s.L2 + tile - 1) / tile;
+  parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
+    for (long t = t0; t < t1; ++t) {
+      const long j0 = (t / tiles1) * tile, k0 = (t % tiles1) * tile;
+      for (long j = j0; j < std::min(j0 + tile, static_cast<long>(s.L2)); ++j)
+        row(G, taps, s, j, k0, std::min(k0 + tile, half), slice + j * half);
     }
   });
 
   // Inverse 2-D transform and crop to the image
-  FftwArray<T> plane(static_cast<std::size_t>(s.L2) * s.L1);
-  Fftw<T>::execute_c2r(c2r_plan(G, s.L1, s.L2, threads), slice.data(), plane.data());
+  Fftw<T>::execute_c2r(c2r_plan(G, s.L1, s.L2, threads), slice, work.plane.data());
+  const T* plane = work.plane.data();
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)

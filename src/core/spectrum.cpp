@@ -73,7 +73,7 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
   G.ghost = ghost_columns(settings.width);
   G.row = G.padded[0] / 2 + 1 + 2 * G.ghost;
   const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
-  G.data = detail::FftwArray<std::complex<T>>(static_cast<std::size_t>(Mz * My * G.row));
+  G.data = detail::HugeArray<std::complex<T>>(static_cast<std::size_t>(Mz * My * G.row));
   const auto report = [&](const char* stage, double f) {
     if (opt.progress) opt.progress(stage, f);
   };
@@ -210,6 +210,28 @@ Image Spectrum::project(const View& view) const {
                                     impl_->memory_limit);
       },
       impl_->grid);
+}
+
+std::vector<Image> Spectrum::project(const std::vector<View>& views,
+                                     const std::function<void(std::size_t)>& done) const {
+  std::vector<Image> images(views.size());
+  std::mutex done_mutex;
+  parallel_for(static_cast<std::int64_t>(views.size()), impl_->threads,
+               [&](std::int64_t b, std::int64_t e) {
+                 for (std::int64_t i = b; i < e; ++i) {
+                   images[i] = std::visit(
+                       [&](const auto& grid) {
+                         return detail::project_view(*grid, impl_->kernel, impl_->geometry,
+                                                     views[i], 1, impl_->memory_limit);
+                       },
+                       impl_->grid);
+                   if (done) {
+                     std::lock_guard lock(done_mutex);
+                     done(static_cast<std::size_t>(i));
+                   }
+                 }
+               });
+  return images;
 }
 
 std::complex<double> Spectrum::transform(Vec3 eta) const {

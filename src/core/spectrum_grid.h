@@ -27,7 +27,7 @@ struct SpectrumGrid {
   std::array<long, 3> centre{};  // c
   long ghost = 0;
   long row = 0;  // complex elements per stored row: M_x/2 + 1 + 2 ghost
-  FftwArray<std::complex<T>> data;
+  HugeArray<std::complex<T>> data;
 
   // Element (m_x, m_y, m_z); m_x may be in [-ghost, M_x/2 + ghost], m_y, m_z in range.
   std::complex<T>* at(long mx, long my, long mz) const {

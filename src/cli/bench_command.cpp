@@ -1,0 +1,230 @@
+// fvr bench: per-view time of the Fourier renderer against the spatial raysum, on the user's
+// own volume or a phantom, with the machine and threads stated.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <sstream>
+
+#include "commands.h"
+#include "fvr/error.h"
+#include "fvr/memory.h"
+#include "fvr/raysum.h"
+#include "fvr/spectrum.h"
+#include "fvr/threads.h"
+#include "parse.h"
+
+namespace fvr::cli {
+
+namespace {
+
+struct BenchArgs {
+  SourceArgs source;
+  int views = 100;
+  int raysum_views = 5;
+  std::string size;
+  double pixel_spacing = 0;
+  std::string kernel;
+  int kernel_width = 0;
+  double pad = 0;
+  double tolerance = 0;
+  std::string precision;
+  int threads = 0;
+  unsigned seed = 1993;
+  bool json = false;
+  bool batch = false;
+};
+
+struct Stats {
+  double median = 0, p10 = 0, p90 = 0;
+};
+
+Stats stats(std::vector<double> ms) {
+  Stats s;
+  if (ms.empty()) return s;
+  std::sort(ms.begin(), ms.end());
+  const auto at = [&](double q) {
+    const double pos = q * static_cast<double>(ms.size() - 1);
+    const std::size_t i = static_cast<std::size_t>(pos);
+    const double f = pos - static_cast<double>(i);
+    return i + 1 < ms.size() ? ms[i] * (1 - f) + ms[i + 1] * f : ms[i];
+  };
+  s.median = at(0.5);
+  s.p10 = at(0.1);
+  s.p90 = at(0.9);
+  return s;
+}
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      return colon == std::string::npos ? line : line.substr(colon + 2);
+    }
+  return "unknown CPU";
+}
+
+// Uniformly random view directions on the sphere, with a random up vector.
+std::vector<View> random_views(const VolumeGeometry& g, int count, int width, int height,
+                               double pixel_spacing, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01;
+  std::vector<View> views;
+  while (static_cast<int>(views.size()) < count) {
+    ViewRequest r;
+    r.direction = {n01(rng), n01(rng), n01(rng)};
+    r.up = {n01(rng), n01(rng), n01(rng)};
+    if (norm(r.direction) < 1e-3 || norm(cross(r.direction, r.up)) < 1e-2 * norm(r.up)) continue;
+    r.width = width;
+    r.height = height;
+    r.pixel_spacing = pixel_spacing;
+    views.push_back(resolve_view(r, g));
+  }
+  return views;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string json_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+void run(const BenchArgs& a) {
+  // Validate, then load
+  if (a.views < 1) throw UsageError("--views: must be at least 1");
+  if (a.raysum_views < 0) throw UsageError("--raysum-views: must be 0 or more");
+  if (a.threads < 0) throw UsageError("--threads: must be positive");
+  if (!(a.pixel_spacing >= 0) || !std::isfinite(a.pixel_spacing))
+    throw UsageError("--pixel-spacing: must be positive");
+  SpectrumOptions opt;
+  if (!a.kernel.empty()) opt.kernel = parse_kernel_type(a.kernel);
+  opt.kernel_width = a.kernel_width;
+  opt.oversampling = a.pad;
+  opt.tolerance = a.tolerance;
+  if (a.precision == "float") opt.precision = Precision::single;
+  if (a.precision == "double") opt.precision = Precision::double_;
+  opt.threads = a.threads;
+  choose_settings(opt);
+  int width = 0, height = 0;
+  if (!a.size.empty()) std::tie(width, height) = parse_size(a.size, "--size");
+  Progress progress(a.json);
+  std::string what;
+  const Volume vol = load_volume(a.source, progress, &what);
+  const VolumeGeometry geom{vol.size, vol.spacing, vol.origin, vol.direction};
+  if (width == 0) {
+    width = height = static_cast<int>(*std::max_element(vol.size.begin(), vol.size.end()));
+  }
+  const int threads = a.threads > 0 ? a.threads : hardware_threads();
+  const std::vector<View> views =
+      random_views(geom, a.views, width, height, a.pixel_spacing, a.seed);
+
+  // Preprocessing
+  auto t0 = std::chrono::steady_clock::now();
+  const Spectrum spectrum(vol, opt);
+  const double prepare_s = ms_since(t0) / 1e3;
+
+  // Fourier views, one at a time with all threads (first view warms the plan cache)
+  spectrum.project(views[0]);
+  std::vector<double> fourier_ms;
+  for (const View& v : views) {
+    t0 = std::chrono::steady_clock::now();
+    spectrum.project(v);
+    fourier_ms.push_back(ms_since(t0));
+    progress.update("fourier views", fourier_ms.size() / double(views.size()));
+  }
+  // Batch throughput: all views in parallel, one per thread
+  double batch_views_per_s = 0;
+  if (a.batch) {
+    t0 = std::chrono::steady_clock::now();
+    spectrum.project(views);
+    batch_views_per_s = views.size() / (ms_since(t0) / 1e3);
+  }
+  // The spatial baseline on the first views
+  std::vector<double> raysum_ms;
+  for (int i = 0; i < std::min<int>(a.raysum_views, static_cast<int>(views.size())); ++i) {
+    t0 = std::chrono::steady_clock::now();
+    raysum(vol, views[i], threads);
+    raysum_ms.push_back(ms_since(t0));
+    progress.update("raysum views", (i + 1.0) / a.raysum_views);
+  }
+
+  const Stats f = stats(fourier_ms), r = stats(raysum_ms);
+  const double ratio = r.median > 0 ? r.median / f.median : 0;
+  const Settings& s = spectrum.settings();
+  char kernel[160];
+  std::snprintf(kernel, sizeof kernel, "%s, pad %.2f, %s", spectrum.kernel().name().c_str(),
+                s.oversampling, to_string(s.precision).c_str());
+  const std::string image = std::to_string(width) + "x" + std::to_string(height);
+  const double peak_mb = peak_rss() / 1048576.0, spectrum_mb = spectrum.bytes() / 1048576.0,
+               volume_mb = vol.voxel_count() * 4.0 / 1048576.0;
+  const auto p = spectrum.padded_size();
+  if (a.json) {
+    std::printf(
+        "{\"volume\": \"%s\", \"image\": \"%s\", \"kernel\": \"%s\", \"threads\": %d, "
+        "\"cpu\": \"%s\", \"views\": %d, \"prepare_s\": %.4f, \"fourier_ms_median\": %.4f, "
+        "\"fourier_ms_p10\": %.4f, \"fourier_ms_p90\": %.4f, \"raysum_views\": %zu, "
+        "\"raysum_ms_median\": %.3f, \"raysum_ms_p10\": %.3f, \"raysum_ms_p90\": %.3f, "
+        "\"ratio\": %.2f, \"views_per_s\": %.1f, \"batch_views_per_s\": %.1f, "
+        "\"peak_rss_mb\": %.1f, \"spectrum_mb\": %.1f, \"volume_mb\": %.1f}\n",
+        json_escape(what).c_str(), image.c_str(), kernel, threads, json_escape(cpu_model()).c_str(),
+        a.views, prepare_s, f.median, f.p10, f.p90, raysum_ms.size(), r.median, r.p10, r.p90, ratio,
+        1e3 / f.median, batch_views_per_s, peak_mb, spectrum_mb, volume_mb);
+    return;
+  }
+  progress.summary("benchmark done");
+  std::printf("machine      %s, %d threads\n", cpu_model().c_str(), threads);
+  std::printf("volume       %s\n", what.c_str());
+  std::printf("image        %s, pixel %g\n", image.c_str(), views[0].pixel_spacing);
+  std::printf("kernel       %s (padded %lldx%lldx%lld)\n", kernel, static_cast<long long>(p[0]),
+              static_cast<long long>(p[1]), static_cast<long long>(p[2]));
+  std::printf("prepare      %.3f s\n", prepare_s);
+  std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
+              f.median, f.p10, f.p90, a.views, 1e3 / f.median);
+  if (!raysum_ms.empty())
+    std::printf("raysum       median %.1f ms  p10 %.1f  p90 %.1f  (%zu views)\n", r.median, r.p10,
+                r.p90, raysum_ms.size());
+  if (ratio > 0) std::printf("ratio        %.1fx faster than raysum\n", ratio);
+  if (a.batch)
+    std::printf("batch        %.1f views/s (%d views in parallel)\n", batch_views_per_s, a.views);
+  std::printf("memory       peak %.0f MiB (spectrum %.0f MiB, volume %.0f MiB)\n", peak_mb,
+              spectrum_mb, volume_mb);
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  auto* cmd = app.add_subcommand("bench", "Time the renderer against the raysum baseline");
+  add_source_options(*cmd, args->source);
+  cmd->add_option("--views", args->views, "Random view directions to time")->capture_default_str();
+  cmd->add_option("--raysum-views", args->raysum_views, "Views for the raysum baseline")
+      ->capture_default_str();
+  cmd->add_option("--size", args->size, "Image size WxH (default: the largest side, square)");
+  cmd->add_option("--pixel-spacing", args->pixel_spacing,
+                  "Pixel size in world units (default: the smallest voxel spacing)");
+  cmd->add_option("--kernel", args->kernel, "Kernel (see render)");
+  cmd->add_option("--kernel-width", args->kernel_width, "Kernel width");
+  cmd->add_option("--pad", args->pad, "Padding factor");
+  cmd->add_option("--tolerance", args->tolerance, "Requested accuracy");
+  cmd->add_option("--precision", args->precision, "float or double")
+      ->check(CLI::IsMember({"float", "double"}));
+  cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
+  cmd->add_option("--seed", args->seed, "Seed of the random directions")->capture_default_str();
+  cmd->add_flag("--json", args->json, "Print one JSON object");
+  cmd->add_flag("--batch", args->batch, "Also time all views rendered in parallel");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace fvr::cli
