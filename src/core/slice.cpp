@@ -174,6 +174,28 @@ struct TapTables {
   }
 };
 
+// (sum of even lanes, sum of odd lanes) of a vector of 2^k lanes, by halving.
+template <typename V>
+[[gnu::always_inline]] inline auto sum_pairs(V v) {
+  using T = std::remove_reference_t<decltype(v[0])>;
+  constexpr int n = sizeof(V) / sizeof(T);
+  if constexpr (n == 2) {
+    return std::complex<T>(v[0], v[1]);
+  } else {
+    using H = simd<T, n / 2>;
+    H lo, hi;
+    std::memcpy(&lo, &v, sizeof lo);
+    std::memcpy(&hi, reinterpret_cast<const char*>(&v) + sizeof lo, sizeof hi);
+    return sum_pairs(lo + hi);
+  }
+}
+
+// a * b without the NaN and infinity recovery of std::complex's operator* (a library call).
+template <typename T>
+[[gnu::always_inline]] inline std::complex<T> multiply(std::complex<T> a, std::complex<T> b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+
 // Tap weights of a kernel at grid coordinate u, all taps at once: Horner over coefficient
 // vectors (one per power, N lanes); returns the first tap m0 (see Kernel::taps).
 template <int W, int N, typename T>
@@ -182,6 +204,7 @@ template <int W, int N, typename T>
   m0 = static_cast<long>(std::ceil(u - 0.5 * W));
   const T s = static_cast<T>(2 * (u - static_cast<double>(m0) - (0.5 * W - 1)) - 1);
   auto w = load<simd<T, N>>(coef + degree * N);
+#pragma GCC unroll 16
   for (int p = degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * N);
   return w;
 }
@@ -210,26 +233,53 @@ template <int W, typename T, int WP = padded_width(W)>
   const auto wxx = tap_weights<W, 2 * WP>(coef_x, degree, kappa.x * G.padded[0], mx);
   const auto wy = tap_weights<W, WP>(coef, degree, kappa.y * G.padded[1], my);
   const auto wz = tap_weights<W, WP>(coef, degree, kappa.z * G.padded[2], mz);
-  long iy[W], iz[W];
-  wrapped<W>(my, G.padded[1], iy);
-  wrapped<W>(mz, G.padded[2], iz);
   Acc acc = {};
   const std::complex<T>* base = G.data.data() + G.ghost + mx;
-  const long plane = G.padded[1] * G.row;
-  for (int tz = 0; tz < W; ++tz) {
-    const std::complex<T>* pz = base + iz[tz] * plane;
-    for (int ty = 0; ty < W; ++ty) {
-      const T w = wz[tz] * wy[ty];
-      acc += w * load<Acc>(pz + iy[ty] * G.row);
+  const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
+  my = my < 0 ? my + My : my;
+  mz = mz < 0 ? mz + Mz : mz;
+  if (my + W <= My && mz + W <= Mz) {
+    // Taps contiguous in y and z (all but a sliver of samples): constant strides
+    const std::complex<T>* pz = base + mz * plane + my * row;
+    for (int tz = 0; tz < W; ++tz, pz += plane) {
+      const std::complex<T>* p = pz;
+      Acc inner = wy[0] * load<Acc>(p);
+      for (int ty = 1; ty < W; ++ty) inner += wy[ty] * load<Acc>(p += row);
+      acc += wz[tz] * inner;
     }
+  } else {
+    long iy[W], iz[W];
+    wrapped<W>(my, My, iy);
+    wrapped<W>(mz, Mz, iz);
+    for (int tz = 0; tz < W; ++tz)
+      for (int ty = 0; ty < W; ++ty)
+        acc += (wz[tz] * wy[ty]) * load<Acc>(base + iz[tz] * plane + iy[ty] * row);
   }
   acc *= wxx;
-  T re = 0, im = 0;
-  for (int i = 0; i < 2 * WP; i += 2) {
-    re += acc[i];
-    im += acc[i + 1];
-  }
-  return {re, im};
+  return sum_pairs(acc);
+}
+
+// Asks for the rows a later sample will gather (the access pattern, W x W short rows jumping
+// between planes, is one the hardware prefetchers do not follow).
+template <int W, typename T>
+[[gnu::always_inline]] inline void prefetch_taps(const SpectrumGrid<T>& G, Vec3 kappa) {
+  if (kappa.x < 0) kappa = -kappa;
+  const long mx = static_cast<long>(std::ceil(kappa.x * G.padded[0] - 0.5 * W));
+  long my = static_cast<long>(std::ceil(kappa.y * G.padded[1] - 0.5 * W));
+  long mz = static_cast<long>(std::ceil(kappa.z * G.padded[2] - 0.5 * W));
+  const long My = G.padded[1], Mz = G.padded[2];
+  my = my < 0 ? my + My : my;
+  mz = mz < 0 ? mz + Mz : mz;
+  if (my + W > My || mz + W > Mz) return;
+  const char* p =
+      reinterpret_cast<const char*>(G.data.data() + G.ghost + mx + mz * My * G.row + my * G.row);
+  for (int tz = 0; tz < W; ++tz)
+    for (int ty = 0; ty < W; ++ty) {
+      const char* r =
+          p + (tz * My * G.row + ty * G.row) * static_cast<long>(sizeof(std::complex<T>));
+      __builtin_prefetch(r);
+      __builtin_prefetch(r + 63);
+    }
 }
 
 // Compiled for AVX-512 and AVX2+FMA as well as the baseline, chosen at load time by the CPU.
@@ -252,18 +302,20 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   std::fill(out + k1a, out + b, std::complex<T>(0));
   std::fill(out + e, out + k1b, std::complex<T>(0));
   const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
-  const std::complex<double> row_factor = s.phase2[j] * s.scale;
+  const std::complex<T> row_factor(s.phase2[j] * s.scale);
+  constexpr long ahead = 8;
   for (long k1 = b; k1 < e; ++k1) {
+    if (k1 + ahead < e) prefetch_taps<W>(G, base + static_cast<double>(k1 + ahead) * s.step1);
     Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const bool mirrored = kappa.x < 0;
     if (mirrored) kappa = -kappa;
     std::complex<T> v = interpolate_w<W>(G, taps, kappa);
     if (mirrored) v = std::conj(v);
-    std::complex<double> f = row_factor * s.phase1[k1];
+    std::complex<T> f = multiply(row_factor, std::complex<T>(s.phase1[k1]));
     if (any_face)
       for (int a = 0; a < 3; ++a)
-        if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) f *= 0.5;
-    out[k1] = v * std::complex<T>(f);
+        if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) f *= T(0.5);
+    out[k1] = multiply(v, f);
   }
 }
 
