@@ -67,10 +67,11 @@ class Spectrum {
   // when the image buffers would not fit in memory.
   Image project(const View& view) const;
 
-  // Renders many views in parallel, one view per thread at a time (the throughput path used
-  // by orbits and batches). `done` (optional) is called after each view with its index.
-  std::vector<Image> project(const std::vector<View>& views,
-                             const std::function<void(std::size_t)>& done = {}) const;
+  // Renders many views (orbits, batches), each with all threads in turn, which measured
+  // faster than one view per thread; `sink` receives each image as it is done.
+  void project(const std::vector<View>& views,
+               const std::function<void(std::size_t index, Image&& image)>& sink) const;
+  std::vector<Image> project(const std::vector<View>& views) const;
 
   // The continuous Fourier transform of the band-limited volume at world frequency eta
   // (cycles per world unit): integral f(x) exp(-2 pi i eta.x) dx, zero outside the Nyquist box.

@@ -144,11 +144,11 @@ void run(const BenchArgs& a) {
     fourier_ms.push_back(ms_since(t0));
     progress.update("fourier views", fourier_ms.size() / double(views.size()));
   }
-  // Batch throughput: all views in parallel, one per thread
+  // Batch throughput: the orbit path, each image handed on and dropped as it is done
   double batch_views_per_s = 0;
   if (a.batch) {
     t0 = std::chrono::steady_clock::now();
-    spectrum.project(views);
+    spectrum.project(views, [](std::size_t, Image&&) {});
     batch_views_per_s = views.size() / (ms_since(t0) / 1e3);
   }
   // The spatial baseline on the first views
@@ -196,8 +196,7 @@ void run(const BenchArgs& a) {
     std::printf("raysum       median %.1f ms  p10 %.1f  p90 %.1f  (%zu views)\n", r.median, r.p10,
                 r.p90, raysum_ms.size());
   if (ratio > 0) std::printf("ratio        %.1fx faster than raysum\n", ratio);
-  if (a.batch)
-    std::printf("batch        %.1f views/s (%d views in parallel)\n", batch_views_per_s, a.views);
+  if (a.batch) std::printf("batch        %.1f views/s (%d views)\n", batch_views_per_s, a.views);
   std::printf("memory       peak %.0f MiB (spectrum %.0f MiB, volume %.0f MiB)\n", peak_mb,
               spectrum_mb, volume_mb);
 }

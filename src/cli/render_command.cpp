@@ -123,11 +123,17 @@ void run(const RenderArgs& a) {
              ", " + to_string(s.precision);
   }
   const double prepared = progress.seconds();
-  for (int i = 0; i < frames; ++i) {
-    const View view = a.orbit > 0 ? orbit(base, 360.0 * i / frames) : base;
-    const Image img = spectrum ? spectrum->project(view) : raysum(vol, view, a.threads);
-    io::write_image(img, a.orbit > 0 ? frame_path(a.output, i) : a.output, out);
+  std::vector<View> views;
+  for (int i = 0; i < frames; ++i)
+    views.push_back(a.orbit > 0 ? orbit(base, 360.0 * i / frames) : base);
+  const auto write = [&](std::size_t i, Image&& img) {
+    io::write_image(img, a.orbit > 0 ? frame_path(a.output, static_cast<int>(i)) : a.output, out);
     if (frames > 1) progress.update("rendering views", (i + 1.0) / frames);
+  };
+  if (spectrum) {
+    spectrum->project(views, write);
+  } else {
+    for (std::size_t i = 0; i < views.size(); ++i) write(i, raysum(vol, views[i], a.threads));
   }
   char line[512];
   std::snprintf(line, sizeof line, "%d view%s %dx%d of %s (%s) in %.2f s (prepare %.2f s) -> %s",

@@ -364,7 +364,8 @@ struct Workspace {
 template <typename T>
 typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int threads) {
   std::lock_guard lock(G.plan_mutex);
-  auto it = G.c2r_plans.find({L2, L1});
+  const std::array<int, 3> key{L2, L1, threads};
+  auto it = G.c2r_plans.find(key);
   if (it != G.c2r_plans.end()) return it->second;
   FftwArray<std::complex<T>> in(static_cast<std::size_t>(L2) * (L1 / 2 + 1));
   FftwArray<T> out(static_cast<std::size_t>(L2) * L1);
@@ -372,7 +373,7 @@ typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int th
   Fftw<T>::plan_with_nthreads(threads);
   auto plan = Fftw<T>::c2r_2d(L2, L1, in.data(), out.data());
   if (!plan) throw Error("FFTW could not plan the 2-D transform");
-  G.c2r_plans[{L2, L1}] = plan;
+  G.c2r_plans[key] = plan;
   return plan;
 }
 

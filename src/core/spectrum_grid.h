@@ -34,9 +34,9 @@ struct SpectrumGrid {
     return data.data() + (mz * padded[1] + my) * row + ghost + mx;
   }
 
-  // 2-D inverse transforms, one plan per image size, made once.
+  // 2-D inverse transforms, one plan per transform size and thread count, made once.
   mutable std::mutex plan_mutex;
-  mutable std::map<std::pair<int, int>, typename Fftw<T>::plan> c2r_plans;
+  mutable std::map<std::array<int, 3>, typename Fftw<T>::plan> c2r_plans;
   ~SpectrumGrid() {
     std::lock_guard lock(fftw_planner_mutex());
     for (auto& [size, plan] : c2r_plans) Fftw<T>::destroy(plan);
