@@ -34,7 +34,8 @@ add_library(fvr_core
   src/core/phantom.cpp
   src/core/threads.cpp
   src/core/memory.cpp
-  src/core/accuracy.cpp)
+  src/core/accuracy.cpp
+  src/core/filter.cpp)
 target_include_directories(fvr_core PUBLIC include PRIVATE src/core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
 set_source_files_properties(src/core/slice.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -296,6 +297,35 @@ TEST_F(Cli, RaysumMatchesFourier) {
   }
   EXPECT_LE(err / peak, 3e-2);
   EXPECT_GT(err / peak, 1e-5);  // two different methods
+}
+
+TEST_F(Cli, FilterAndLevel) {
+  // A high-boost sharpens (larger range), a coarse level smooths (smaller range).
+  const std::string base = "render --phantom blobs --size-3d 40 --view-dir 1,1,0 -o ";
+  ASSERT_EQ(run(base + path("p.nrrd")).status, 0);
+  ASSERT_EQ(run(base + path("h.nrrd") + " --filter highboost:4,0.1").status, 0);
+  ASSERT_EQ(run(base + path("l.nrrd") + " --level 3").status, 0);
+  const auto range = [&](const char* name) {
+    const Image img = io::read_image(path(name));
+    const auto [lo, hi] = std::minmax_element(img.pixels.begin(), img.pixels.end());
+    return *hi - *lo;
+  };
+  EXPECT_GT(range("h.nrrd"), 1.05 * range("p.nrrd"));
+  EXPECT_LT(range("l.nrrd"), 0.95 * range("p.nrrd"));
+  const Result r = run(base + path("x.nrrd") + " --level 1 --method raysum");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_MESSAGE(r, "--method fourier");
+}
+
+TEST_F(Cli, BenchPrintsJson) {
+  const Result r =
+      run("bench --phantom blobs --size-3d 32 --views 3 --raysum-views 1 --size 48x48 --json");
+  EXPECT_EQ(r.status, 0) << r.output;
+  for (const char* key :
+       {"\"prepare_s\"", "\"fourier_ms_median\"", "\"raysum_ms_median\"", "\"ratio\"",
+        "\"peak_rss_mb\"", "\"threads\"", "\"volume\"", "\"image\": \"48x48\"", "\"kernel\""})
+    EXPECT_MESSAGE(r, key);
+  EXPECT_EQ(run("bench --phantom blobs --size-3d 32 --views 0").status, 2);
 }
 
 TEST_F(Cli, InfoDescribesTheVolume) {

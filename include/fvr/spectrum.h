@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "fvr/filter.h"
 #include "fvr/image.h"
 #include "fvr/kernel.h"
 #include "fvr/view.h"
@@ -63,14 +64,16 @@ class Spectrum {
   Spectrum(Spectrum&&) noexcept;
   Spectrum& operator=(Spectrum&&) noexcept;
 
-  // Renders a view. Thread-safe. Throws fvr::UsageError for a view of size 0 and fvr::Error
-  // when the image buffers would not fit in memory.
-  Image project(const View& view) const;
+  // Renders a view, optionally filtered or at a coarser refinement level. Thread-safe. Throws
+  // fvr::UsageError for a view of size 0 and fvr::Error when the image buffers would not fit in
+  // memory.
+  Image project(const View& view, const ProjectOptions& options = {}) const;
 
   // Renders many views (orbits, batches), each with all threads in turn, which measured
   // faster than one view per thread; `sink` receives each image as it is done.
   void project(const std::vector<View>& views,
-               const std::function<void(std::size_t index, Image&& image)>& sink) const;
+               const std::function<void(std::size_t index, Image&& image)>& sink,
+               const ProjectOptions& options = {}) const;
   std::vector<Image> project(const std::vector<View>& views) const;
 
   // The continuous Fourier transform of the band-limited volume at world frequency eta

@@ -34,6 +34,8 @@ struct BenchArgs {
   std::string precision;
   int threads = 0;
   unsigned seed = 1993;
+  int level = 0;
+  std::string filter;
   bool json = false;
   bool batch = false;
 };
@@ -129,6 +131,11 @@ void run(const BenchArgs& a) {
   const int threads = a.threads > 0 ? a.threads : hardware_threads();
   const std::vector<View> views =
       random_views(geom, a.views, width, height, a.pixel_spacing, a.seed);
+  ProjectOptions project;
+  if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
+  project.level = a.level;
+  if (!a.filter.empty())
+    project.filter = FrequencyFilter::parse(a.filter, 1 / (8 * geom.min_spacing()));
 
   // Preprocessing
   auto t0 = std::chrono::steady_clock::now();
@@ -136,11 +143,11 @@ void run(const BenchArgs& a) {
   const double prepare_s = ms_since(t0) / 1e3;
 
   // Fourier views, one at a time with all threads (first view warms the plan cache)
-  spectrum.project(views[0]);
+  spectrum.project(views[0], project);
   std::vector<double> fourier_ms;
   for (const View& v : views) {
     t0 = std::chrono::steady_clock::now();
-    spectrum.project(v);
+    spectrum.project(v, project);
     fourier_ms.push_back(ms_since(t0));
     progress.update("fourier views", fourier_ms.size() / double(views.size()));
   }
@@ -148,7 +155,8 @@ void run(const BenchArgs& a) {
   double batch_views_per_s = 0;
   if (a.batch) {
     t0 = std::chrono::steady_clock::now();
-    spectrum.project(views, [](std::size_t, Image&&) {});
+    spectrum.project(
+        views, [](std::size_t, Image&&) {}, project);
     batch_views_per_s = views.size() / (ms_since(t0) / 1e3);
   }
   // The spatial baseline on the first views
@@ -221,6 +229,8 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::IsMember({"float", "double"}));
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
   cmd->add_option("--seed", args->seed, "Seed of the random directions")->capture_default_str();
+  cmd->add_option("--level", args->level, "Progressive refinement level of the timed views");
+  cmd->add_option("--filter", args->filter, "Frequency-domain filter of the timed views");
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->add_flag("--batch", args->batch, "Also time all views rendered in parallel");
   cmd->callback([args] { run(*args); });

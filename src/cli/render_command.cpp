@@ -31,6 +31,8 @@ struct RenderArgs {
   std::string view_dir, up, center, size;
   double azimuth = 0, elevation = 0, roll = 0, pixel_spacing = 0;
   int orbit = 0;
+  std::string filter;
+  int level = 0;
   std::string window = "auto";
   bool invert = false;
   int bit_depth = 8;
@@ -103,6 +105,12 @@ void run(const RenderArgs& a) {
   if (a.window != "auto") out.window = parse_pair(a.window, "--window");
   const ViewRequest request = view_request(a);
   const SpectrumOptions options = spectrum_options(a);
+  if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
+  if ((a.level > 0 || !a.filter.empty()) && a.method == "raysum")
+    throw UsageError("--filter and --level need --method fourier");
+  ProjectOptions project;
+  project.level = a.level;
+  if (!a.filter.empty()) project.filter = FrequencyFilter::parse(a.filter, 1.0);  // checked
 
   // Load the volume and resolve the view
   Progress progress(a.quiet);
@@ -110,6 +118,8 @@ void run(const RenderArgs& a) {
   const Volume vol = load_volume(a.source, progress, &what);
   const VolumeGeometry geom{vol.size, vol.spacing, vol.origin, vol.direction};
   const View base = resolve_view(request, geom);
+  if (!a.filter.empty())  // highboost's default cut-off: a quarter of the voxels' Nyquist
+    project.filter = FrequencyFilter::parse(a.filter, 1 / (8 * geom.min_spacing()));
 
   // Render and write each frame
   std::unique_ptr<Spectrum> spectrum;
@@ -131,7 +141,7 @@ void run(const RenderArgs& a) {
     if (frames > 1) progress.update("rendering views", (i + 1.0) / frames);
   };
   if (spectrum) {
-    spectrum->project(views, write);
+    spectrum->project(views, write, project);
   } else {
     for (std::size_t i = 0; i < views.size(); ++i) write(i, raysum(vol, views[i], a.threads));
   }
@@ -173,6 +183,11 @@ void add_render_command(CLI::App& app) {
                   "Pixel size in world units (default: the smallest voxel spacing)");
   cmd->add_option("--center", args->center, "Image centre X,Y,Z (default: the volume centre)");
   cmd->add_option("--orbit", args->orbit, "Render N views around the up axis");
+  cmd->add_option("--filter", args->filter,
+                  "Frequency-domain filter: lowpass:F, highpass:F, bandpass:F1,F2, "
+                  "highboost:GAIN[,F] (cycles per world unit, Gaussian roll-off)");
+  cmd->add_option("--level", args->level,
+                  "Progressive refinement level: resample only the central 1/2^L of the band");
   cmd->add_option("--window", args->window, "PNG window: auto (0.5-99.5 percentiles) or LO,HI")
       ->capture_default_str();
   cmd->add_flag("--invert", args->invert, "PNG: dense = white (the radiograph look)");

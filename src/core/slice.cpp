@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fvr/error.h"
+#include "fvr/filter.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
@@ -29,6 +30,13 @@ struct SliceGrid {
   std::vector<std::complex<double>> phase1, phase2;  // centring phase per k1, per row
   double scale = 1;                                  // voxel volume x frequency cell
   std::array<bool, 3> halve_face{};                  // Nyquist faces sampled twice on this grid
+  // Filtering and progressive refinement (ProjectOptions): samples with |k1| > k1_limit or
+  // |k2| > k2_limit are zero; the others are weighted by taper1[k1] taper2[j] H(|eta|).
+  double d1 = 0, d2 = 0;  // frequency step along each image axis
+  long k1_limit = 0, k2_limit = 0;
+  bool weighted = false;
+  FrequencyFilter filter;
+  std::vector<double> taper1, taper2;
 };
 
 int period(double lo, double hi, int size, double twice_extent) {
@@ -84,6 +92,10 @@ SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<long, 3>&
   };
   s.step1 = to_index(d1 * e1);
   s.step2 = to_index(d2 * e2);
+  s.d1 = d1;
+  s.d2 = d2;
+  s.k1_limit = s.L1 / 2;
+  s.k2_limit = s.L2 / 2;
 
   // Phase that moves the transform's origin from the centre voxel to pixel (0, 0)
   const Vec3 r =
@@ -297,7 +309,8 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
                                     std::complex<T>* out) {
   const long k2 = j < s.L2 / 2 ? j : j - s.L2;
   const Vec3 base = static_cast<double>(k2) * s.step2;
-  const auto [k1_begin, k1_end] = inside_box(base, s.step1, s.L1 / 2);
+  auto [k1_begin, k1_end] = inside_box(base, s.step1, s.L1 / 2);
+  k1_end = std::abs(k2) > s.k2_limit ? -1 : std::min(k1_end, s.k1_limit);
   const long b = std::clamp<long>(k1_begin, k1a, k1b), e = std::clamp<long>(k1_end + 1, b, k1b);
   std::fill(out + k1a, out + b, std::complex<T>(0));
   std::fill(out + e, out + k1b, std::complex<T>(0));
@@ -315,6 +328,10 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
     if (any_face)
       for (int a = 0; a < 3; ++a)
         if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) f *= T(0.5);
+    if (s.weighted) {
+      const double e1 = k1 * s.d1, e2 = k2 * s.d2;
+      f *= static_cast<T>(s.taper1[k1] * s.taper2[j] * s.filter.response(std::hypot(e1, e2)));
+    }
     out[k1] = multiply(v, f);
   }
 }
@@ -379,9 +396,31 @@ typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int th
 
 }  // namespace
 
+// Applies ProjectOptions to a slice grid: the level's band limit and taper, and the filter.
+void apply_options(SliceGrid& s, const ProjectOptions& opt, double ps) {
+  if (opt.level < 0 || opt.level > 8) throw UsageError("level must be between 0 and 8");
+  s.filter = opt.filter;
+  s.weighted = opt.filter.active() || opt.level > 0;
+  if (!s.weighted) return;
+  const double band = 1.0 / (2 * ps * std::ldexp(1.0, opt.level));  // half-width of the core
+  s.taper1.resize(s.L1 / 2 + 1);
+  s.taper2.resize(s.L2);
+  for (long k = 0; k <= s.L1 / 2; ++k)
+    s.taper1[k] = opt.level > 0 ? level_taper(k * s.d1 / band) : 1.0;
+  for (long j = 0; j < s.L2; ++j) {
+    const long k = j < s.L2 / 2 ? j : j - s.L2;
+    s.taper2[j] = opt.level > 0 ? level_taper(k * s.d2 / band) : 1.0;
+  }
+  if (opt.level > 0) {
+    s.k1_limit = std::min<long>(s.k1_limit, static_cast<long>(std::floor(band / s.d1)));
+    s.k2_limit = std::min<long>(s.k2_limit, static_cast<long>(std::floor(band / s.d2)));
+  }
+}
+
 template <typename T>
 Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, int threads, std::size_t memory_limit) {
+                   const View& view, const ProjectOptions& options, int threads,
+                   std::size_t memory_limit) {
   // Check the request
   if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
   if (!(view.pixel_spacing > 0) || !std::isfinite(view.pixel_spacing))
@@ -389,7 +428,8 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
   const double image_bytes = static_cast<double>(view.width) * view.height * sizeof(float);
   require_memory(image_bytes * 6, memory_limit,
                  "a " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
-  const SliceGrid s = make_slice_grid(geom, G.centre, view);
+  SliceGrid s = make_slice_grid(geom, G.centre, view);
+  apply_options(s, options, view.pixel_spacing);
   const TapTables<T> taps(kernel);
   const long half = s.L1 / 2 + 1;
   require_memory(static_cast<double>(s.L2) * half * sizeof(std::complex<T>) +
@@ -446,8 +486,9 @@ template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, co
 template std::complex<double> transform_at<double>(const SpectrumGrid<double>&, const Kernel&,
                                                    const VolumeGeometry&, Vec3);
 template Image project_view<float>(const SpectrumGrid<float>&, const Kernel&, const VolumeGeometry&,
-                                   const View&, int, std::size_t);
+                                   const View&, const ProjectOptions&, int, std::size_t);
 template Image project_view<double>(const SpectrumGrid<double>&, const Kernel&,
-                                    const VolumeGeometry&, const View&, int, std::size_t);
+                                    const VolumeGeometry&, const View&, const ProjectOptions&, int,
+                                    std::size_t);
 
 }  // namespace fvr::detail

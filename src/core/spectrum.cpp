@@ -203,21 +203,22 @@ Spectrum::~Spectrum() = default;
 Spectrum::Spectrum(Spectrum&&) noexcept = default;
 Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
 
-Image Spectrum::project(const View& view) const {
+Image Spectrum::project(const View& view, const ProjectOptions& options) const {
   return std::visit(
       [&](const auto& grid) {
-        return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, impl_->threads,
-                                    impl_->memory_limit);
+        return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, options,
+                                    impl_->threads, impl_->memory_limit);
       },
       impl_->grid);
 }
 
 void Spectrum::project(const std::vector<View>& views,
-                       const std::function<void(std::size_t, Image&&)>& sink) const {
+                       const std::function<void(std::size_t, Image&&)>& sink,
+                       const ProjectOptions& options) const {
   // All threads on one view at a time: neighbouring tiles of one slice share the spectrum's
   // cache lines, so this beats one view per thread (measured: 255 against 200 views/s for
   // 512x512 views of a 256^3 volume on 2 threads, 1190 against 930 at 64^3).
-  for (std::size_t i = 0; i < views.size(); ++i) sink(i, project(views[i]));
+  for (std::size_t i = 0; i < views.size(); ++i) sink(i, project(views[i], options));
 }
 
 std::vector<Image> Spectrum::project(const std::vector<View>& views) const {

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "fft.h"
+#include "fvr/filter.h"
 #include "fvr/image.h"
 #include "fvr/kernel.h"
 #include "fvr/view.h"
@@ -46,7 +47,8 @@ struct SpectrumGrid {
 // Renders one view from a spectrum grid (slice.cpp).
 template <typename T>
 Image project_view(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, int threads, std::size_t memory_limit);
+                   const View& view, const ProjectOptions& options, int threads,
+                   std::size_t memory_limit);
 
 // The volume's continuous Fourier transform at world frequency eta (slice.cpp).
 template <typename T>
