@@ -18,6 +18,7 @@ fvr_test(projection_test projection_test.cpp)
 fvr_test(view_test view_test.cpp)
 fvr_test(raysum_test raysum_test.cpp)
 fvr_test(filter_test filter_test.cpp)
+fvr_test(energy_test energy_test.cpp)
 target_link_libraries(filter_test PRIVATE PkgConfig::FFTW3)
 
 if(FVR_BUILD_IO)

@@ -312,6 +312,10 @@ TEST_F(Cli, FilterAndLevel) {
   };
   EXPECT_GT(range("h.nrrd"), 1.05 * range("p.nrrd"));
   EXPECT_LT(range("l.nrrd"), 0.95 * range("p.nrrd"));
+  const Result e = run(base + path("e.nrrd") + " --energy-threshold 1e-4");
+  EXPECT_EQ(e.status, 0) << e.output;
+  EXPECT_MESSAGE(e, "skipped");
+  EXPECT_MESSAGE(e, "error bound");
   const Result r = run(base + path("x.nrrd") + " --level 1 --method raysum");
   EXPECT_EQ(r.status, 2);
   EXPECT_MESSAGE(r, "--method fourier");

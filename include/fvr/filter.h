@@ -41,6 +41,18 @@ double level_taper(double x);
 struct ProjectOptions {
   FrequencyFilter filter;
   int level = 0;  // 0: full resolution
+  // Energy thresholding (paper section 6): skip the slice samples that fall in the 8^3 bricks
+  // of the spectrum whose energies, smallest first, add up to at most this fraction of the
+  // total. 0: exact.
+  double energy_threshold = 0;
+};
+
+// What a projection did, for energy thresholding.
+struct ProjectStats {
+  double skipped_fraction = 0;  // of the slice samples inside the volume's band
+  // Upper bound of max |error| / max |image| caused by the skipped samples: the sum of their
+  // largest possible magnitudes (kernel L1 norm cubed x the largest spectrum value near them).
+  double error_bound = 0;
 };
 
 }  // namespace fvr

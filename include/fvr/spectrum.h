@@ -67,7 +67,8 @@ class Spectrum {
   // Renders a view, optionally filtered or at a coarser refinement level. Thread-safe. Throws
   // fvr::UsageError for a view of size 0 and fvr::Error when the image buffers would not fit in
   // memory.
-  Image project(const View& view, const ProjectOptions& options = {}) const;
+  Image project(const View& view, const ProjectOptions& options = {},
+                ProjectStats* stats = nullptr) const;
 
   // Renders many views (orbits, batches), each with all threads in turn, which measured
   // faster than one view per thread; `sink` receives each image as it is done.

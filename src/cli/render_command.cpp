@@ -33,6 +33,7 @@ struct RenderArgs {
   int orbit = 0;
   std::string filter;
   int level = 0;
+  double energy_threshold = 0;
   std::string window = "auto";
   bool invert = false;
   int bit_depth = 8;
@@ -110,6 +111,11 @@ void run(const RenderArgs& a) {
     throw UsageError("--filter and --level need --method fourier");
   ProjectOptions project;
   project.level = a.level;
+  if (!(a.energy_threshold >= 0 && a.energy_threshold < 1))
+    throw UsageError("--energy-threshold: must be in [0, 1)");
+  if (a.energy_threshold > 0 && a.method == "raysum")
+    throw UsageError("--energy-threshold needs --method fourier");
+  project.energy_threshold = a.energy_threshold;
   if (!a.filter.empty()) project.filter = FrequencyFilter::parse(a.filter, 1.0);  // checked
 
   // Load the volume and resolve the view
@@ -140,16 +146,32 @@ void run(const RenderArgs& a) {
     io::write_image(img, a.orbit > 0 ? frame_path(a.output, static_cast<int>(i)) : a.output, out);
     if (frames > 1) progress.update("rendering views", (i + 1.0) / frames);
   };
-  if (spectrum) {
+  std::string energy_note;
+  if (spectrum && a.energy_threshold > 0) {
+    // One view at a time, to report what the threshold skipped
+    double skipped = 0, bound = 0;
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      ProjectStats stats;
+      write(i, spectrum->project(views[i], project, &stats));
+      skipped += stats.skipped_fraction / views.size();
+      bound = std::max(bound, stats.error_bound);
+    }
+    char note[160];
+    std::snprintf(note, sizeof note,
+                  "; energy threshold %g skipped %.1f%% of the samples, "
+                  "error bound %.2g of the image maximum",
+                  a.energy_threshold, 100 * skipped, bound);
+    energy_note = note;
+  } else if (spectrum) {
     spectrum->project(views, write, project);
   } else {
     for (std::size_t i = 0; i < views.size(); ++i) write(i, raysum(vol, views[i], a.threads));
   }
-  char line[512];
-  std::snprintf(line, sizeof line, "%d view%s %dx%d of %s (%s) in %.2f s (prepare %.2f s) -> %s",
+  char line[768];
+  std::snprintf(line, sizeof line, "%d view%s %dx%d of %s (%s) in %.2f s (prepare %.2f s) -> %s%s",
                 frames, frames > 1 ? "s" : "", base.width, base.height, what.c_str(),
-                method.c_str(), progress.seconds(), prepared,
-                a.orbit > 0 ? a.output.c_str() : a.output.c_str());
+                method.c_str(), progress.seconds(), prepared, a.output.c_str(),
+                energy_note.c_str());
   progress.summary(line);
 }
 
@@ -188,6 +210,8 @@ void add_render_command(CLI::App& app) {
                   "highboost:GAIN[,F] (cycles per world unit, Gaussian roll-off)");
   cmd->add_option("--level", args->level,
                   "Progressive refinement level: resample only the central 1/2^L of the band");
+  cmd->add_option("--energy-threshold", args->energy_threshold,
+                  "Skip the spectrum's lowest-energy bricks holding this fraction of the energy");
   cmd->add_option("--window", args->window, "PNG window: auto (0.5-99.5 percentiles) or LO,HI")
       ->capture_default_str();
   cmd->add_flag("--invert", args->invert, "PNG: dense = white (the radiograph look)");

@@ -37,6 +37,14 @@ struct SliceGrid {
   bool weighted = false;
   FrequencyFilter filter;
   std::vector<double> taper1, taper2;
+  // Energy thresholding: skip samples in bricks with energy <= energy_level; per row, count
+  // the samples taken and skipped and add up the bound of what was skipped.
+  const EnergyMap* energy = nullptr;
+  float energy_level = -1;
+  double kernel_l1_cubed = 1;
+  std::vector<long>* sampled = nullptr;
+  std::vector<long>* skipped = nullptr;
+  std::vector<double>* skipped_bound = nullptr;
 };
 
 int period(double lo, double hi, int size, double twice_extent) {
@@ -316,12 +324,32 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   std::fill(out + e, out + k1b, std::complex<T>(0));
   const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
   const std::complex<T> row_factor(s.phase2[j] * s.scale);
+  long skipped = 0;
+  double skipped_bound = 0;
   constexpr long ahead = 8;
   for (long k1 = b; k1 < e; ++k1) {
     if (k1 + ahead < e) prefetch_taps<W>(G, base + static_cast<double>(k1 + ahead) * s.step1);
     Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const bool mirrored = kappa.x < 0;
     if (mirrored) kappa = -kappa;
+    if (s.energy) {
+      // Energy thresholding: is the sample's brick among the skipped ones?
+      const long bx = std::lround(kappa.x * G.padded[0]);
+      long by = std::lround(kappa.y * G.padded[1]), bz = std::lround(kappa.z * G.padded[2]);
+      by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
+      bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
+      const long brick = s.energy->brick(std::min(bx, G.padded[0] / 2), by, bz);
+      if (s.energy->energy[brick] <= s.energy_level) {
+        double w = s.scale * s.kernel_l1_cubed * s.energy->bound[brick];
+        if (s.weighted)
+          w *= std::abs(s.taper1[k1] * s.taper2[j] *
+                        s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
+        skipped_bound += 2 * w;  // the sample and its Hermitian partner
+        ++skipped;
+        out[k1] = 0;
+        continue;
+      }
+    }
     std::complex<T> v = interpolate_w<W>(G, taps, kappa);
     if (mirrored) v = std::conj(v);
     std::complex<T> f = multiply(row_factor, std::complex<T>(s.phase1[k1]));
@@ -333,6 +361,11 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
       f *= static_cast<T>(s.taper1[k1] * s.taper2[j] * s.filter.response(std::hypot(e1, e2)));
     }
     out[k1] = multiply(v, f);
+  }
+  if (s.sampled) {
+    (*s.sampled)[j] += e - b;
+    (*s.skipped)[j] += skipped;
+    (*s.skipped_bound)[j] += skipped_bound;
   }
 }
 
@@ -396,9 +429,23 @@ typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int th
 
 }  // namespace
 
+// Largest sum of |tap weights| of a kernel over the sample positions (its L1 norm per axis).
+double kernel_l1(const Kernel& kernel) {
+  double worst = 0, w[16];
+  for (int i = 0; i <= 200; ++i) {
+    kernel.taps(i / 200.0, w);
+    double sum = 0;
+    for (int t = 0; t < kernel.width(); ++t) sum += std::abs(w[t]);
+    worst = std::max(worst, sum);
+  }
+  return worst;
+}
+
 // Applies ProjectOptions to a slice grid: the level's band limit and taper, and the filter.
 void apply_options(SliceGrid& s, const ProjectOptions& opt, double ps) {
   if (opt.level < 0 || opt.level > 8) throw UsageError("level must be between 0 and 8");
+  if (!(opt.energy_threshold >= 0 && opt.energy_threshold < 1))
+    throw UsageError("energy threshold must be in [0, 1)");
   s.filter = opt.filter;
   s.weighted = opt.filter.active() || opt.level > 0;
   if (!s.weighted) return;
@@ -420,7 +467,7 @@ void apply_options(SliceGrid& s, const ProjectOptions& opt, double ps) {
 template <typename T>
 Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
                    const View& view, const ProjectOptions& options, int threads,
-                   std::size_t memory_limit) {
+                   std::size_t memory_limit, ProjectStats* stats) {
   // Check the request
   if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
   if (!(view.pixel_spacing > 0) || !std::isfinite(view.pixel_spacing))
@@ -431,6 +478,21 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
   SliceGrid s = make_slice_grid(geom, G.centre, view);
   apply_options(s, options, view.pixel_spacing);
   const TapTables<T> taps(kernel);
+  std::vector<long> sampled, skipped;
+  std::vector<double> skipped_bound;
+  if (stats || options.energy_threshold > 0) {
+    sampled.assign(s.L2, 0);
+    skipped.assign(s.L2, 0);
+    skipped_bound.assign(s.L2, 0.0);
+    s.sampled = &sampled;
+    s.skipped = &skipped;
+    s.skipped_bound = &skipped_bound;
+  }
+  if (options.energy_threshold > 0) {
+    s.energy = &G.energy_map();
+    s.energy_level = s.energy->level(options.energy_threshold);
+    s.kernel_l1_cubed = std::pow(kernel_l1(kernel), 3);
+  }
   const long half = s.L1 / 2 + 1;
   require_memory(static_cast<double>(s.L2) * half * sizeof(std::complex<T>) +
                      static_cast<double>(s.L2) * s.L1 * sizeof(T) + image_bytes,
@@ -460,6 +522,19 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)
       img.at(a, b) = static_cast<float>(plane[static_cast<std::size_t>(b) * s.L1 + a]);
+  if (stats) {
+    long total = 0, skip = 0;
+    double bound = 0;
+    for (long j = 0; j < s.L2; ++j) {
+      total += sampled[j];
+      skip += skipped[j];
+      bound += skipped_bound[j];
+    }
+    float peak = 0;
+    for (float p : img.pixels) peak = std::max(peak, std::abs(p));
+    stats->skipped_fraction = total > 0 ? static_cast<double>(skip) / total : 0;
+    stats->error_bound = peak > 0 ? bound / peak : (bound > 0 ? INFINITY : 0);
+  }
   return img;
 }
 
@@ -486,9 +561,10 @@ template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, co
 template std::complex<double> transform_at<double>(const SpectrumGrid<double>&, const Kernel&,
                                                    const VolumeGeometry&, Vec3);
 template Image project_view<float>(const SpectrumGrid<float>&, const Kernel&, const VolumeGeometry&,
-                                   const View&, const ProjectOptions&, int, std::size_t);
+                                   const View&, const ProjectOptions&, int, std::size_t,
+                                   ProjectStats*);
 template Image project_view<double>(const SpectrumGrid<double>&, const Kernel&,
                                     const VolumeGeometry&, const View&, const ProjectOptions&, int,
-                                    std::size_t);
+                                    std::size_t, ProjectStats*);
 
 }  // namespace fvr::detail

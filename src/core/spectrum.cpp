@@ -1,6 +1,7 @@
 // Spectrum: zero-pad, premultiply, 3-D FFT, phase-centre, Hermitian ghost columns.
 #include "fvr/spectrum.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <variant>
@@ -30,6 +31,67 @@ void fftw_init_threads_once() {
 }  // namespace detail
 
 using detail::SpectrumGrid;
+
+namespace detail {
+
+float EnergyMap::level(double fraction) const {
+  if (fraction <= 0 || sorted.empty()) return -1;
+  const double budget = fraction * total;
+  const auto it = std::upper_bound(cumulative.begin(), cumulative.end(), budget);
+  const std::size_t count = static_cast<std::size_t>(it - cumulative.begin());
+  return count == 0 ? -1.f : sorted[count - 1];
+}
+
+template <typename T>
+const EnergyMap& SpectrumGrid<T>::energy_map() const {
+  std::call_once(energy_once, [&] {
+    EnergyMap& e = energy;
+    const long b = EnergyMap::kBrick, half = padded[0] / 2;
+    e.bricks = {half / b + 1, (padded[1] + b - 1) / b, (padded[2] + b - 1) / b};
+    const std::size_t count = static_cast<std::size_t>(e.bricks[0] * e.bricks[1] * e.bricks[2]);
+    e.energy.assign(count, 0.f);
+    std::vector<float> peak(count, 0.f);
+    // Sum |G|^2 per brick; columns 0 < m_x < M_x/2 stand for two frequencies
+    for (long z = 0; z < padded[2]; ++z)
+      for (long y = 0; y < padded[1]; ++y) {
+        const std::complex<T>* row_data = at(0, y, z);
+        for (long x = 0; x <= half; ++x) {
+          const double a2 = std::norm(std::complex<double>(row_data[x]));
+          const long k = e.brick(x, y, z);
+          e.energy[k] += static_cast<float>((x == 0 || x == half ? 1 : 2) * a2);
+          peak[k] = std::max(peak[k], static_cast<float>(std::sqrt(a2)));
+        }
+      }
+    // Dilate the peaks by one brick (a kernel footprint spans at most two bricks per axis)
+    e.bound.assign(count, 0.f);
+    const auto& n = e.bricks;
+    for (long z = 0; z < n[2]; ++z)
+      for (long y = 0; y < n[1]; ++y)
+        for (long x = 0; x < n[0]; ++x) {
+          float m = 0;
+          for (long dz = -1; dz <= 1; ++dz)
+            for (long dy = -1; dy <= 1; ++dy)
+              for (long dx = -1; dx <= 1; ++dx) {
+                const long xx = x + dx, yy = (y + dy + n[1]) % n[1], zz = (z + dz + n[2]) % n[2];
+                if (xx < 0 || xx >= n[0]) continue;
+                m = std::max(m, peak[(zz * n[1] + yy) * n[0] + xx]);
+              }
+          e.bound[(z * n[1] + y) * n[0] + x] = m;
+        }
+    e.sorted = e.energy;
+    std::sort(e.sorted.begin(), e.sorted.end());
+    e.cumulative.resize(count);
+    double run = 0;
+    for (std::size_t i = 0; i < count; ++i) e.cumulative[i] = run += e.sorted[i];
+    e.total = run;
+  });
+  return energy;
+}
+
+template struct SpectrumGrid<float>;
+template struct SpectrumGrid<double>;
+
+}  // namespace detail
 
 std::string to_string(Precision p) {
   return p == Precision::single ? "float" : "double";
@@ -203,11 +265,12 @@ Spectrum::~Spectrum() = default;
 Spectrum::Spectrum(Spectrum&&) noexcept = default;
 Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
 
-Image Spectrum::project(const View& view, const ProjectOptions& options) const {
+Image Spectrum::project(const View& view, const ProjectOptions& options,
+                        ProjectStats* stats) const {
   return std::visit(
       [&](const auto& grid) {
         return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, options,
-                                    impl_->threads, impl_->memory_limit);
+                                    impl_->threads, impl_->memory_limit, stats);
       },
       impl_->grid);
 }

@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <utility>
+#include <vector>
 
 #include "fft.h"
 #include "fvr/filter.h"
@@ -21,6 +22,25 @@ namespace fvr::detail {
 //   G(m) = sum_n g_n exp(-2 pi i sum_a m_a (n_a - c_a) / M_a),
 // stored for m_x in [-ghost, M_x/2 + ghost] (the columns outside [0, M_x/2] are Hermitian
 // copies, so kernel taps never branch), all m_y in [0, M_y), all m_z in [0, M_z), x fastest.
+// Energy of the half spectrum in bricks of 8^3 samples (paper section 6, energy thresholding):
+// bricks whose energies, smallest first, add up to at most a fraction T of the total can be
+// skipped while resampling.
+struct EnergyMap {
+  static constexpr long kBrick = 8;
+  std::array<long, 3> bricks{};    // per axis (x over the stored half, 0..M_x/2)
+  std::vector<float> energy;       // per brick, Hermitian-weighted sum of |G|^2
+  std::vector<float> bound;        // per brick, max |G| over it and its 26 neighbours
+  std::vector<float> sorted;       // brick energies ascending
+  std::vector<double> cumulative;  // their running sums
+  double total = 0;
+
+  long brick(long mx, long my, long mz) const {
+    return ((mz / kBrick) * bricks[1] + my / kBrick) * bricks[0] + mx / kBrick;
+  }
+  // Largest brick energy e such that all bricks with energy <= e hold <= fraction of the total.
+  float level(double fraction) const;
+};
+
 template <typename T>
 struct SpectrumGrid {
   std::array<long, 3> n{};       // volume size
@@ -35,6 +55,11 @@ struct SpectrumGrid {
     return data.data() + (mz * padded[1] + my) * row + ghost + mx;
   }
 
+  // Brick energies, computed on first use.
+  mutable std::once_flag energy_once;
+  mutable EnergyMap energy;
+  const EnergyMap& energy_map() const;
+
   // 2-D inverse transforms, one plan per transform size and thread count, made once.
   mutable std::mutex plan_mutex;
   mutable std::map<std::array<int, 3>, typename Fftw<T>::plan> c2r_plans;
@@ -48,7 +73,7 @@ struct SpectrumGrid {
 template <typename T>
 Image project_view(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
                    const View& view, const ProjectOptions& options, int threads,
-                   std::size_t memory_limit);
+                   std::size_t memory_limit, ProjectStats* stats);
 
 // The volume's continuous Fourier transform at world frequency eta (slice.cpp).
 template <typename T>
