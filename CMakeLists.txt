@@ -35,10 +35,12 @@ add_library(fvr_core
   src/core/threads.cpp
   src/core/memory.cpp
   src/core/accuracy.cpp
-  src/core/filter.cpp)
+  src/core/filter.cpp
+  src/core/hartley.cpp
+  src/core/correlate.cpp)
 target_include_directories(fvr_core PUBLIC include PRIVATE src/core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
-set_source_files_properties(src/core/slice.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 
 if(FVR_BUILD_IO)
@@ -56,7 +58,8 @@ if(FVR_BUILD_IO)
   # The command line.
   add_executable(fvr src/cli/main.cpp src/cli/render_command.cpp src/cli/info_command.cpp
                      src/cli/progress.cpp src/cli/parse.cpp
-                     src/cli/source.cpp src/cli/bench_command.cpp)
+                     src/cli/source.cpp src/cli/bench_command.cpp
+                     src/cli/find_command.cpp)
   target_include_directories(fvr PRIVATE src)
   target_link_libraries(fvr PRIVATE fvr_io fvr_core)
 

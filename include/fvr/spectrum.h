@@ -26,12 +26,18 @@ namespace fvr {
 enum class Precision { single, double_ };
 std::string to_string(Precision p);  // "float", "double"
 
+// The transform the spectrum is kept in: the complex Fourier half spectrum, or the real
+// Hartley transform of the paper's section 5.1 (same memory, about twice the resampling work).
+enum class Transform { fourier, hartley };
+std::string to_string(Transform t);  // "fourier", "hartley"
+
 // The numerical settings of a spectrum, fully resolved.
 struct Settings {
   KernelType kernel = KernelType::kaiser_bessel;
   int width = 4;
   double oversampling = 2;  // padded size / volume size, per axis (at least)
   Precision precision = Precision::single;
+  Transform transform = Transform::fourier;
 };
 
 // What a caller asks for. With `tolerance` > 0 the kernel, width, oversampling and precision
@@ -42,6 +48,7 @@ struct SpectrumOptions {
   int kernel_width = 0;     // 0: the kernel's default
   double oversampling = 0;  // 0: the kernel's default
   std::optional<Precision> precision;
+  Transform transform = Transform::fourier;
   double tolerance = 0;
   int threads = 0;               // 0: all hardware threads
   std::size_t memory_limit = 0;  // bytes; 0: the memory available now

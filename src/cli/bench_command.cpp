@@ -38,6 +38,7 @@ struct BenchArgs {
   std::string filter;
   bool json = false;
   bool batch = false;
+  bool hartley = false;
 };
 
 struct Stats {
@@ -159,6 +160,26 @@ void run(const BenchArgs& a) {
         views, [](std::size_t, Image&&) {}, project);
     batch_views_per_s = views.size() / (ms_since(t0) / 1e3);
   }
+  // The Hartley path on the same views, beside the Fourier one
+  Stats h;
+  double hartley_prepare_s = 0, hartley_mb = 0;
+  if (a.hartley) {
+    SpectrumOptions ho = opt;
+    ho.transform = Transform::hartley;
+    t0 = std::chrono::steady_clock::now();
+    const Spectrum hs(vol, ho);
+    hartley_prepare_s = ms_since(t0) / 1e3;
+    hartley_mb = hs.bytes() / 1048576.0;
+    hs.project(views[0], project);
+    std::vector<double> hms;
+    for (const View& v : views) {
+      t0 = std::chrono::steady_clock::now();
+      hs.project(v, project);
+      hms.push_back(ms_since(t0));
+      progress.update("hartley views", hms.size() / double(views.size()));
+    }
+    h = stats(hms);
+  }
   // The spatial baseline on the first views
   std::vector<double> raysum_ms;
   for (int i = 0; i < std::min<int>(a.raysum_views, static_cast<int>(views.size())); ++i) {
@@ -185,10 +206,13 @@ void run(const BenchArgs& a) {
         "\"fourier_ms_p10\": %.4f, \"fourier_ms_p90\": %.4f, \"raysum_views\": %zu, "
         "\"raysum_ms_median\": %.3f, \"raysum_ms_p10\": %.3f, \"raysum_ms_p90\": %.3f, "
         "\"ratio\": %.2f, \"views_per_s\": %.1f, \"batch_views_per_s\": %.1f, "
-        "\"peak_rss_mb\": %.1f, \"spectrum_mb\": %.1f, \"volume_mb\": %.1f}\n",
+        "\"peak_rss_mb\": %.1f, \"spectrum_mb\": %.1f, \"volume_mb\": %.1f, "
+        "\"hartley_prepare_s\": %.4f, \"hartley_ms_median\": %.4f, \"hartley_spectrum_mb\": "
+        "%.1f}\n",
         json_escape(what).c_str(), image.c_str(), kernel, threads, json_escape(cpu_model()).c_str(),
         a.views, prepare_s, f.median, f.p10, f.p90, raysum_ms.size(), r.median, r.p10, r.p90, ratio,
-        1e3 / f.median, batch_views_per_s, peak_mb, spectrum_mb, volume_mb);
+        1e3 / f.median, batch_views_per_s, peak_mb, spectrum_mb, volume_mb, hartley_prepare_s,
+        h.median, hartley_mb);
     return;
   }
   progress.summary("benchmark done");
@@ -200,6 +224,10 @@ void run(const BenchArgs& a) {
   std::printf("prepare      %.3f s\n", prepare_s);
   std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
               f.median, f.p10, f.p90, a.views, 1e3 / f.median);
+  if (a.hartley)
+    std::printf(
+        "hartley      median %.3f ms  p10 %.3f  p90 %.3f  prepare %.3f s  spectrum %.0f MiB\n",
+        h.median, h.p10, h.p90, hartley_prepare_s, hartley_mb);
   if (!raysum_ms.empty())
     std::printf("raysum       median %.1f ms  p10 %.1f  p90 %.1f  (%zu views)\n", r.median, r.p10,
                 r.p90, raysum_ms.size());
@@ -232,7 +260,8 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--level", args->level, "Progressive refinement level of the timed views");
   cmd->add_option("--filter", args->filter, "Frequency-domain filter of the timed views");
   cmd->add_flag("--json", args->json, "Print one JSON object");
-  cmd->add_flag("--batch", args->batch, "Also time all views rendered in parallel");
+  cmd->add_flag("--batch", args->batch, "Also time the batch path (as --orbit uses it)");
+  cmd->add_flag("--hartley", args->hartley, "Also time the Hartley path on the same views");
   cmd->callback([args] { run(*args); });
 }
 

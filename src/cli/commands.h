@@ -29,5 +29,6 @@ Volume load_volume(const SourceArgs& args, Progress& progress, std::string* desc
 void add_render_command(CLI::App& app);
 void add_info_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+void add_find_command(CLI::App& app);
 
 }  // namespace fvr::cli

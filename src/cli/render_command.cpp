@@ -28,6 +28,7 @@ struct RenderArgs {
   double pad = 0;
   double tolerance = 0;
   std::string precision;
+  std::string transform = "fourier";
   std::string view_dir, up, center, size;
   double azimuth = 0, elevation = 0, roll = 0, pixel_spacing = 0;
   int orbit = 0;
@@ -76,6 +77,7 @@ SpectrumOptions spectrum_options(const RenderArgs& a) {
   if (a.precision == "float") o.precision = Precision::single;
   if (a.precision == "double") o.precision = Precision::double_;
   o.threads = a.threads;
+  o.transform = a.transform == "hartley" ? Transform::hartley : Transform::fourier;
   choose_settings(o);  // reject bad combinations before any work
   return o;
 }
@@ -136,7 +138,7 @@ void run(const RenderArgs& a) {
     spectrum = std::make_unique<Spectrum>(vol, o);
     const Settings& s = spectrum->settings();
     method = spectrum->kernel().name() + ", pad " + std::to_string(s.oversampling).substr(0, 4) +
-             ", " + to_string(s.precision);
+             ", " + to_string(s.precision) + (s.transform == Transform::hartley ? ", hartley" : "");
   }
   const double prepared = progress.seconds();
   std::vector<View> views;
@@ -195,6 +197,9 @@ void add_render_command(CLI::App& app) {
                   "Pick kernel, width, padding and precision to meet this relative error");
   cmd->add_option("--precision", args->precision, "float or double")
       ->check(CLI::IsMember({"float", "double"}));
+  cmd->add_option("--transform", args->transform,
+                  "fourier (default) or hartley (the real Hartley transform, section 5.1)")
+      ->check(CLI::IsMember({"fourier", "hartley"}));
   cmd->add_option("--view-dir", args->view_dir, "Direction rays travel, X,Y,Z (default 0,1,0)");
   cmd->add_option("--up", args->up, "Up vector X,Y,Z (default 0,0,1)");
   cmd->add_option("--azimuth", args->azimuth, "Degrees about the up vector");

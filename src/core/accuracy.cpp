@@ -71,6 +71,7 @@ Settings choose_settings(const SpectrumOptions& opt) {
     s.oversampling = opt.oversampling;
   }
   if (opt.precision) s.precision = *opt.precision;
+  s.transform = opt.transform;
   return s;
 }
 

@@ -34,6 +34,16 @@ struct Fftw<float> {
   static plan c2r_2d(int n0, int n1, std::complex<float>* in, float* out) {
     return fftwf_plan_dft_c2r_2d(n0, n1, reinterpret_cast<fftwf_complex*>(in), out, FFTW_ESTIMATE);
   }
+  static plan dht(int rank, const int* n, const int* embed, float* data, int nthreads_unused = 0) {
+    (void)nthreads_unused;
+    const fftwf_r2r_kind kinds[3] = {FFTW_DHT, FFTW_DHT, FFTW_DHT};
+    return fftwf_plan_many_r2r(rank, n, 1, data, embed, 1, 0, data, embed, 1, 0, kinds,
+                               FFTW_ESTIMATE);
+  }
+  static plan dht_2d(int n0, int n1, float* in, float* out) {
+    return fftwf_plan_r2r_2d(n0, n1, in, out, FFTW_DHT, FFTW_DHT, FFTW_ESTIMATE);
+  }
+  static void execute_r2r(plan p, float* in, float* out) { fftwf_execute_r2r(p, in, out); }
   static void execute(plan p) { fftwf_execute(p); }
   static void execute_c2r(plan p, std::complex<float>* in, float* out) {
     fftwf_execute_dft_c2r(p, reinterpret_cast<fftwf_complex*>(in), out);
@@ -56,6 +66,16 @@ struct Fftw<double> {
   static plan c2r_2d(int n0, int n1, std::complex<double>* in, double* out) {
     return fftw_plan_dft_c2r_2d(n0, n1, reinterpret_cast<fftw_complex*>(in), out, FFTW_ESTIMATE);
   }
+  static plan dht(int rank, const int* n, const int* embed, double* data, int nthreads_unused = 0) {
+    (void)nthreads_unused;
+    const fftw_r2r_kind kinds[3] = {FFTW_DHT, FFTW_DHT, FFTW_DHT};
+    return fftw_plan_many_r2r(rank, n, 1, data, embed, 1, 0, data, embed, 1, 0, kinds,
+                              FFTW_ESTIMATE);
+  }
+  static plan dht_2d(int n0, int n1, double* in, double* out) {
+    return fftw_plan_r2r_2d(n0, n1, in, out, FFTW_DHT, FFTW_DHT, FFTW_ESTIMATE);
+  }
+  static void execute_r2r(plan p, double* in, double* out) { fftw_execute_r2r(p, in, out); }
   static void execute(plan p) { fftw_execute(p); }
   static void execute_c2r(plan p, std::complex<double>* in, double* out) {
     fftw_execute_dft_c2r(p, reinterpret_cast<fftw_complex*>(in), out);

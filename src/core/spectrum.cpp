@@ -121,6 +121,43 @@ std::array<long, 3> padded_size_for(std::array<std::int64_t, 3> n, const Setting
   return m;
 }
 
+}  // namespace
+
+namespace detail {
+
+template <typename T>
+void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long, 3>& padded,
+                 const std::array<long, 3>& centre, int threads,
+                 const std::function<T*(long y, long z)>& row) {
+  // 1 / spatial response per axis, on the true voxel positions relative to the centre voxel
+  std::array<std::vector<double>, 3> inv;
+  for (int a = 0; a < 3; ++a) {
+    inv[a].resize(vol.size[a]);
+    for (long i = 0; i < vol.size[a]; ++i)
+      inv[a][i] = 1.0 / kernel.spatial(static_cast<double>(i - centre[a]) / padded[a]);
+  }
+  parallel_for(vol.size[2], threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z)
+      for (long y = 0; y < vol.size[1]; ++y) {
+        T* dst = row(y, z);
+        const double wyz = inv[1][y] * inv[2][z];
+        const float* src = &vol.data[static_cast<std::size_t>((z * vol.size[1] + y) * vol.size[0])];
+        for (long x = 0; x < vol.size[0]; ++x) dst[x] = static_cast<T>(src[x] * wyz * inv[0][x]);
+      }
+  });
+}
+
+template void premultiply<float>(const Volume&, const Kernel&, const std::array<long, 3>&,
+                                 const std::array<long, 3>&, int,
+                                 const std::function<float*(long, long)>&);
+template void premultiply<double>(const Volume&, const Kernel&, const std::array<long, 3>&,
+                                  const std::array<long, 3>&, int,
+                                  const std::function<double*(long, long)>&);
+
+}  // namespace detail
+
+namespace {
+
 template <typename T>
 std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& kernel,
                                             const Settings& settings, int threads,
@@ -140,27 +177,17 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
     if (opt.progress) opt.progress(stage, f);
   };
 
-  // Premultiply by 1 / spatial response, on the true voxel positions, into the zero-padded grid
-  std::array<std::vector<double>, 3> inv_response;
-  for (int a = 0; a < 3; ++a) {
-    inv_response[a].resize(G.n[a]);
-    for (long i = 0; i < G.n[a]; ++i)
-      inv_response[a][i] = 1.0 / kernel.spatial(static_cast<double>(i - G.centre[a]) / G.padded[a]);
-  }
+  // Premultiply into the zero-padded grid (rows start at complex index 0, ghosts zero)
   report("premultiply", 0);
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
       for (long y = 0; y < My; ++y) {
         std::complex<T>* row = G.at(-G.ghost, y, z);
         std::fill(row, row + G.row, std::complex<T>(0));
-        if (z >= G.n[2] || y >= G.n[1]) continue;
-        T* real = reinterpret_cast<T*>(G.at(0, y, z));
-        const double wyz = inv_response[1][y] * inv_response[2][z];
-        const float* src = &vol.data[static_cast<std::size_t>((z * G.n[1] + y) * G.n[0])];
-        for (long x = 0; x < G.n[0]; ++x)
-          real[x] = static_cast<T>(src[x] * wyz * inv_response[0][x]);
       }
   });
+  detail::premultiply<T>(vol, kernel, G.padded, G.centre, threads,
+                         [&](long y, long z) { return reinterpret_cast<T*>(G.at(0, y, z)); });
 
   // In-place 3-D real-to-complex transform
   report("transform", 0.1);
@@ -226,13 +253,20 @@ struct Spectrum::Impl {
   Kernel kernel;
   int threads;
   std::size_t memory_limit;
-  std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>> grid;
+  std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>,
+               std::unique_ptr<detail::HartleyGrid<float>>,
+               std::unique_ptr<detail::HartleyGrid<double>>>
+      grid;
 };
 
 double Spectrum::estimate_bytes(std::array<std::int64_t, 3> size, const Settings& s) {
   const auto m = padded_size_for(size, s);
+  const double real = s.precision == Precision::single ? 4 : 8;
+  if (s.transform == Transform::hartley)  // all columns, real, plus the periodic tail
+    return static_cast<double>(m[0] + 16) * static_cast<double>(m[1]) * static_cast<double>(m[2]) *
+           real;
   const double row = static_cast<double>(m[0] / 2 + 1 + 2 * ghost_columns(s.width));
-  const double elem = s.precision == Precision::single ? 8 : 16;
+  const double elem = 2 * real;
   return row * static_cast<double>(m[1]) * static_cast<double>(m[2]) * elem;
 }
 
@@ -255,10 +289,20 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
            options.memory_limit,
            {}});
   detail::fftw_init_threads_once();
-  if (settings.precision == Precision::single)
+  const bool single = settings.precision == Precision::single;
+  if (settings.transform == Transform::hartley) {
+    if (options.progress) options.progress("transform", 0);
+    const auto padded = padded_size_for(volume.size, settings);
+    if (single)
+      impl_->grid = detail::build_hartley<float>(volume, kernel, padded, impl_->threads);
+    else
+      impl_->grid = detail::build_hartley<double>(volume, kernel, padded, impl_->threads);
+    if (options.progress) options.progress("transform", 1);
+  } else if (single) {
     impl_->grid = build_grid<float>(volume, kernel, settings, impl_->threads, options);
-  else
+  } else {
     impl_->grid = build_grid<double>(volume, kernel, settings, impl_->threads, options);
+  }
 }
 
 Spectrum::~Spectrum() = default;

@@ -4,7 +4,9 @@
 
 #include <array>
 #include <complex>
+#include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <utility>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "fvr/image.h"
 #include "fvr/kernel.h"
 #include "fvr/view.h"
+#include "fvr/volume.h"
 
 namespace fvr::detail {
 
@@ -68,6 +71,46 @@ struct SpectrumGrid {
     for (auto& [size, plan] : c2r_plans) Fftw<T>::destroy(plan);
   }
 };
+
+// The Hartley path (paper section 5.1): the true 3-D discrete Hartley transform (cas kernel) of
+// the padded, premultiplied volume, centred on voxel c like SpectrumGrid, all M_x columns plus
+// a periodic tail of `tail` columns so vector loads never wrap; x fastest.
+template <typename T>
+struct HartleyGrid {
+  std::array<long, 3> n{}, padded{}, centre{};
+  long tail = 16;
+  long row = 0;  // M_x + tail
+  HugeArray<T> data;
+  T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
+
+  mutable std::mutex plan_mutex;
+  mutable std::map<std::array<int, 3>, typename Fftw<T>::plan> dht_plans;  // 2-D, per size
+  ~HartleyGrid() {
+    std::lock_guard lock(fftw_planner_mutex());
+    for (auto& [size, plan] : dht_plans) Fftw<T>::destroy(plan);
+  }
+};
+
+// Writes the volume divided by the kernel's spatial response into rows row(y, z) of a grid of
+// padded size (the caller zeroes the padding).
+template <typename T>
+void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long, 3>& padded,
+                 const std::array<long, 3>& centre, int threads,
+                 const std::function<T*(long y, long z)>& row);
+
+// Builds the Hartley grid (hartley.cpp).
+template <typename T>
+std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& kernel,
+                                              const std::array<long, 3>& padded, int threads);
+
+template <typename T>
+Image project_view(const HartleyGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
+                   const View& view, const ProjectOptions& options, int threads,
+                   std::size_t memory_limit, ProjectStats* stats);
+
+template <typename T>
+std::complex<double> transform_at(const HartleyGrid<T>& grid, const Kernel& kernel,
+                                  const VolumeGeometry& geom, Vec3 eta);
 
 // Renders one view from a spectrum grid (slice.cpp).
 template <typename T>

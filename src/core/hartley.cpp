@@ -1,0 +1,293 @@
+// The Hartley path (paper section 5.1): the volume's true 3-D discrete Hartley transform, slice
+// resampled from it, inverse 2-D Hartley transform. Real in, real out; no complex FFT.
+//
+// FFTW's multi-dimensional DHT is separable (a product of 1-D cas kernels); the true transform
+// with cas(sum of angles) follows from it by reflections (Bracewell):
+//   2 cas(x + y + z) = cas(x) cas(y) cas(-z) + cas(x) cas(-y) cas(z) + cas(-x) cas(y) cas(z)
+//                      - cas(-x) cas(-y) cas(-z),
+//   2 cas(x + y) = cas(x) cas(y) + cas(x) cas(-y) + cas(-x) cas(y) - cas(-x) cas(-y).
+// The Fourier transform F = A + iB of real data has H(m) = A - B and H(-m) = A + B, which is how
+// the centring shift and the view's phase are applied to Hartley values.
+#include <cmath>
+#include <numbers>
+
+#include "fvr/memory.h"
+#include "fvr/threads.h"
+#include "slice_grid.h"
+
+namespace fvr::detail {
+
+namespace {
+
+constexpr double kPi2 = 2 * std::numbers::pi;
+
+// Index m of a reflection in a period M.
+inline long reflect(long m, long M) {
+  return m == 0 ? 0 : M - m;
+}
+
+// Kernel-weighted sum of the real Hartley grid around index frequency kappa (any sign).
+template <int W, typename T, int WP = padded_width(W)>
+[[gnu::always_inline]] inline T gather(const HartleyGrid<T>& G, const TapTables<T>& taps,
+                                       Vec3 kappa) {
+  using Acc = simd<T, WP>;
+  long mx, my, mz;
+  const auto wx = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], mx);
+  const auto wy = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], my);
+  const auto wz = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], mz);
+  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2], plane = My * G.row;
+  mx = mx < 0 ? mx + Mx : mx;  // the periodic tail covers the taps past M_x
+  my = my < 0 ? my + My : my;
+  mz = mz < 0 ? mz + Mz : mz;
+  Acc acc = {};
+  const T* base = G.data.data() + mx;
+  if (my + W <= My && mz + W <= Mz) {
+    // Taps contiguous in y and z: constant strides
+    const T* pz = base + mz * plane + my * G.row;
+    for (int tz = 0; tz < W; ++tz, pz += plane) {
+      const T* p = pz;
+      Acc inner = wy[0] * load<Acc>(p);
+      for (int ty = 1; ty < W; ++ty) inner += wy[ty] * load<Acc>(p += G.row);
+      acc += wz[tz] * inner;
+    }
+  } else {
+    long iy[W], iz[W];
+    wrapped<W>(my, My, iy);
+    wrapped<W>(mz, Mz, iz);
+    for (int tz = 0; tz < W; ++tz) {
+      Acc inner = {};
+      for (int ty = 0; ty < W; ++ty)
+        inner += wy[ty] * load<Acc>(base + iz[tz] * plane + iy[ty] * G.row);
+      acc += wz[tz] * inner;
+    }
+  }
+  acc *= wx;
+  T sum = 0;
+  for (int i = 0; i < WP; ++i) sum += acc[i];
+  return sum;
+}
+
+// One row j of the full slice plane, as Hartley values P(k) = Re X(k) - Im X(k).
+template <int W, typename T>
+FVR_TARGET_CLONES void hartley_row(const HartleyGrid<T>& G, const TapTables<T>& taps,
+                                   const SliceGrid& s, long j, T* out) {
+  std::fill(out, out + s.L1, T(0));
+  const long k2 = j < s.L2 / 2 ? j : j - s.L2;
+  if (std::abs(k2) > s.k2_limit) return;
+  const Vec3 base = static_cast<double>(k2) * s.step2;
+  // Non-negative and negative k1 inside the Nyquist box
+  const auto [p0, p1] = inside_box(base, s.step1, s.L1 / 2 - 1);
+  const auto [n0, n1] = inside_box(base, -s.step1, s.L1 / 2);
+  const auto sample = [&](long k1) {
+    const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
+    const T hp = gather<W>(G, taps, kappa), hm = gather<W>(G, taps, -kappa);
+    const std::complex<double> F(0.5 * (hp + hm), 0.5 * (hm - hp));
+    const long a = std::abs(k1);
+    std::complex<double> f =
+        s.phase2[j] * s.scale * (k1 >= 0 ? s.phase1[a] : std::conj(s.phase1[a]));
+    for (int ax = 0; ax < 3; ++ax)
+      if (s.halve_face[ax] && std::abs(std::abs(kappa[ax]) - 0.5) < 1e-6) f *= 0.5;
+    if (s.weighted)
+      f *= s.taper1[a] * s.taper2[j] * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2));
+    const std::complex<double> X = F * f;
+    out[k1 >= 0 ? k1 : k1 + s.L1] = static_cast<T>(X.real() - X.imag());
+  };
+  for (long k1 = std::max(p0, 0L); k1 <= std::min(p1, s.k1_limit); ++k1) sample(k1);
+  for (long k = std::max(n0, 1L); k <= std::min(n1, s.k1_limit); ++k) sample(-k);
+}
+
+template <typename T>
+using HartleyRowFn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const SliceGrid&, long,
+                              T*);
+
+template <typename T, int... Ws>
+HartleyRowFn<T> hartley_row_function(int width, std::integer_sequence<int, Ws...>) {
+  HartleyRowFn<T> fn = nullptr;
+  ((width == Ws + 1 ? (fn = &hartley_row<Ws + 1, T>, 0) : 0), ...);
+  return fn;
+}
+
+}  // namespace
+
+template <typename T>
+std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& kernel,
+                                              const std::array<long, 3>& padded, int threads) {
+  auto grid = std::make_unique<HartleyGrid<T>>();
+  auto& G = *grid;
+  for (int a = 0; a < 3; ++a) {
+    G.n[a] = static_cast<long>(vol.size[a]);
+    G.centre[a] = G.n[a] / 2;
+  }
+  G.padded = padded;
+  G.row = padded[0] + G.tail;
+  const long Mx = padded[0], My = padded[1], Mz = padded[2];
+  G.data = HugeArray<T>(static_cast<std::size_t>(Mz * My * G.row));
+
+  // Zero-pad and premultiply
+  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z) std::fill(G.at(0, 0, z), G.at(0, 0, z) + My * G.row, T(0));
+  });
+  premultiply<T>(vol, kernel, padded, G.centre, threads,
+                 [&](long y, long z) { return G.at(0, y, z); });
+
+  // Separable 3-D DHT, in place
+  typename Fftw<T>::plan plan;
+  {
+    std::lock_guard lock(fftw_planner_mutex());
+    Fftw<T>::plan_with_nthreads(threads);
+    const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
+    const int embed[3] = {n[0], n[1], static_cast<int>(G.row)};
+    plan = Fftw<T>::dht(3, n, embed, G.at(0, 0, 0));
+  }
+  if (!plan) throw Error("FFTW could not plan the 3-D Hartley transform");
+  Fftw<T>::execute(plan);
+  {
+    std::lock_guard lock(fftw_planner_mutex());
+    Fftw<T>::destroy(plan);
+  }
+
+  // Separable to true cas transform, and the shift that centres it on voxel c, one group of
+  // the eight reflections (+-m_x, +-m_y, +-m_z) at a time
+  std::array<std::vector<std::complex<double>>, 3> ramp;
+  for (int ax = 0; ax < 3; ++ax) {
+    ramp[ax].resize(padded[ax]);
+    for (long m = 0; m < padded[ax]; ++m)
+      ramp[ax][m] =
+          std::polar(1.0, kPi2 * static_cast<double>((m * G.centre[ax]) % padded[ax]) / padded[ax]);
+  }
+  parallel_for(Mz / 2 + 1, threads, [&](std::int64_t c0, std::int64_t c1) {
+    for (long c = c0; c < c1; ++c)
+      for (long b = 0; b <= My / 2; ++b)
+        for (long a = 0; a <= Mx / 2; ++a) {
+          const long xs[2] = {a, reflect(a, Mx)}, ys[2] = {b, reflect(b, My)},
+                     zs[2] = {c, reflect(c, Mz)};
+          double S[8], H[8];
+          for (int q = 0; q < 8; ++q) S[q] = *G.at(xs[q & 1], ys[(q >> 1) & 1], zs[q >> 2]);
+          for (int q = 0; q < 8; ++q)  // q bits: reflected x, y, z
+            H[q] = 0.5 * (S[q ^ 4] + S[q ^ 2] + S[q ^ 1] - S[q ^ 7]);
+          for (int q = 0; q < 8; ++q) {
+            const long x = xs[q & 1], y = ys[(q >> 1) & 1], z = zs[q >> 2];
+            const double A = 0.5 * (H[q] + H[q ^ 7]), B = 0.5 * (H[q ^ 7] - H[q]);
+            const std::complex<double> Fc =
+                std::complex<double>(A, B) * (ramp[0][x] * ramp[1][y] * ramp[2][z]);
+            *G.at(x, y, z) = static_cast<T>(Fc.real() - Fc.imag());
+          }
+        }
+  });
+
+  // Periodic tail
+  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z)
+      for (long y = 0; y < My; ++y)
+        for (long t = 0; t < G.tail; ++t) *G.at(Mx + t, y, z) = *G.at(t % Mx, y, z);
+  });
+  return grid;
+}
+
+template <typename T>
+Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
+                   const View& view, const ProjectOptions& options, int threads,
+                   std::size_t memory_limit, ProjectStats* stats) {
+  if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
+  if (!(view.pixel_spacing > 0) || !std::isfinite(view.pixel_spacing))
+    throw UsageError("pixel spacing must be positive");
+  if (options.energy_threshold > 0)
+    throw UsageError("energy thresholding is available on the Fourier path only");
+  const double image_bytes = static_cast<double>(view.width) * view.height * sizeof(float);
+  require_memory(image_bytes * 6, memory_limit,
+                 "a " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
+  SliceGrid s = make_slice_grid(geom, G.centre, view);
+  apply_options(s, options, view.pixel_spacing);
+  const TapTables<T> taps(kernel);
+  require_memory(2.0 * s.L2 * s.L1 * sizeof(T) + image_bytes, memory_limit,
+                 "the slice of this view");
+
+  // Resample the full slice plane as Hartley values
+  std::vector<T> slice(static_cast<std::size_t>(s.L2) * s.L1), plane(slice.size());
+  const auto row = hartley_row_function<T>(kernel.width(), std::make_integer_sequence<int, 16>{});
+  parallel_for(s.L2, threads, [&](std::int64_t j0, std::int64_t j1) {
+    for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice.data() + j * s.L1);
+  });
+
+  // True 2-D cas transform from FFTW's separable one: reflect, then transform
+  for (long j = 0; j <= s.L2 / 2; ++j)
+    for (long i = 0; i <= s.L1 / 2; ++i) {
+      const long is[2] = {i, reflect(i, s.L1)}, js[2] = {j, reflect(j, s.L2)};
+      double P[4], Q[4];
+      for (int q = 0; q < 4; ++q) P[q] = slice[js[q >> 1] * s.L1 + is[q & 1]];
+      for (int q = 0; q < 4; ++q) Q[q] = 0.5 * (P[q] + P[q ^ 1] + P[q ^ 2] - P[q ^ 3]);
+      for (int q = 0; q < 4; ++q) plane[js[q >> 1] * s.L1 + is[q & 1]] = static_cast<T>(Q[q]);
+    }
+  typename Fftw<T>::plan plan;
+  {
+    std::lock_guard lock(G.plan_mutex);
+    const std::array<int, 3> key{s.L2, s.L1, 1};
+    auto it = G.dht_plans.find(key);
+    if (it == G.dht_plans.end()) {
+      std::vector<T> a(slice.size()), b(slice.size());
+      std::lock_guard planner(fftw_planner_mutex());
+      Fftw<T>::plan_with_nthreads(1);
+      it = G.dht_plans.emplace(key, Fftw<T>::dht_2d(s.L2, s.L1, a.data(), b.data())).first;
+    }
+    plan = it->second;
+  }
+  Fftw<T>::execute_r2r(plan, plane.data(), slice.data());
+
+  Image img(view.width, view.height, view.pixel_spacing);
+  for (int b = 0; b < view.height; ++b)
+    for (int a = 0; a < view.width; ++a)
+      img.at(a, b) = static_cast<float>(slice[static_cast<std::size_t>(b) * s.L1 + a]);
+  if (stats) *stats = ProjectStats{};
+  return img;
+}
+
+template <typename T>
+std::complex<double> transform_at(const HartleyGrid<T>& G, const Kernel& kernel,
+                                  const VolumeGeometry& geom, Vec3 eta) {
+  const Vec3 t = geom.direction.transposed() * eta;
+  const Vec3 kappa{t.x * geom.spacing.x, t.y * geom.spacing.y, t.z * geom.spacing.z};
+  for (int a = 0; a < 3; ++a)
+    if (std::abs(kappa[a]) > 0.5 + 1e-6) return 0;
+  // Hartley values at +kappa and -kappa, any kernel width
+  const auto at = [&](Vec3 k) {
+    double w[3][16];
+    long m[3];
+    for (int a = 0; a < 3; ++a) m[a] = kernel.taps(k[a] * G.padded[a], w[a]);
+    double sum = 0;
+    for (int tz = 0; tz < kernel.width(); ++tz)
+      for (int ty = 0; ty < kernel.width(); ++ty)
+        for (int tx = 0; tx < kernel.width(); ++tx) {
+          const long x = ((m[0] + tx) % G.padded[0] + G.padded[0]) % G.padded[0];
+          const long y = ((m[1] + ty) % G.padded[1] + G.padded[1]) % G.padded[1];
+          const long z = ((m[2] + tz) % G.padded[2] + G.padded[2]) % G.padded[2];
+          sum += w[2][tz] * w[1][ty] * w[0][tx] * *G.at(x, y, z);
+        }
+    return sum;
+  };
+  const double hp = at(kappa), hm = at(-kappa);
+  const Mat3& D = geom.direction;
+  const double volume = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) *
+                        geom.spacing.x * geom.spacing.y * geom.spacing.z;
+  const Vec3 xc = geom.world({static_cast<double>(G.centre[0]), static_cast<double>(G.centre[1]),
+                              static_cast<double>(G.centre[2])});
+  return volume * std::polar(1.0, -kPi2 * dot(eta, xc)) *
+         std::complex<double>(0.5 * (hp + hm), 0.5 * (hm - hp));
+}
+
+template std::complex<double> transform_at<float>(const HartleyGrid<float>&, const Kernel&,
+                                                  const VolumeGeometry&, Vec3);
+template std::complex<double> transform_at<double>(const HartleyGrid<double>&, const Kernel&,
+                                                   const VolumeGeometry&, Vec3);
+template std::unique_ptr<HartleyGrid<float>> build_hartley<float>(const Volume&, const Kernel&,
+                                                                  const std::array<long, 3>&, int);
+template std::unique_ptr<HartleyGrid<double>> build_hartley<double>(const Volume&, const Kernel&,
+                                                                    const std::array<long, 3>&,
+                                                                    int);
+template Image project_view<float>(const HartleyGrid<float>&, const Kernel&, const VolumeGeometry&,
+                                   const View&, const ProjectOptions&, int, std::size_t,
+                                   ProjectStats*);
+template Image project_view<double>(const HartleyGrid<double>&, const Kernel&,
+                                    const VolumeGeometry&, const View&, const ProjectOptions&, int,
+                                    std::size_t, ProjectStats*);
+
+}  // namespace fvr::detail

@@ -1,0 +1,268 @@
+// fvr find from the command line: JSON and table output, the map file, exit codes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <random>
+#include <set>
+#include <sstream>
+#include <variant>
+
+#include "io/volume_io.h"
+
+namespace fs = std::filesystem;
+using namespace fvr;
+
+namespace {
+
+using Index3 = std::array<std::int64_t, 3>;
+
+// A minimal JSON value and parser, enough to check the shape of the output.
+struct Json {
+  std::variant<std::nullptr_t, double, std::string, std::vector<Json>, std::map<std::string, Json>>
+      value;
+  bool is_number() const { return std::holds_alternative<double>(value); }
+  double number() const { return std::get<double>(value); }
+  const std::vector<Json>& array() const { return std::get<std::vector<Json>>(value); }
+  const std::map<std::string, Json>& object() const {
+    return std::get<std::map<std::string, Json>>(value);
+  }
+};
+
+class JsonParser {
+ public:
+  explicit JsonParser(const std::string& text) : s_(text) {}
+  Json parse_document() {
+    Json v = parse();
+    skip();
+    if (i_ != s_.size()) throw std::runtime_error("trailing text at " + std::to_string(i_));
+    return v;
+  }
+
+ private:
+  void skip() {
+    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
+  }
+  void expect(char c) {
+    skip();
+    if (i_ >= s_.size() || s_[i_] != c)
+      throw std::runtime_error(std::string("expected '") + c + "' at " + std::to_string(i_));
+    ++i_;
+  }
+  std::string parse_string() {
+    expect('"');
+    std::string out;
+    while (i_ < s_.size() && s_[i_] != '"') out += s_[i_++];
+    expect('"');
+    return out;
+  }
+  Json parse() {
+    skip();
+    if (i_ >= s_.size()) throw std::runtime_error("unexpected end");
+    const char c = s_[i_];
+    if (c == '{') {
+      ++i_;
+      std::map<std::string, Json> obj;
+      skip();
+      if (s_[i_] == '}') return ++i_, Json{obj};
+      for (;;) {
+        const std::string key = parse_string();
+        expect(':');
+        obj[key] = parse();
+        skip();
+        if (s_[i_] == '}') return ++i_, Json{obj};
+        expect(',');
+      }
+    }
+    if (c == '[') {
+      ++i_;
+      std::vector<Json> arr;
+      skip();
+      if (s_[i_] == ']') return ++i_, Json{arr};
+      for (;;) {
+        arr.push_back(parse());
+        skip();
+        if (s_[i_] == ']') return ++i_, Json{arr};
+        expect(',');
+      }
+    }
+    if (c == '"') return Json{parse_string()};
+    std::size_t used = 0;
+    const double d = std::stod(s_.substr(i_), &used);
+    i_ += used;
+    return Json{d};
+  }
+  std::string s_;
+  std::size_t i_ = 0;
+};
+
+struct Result {
+  int status = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+// An asymmetric structured template: two offset blobs of opposite sign and a ripple.
+Volume feature(Index3 s) {
+  Volume p(s, {1, 1, 1});
+  for (std::int64_t k = 0; k < s[2]; ++k)
+    for (std::int64_t j = 0; j < s[1]; ++j)
+      for (std::int64_t i = 0; i < s[0]; ++i) {
+        const double x = i - s[0] / 2, y = j - s[1] / 2, z = k - s[2] / 2;
+        const double a = (x - 0.8) * (x - 0.8) + (y + 0.5) * (y + 0.5) + (z - 0.3) * (z - 0.3);
+        const double b = (x + 1.8) * (x + 1.8) + (y - 1.5) * (y - 1.5) + (z + 1) * (z + 1);
+        p.at(i, j, k) = static_cast<float>(std::exp(-a / (2 * 1.6 * 1.6)) -
+                                           0.7 * std::exp(-b / (2 * 1.2 * 1.2)) +
+                                           0.25 * std::sin(1.3 * x + 0.7 * y - 0.9 * z));
+      }
+  return p;
+}
+
+class FindCli : public ::testing::Test {
+ protected:
+  const std::vector<Index3> planted = {{18, 16, 14}, {1, 25, 20}, {38, 2, 1}};
+  const Vec3 spacing{0.8, 1.1, 1.5}, origin{-20, 10, 5};
+
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("fvr_find_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // A noise volume with the template planted at known voxels
+    const Volume p = feature({7, 9, 6});
+    Volume v({40, 36, 32}, spacing, origin);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g(0, 0.03);
+    for (float& x : v.data) x = static_cast<float>(g(rng));
+    for (const Index3& c : planted)
+      for (std::int64_t k = 0; k < p.size[2]; ++k)
+        for (std::int64_t j = 0; j < p.size[1]; ++j)
+          for (std::int64_t i = 0; i < p.size[0]; ++i) {
+            const std::int64_t x = c[0] + i - 3, y = c[1] + j - 4, z = c[2] + k - 3;
+            if (x >= 0 && y >= 0 && z >= 0 && x < 40 && y < 36 && z < 32)
+              v.at(x, y, z) += p.at(i, j, k);
+          }
+    io::write_volume(v, path("vol.nrrd"));
+    io::write_volume(p, path("tpl.nrrd"));
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  Result run(const std::string& args) const {
+    const std::string out = path("out.txt"), err = path("err.txt");
+    const std::string cmd = std::string(FVR_BINARY) + " " + args + " > " + out + " 2> " + err;
+    Result r;
+    const int raw = std::system(cmd.c_str());
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    std::ifstream o(out), e(err);
+    r.out.assign(std::istreambuf_iterator<char>(o), {});
+    r.err.assign(std::istreambuf_iterator<char>(e), {});
+    return r;
+  }
+
+  std::string inputs() const { return path("vol.nrrd") + " " + path("tpl.nrrd"); }
+
+  fs::path dir_;
+};
+
+#define EXPECT_IN(text, part) EXPECT_NE((text).find(part), std::string::npos) << (text)
+
+}  // namespace
+
+TEST_F(FindCli, JsonListsThePlantedPeaks) {
+  const Result r = run("find " + inputs() + " --normalized --json --top 10");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Json doc = JsonParser(r.out).parse_document();
+  ASSERT_EQ(doc.object().size(), 1u);
+  const auto& peaks = doc.object().at("peaks").array();
+  ASSERT_EQ(peaks.size(), planted.size()) << r.out;  // nothing else above 0.5
+  std::set<Index3> found;
+  for (const Json& peak : peaks) {
+    const auto& o = peak.object();
+    ASSERT_EQ(o.size(), 3u);
+    const auto& index = o.at("index").array();
+    const auto& world = o.at("world").array();
+    ASSERT_EQ(index.size(), 3u);
+    ASSERT_EQ(world.size(), 3u);
+    ASSERT_TRUE(o.at("score").is_number());
+    EXPECT_GT(o.at("score").number(), 0.9);
+    Index3 at{};
+    for (int a = 0; a < 3; ++a) {
+      at[a] = static_cast<std::int64_t>(index[a].number());
+      EXPECT_NEAR(world[a].number(), origin[a] + spacing[a] * at[a], 1e-7);
+    }
+    found.insert(at);
+  }
+  EXPECT_EQ(found, std::set<Index3>(planted.begin(), planted.end()));
+}
+
+TEST_F(FindCli, TableByDefault) {
+  const Result r = run("find " + inputs() + " --threads 1");
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_IN(header, "rank");
+  EXPECT_IN(header, "score");
+  int rows = 0;
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    int rank = 0;
+    long long i, j, k;
+    double x, y, z, score;
+    ASSERT_TRUE(fields >> rank >> i >> j >> k >> x >> y >> z >> score) << line;
+    EXPECT_EQ(rank, ++rows);
+  }
+  EXPECT_EQ(rows, 5);  // --top 5, no threshold without --normalized
+  EXPECT_IN(r.err, "5 peaks");
+}
+
+TEST_F(FindCli, MapIsWrittenWithTheVolumeGeometry) {
+  const Result r =
+      run("find " + inputs() + " --normalized --top 1 --json -q --map " + path("map.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const Volume map = io::read_volume(path("map.nrrd"), 1u << 30);
+  EXPECT_EQ(map.size, (Index3{40, 36, 32}));
+  EXPECT_NEAR(map.spacing.y, spacing.y, 1e-9);
+  EXPECT_NEAR(map.origin.x, origin.x, 1e-9);
+  // The best voxel of the map file is the reported peak
+  const Json doc = JsonParser(r.out).parse_document();
+  const Json& peak = doc.object().at("peaks").array().at(0);
+  const auto& index = peak.object().at("index").array();
+  const float best = *std::max_element(map.data.begin(), map.data.end());
+  EXPECT_EQ(map.at(static_cast<std::int64_t>(index[0].number()),
+                   static_cast<std::int64_t>(index[1].number()),
+                   static_cast<std::int64_t>(index[2].number())),
+            best);
+  EXPECT_NEAR(best, peak.object().at("score").number(), 1e-6);
+}
+
+TEST_F(FindCli, MissingTemplateIsARuntimeError) {
+  const Result r =
+      run("find " + path("vol.nrrd") + " " + path("nope.nrrd") + " --map " + path("m.nrrd"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_IN(r.err, path("nope.nrrd"));
+  EXPECT_FALSE(fs::exists(path("m.nrrd")));
+}
+
+TEST_F(FindCli, BadFlagsAreUsageErrors) {
+  for (const std::string flags : {"--top 0", "--top x", "--threshold abc", "--threshold nan",
+                                  "--threads -1", "--map out.png"}) {
+    const Result r = run("find " + inputs() + " " + flags);
+    EXPECT_EQ(r.status, 2) << flags << ": " << r.err;
+    EXPECT_IN(r.err, "error");
+  }
+  // A template larger than the volume
+  const Result r = run("find " + path("tpl.nrrd") + " " + path("vol.nrrd"));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_IN(r.err, "larger than the volume");
+}
