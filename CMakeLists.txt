@@ -22,6 +22,7 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
 find_package(Threads REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Library core: spectrum, kernels, slice, view. Knows nothing of files or command lines.
 add_library(fvr_core
@@ -37,11 +38,14 @@ add_library(fvr_core
   src/core/accuracy.cpp
   src/core/filter.cpp
   src/core/hartley.cpp
-  src/core/correlate.cpp)
+  src/core/filter_design.cpp
+  src/core/correlate.cpp
+  src/core/colour.cpp)
 target_include_directories(fvr_core PUBLIC include PRIVATE src/core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
 set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
-target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
+target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads
+                                               nlohmann_json::nlohmann_json)
 
 if(FVR_BUILD_IO)
   find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI ITKIOMeta
@@ -58,10 +62,10 @@ if(FVR_BUILD_IO)
   # The command line.
   add_executable(fvr src/cli/main.cpp src/cli/render_command.cpp src/cli/info_command.cpp
                      src/cli/progress.cpp src/cli/parse.cpp
-                     src/cli/source.cpp src/cli/bench_command.cpp
-                     src/cli/find_command.cpp)
-  target_include_directories(fvr PRIVATE src)
-  target_link_libraries(fvr PRIVATE fvr_io fvr_core)
+                     src/cli/source.cpp src/cli/bench_command.cpp src/cli/filter_command.cpp
+                     src/cli/find_command.cpp src/cli/colour_render.cpp)
+  target_include_directories(fvr PRIVATE src tools)
+  target_link_libraries(fvr PRIVATE fvr_io fvr_core nlohmann_json::nlohmann_json)
 
   # Example: the library used directly.
   add_executable(render_views examples/render_views.cpp)

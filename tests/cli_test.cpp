@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <random>
 
 #include "fvr/phantom.h"
@@ -143,14 +144,16 @@ TEST_F(Cli, CorruptFile) {
   EXPECT_FALSE(fs::exists(path("x.png")));
 }
 
-TEST_F(Cli, RgbImage) {
-  const std::string f =
-      nrrd("rgb.nrrd",
-           "type: uchar\ndimension: 4\nsizes: 3 8 8 8\nkinds: RGB-color domain domain domain\n",
-           std::string(3 * 512, '\x40'));
+TEST_F(Cli, MultiComponentImage) {
+  // Three components render in colour (colour_cli_test); any other count is refused.
+  const std::string f = nrrd("rgba.nrrd",
+                             "type: uchar\ndimension: 4\nsizes: 4 8 8 8\nkinds: RGBA-color domain "
+                             "domain domain\n",
+                             std::string(4 * 512, '\x40'));
   const Result r = run("render " + f + " -o " + path("x.png"));
   EXPECT_EQ(r.status, 1);
-  EXPECT_MESSAGE(r, "3 components");
+  EXPECT_MESSAGE(r, "4 components");
+  EXPECT_FALSE(fs::exists(path("x.png")));
 }
 
 TEST_F(Cli, TwoDimensionalImage) {
@@ -330,6 +333,61 @@ TEST_F(Cli, BenchPrintsJson) {
         "\"peak_rss_mb\"", "\"threads\"", "\"volume\"", "\"image\": \"48x48\"", "\"kernel\""})
     EXPECT_MESSAGE(r, key);
   EXPECT_EQ(run("bench --phantom blobs --size-3d 32 --views 0").status, 2);
+}
+
+TEST_F(Cli, FilterDesignAndKernelFile) {
+  Result r = run("filter design --method pocs --width 3 --pad 1 -o " + path("f.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(path("f.json"));
+  const std::string json((std::istreambuf_iterator<char>(in)), {});
+  for (const char* key : {"\"taps\"", "\"spatial_response\"", "\"premultiplication\"",
+                          "\"cosines\"", "\"residuals\"", "\"width\": 3"})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  // Rendering with the file equals rendering with the kernel designed on the fly
+  ASSERT_EQ(run("render --phantom blobs --size-3d 40 --kernel-file " + path("f.json") + " -o " +
+                path("a.nrrd"))
+                .status,
+            0);
+  ASSERT_EQ(run("render --phantom blobs --size-3d 40 --kernel pocs --kernel-width 3 --pad 2 -o " +
+                path("b.nrrd"))
+                .status,
+            0);
+  EXPECT_EQ(io::read_image(path("a.nrrd")).pixels, io::read_image(path("b.nrrd")).pixels);
+  // Bad files
+  std::ofstream(path("bad.json")) << "{ not json";
+  r = run("render --size-3d 16 --kernel-file " + path("bad.json") + " -o " + path("x.png"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_MESSAGE(r, "not a filter file");
+  r = run("render --size-3d 16 --kernel-file " + path("none.json") + " -o " + path("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_MESSAGE(r, "none.json");
+}
+
+TEST_F(Cli, FilterReportReproducesTheDocs) {
+  // docs/filters.md is the output of fvr filter report: rerun its m = 2, 3 rows.
+  const Result r = run("filter report --quick -o " + path("report.md"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto rows = [](const std::string& file) {
+    std::map<std::string, double> m;
+    std::ifstream in(file);
+    std::string line;
+    while (std::getline(in, line)) {
+      const bool row =
+          line.find("| yes |") != std::string::npos || line.find("| no |") != std::string::npos;
+      if (line.rfind("| ", 0) != 0 || !row) continue;
+      const auto last = line.rfind('|', line.size() - 2);
+      const auto prev = line.rfind('|', last - 1);
+      m[line.substr(0, prev)] = std::stod(line.substr(prev + 1, last - prev - 1));
+    }
+    return m;
+  };
+  const auto fresh = rows(path("report.md")),
+             docs = rows(std::string(FVR_SOURCE_DIR) + "/docs/filters.md");
+  ASSERT_GE(fresh.size(), 40u);
+  for (const auto& [key, value] : fresh) {
+    ASSERT_TRUE(docs.count(key)) << key;
+    EXPECT_NEAR(value, docs.at(key), 0.03 * docs.at(key)) << key;
+  }
 }
 
 TEST_F(Cli, InfoDescribesTheVolume) {

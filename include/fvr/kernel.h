@@ -11,9 +11,9 @@
 
 namespace fvr {
 
-enum class KernelType { nearest, trilinear, hamming_sinc, kaiser_bessel };
+enum class KernelType { nearest, trilinear, hamming_sinc, kaiser_bessel, pocs };
 
-// "nearest", "trilinear", "hamming-sinc", "kaiser-bessel".
+// "nearest", "trilinear", "hamming-sinc", "kaiser-bessel", "pocs".
 std::string to_string(KernelType type);
 // Inverse of to_string; throws fvr::UsageError for an unknown name.
 KernelType parse_kernel_type(const std::string& name);
@@ -23,9 +23,15 @@ class Kernel {
   // `oversampling` is the padding factor sigma (padded size / volume size); Kaiser-Bessel
   // derives its shape parameter beta from it. Throws fvr::UsageError for a width the kernel
   // does not support (nearest: 1, trilinear: 2, hamming-sinc: 2..16, kaiser-bessel: 2..16).
+  // A pocs kernel is designed for the width and oversampling (filter_design.h), once per pair.
   Kernel(KernelType type, int width, double oversampling);
+  // A POCS kernel from its cosine series (a designed filter read back from a file).
+  static Kernel from_cosines(int width, double oversampling, double period,
+                             std::vector<double> cosines);
 
   KernelType type() const { return type_; }
+  double period() const { return period_; }
+  const std::vector<double>& cosines() const { return cosines_; }
   int width() const { return width_; }
   double beta() const { return beta_; }  // Kaiser-Bessel only
   std::string name() const;              // e.g. "kaiser-bessel w=4 beta=9.0"
@@ -65,6 +71,8 @@ class Kernel {
   double beta_ = 0;
   double i0_beta_ = 1;
   Polynomials precise_, fast_;
+  double period_ = 0;            // pocs: the cosine series
+  std::vector<double> cosines_;  // pocs
 };
 
 // Kaiser-Bessel shape parameter for a width and oversampling (Beatty, Nishimura, Pauly 2005).

@@ -50,6 +50,11 @@ struct SpectrumOptions {
   std::optional<Precision> precision;
   Transform transform = Transform::fourier;
   double tolerance = 0;
+  // A kernel made elsewhere (a designed filter read from a file) instead of kernel/width.
+  std::optional<Kernel> custom_kernel;
+  // Divide by the kernel's spatial response before transforming (paper section 5). Off only to
+  // measure what premultiplication buys (fvr filter report).
+  bool premultiply = true;
   int threads = 0;               // 0: all hardware threads
   std::size_t memory_limit = 0;  // bytes; 0: the memory available now
   // Called with a stage name ("premultiply", "transform") and the fraction done.

@@ -5,7 +5,9 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 
+#include "fvr/kernel.h"
 #include "fvr/volume.h"
 #include "progress.h"
 
@@ -29,6 +31,9 @@ Volume load_volume(const SourceArgs& args, Progress& progress, std::string* desc
 void add_render_command(CLI::App& app);
 void add_info_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+void add_filter_command(CLI::App& app);
+// Reads a filter written by fvr filter design: the kernel and its oversampling.
+std::pair<Kernel, double> read_kernel_file(const std::string& path);
 void add_find_command(CLI::App& app);
 
 }  // namespace fvr::cli

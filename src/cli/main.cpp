@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   fvr::cli::add_render_command(app);
   fvr::cli::add_info_command(app);
   fvr::cli::add_bench_command(app);
+  fvr::cli::add_filter_command(app);
   fvr::cli::add_find_command(app);
   try {
     app.parse(argc, argv);

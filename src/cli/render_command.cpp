@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "colour_render.h"
 #include "commands.h"
 #include "fvr/error.h"
 #include "fvr/memory.h"
@@ -29,6 +30,7 @@ struct RenderArgs {
   double tolerance = 0;
   std::string precision;
   std::string transform = "fourier";
+  std::string kernel_file;
   std::string view_dir, up, center, size;
   double azimuth = 0, elevation = 0, roll = 0, pixel_spacing = 0;
   int orbit = 0;
@@ -40,6 +42,7 @@ struct RenderArgs {
   int bit_depth = 8;
   int threads = 0;
   bool quiet = false;
+  std::string colormap, tf;  // colour (colour_render.cpp)
 };
 
 ViewRequest view_request(const RenderArgs& a) {
@@ -78,6 +81,14 @@ SpectrumOptions spectrum_options(const RenderArgs& a) {
   if (a.precision == "double") o.precision = Precision::double_;
   o.threads = a.threads;
   o.transform = a.transform == "hartley" ? Transform::hartley : Transform::fourier;
+  if (!a.kernel_file.empty()) {
+    if (!a.kernel.empty() || a.tolerance > 0 || a.kernel_width > 0)
+      throw UsageError(
+          "--kernel-file gives the kernel; leave out --kernel, --kernel-width, --tolerance");
+    auto [kernel, sigma] = read_kernel_file(a.kernel_file);
+    o.custom_kernel = kernel;
+    if (a.pad == 0) o.oversampling = sigma;
+  }
   choose_settings(o);  // reject bad combinations before any work
   return o;
 }
@@ -119,6 +130,22 @@ void run(const RenderArgs& a) {
     throw UsageError("--energy-threshold needs --method fourier");
   project.energy_threshold = a.energy_threshold;
   if (!a.filter.empty()) project.filter = FrequencyFilter::parse(a.filter, 1.0);  // checked
+
+  // Colour (section 6): --colormap, --tf or a 3-component input, see colour_render.cpp
+  if (wants_colour(a.colormap, a.tf, a.source.input))
+    return render_colour({.source = a.source,
+                          .colormap = a.colormap,
+                          .tf_path = a.tf,
+                          .view = request,
+                          .spectrum = options,
+                          .project = project,
+                          .filter = a.filter,
+                          .raysum = a.method == "raysum",
+                          .threads = a.threads,
+                          .output = out,
+                          .output_path = a.output,
+                          .orbit = a.orbit,
+                          .quiet = a.quiet});
 
   // Load the volume and resolve the view
   Progress progress(a.quiet);
@@ -190,8 +217,10 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--method", args->method, "fourier (default) or raysum (spatial reference)")
       ->check(CLI::IsMember({"fourier", "raysum"}));
   cmd->add_option("--kernel", args->kernel,
-                  "nearest, trilinear, hamming-sinc or kaiser-bessel (default)");
+                  "nearest, trilinear, hamming-sinc, pocs or kaiser-bessel (default)");
   cmd->add_option("--kernel-width", args->kernel_width, "Kernel width in spectrum samples");
+  cmd->add_option("--kernel-file", args->kernel_file,
+                  "A filter made by fvr filter design (FILTER.json)");
   cmd->add_option("--pad", args->pad, "Zero-padding (oversampling) factor, default 2");
   cmd->add_option("--tolerance", args->tolerance,
                   "Pick kernel, width, padding and precision to meet this relative error");
@@ -223,6 +252,14 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--bit-depth", args->bit_depth, "PNG bit depth, 8 or 16")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary on stderr");
+  auto* colour_map = cmd->add_option(
+      "--colormap", args->colormap,
+      "Colour: map the scalar volume through gray, hot, bone, cool or viridis, stretched over "
+      "its 0.5-99.5 percentile values, one projection per channel");
+  cmd->add_option("--tf", args->tf,
+                  "Colour: map the scalar volume through a JSON transfer function "
+                  "{\"points\": [[value, r, g, b], ...]}")
+      ->excludes(colour_map);
   cmd->callback([args] { run(*args); });
 }
 

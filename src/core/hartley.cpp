@@ -111,7 +111,8 @@ HartleyRowFn<T> hartley_row_function(int width, std::integer_sequence<int, Ws...
 
 template <typename T>
 std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& kernel,
-                                              const std::array<long, 3>& padded, int threads) {
+                                              const std::array<long, 3>& padded, int threads,
+                                              bool premultiply_on) {
   auto grid = std::make_unique<HartleyGrid<T>>();
   auto& G = *grid;
   for (int a = 0; a < 3; ++a) {
@@ -127,8 +128,9 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z) std::fill(G.at(0, 0, z), G.at(0, 0, z) + My * G.row, T(0));
   });
-  premultiply<T>(vol, kernel, padded, G.centre, threads,
-                 [&](long y, long z) { return G.at(0, y, z); });
+  premultiply<T>(
+      vol, kernel, padded, G.centre, threads, [&](long y, long z) { return G.at(0, y, z); },
+      premultiply_on);
 
   // Separable 3-D DHT, in place
   typename Fftw<T>::plan plan;
@@ -279,10 +281,11 @@ template std::complex<double> transform_at<float>(const HartleyGrid<float>&, con
 template std::complex<double> transform_at<double>(const HartleyGrid<double>&, const Kernel&,
                                                    const VolumeGeometry&, Vec3);
 template std::unique_ptr<HartleyGrid<float>> build_hartley<float>(const Volume&, const Kernel&,
-                                                                  const std::array<long, 3>&, int);
+                                                                  const std::array<long, 3>&, int,
+                                                                  bool);
 template std::unique_ptr<HartleyGrid<double>> build_hartley<double>(const Volume&, const Kernel&,
-                                                                    const std::array<long, 3>&,
-                                                                    int);
+                                                                    const std::array<long, 3>&, int,
+                                                                    bool);
 template Image project_view<float>(const HartleyGrid<float>&, const Kernel&, const VolumeGeometry&,
                                    const View&, const ProjectOptions&, int, std::size_t,
                                    ProjectStats*);

@@ -1,9 +1,12 @@
 // The resampling kernels: nearest, trilinear, Hamming-windowed sinc, Kaiser-Bessel.
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <numbers>
 
 #include "fvr/error.h"
+#include "fvr/filter_design.h"
 #include "fvr/kernel.h"
 
 namespace fvr {
@@ -52,16 +55,18 @@ std::string to_string(KernelType type) {
       return "hamming-sinc";
     case KernelType::kaiser_bessel:
       return "kaiser-bessel";
+    case KernelType::pocs:
+      return "pocs";
   }
   return "?";
 }
 
 KernelType parse_kernel_type(const std::string& name) {
   for (auto t : {KernelType::nearest, KernelType::trilinear, KernelType::hamming_sinc,
-                 KernelType::kaiser_bessel})
+                 KernelType::kaiser_bessel, KernelType::pocs})
     if (name == to_string(t)) return t;
   throw UsageError("unknown kernel '" + name +
-                   "' (choose nearest, trilinear, hamming-sinc or kaiser-bessel)");
+                   "' (choose nearest, trilinear, hamming-sinc, kaiser-bessel or pocs)");
 }
 
 int Kernel::default_width(KernelType type) {
@@ -74,6 +79,8 @@ int Kernel::default_width(KernelType type) {
       return 4;
     case KernelType::kaiser_bessel:
       return 5;
+    case KernelType::pocs:
+      return 4;
   }
   return 5;
 }
@@ -97,6 +104,7 @@ Kernel::Kernel(KernelType type, int width, double oversampling) : type_(type), w
       break;
     case KernelType::hamming_sinc:
     case KernelType::kaiser_bessel:
+    case KernelType::pocs:
       if (width < 2 || width > 16) bad_width("widths 2 to 16");
       break;
   }
@@ -105,6 +113,17 @@ Kernel::Kernel(KernelType type, int width, double oversampling) : type_(type), w
   if (type == KernelType::kaiser_bessel) {
     beta_ = kaiser_bessel_beta(width, oversampling);
     i0_beta_ = std::cyl_bessel_i(0.0, beta_);
+  }
+  if (type == KernelType::pocs) {
+    // Designed once per (width, oversampling) and kept
+    static std::mutex mutex;
+    static std::map<std::pair<int, double>, PocsDesign> designs;
+    std::lock_guard lock(mutex);
+    auto it = designs.find({width, oversampling});
+    if (it == designs.end())
+      it = designs.emplace(std::pair{width, oversampling}, design_pocs(width, oversampling)).first;
+    period_ = it->second.period;
+    cosines_ = it->second.cosines;
   }
   precise_ = fit_polynomials(1e-12);
   fast_ = fit_polynomials(3e-8);
@@ -120,10 +139,28 @@ std::string Kernel::name() const {
   return s;
 }
 
+Kernel Kernel::from_cosines(int width, double oversampling, double period,
+                            std::vector<double> cosines) {
+  if (cosines.empty() || !(period > 0)) throw UsageError("a POCS filter needs its cosine series");
+  Kernel k(KernelType::hamming_sinc, width, oversampling);  // validates width and oversampling
+  k.type_ = KernelType::pocs;
+  k.period_ = period;
+  k.cosines_ = std::move(cosines);
+  k.precise_ = k.fit_polynomials(1e-12);
+  k.fast_ = k.fit_polynomials(3e-8);
+  return k;
+}
+
 double Kernel::operator()(double u) const {
   const double a = std::abs(u), half = 0.5 * width_;
   if (a > half) return 0;
   switch (type_) {
+    case KernelType::pocs: {
+      double sum = 0;
+      for (std::size_t j = 0; j < cosines_.size(); ++j)
+        sum += cosines_[j] * std::cos(2 * kPi * static_cast<double>(j) * u / period_);
+      return sum;
+    }
     case KernelType::nearest:
       return 1;
     case KernelType::trilinear:
@@ -157,7 +194,8 @@ double Kernel::spatial(double nu) const {
         f = 1;
       return width_ * f / i0_beta_;
     }
-    case KernelType::hamming_sinc: {
+    case KernelType::hamming_sinc:
+    case KernelType::pocs: {
       // Gauss-Legendre on each unit interval of the support (the integrand is smooth there).
       static thread_local std::vector<double> x, w;
       if (x.empty()) gauss_legendre(24, x, w);

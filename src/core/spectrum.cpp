@@ -128,13 +128,15 @@ namespace detail {
 template <typename T>
 void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long, 3>& padded,
                  const std::array<long, 3>& centre, int threads,
-                 const std::function<T*(long y, long z)>& row) {
+                 const std::function<T*(long y, long z)>& row, bool premultiply_on) {
   // 1 / spatial response per axis, on the true voxel positions relative to the centre voxel
   std::array<std::vector<double>, 3> inv;
   for (int a = 0; a < 3; ++a) {
     inv[a].resize(vol.size[a]);
     for (long i = 0; i < vol.size[a]; ++i)
-      inv[a][i] = 1.0 / kernel.spatial(static_cast<double>(i - centre[a]) / padded[a]);
+      inv[a][i] = premultiply_on
+                      ? 1.0 / kernel.spatial(static_cast<double>(i - centre[a]) / padded[a])
+                      : 1.0 / kernel.spatial(0);
   }
   parallel_for(vol.size[2], threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
@@ -149,10 +151,10 @@ void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long,
 
 template void premultiply<float>(const Volume&, const Kernel&, const std::array<long, 3>&,
                                  const std::array<long, 3>&, int,
-                                 const std::function<float*(long, long)>&);
+                                 const std::function<float*(long, long)>&, bool);
 template void premultiply<double>(const Volume&, const Kernel&, const std::array<long, 3>&,
                                   const std::array<long, 3>&, int,
-                                  const std::function<double*(long, long)>&);
+                                  const std::function<double*(long, long)>&, bool);
 
 }  // namespace detail
 
@@ -186,8 +188,9 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
         std::fill(row, row + G.row, std::complex<T>(0));
       }
   });
-  detail::premultiply<T>(vol, kernel, G.padded, G.centre, threads,
-                         [&](long y, long z) { return reinterpret_cast<T*>(G.at(0, y, z)); });
+  detail::premultiply<T>(
+      vol, kernel, G.padded, G.centre, threads,
+      [&](long y, long z) { return reinterpret_cast<T*>(G.at(0, y, z)); }, opt.premultiply);
 
   // In-place 3-D real-to-complex transform
   report("transform", 0.1);
@@ -276,8 +279,14 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
   if (const auto bad = count_nonfinite(volume); bad > 0)
     throw Error("the volume has " + std::to_string(bad) +
                 " NaN or infinite voxels; replace them before rendering");
-  const Settings settings = choose_settings(options);
-  Kernel kernel(settings.kernel, settings.width, settings.oversampling);
+  Settings settings = choose_settings(options);
+  if (options.custom_kernel) {
+    settings.kernel = options.custom_kernel->type();
+    settings.width = options.custom_kernel->width();
+  }
+  const Kernel kernel = options.custom_kernel
+                            ? *options.custom_kernel
+                            : Kernel(settings.kernel, settings.width, settings.oversampling);
   require_memory(estimate_bytes(volume.size, settings), options.memory_limit,
                  "the " + to_string(settings.precision) + " spectrum");
 
@@ -294,9 +303,11 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
     if (options.progress) options.progress("transform", 0);
     const auto padded = padded_size_for(volume.size, settings);
     if (single)
-      impl_->grid = detail::build_hartley<float>(volume, kernel, padded, impl_->threads);
+      impl_->grid =
+          detail::build_hartley<float>(volume, kernel, padded, impl_->threads, options.premultiply);
     else
-      impl_->grid = detail::build_hartley<double>(volume, kernel, padded, impl_->threads);
+      impl_->grid = detail::build_hartley<double>(volume, kernel, padded, impl_->threads,
+                                                  options.premultiply);
     if (options.progress) options.progress("transform", 1);
   } else if (single) {
     impl_->grid = build_grid<float>(volume, kernel, settings, impl_->threads, options);

@@ -96,12 +96,13 @@ struct HartleyGrid {
 template <typename T>
 void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long, 3>& padded,
                  const std::array<long, 3>& centre, int threads,
-                 const std::function<T*(long y, long z)>& row);
+                 const std::function<T*(long y, long z)>& row, bool premultiply_on = true);
 
 // Builds the Hartley grid (hartley.cpp).
 template <typename T>
 std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& kernel,
-                                              const std::array<long, 3>& padded, int threads);
+                                              const std::array<long, 3>& padded, int threads,
+                                              bool premultiply_on);
 
 template <typename T>
 Image project_view(const HartleyGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,

@@ -13,6 +13,9 @@
 #include "itkImage.h"
 #include "itkImageFileReader.h"
 #include "itkImageFileWriter.h"
+#include "itkRGBPixel.h"
+#include "itkVector.h"
+#include "itkVectorImage.h"
 
 namespace fvr::io {
 
@@ -58,25 +61,52 @@ void write_itk(const ItkImagePointer& image, const std::string& path) {
   });
 }
 
-// Windowed grey levels: v' = clamp((value - lo) / (hi - lo), 0, 1), dense = dark unless invert.
-template <typename Pixel>
-void write_png(const Image& img, const std::string& path, const OutputOptions& opt) {
-  const auto [lo, hi] = opt.window ? *opt.window : auto_window(img);
+void check_window(double lo, double hi) {
   if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) {
     std::ostringstream s;
     s << "window [" << lo << ", " << hi << "] is empty; the high end must exceed the low end";
     throw UsageError(s.str());
   }
+}
+
+// Windowed grey level: v' = clamp((value - lo) / (hi - lo), 0, 1), dense = dark unless invert.
+template <typename Pixel>
+Pixel grey_level(float value, double lo, double hi, bool invert) {
   constexpr double kMax = std::numeric_limits<Pixel>::max();
+  double v = (value - lo) / (hi - lo);
+  v = std::isnan(v) ? 0.0 : std::clamp(v, 0.0, 1.0);
+  if (!invert) v = 1.0 - v;
+  return static_cast<Pixel>(std::lround(v * kMax));
+}
+
+template <typename Pixel>
+void write_png(const Image& img, const std::string& path, const OutputOptions& opt) {
+  const auto [lo, hi] = opt.window ? *opt.window : auto_window(img);
+  check_window(lo, hi);
   auto image = make_itk_image<Pixel>(img, 1.0, 0.0, 0.0);
   Pixel* out = image->GetBufferPointer();
-  for (std::size_t i = 0; i < img.pixels.size(); ++i) {
-    double v = (img.pixels[i] - lo) / (hi - lo);
-    v = std::isnan(v) ? 0.0 : std::clamp(v, 0.0, 1.0);
-    if (!opt.invert) v = 1.0 - v;
-    out[i] = static_cast<Pixel>(std::lround(v * kMax));
-  }
+  for (std::size_t i = 0; i < img.pixels.size(); ++i)
+    out[i] = grey_level<Pixel>(img.pixels[i], lo, hi, opt.invert);
   write_itk(image, path);
+}
+
+// The three channels windowed alike into one RGB PNG.
+template <typename Component>
+void write_colour_png(const std::array<Image, 3>& rgb, const std::string& path,
+                      const OutputOptions& opt) {
+  const auto [lo, hi] = opt.window ? *opt.window : auto_window(rgb);
+  check_window(lo, hi);
+  auto image = make_itk_image<itk::RGBPixel<Component>>(rgb[0], 1.0, 0.0, 0.0);
+  auto* out = image->GetBufferPointer();
+  for (std::size_t i = 0; i < rgb[0].pixels.size(); ++i)
+    for (unsigned c = 0; c < 3; ++c)
+      out[i][c] = grey_level<Component>(rgb[c].pixels[i], lo, hi, opt.invert);
+  write_itk(image, path);
+}
+
+bool consistent(const Image& img) {
+  return img.width > 0 && img.height > 0 &&
+         img.pixels.size() == static_cast<std::size_t>(img.width) * img.height;
 }
 
 }  // namespace
@@ -126,6 +156,75 @@ void write_image(const Image& img, const std::string& path, const OutputOptions&
       make_itk_image<float>(img, ps, -(img.width - 1) / 2.0 * ps, -(img.height - 1) / 2.0 * ps);
   std::copy(img.pixels.begin(), img.pixels.end(), image->GetBufferPointer());
   write_itk(image, path);
+}
+
+std::pair<double, double> auto_window(const std::array<Image, 3>& rgb) {
+  // The three channels side by side, as one image.
+  Image all(rgb[0].width * 3, rgb[0].height, rgb[0].pixel_spacing);
+  all.pixels.clear();
+  for (const Image& channel : rgb)
+    all.pixels.insert(all.pixels.end(), channel.pixels.begin(), channel.pixels.end());
+  return auto_window(all);
+}
+
+void write_colour_image(const std::array<Image, 3>& rgb, const std::string& path,
+                        const OutputOptions& opt) {
+  ensure_itk_ready();
+  check_writable_extension(path, kImageExtensions);
+  for (const Image& channel : rgb) {
+    if (!consistent(channel) || channel.width != rgb[0].width || channel.height != rgb[0].height)
+      throw UsageError("cannot write '" + path +
+                       "': the colour channels are empty, inconsistent or of different sizes");
+  }
+  if (extension_of(path) == ".png") {
+    if (opt.bit_depth == 8) return write_colour_png<std::uint8_t>(rgb, path, opt);
+    if (opt.bit_depth == 16) return write_colour_png<std::uint16_t>(rgb, path, opt);
+    throw UsageError("PNG bit depth must be 8 or 16, not " + std::to_string(opt.bit_depth));
+  }
+  // Float formats: 3-component pixels (r, g, b line integrals), geometry as write_image's.
+  const Image& first = rgb[0];
+  const double ps = first.pixel_spacing;
+  auto image = make_itk_image<itk::Vector<float, 3>>(first, ps, -(first.width - 1) / 2.0 * ps,
+                                                     -(first.height - 1) / 2.0 * ps);
+  auto* out = image->GetBufferPointer();
+  for (std::size_t i = 0; i < first.pixels.size(); ++i)
+    for (unsigned c = 0; c < 3; ++c) out[i][c] = rgb[c].pixels[i];
+  write_itk(image, path);
+}
+
+std::array<Image, 3> read_colour_image(const std::string& path) {
+  ensure_itk_ready();
+  check_exists(path);
+  CaptureCerr printed;
+  try {
+    // Step 1: header; a 2-D image (or one slice) of 3 components.
+    auto io = create_reader_io(path, ".png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif .tiff");
+    io->SetFileName(path);
+    io->ReadImageInformation();
+    for (unsigned a = 2; a < io->GetNumberOfDimensions(); ++a)
+      if (io->GetDimensions(a) != 1)
+        throw Error("cannot read '" + path + "': it is not a 2-D image");
+    if (io->GetNumberOfComponents() != 3)
+      throw Error("cannot read '" + path + "': it has " +
+                  std::to_string(io->GetNumberOfComponents()) + " components, not 3");
+    // Step 2: interleaved float components, split into channels.
+    using VectorImage2 = itk::VectorImage<float, 2>;
+    auto reader = itk::ImageFileReader<VectorImage2>::New();
+    reader->SetImageIO(io);
+    reader->SetFileName(path);
+    reader->Update();
+    const VectorImage2* image = reader->GetOutput();
+    const auto size = image->GetLargestPossibleRegion().GetSize();
+    std::array<Image, 3> out;
+    for (auto& channel : out)
+      channel = Image(static_cast<int>(size[0]), static_cast<int>(size[1]), image->GetSpacing()[0]);
+    const float* buffer = image->GetBufferPointer();
+    for (std::size_t i = 0; i < out[0].pixels.size(); ++i)
+      for (std::size_t c = 0; c < 3; ++c) out[c].pixels[i] = buffer[3 * i + c];
+    return out;
+  } catch (const itk::ExceptionObject& e) {
+    throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
+  }
 }
 
 Image read_image(const std::string& path) {

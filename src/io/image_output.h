@@ -1,6 +1,7 @@
 // Image output: PNG (windowed, 8 or 16 bit) and float32 line integrals via ITK, by extension.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <utility>
@@ -29,7 +30,23 @@ std::pair<double, double> auto_window(const Image& img);
 // Written atomically (see write_atomically). Throws fvr::Error naming the path on failure.
 void write_image(const Image& img, const std::string& path, const OutputOptions& opt);
 
+// Writes a colour image, channels red, green, blue, by extension. PNG: 8 or 16 bit RGB, the
+// three channels windowed alike (one window: opt.window, or the 0.5 and 99.5 percentiles of
+// all three channels' pixels together) and mapped like write_image's grey levels. Others
+// (.nrrd .nhdr .mha .mhd .nii .nii.gz .tif .tiff): the float32 channels as a 3-component image
+// with write_image's geometry. The three images must have the same size. Written atomically;
+// throws fvr::UsageError for an unsupported extension, fvr::Error naming the path on failure.
+void write_colour_image(const std::array<Image, 3>& rgb, const std::string& path,
+                        const OutputOptions& opt);
+
+// The auto window of a colour image: 0.5 and 99.5 percentiles of all three channels' pixels.
+std::pair<double, double> auto_window(const std::array<Image, 3>& rgb);
+
 // Reads back a 2-D image as float (tests and tools).
 Image read_image(const std::string& path);
+
+// Reads back a 2-D 3-component image (RGB PNG, vector NRRD, ...) as three float channels
+// (tests and tools). Throws fvr::Error for another number of components.
+std::array<Image, 3> read_colour_image(const std::string& path);
 
 }  // namespace fvr::io

@@ -29,6 +29,7 @@
 #include "itkMetaImageIO.h"
 #include "itkNiftiImageIO.h"
 #include "itkVTKImageIO.h"
+#include "itkVectorImage.h"
 
 namespace fvr::io {
 
@@ -37,6 +38,7 @@ namespace fs = std::filesystem;
 namespace {
 
 using FloatImage3 = itk::Image<float, 3>;
+using VectorImage3 = itk::VectorImage<float, 3>;
 
 // The folder's DICOM series with the most files, sorted by slice position.
 std::vector<std::string> dicom_series_files(const std::string& dir) {
@@ -63,7 +65,7 @@ SeriesReader::Pointer make_series_reader(const std::vector<std::string>& files) 
 }
 
 // Copies the geometry of an ITK image (or image IO) into the VolumeInfo fields.
-void copy_geometry(const FloatImage3* image, VolumeInfo& info) {
+void copy_geometry(const itk::ImageBase<3>* image, VolumeInfo& info) {
   const auto region = image->GetLargestPossibleRegion().GetSize();
   for (unsigned a = 0; a < 3; ++a) {
     info.size[a] = static_cast<std::int64_t>(region[a]);
@@ -126,17 +128,20 @@ std::string gib(double bytes) {
   return buf;
 }
 
-// Refuses what fvr cannot render, before any voxel is read.
-void check_readable(const VolumeInfo& info, std::size_t max_bytes) {
+// Refuses what fvr cannot render, before any voxel is read: `components` is 1 for scalar
+// volumes, 3 for colour (RGB or 3-vector) volumes read as three channels.
+void check_readable(const VolumeInfo& info, std::size_t max_bytes, int components = 1) {
   const std::string where = "'" + info.path + "'";
   if (info.dimensions == 2) throw Error(where + " is a 2-D image; fvr needs a 3-D volume");
   if (info.dimensions != 3) {
     throw Error(where + " is a " + std::to_string(info.dimensions) +
                 "-D image; fvr needs a 3-D volume");
   }
-  if (info.components != 1) {
+  if (info.components != components) {
     throw Error(where + " has " + std::to_string(info.components) +
-                " components (RGB/vector); fvr needs a scalar volume");
+                (components == 1 ? " components (RGB/vector); fvr needs a scalar volume"
+                                 : " components; fvr needs a scalar volume or 3 components "
+                                   "(RGB colour or 3-vector)"));
   }
   for (int a = 0; a < 3; ++a) {
     if (!(info.spacing[a] > 0) || !std::isfinite(info.spacing[a])) {
@@ -148,12 +153,13 @@ void check_readable(const VolumeInfo& info, std::size_t max_bytes) {
   }
   const double voxels = static_cast<double>(info.size[0]) * static_cast<double>(info.size[1]) *
                         static_cast<double>(info.size[2]);
-  const double bytes = voxels * sizeof(float);
+  const double bytes = voxels * sizeof(float) * components;
   if (bytes > static_cast<double>(max_bytes)) {
     std::ostringstream s;
     s << "cannot read " << where << ": needs " << gib(bytes) << " GiB for the volume ("
-      << info.size[0] << " x " << info.size[1] << " x " << info.size[2] << " float32), only "
-      << gib(static_cast<double>(max_bytes)) << " GiB available";
+      << (components == 1 ? "" : "3 x ") << info.size[0] << " x " << info.size[1] << " x "
+      << info.size[2] << " float32), only " << gib(static_cast<double>(max_bytes))
+      << " GiB available";
     throw Error(s.str());
   }
 }
@@ -284,6 +290,25 @@ Volume to_volume(const FloatImage3* image) {
   return v;
 }
 
+// Splits an ITK vector image (components interleaved) into one fvr::Volume per component.
+std::vector<Volume> to_volumes(const VectorImage3* image) {
+  VolumeInfo geo;
+  copy_geometry(image, geo);
+  const auto n = static_cast<std::size_t>(image->GetNumberOfComponentsPerPixel());
+  std::vector<Volume> out(n);
+  for (auto& v : out) {
+    v.size = geo.size;
+    v.spacing = geo.spacing;
+    v.origin = geo.origin;
+    v.direction = geo.direction;
+    v.data.resize(static_cast<std::size_t>(v.voxel_count()));
+  }
+  const float* buffer = image->GetBufferPointer();
+  for (std::size_t i = 0; i < out[0].data.size(); ++i)
+    for (std::size_t c = 0; c < n; ++c) out[c].data[i] = buffer[i * n + c];
+  return out;
+}
+
 }  // namespace
 
 VolumeInfo read_volume_info(const std::string& path) {
@@ -319,6 +344,37 @@ Volume read_volume(const std::string& path, std::size_t max_bytes) {
     reader->SetFileName(path);
     reader->Update();
     return to_volume(reader->GetOutput());
+  } catch (const itk::ExceptionObject& e) {
+    throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
+  } catch (const std::bad_alloc&) {
+    throw Error("cannot read '" + path + "': out of memory");
+  }
+}
+
+std::vector<Volume> read_volume_channels(const std::string& path, std::size_t max_bytes) {
+  // Step 1: the header decides; scalar volumes are read as read_volume reads them.
+  const VolumeInfo info = read_volume_info(path);
+  if (info.components == 1) {
+    std::vector<Volume> one;
+    one.push_back(read_volume(path, max_bytes));
+    return one;
+  }
+  CaptureCerr printed;
+  try {
+    check_readable(info, max_bytes, 3);
+    if (fs::is_directory(path))
+      throw Error("cannot read '" + path +
+                  "': 3-component (colour) DICOM series are not supported; convert the series "
+                  "to a single file");
+    itk::ImageIOBase::Pointer io;
+    read_file_info(path, &io);
+    check_complete(*io, path);
+    // Step 2: the voxels as interleaved float components (ITK converts RGB and vector pixels).
+    auto reader = itk::ImageFileReader<VectorImage3>::New();
+    reader->SetImageIO(io);
+    reader->SetFileName(path);
+    reader->Update();
+    return to_volumes(reader->GetOutput());
   } catch (const itk::ExceptionObject& e) {
     throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
   } catch (const std::bad_alloc&) {

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "fvr/volume.h"
 
@@ -33,6 +34,12 @@ VolumeInfo read_volume_info(const std::string& path);
 // negative spacing, and a volume larger than `max_bytes` of float32 (checked before the
 // voxels are allocated; the message says how much it needs).
 Volume read_volume(const std::string& path, std::size_t max_bytes);
+
+// Reads a scalar volume as one volume, or a 3-component one (RGB colour or 3-vector pixels) as
+// three scalar volumes of the same geometry, component 0 first, each converted to float32.
+// Refuses, with fvr::Error, what read_volume refuses, except 3 components: other component
+// counts, a 3-component DICOM series, and 3 volumes larger than `max_bytes` together.
+std::vector<Volume> read_volume_channels(const std::string& path, std::size_t max_bytes);
 
 // Writes a volume (float32) in the format its extension names. Used by tests and tools.
 void write_volume(const Volume& v, const std::string& path);
