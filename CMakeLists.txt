@@ -59,13 +59,34 @@ if(FVR_BUILD_IO)
   find_package(ZLIB REQUIRED)
   target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
 
+  # The viewer's server: Boost.Beast (HTTP, WebSocket), the page embedded in the binary.
+  find_package(Boost 1.74 REQUIRED)
+  set(FVR_WEB_FILES index.html app.js style.css)
+  set(web_cpp "${CMAKE_BINARY_DIR}/web_assets.cpp")
+  set(web_content "// Generated from src/server/web: the viewer's page.\n#include <string_view>\nnamespace fvr::server {\n")
+  foreach(f ${FVR_WEB_FILES})
+    set(path "${CMAKE_SOURCE_DIR}/src/server/web/${f}")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${path}")
+    file(READ "${path}" data)
+    string(MAKE_C_IDENTIFIER "${f}" id)
+    string(APPEND web_content "extern const std::string_view web_${id};\nconst std::string_view web_${id} = R\"FVRWEB(${data})FVRWEB\";\n")
+  endforeach()
+  string(APPEND web_content "}  // namespace fvr::server\n")
+  file(WRITE "${web_cpp}.new" "${web_content}")
+  file(COPY_FILE "${web_cpp}.new" "${web_cpp}" ONLY_IF_DIFFERENT)
+  add_library(fvr_server src/server/view_server.cpp "${web_cpp}")
+  target_include_directories(fvr_server PUBLIC src)
+  target_link_libraries(fvr_server PUBLIC fvr_io fvr_core PRIVATE Boost::boost Threads::Threads
+                        nlohmann_json::nlohmann_json)
+
   # The command line.
   add_executable(fvr src/cli/main.cpp src/cli/render_command.cpp src/cli/info_command.cpp
                      src/cli/progress.cpp src/cli/parse.cpp
                      src/cli/source.cpp src/cli/bench_command.cpp src/cli/filter_command.cpp
-                     src/cli/find_command.cpp src/cli/colour_render.cpp)
+                     src/cli/find_command.cpp src/cli/colour_render.cpp
+                     src/cli/view_command.cpp)
   target_include_directories(fvr PRIVATE src tools)
-  target_link_libraries(fvr PRIVATE fvr_io fvr_core nlohmann_json::nlohmann_json)
+  target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)
 
   # Example: the library used directly.
   add_executable(render_views examples/render_views.cpp)

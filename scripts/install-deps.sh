@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages fvr builds and tests with (run as root).
 set -euo pipefail
-packages=(build-essential cmake ninja-build pkg-config libfftw3-dev libinsighttoolkit5-dev
+packages=(build-essential cmake ninja-build pkg-config libfftw3-dev libinsighttoolkit5-dev libboost-dev
           libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev nlohmann-json3-dev
           gnuplot-nox)
 missing=()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what fvr needs, builds it, and runs the whole test suite: the release build with
-# every test, then the library core under AddressSanitizer and UndefinedBehaviorSanitizer.
+# every test, the viewer's end-to-end test in Chromium, then the library core under
+# AddressSanitizer and UndefinedBehaviorSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -10,6 +11,12 @@ echo "== release build and tests"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$jobs"
 ctest --test-dir build --output-on-failure -j 1
+
+echo "== the viewer in a real browser (Debian's Chromium driven by Playwright)"
+if ! command -v chromium > /dev/null; then
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends chromium
+fi
+bash tests/e2e/run.sh "$(pwd)/build/fvr"
 
 echo "== sanitizer build of the core (ASan + UBSan) and its tests"
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DFVR_SANITIZE=ON \

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   fvr::cli::add_info_command(app);
   fvr::cli::add_bench_command(app);
   fvr::cli::add_filter_command(app);
+  fvr::cli::add_view_command(app);
   fvr::cli::add_find_command(app);
   try {
     app.parse(argc, argv);

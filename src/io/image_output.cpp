@@ -139,6 +139,14 @@ std::pair<double, double> auto_window(const Image& img) {
   return {lo, hi};
 }
 
+std::vector<std::uint8_t> grey8(const Image& img, std::pair<double, double> window, bool invert) {
+  check_window(window.first, window.second);
+  std::vector<std::uint8_t> out(img.pixels.size());
+  for (std::size_t i = 0; i < img.pixels.size(); ++i)
+    out[i] = grey_level<std::uint8_t>(img.pixels[i], window.first, window.second, invert);
+  return out;
+}
+
 void write_image(const Image& img, const std::string& path, const OutputOptions& opt) {
   ensure_itk_ready();
   check_writable_extension(path, kImageExtensions);

@@ -2,9 +2,11 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "fvr/image.h"
 
@@ -41,6 +43,9 @@ void write_colour_image(const std::array<Image, 3>& rgb, const std::string& path
 
 // The auto window of a colour image: 0.5 and 99.5 percentiles of all three channels' pixels.
 std::pair<double, double> auto_window(const std::array<Image, 3>& rgb);
+
+// The 8-bit grey levels a PNG of the image would hold (row 0 first) for a window and invert.
+std::vector<std::uint8_t> grey8(const Image& img, std::pair<double, double> window, bool invert);
 
 // Reads back a 2-D image as float (tests and tools).
 Image read_image(const std::string& path);

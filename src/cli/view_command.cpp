@@ -1,0 +1,82 @@
+// fvr view: the interactive X-ray viewer in the browser.
+#include <pthread.h>
+#include <signal.h>
+
+#include <memory>
+
+#include "commands.h"
+#include "fvr/error.h"
+#include "server/view_server.h"
+
+namespace fvr::cli {
+
+namespace {
+
+struct ViewArgs {
+  SourceArgs source;
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  int max_size = 2048;
+  int threads = 0;
+  bool quiet = false;
+};
+
+// The input as fvr render takes it, for the viewer's "copy the command".
+std::string source_args(const SourceArgs& a) {
+  std::string s;
+  const auto quote = [](const std::string& t) {
+    std::string q = "'";
+    for (char c : t) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+  };
+  if (a.input.empty())
+    s = "--phantom " + a.phantom + " --size-3d " + std::to_string(a.size_3d);
+  else
+    s = quote(a.input);
+  if (a.hu) s += " --hu --mu-water " + std::to_string(a.mu_water);
+  if (!a.background.empty()) s += " --background " + a.background;
+  if (a.nan_as) s += " --nan-as " + std::to_string(*a.nan_as);
+  return s;
+}
+
+void run(const ViewArgs& a) {
+  // SIGINT and SIGTERM go to the server's waiting thread: block them before any thread starts
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  if (a.port < 0 || a.port > 65535) throw UsageError("--port: must be 0 to 65535");
+  if (a.max_size < 16 || a.max_size > 8192) throw UsageError("--max-size: must be 16 to 8192");
+  Progress progress(a.quiet);
+  std::string what;
+  const Volume vol = load_volume(a.source, progress, &what);
+  server::ViewServerOptions opt;
+  opt.host = a.host;
+  opt.port = a.port;
+  opt.max_size = a.max_size;
+  opt.threads = a.threads;
+  opt.quiet = a.quiet;
+  opt.source_args = source_args(a.source);
+  progress.summary("serving " + what);
+  const int status = server::run_view_server(vol, opt);
+  if (status != 0) throw Error("the viewer stopped with an error");
+}
+
+}  // namespace
+
+void add_view_command(CLI::App& app) {
+  auto args = std::make_shared<ViewArgs>();
+  auto* cmd = app.add_subcommand("view", "Serve an interactive X-ray viewer to the browser");
+  add_source_options(*cmd, args->source);
+  cmd->add_option("--host", args->host, "Address to listen on (0.0.0.0: all, with a warning)")
+      ->capture_default_str();
+  cmd->add_option("--port", args->port, "Port (0: any free port)")->capture_default_str();
+  cmd->add_option("--max-size", args->max_size, "Largest image side a viewer may request")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
+  cmd->add_flag("-q,--quiet", args->quiet, "No progress on stderr");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace fvr::cli
