@@ -88,6 +88,10 @@ if(FVR_BUILD_IO)
   target_include_directories(fvr PRIVATE src tools)
   target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)
 
+  # Input-to-frame latency of the viewer (docs/viewer.md).
+  add_executable(view_latency tools/view_latency.cpp)
+  target_link_libraries(view_latency PRIVATE Boost::boost Threads::Threads nlohmann_json::nlohmann_json)
+
   # Example: the library used directly.
   add_executable(render_views examples/render_views.cpp)
   target_link_libraries(render_views PRIVATE fvr_io fvr_core)

@@ -457,6 +457,7 @@ int run_view_server(const Volume& volume, const ViewServerOptions& options) {
         ++it;
       }
     if (ec) continue;
+    socket.set_option(tcp::no_delay(true), ec);  // frames are two messages: no Nagle delay
     auto done = std::make_shared<std::atomic<bool>>(false);
     connections.push_back({std::thread([&s, done, sock = std::move(socket)]() mutable {
                              handle_connection(s, std::move(sock));

@@ -94,6 +94,11 @@
   }
 
   // 17 significant digits (exact for a double); trailing zeros of the mantissa dropped.
+  // Four significant digits for display (the command keeps full precision).
+  function shortNumber(x) {
+    return String(Number(x.toPrecision(4)));
+  }
+
   function formatNumber(x) {
     if (!Number.isFinite(x)) throw new Error('not a finite number: ' + x);
     if (x === 0) return '0';
@@ -400,7 +405,7 @@
       el.ms.textContent = (typeof header.ms === 'number' ? header.ms.toFixed(1) : '?') +
         ' ms' + (level > 0 ? ' (level ' + level + ')' : '');
       el.sizeReadout.textContent = w + ' \u00d7 ' + h + ' px, ' +
-        formatNumber(Number(view.ps.toPrecision(4))) + ' per px';
+        shortNumber(view.ps) + ' per px';
       if (!el.status.classList.contains('error') || level === 0) setStatus('connected');
     } else if (bytes.length !== w * h) {
       setStatus('frame ' + header.id + ': ' + bytes.length + ' bytes for ' + w + ' x ' + h,
@@ -475,8 +480,8 @@
     widenSliderRange(lo, hi);
     el.lo.value = String(lo);
     el.hi.value = String(hi);
-    el.loValue.textContent = formatNumber(Number(lo.toPrecision(4)));
-    el.hiValue.textContent = formatNumber(Number(hi.toPrecision(4)));
+    el.loValue.textContent = shortNumber(lo);
+    el.hiValue.textContent = shortNumber(hi);
   }
 
   function setWindow(lo, hi, fromPreset) {
