@@ -12,6 +12,7 @@
 #include <map>
 #include <random>
 
+#include "cli_support.h"
 #include "fvr/phantom.h"
 #include "io/image_output.h"
 #include "io/volume_io.h"
@@ -21,35 +22,10 @@ using namespace fvr;
 
 namespace {
 
-struct Result {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
+using Result = fvr::testing::CommandResult;
 
-class Cli : public ::testing::Test {
+class Cli : public fvr::testing::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("fvr_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  Result run(const std::string& args) const {
-    const std::string log = path("log.txt");
-    const std::string cmd = std::string(FVR_BINARY) + " " + args + " > " + log + " 2>&1";
-    Result r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    std::ifstream in(log);
-    r.output.assign(std::istreambuf_iterator<char>(in), {});
-    return r;
-  }
-
   // A hand-written NRRD header with raw data.
   std::string nrrd(const std::string& name, const std::string& header, const std::string& data) {
     std::ofstream out(path(name), std::ios::binary);
@@ -62,8 +38,6 @@ class Cli : public ::testing::Test {
     const std::string s = std::to_string(n);
     return nrrd(name, "type: float\ndimension: 3\nsizes: " + s + " " + s + " " + s + "\n", data);
   }
-
-  fs::path dir_;
 };
 
 #define EXPECT_MESSAGE(result, text) \

@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "cli_support.h"
 #include "fvr/colour.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
@@ -29,37 +30,12 @@ std::string number(double x) {
   return s.str();
 }
 
-struct Result {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
+using Result = fvr::testing::CommandResult;
 
 constexpr int kN = 32;  // grid of the test volumes
 
-class ColourCli : public ::testing::Test {
+class ColourCli : public fvr::testing::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("fvr_colour_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  Result run(const std::string& args) const {
-    const std::string log = path("log.txt");
-    const std::string cmd = std::string(FVR_BINARY) + " " + args + " > " + log + " 2>&1";
-    Result r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    std::ifstream in(log);
-    r.output.assign(std::istreambuf_iterator<char>(in), {});
-    return r;
-  }
-
   std::string write_text(const std::string& name, const std::string& text) const {
     std::ofstream(path(name), std::ios::binary) << text;
     return path(name);
@@ -79,8 +55,6 @@ class ColourCli : public ::testing::Test {
               static_cast<std::streamsize>(data.size() * sizeof(float)));
     return path(name);
   }
-
-  fs::path dir_;
 };
 
 #define EXPECT_MESSAGE(result, text) \

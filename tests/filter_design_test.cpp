@@ -11,16 +11,7 @@ using namespace fvr;
 
 namespace {
 double worst_blob_error(const SpectrumOptions& opt) {
-  double worst = 0;
-  for (const auto& c : cases::blob_cases()) {
-    const Spectrum sp(sample_blobs(c.blobs, c.grid), opt);
-    for (const auto& req : c.views) {
-      const View view = resolve_view(req, c.grid);
-      worst =
-          std::max(worst, cases::relative_error(sp.project(view), blob_projection(c.blobs, view)));
-    }
-  }
-  return worst;
+  return cases::worst_blob_error(cases::blob_cases(), opt);
 }
 }  // namespace
 

@@ -1,6 +1,8 @@
 // fvr find from the command line: JSON and table output, the map file, exit codes.
 #include <gtest/gtest.h>
+
 #include <sys/wait.h>
+#include "cli_support.h"
 
 #include <cctype>
 #include <cmath>
@@ -102,11 +104,7 @@ class JsonParser {
   std::size_t i_ = 0;
 };
 
-struct Result {
-  int status = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+using Result = fvr::testing::CommandResult;
 
 // An asymmetric structured template: two offset blobs of opposite sign and a ripple.
 Volume feature(Index3 s) {
@@ -124,17 +122,13 @@ Volume feature(Index3 s) {
   return p;
 }
 
-class FindCli : public ::testing::Test {
+class FindCli : public fvr::testing::CliTest {
  protected:
   const std::vector<Index3> planted = {{18, 16, 14}, {1, 25, 20}, {38, 2, 1}};
   const Vec3 spacing{0.8, 1.1, 1.5}, origin{-20, 10, 5};
 
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("fvr_find_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    CliTest::SetUp();
     // A noise volume with the template planted at known voxels
     const Volume p = feature({7, 9, 6});
     Volume v({40, 36, 32}, spacing, origin);
@@ -152,25 +146,7 @@ class FindCli : public ::testing::Test {
     io::write_volume(v, path("vol.nrrd"));
     io::write_volume(p, path("tpl.nrrd"));
   }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  Result run(const std::string& args) const {
-    const std::string out = path("out.txt"), err = path("err.txt");
-    const std::string cmd = std::string(FVR_BINARY) + " " + args + " > " + out + " 2> " + err;
-    Result r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    std::ifstream o(out), e(err);
-    r.out.assign(std::istreambuf_iterator<char>(o), {});
-    r.err.assign(std::istreambuf_iterator<char>(e), {});
-    return r;
-  }
-
   std::string inputs() const { return path("vol.nrrd") + " " + path("tpl.nrrd"); }
-
-  fs::path dir_;
 };
 
 #define EXPECT_IN(text, part) EXPECT_NE((text).find(part), std::string::npos) << (text)

@@ -15,16 +15,7 @@ namespace {
 
 // Worst error over every blob case and view.
 double worst_blob_error(const SpectrumOptions& opt) {
-  double worst = 0;
-  for (const auto& c : cases::blob_cases()) {
-    const Spectrum sp(sample_blobs(c.blobs, c.grid), opt);
-    for (const auto& req : c.views) {
-      const View view = resolve_view(req, c.grid);
-      const double e = cases::relative_error(sp.project(view), blob_projection(c.blobs, view));
-      worst = std::max(worst, e);
-    }
-  }
-  return worst;
+  return cases::worst_blob_error(cases::blob_cases(), opt);
 }
 
 Volume random_volume(std::array<std::int64_t, 3> n, Vec3 spacing, unsigned seed) {

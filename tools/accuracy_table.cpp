@@ -17,21 +17,6 @@ using namespace fvr;
 
 namespace {
 
-// Worst relative max error over all cases and views.
-double worst_error(const std::vector<cases::BlobCase>& cs, const SpectrumOptions& opt) {
-  double worst = 0;
-  for (const auto& c : cs) {
-    const Volume vol = sample_blobs(c.blobs, c.grid);
-    const Spectrum spectrum(vol, opt);
-    for (const auto& req : c.views) {
-      const View view = resolve_view(req, c.grid);
-      worst = std::max(
-          worst, cases::relative_error(spectrum.project(view), blob_projection(c.blobs, view)));
-    }
-  }
-  return worst;
-}
-
 double noise_error(const cases::NoiseCase& c, const SpectrumOptions& opt) {
   const Spectrum spectrum(c.volume, opt);
   double worst = 0;
@@ -114,9 +99,9 @@ int main(int argc, char** argv) {
         opt.kernel_width = w;
         opt.oversampling = pad;
         opt.precision = Precision::single;
-        const double ef = worst_error(cs, opt);
+        const double ef = cases::worst_blob_error(cs, opt);
         opt.precision = Precision::double_;
-        const double ed = worst_error(cs, opt), en = noise_error(noise, opt);
+        const double ed = cases::worst_blob_error(cs, opt), en = noise_error(noise, opt);
         opt.precision = Precision::single;
         const double er = real_error(real, opt);
         std::printf("| %s | %d | %.2f | %.2e | %.2e | %.2e | %s |\n", to_string(k.type).c_str(), w,
@@ -132,16 +117,16 @@ int main(int argc, char** argv) {
     const Settings s = choose_settings(opt);
     std::printf("| %.0e | %s | %d | %.2f | %s | %.2e | %.2e | %s |\n", tol,
                 to_string(s.kernel).c_str(), s.width, s.oversampling,
-                to_string(s.precision).c_str(), worst_error(cs, opt), noise_error(noise, opt),
-                cell(real_error(real, opt)).c_str());
+                to_string(s.precision).c_str(), cases::worst_blob_error(cs, opt),
+                noise_error(noise, opt), cell(real_error(real, opt)).c_str());
   }
   {
     const SpectrumOptions opt;
     const Settings s = choose_settings(opt);
     std::printf("| default | %s | %d | %.2f | %s | %.2e | %.2e | %s |\n",
                 to_string(s.kernel).c_str(), s.width, s.oversampling,
-                to_string(s.precision).c_str(), worst_error(cs, opt), noise_error(noise, opt),
-                cell(real_error(real, opt)).c_str());
+                to_string(s.precision).c_str(), cases::worst_blob_error(cs, opt),
+                noise_error(noise, opt), cell(real_error(real, opt)).c_str());
   }
   // The spatial reference
   double worst = 0;

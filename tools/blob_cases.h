@@ -9,6 +9,7 @@
 
 #include "fvr/image.h"
 #include "fvr/phantom.h"
+#include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 
@@ -90,6 +91,19 @@ inline std::vector<BlobCase> blob_cases() {
     cs.push_back(c);
   }
   return cs;
+}
+
+// Worst relative error of a setting over every blob case and view.
+inline double worst_blob_error(const std::vector<BlobCase>& cs, const SpectrumOptions& opt) {
+  double worst = 0;
+  for (const auto& c : cs) {
+    const Spectrum sp(sample_blobs(c.blobs, c.grid), opt);
+    for (const auto& req : c.views) {
+      const View view = resolve_view(req, c.grid);
+      worst = std::max(worst, relative_error(sp.project(view), blob_projection(c.blobs, view)));
+    }
+  }
+  return worst;
 }
 
 // The view along index axis `axis` (world direction: column `axis` of the volume's direction),

@@ -114,20 +114,6 @@ struct ReportArgs {
   bool quick = false;
 };
 
-// Worst relative max error of a setting over the blob cases.
-double blob_error(const std::vector<cases::BlobCase>& cs, const SpectrumOptions& opt) {
-  double worst = 0;
-  for (const auto& c : cs) {
-    const Spectrum sp(sample_blobs(c.blobs, c.grid), opt);
-    for (const auto& req : c.views) {
-      const View view = resolve_view(req, c.grid);
-      worst =
-          std::max(worst, cases::relative_error(sp.project(view), blob_projection(c.blobs, view)));
-    }
-  }
-  return worst;
-}
-
 void run_report(const ReportArgs& a) {
   const auto cs = cases::blob_cases();
   struct Row {
@@ -150,7 +136,7 @@ void run_report(const ReportArgs& a) {
           opt.kernel_width = w;
           opt.oversampling = 1 + pad;
           opt.premultiply = pre;
-          rows.push_back({k, w, pad, pre, blob_error(cs, opt)});
+          rows.push_back({k, w, pad, pre, cases::worst_blob_error(cs, opt)});
           if (isatty(2)) std::fprintf(stderr, "\rfvr: %zu settings measured", rows.size());
         }
   std::fprintf(stderr, "\n");

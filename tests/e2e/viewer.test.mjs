@@ -354,6 +354,24 @@ async function main() {
       return `saturated ${(100 * sat0).toFixed(2)} % -> ${(100 * sat1).toFixed(2)} %`;
     });
 
+    await check('the hot colour map colours the display, not the frame', async () => {
+      const grey = await pixels();
+      await page.selectOption('#colormap', 'hot');
+      const coloured = await page.evaluate(() => {
+        const c = document.getElementById('canvas');
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        let differ = 0;
+        for (let i = 0; i < d.length; i += 4) if (d[i] !== d[i + 1]) ++differ;
+        return differ / (d.length / 4);
+      });
+      const after = await pixels();
+      await page.selectOption('#colormap', 'gray');
+      assert(coloured > 0.05, `only ${(100 * coloured).toFixed(1)} % of the pixels are coloured`);
+      assert(after.length === grey.length && after.every((v, i) => v === grey[i]),
+        'the colour map changed the grey frame');
+      return `${(100 * coloured).toFixed(1)} % of the pixels coloured, grey frame unchanged`;
+    });
+
     // Step 4: save and copy the command; the command must reproduce the saved PNG
     let saved = null;
     await check('Save PNG downloads fvr-view.png', async () => {

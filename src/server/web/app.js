@@ -163,6 +163,7 @@
   const el = {
     lo: $('lo'), hi: $('hi'), loValue: $('lo-value'), hiValue: $('hi-value'),
     preset: $('preset'), invert: $('invert'), resolution: $('resolution'),
+    colormap: $('colormap'),
     accuracy: $('accuracy'), filter: $('filter'), cutoff: $('cutoff'), gain: $('gain'),
     save: $('save'), copy: $('copy'), command: $('command'), ms: $('ms'), fps: $('fps'),
     status: $('status'), source: $('source'), sizeReadout: $('size-readout'),
@@ -428,12 +429,37 @@
     if (!imageData || imageData.width !== w || imageData.height !== h)
       imageData = ctx.createImageData(w, h);
     const rgba = imageData.data;
+    const lut = colourTable(el.colormap ? el.colormap.value : 'gray');
     for (let i = 0, j = 0; i < bytes.length; ++i, j += 4) {
-      const g = bytes[i];
-      rgba[j] = g; rgba[j + 1] = g; rgba[j + 2] = g; rgba[j + 3] = 255;
+      const k = 3 * bytes[i];
+      rgba[j] = lut[k]; rgba[j + 1] = lut[k + 1]; rgba[j + 2] = lut[k + 2]; rgba[j + 3] = 255;
     }
     ctx.putImageData(imageData, 0, 0);
     displayed = bytes;
+  }
+
+  // Display colour maps of the grey levels (the frame itself, the saved PNG and the command
+  // stay grey radiographs): 256 RGB entries, piecewise linear between control points.
+  const colourMaps = {
+    gray: [[0, 0, 0, 0], [1, 1, 1, 1]],
+    hot: [[0, 0, 0, 0], [0.4, 1, 0, 0], [0.8, 1, 1, 0], [1, 1, 1, 1]],
+    bone: [[0, 0, 0, 0], [0.375, 0.32, 0.32, 0.45], [0.75, 0.65, 0.78, 0.78], [1, 1, 1, 1]],
+    cool: [[0, 0, 1, 1], [1, 1, 0, 1]],
+    viridis: [[0, 0.267, 0.005, 0.329], [0.25, 0.229, 0.322, 0.546], [0.5, 0.128, 0.567, 0.551],
+      [0.75, 0.369, 0.789, 0.383], [1, 0.993, 0.906, 0.144]],
+  };
+  const colourTables = {};
+  function colourTable(name) {
+    if (colourTables[name]) return colourTables[name];
+    const pts = colourMaps[name] || colourMaps.gray, t = new Uint8Array(768);
+    for (let g = 0; g < 256; ++g) {
+      const x = g / 255;
+      let k = 0;
+      while (k + 2 < pts.length && x > pts[k + 1][0]) ++k;
+      const [x0, ...a] = pts[k], [x1, ...b] = pts[k + 1], f = Math.min(1, Math.max(0, (x - x0) / (x1 - x0)));
+      for (let c = 0; c < 3; ++c) t[3 * g + c] = Math.round(255 * (a[c] + f * (b[c] - a[c])));
+    }
+    return (colourTables[name] = t);
   }
 
   function onFullFrame(req) {
@@ -667,6 +693,7 @@
   el.hi.addEventListener('change', () => onSlider('hi'));
   el.preset.addEventListener('change', onPreset);
   el.invert.addEventListener('change', changed);
+  el.colormap.addEventListener('change', () => { if (displayed) show(displayed, lastFrame.width, lastFrame.height); });
   el.accuracy.addEventListener('change', changed);
   el.filter.addEventListener('change', () => {
     el.cutoff.disabled = !el.filter.value;
