@@ -6,6 +6,7 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
@@ -23,6 +24,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include "fvr/error.h"
 #include "fvr/filter.h"
@@ -225,12 +227,19 @@ json info_message(Shared& s) {
   const auto& g = s.spectra->base().geometry();
   const View def = resolve_view({}, g);
   const auto [lo, hi] = value_range(v);
-  // A window preset from a typical projection: the default view's auto window
+  // Window presets from the histogram of a typical projection (the default view): the
+  // percentiles that bound all of it, its thinner part and its denser part
   const Image img = s.spectra->base().project(def);
-  const auto [wlo, whi] = io::auto_window(img);
-  json presets = json::array({{{"name", "full range"}, {"window", {wlo, whi}}},
-                              {{"name", "soft"}, {"window", {wlo, wlo + 0.5 * (whi - wlo)}}},
-                              {{"name", "dense"}, {"window", {wlo + 0.5 * (whi - wlo), whi}}}});
+  std::vector<float> sorted = img.pixels;
+  std::sort(sorted.begin(), sorted.end());
+  const auto at = [&](double q) {
+    return static_cast<double>(sorted[static_cast<std::size_t>(q * (sorted.size() - 1))]);
+  };
+  json presets = json::array();
+  for (const auto& [name, lo, hi] :
+       {std::tuple{"full range (0.5-99.5 %)", 0.005, 0.995},
+        std::tuple{"thin (1-60 %)", 0.01, 0.60}, std::tuple{"dense (40-99.9 %)", 0.40, 0.999}})
+    if (at(hi) > at(lo)) presets.push_back({{"name", name}, {"window", {at(lo), at(hi)}}});
   return {{"type", "info"},
           {"size", {v.size[0], v.size[1], v.size[2]}},
           {"spacing", {v.spacing.x, v.spacing.y, v.spacing.z}},
