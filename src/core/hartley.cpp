@@ -246,8 +246,7 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
 template <typename T>
 std::complex<double> transform_at(const HartleyGrid<T>& G, const Kernel& kernel,
                                   const VolumeGeometry& geom, Vec3 eta) {
-  const Vec3 t = geom.direction.transposed() * eta;
-  const Vec3 kappa{t.x * geom.spacing.x, t.y * geom.spacing.y, t.z * geom.spacing.z};
+  const Vec3 kappa = index_frequency(geom, eta);
   for (int a = 0; a < 3; ++a)
     if (std::abs(kappa[a]) > 0.5 + 1e-6) return 0;
   // Hartley values at +kappa and -kappa, any kernel width
@@ -267,12 +266,7 @@ std::complex<double> transform_at(const HartleyGrid<T>& G, const Kernel& kernel,
     return sum;
   };
   const double hp = at(kappa), hm = at(-kappa);
-  const Mat3& D = geom.direction;
-  const double volume = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) *
-                        geom.spacing.x * geom.spacing.y * geom.spacing.z;
-  const Vec3 xc = geom.world({static_cast<double>(G.centre[0]), static_cast<double>(G.centre[1]),
-                              static_cast<double>(G.centre[2])});
-  return volume * std::polar(1.0, -kPi2 * dot(eta, xc)) *
+  return voxel_volume(geom) * std::polar(1.0, -kPi2 * dot(eta, centre_world(geom, G.centre))) *
          std::complex<double>(0.5 * (hp + hm), 0.5 * (hm - hp));
 }
 

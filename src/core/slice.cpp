@@ -217,19 +217,13 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
 template <typename T>
 std::complex<double> transform_at(const SpectrumGrid<T>& G, const Kernel& kernel,
                                   const VolumeGeometry& geom, Vec3 eta) {
-  const Vec3 t = geom.direction.transposed() * eta;
-  Vec3 kappa{t.x * geom.spacing.x, t.y * geom.spacing.y, t.z * geom.spacing.z};
+  const Vec3 kappa = index_frequency(geom, eta);
   for (int a = 0; a < 3; ++a)
     if (std::abs(kappa[a]) > 0.5 + 1e-6) return 0;
   const bool mirrored = kappa.x < 0;
   std::complex<double> v(interpolate(G, kernel, mirrored ? -kappa : kappa));
   if (mirrored) v = std::conj(v);
-  const Mat3& D = geom.direction;
-  const double volume = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) *
-                        geom.spacing.x * geom.spacing.y * geom.spacing.z;
-  const Vec3 xc = geom.world({static_cast<double>(G.centre[0]), static_cast<double>(G.centre[1]),
-                              static_cast<double>(G.centre[2])});
-  return volume * std::polar(1.0, -kTwoPi * dot(eta, xc)) * v;
+  return voxel_volume(geom) * std::polar(1.0, -kTwoPi * dot(eta, centre_world(geom, G.centre))) * v;
 }
 
 template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, const Kernel&,

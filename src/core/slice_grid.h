@@ -73,6 +73,25 @@ inline Mat3 inverse_transpose(const Mat3& a) {
   return r;
 }
 
+// Index frequency (cycles per voxel) of a world frequency: kappa = diag(spacing) D^T eta.
+inline Vec3 index_frequency(const VolumeGeometry& geom, Vec3 eta) {
+  const Vec3 t = geom.direction.transposed() * eta;
+  return {t.x * geom.spacing.x, t.y * geom.spacing.y, t.z * geom.spacing.z};
+}
+
+// World volume of one voxel, |det D| s_x s_y s_z.
+inline double voxel_volume(const VolumeGeometry& geom) {
+  const Mat3& D = geom.direction;
+  return std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) * geom.spacing.x *
+         geom.spacing.y * geom.spacing.z;
+}
+
+// World position of the centre voxel c the spectra are phase-centred on.
+inline Vec3 centre_world(const VolumeGeometry& geom, const std::array<long, 3>& centre) {
+  return geom.world({static_cast<double>(centre[0]), static_cast<double>(centre[1]),
+                     static_cast<double>(centre[2])});
+}
+
 inline SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<long, 3>& centre,
                                  const View& view) {
   SliceGrid s;
@@ -95,21 +114,15 @@ inline SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<lo
   const double d1 = 1.0 / (s.L1 * ps), d2 = 1.0 / (s.L2 * ps);
 
   // World frequency eta maps to index frequency kappa = diag(spacing) D^T eta
-  const auto to_index = [&](Vec3 eta) {
-    const Vec3 t = geom.direction.transposed() * eta;
-    return Vec3{t.x * geom.spacing.x, t.y * geom.spacing.y, t.z * geom.spacing.z};
-  };
-  s.step1 = to_index(d1 * e1);
-  s.step2 = to_index(d2 * e2);
+  s.step1 = index_frequency(geom, d1 * e1);
+  s.step2 = index_frequency(geom, d2 * e2);
   s.d1 = d1;
   s.d2 = d2;
   s.k1_limit = s.L1 / 2;
   s.k2_limit = s.L2 / 2;
 
   // Phase that moves the transform's origin from the centre voxel to pixel (0, 0)
-  const Vec3 r =
-      origin_pixel - geom.world({static_cast<double>(centre[0]), static_cast<double>(centre[1]),
-                                 static_cast<double>(centre[2])});
+  const Vec3 r = origin_pixel - centre_world(geom, centre);
   s.phase1.resize(s.L1 / 2 + 1);
   for (int k = 0; k <= s.L1 / 2; ++k) s.phase1[k] = std::polar(1.0, kTwoPi * k * d1 * dot(e1, r));
   s.phase2.resize(s.L2);
@@ -118,8 +131,7 @@ inline SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<lo
     s.phase2[j] = std::polar(1.0, kTwoPi * k * d2 * dot(e2, r));
   }
   const Mat3& D = geom.direction;
-  const double det = std::abs(dot(D.column(0), cross(D.column(1), D.column(2))));
-  s.scale = det * geom.spacing.x * geom.spacing.y * geom.spacing.z * d1 * d2;
+  s.scale = voxel_volume(geom) * d1 * d2;
 
   // A Nyquist face of the volume whose opposite face is another bin of this grid: both
   // samples stand for the same frequency, so each is counted half.
