@@ -92,6 +92,15 @@ if(FVR_BUILD_IO)
   add_executable(view_latency tools/view_latency.cpp)
   target_link_libraries(view_latency PRIVATE Boost::boost Threads::Threads nlohmann_json::nlohmann_json)
 
+  # Oblique views of real volumes against an independent reference (docs/accuracy.md).
+  add_library(fvr_reference STATIC tools/reference_projection.cpp)
+  target_include_directories(fvr_reference PUBLIC tools)
+  target_link_libraries(fvr_reference PUBLIC fvr_core PRIVATE PkgConfig::FFTW3)
+  add_executable(oblique_table tools/oblique_table.cpp)
+  target_link_libraries(oblique_table PRIVATE fvr_reference fvr_io fvr_core)
+  target_compile_definitions(oblique_table PRIVATE
+                             FVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+
   # Example: the library used directly.
   add_executable(render_views examples/render_views.cpp)
   target_link_libraries(render_views PRIVATE fvr_io fvr_core)

@@ -2,6 +2,7 @@
 // (paper section 7). Frequencies are in cycles per world unit.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 namespace fvr {
@@ -45,6 +46,9 @@ struct ProjectOptions {
   // of the spectrum whose energies, smallest first, add up to at most this fraction of the
   // total. 0: exact.
   double energy_threshold = 0;
+  // Bytes this projection may allocate (its slice and tables); 0: the spectrum's memory limit.
+  // A server bounds what one request may take with it.
+  std::size_t memory_limit = 0;
 };
 
 // What a projection did, for energy thresholding.

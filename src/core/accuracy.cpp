@@ -71,6 +71,11 @@ Settings choose_settings(const SpectrumOptions& opt) {
     s.oversampling = opt.oversampling;
   }
   if (opt.precision) s.precision = *opt.precision;
+  if (opt.period != 0) {
+    if (!(opt.period >= 2 && opt.period <= 64))
+      throw UsageError("slice period must be 2 to 64 times the volume's largest side");
+    s.period = opt.period;
+  }
   s.transform = opt.transform;
   return s;
 }

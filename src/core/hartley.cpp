@@ -67,33 +67,55 @@ template <int W, typename T, int WP = padded_width(W)>
   return sum;
 }
 
-// One row j of the full slice plane, as Hartley values P(k) = Re X(k) - Im X(k).
+// Adds line k2 of the slice plane, as Hartley values P(k) = Re X(k) - Im X(k), times `weight`,
+// to row `out` of the transform (index j). The lines k1 = -L1/2 and +L1/2 share one bin, each
+// weighted one half (the trapezoid rule on the edge of the integration square).
 template <int W, typename T>
-FVR_TARGET_CLONES void hartley_row(const HartleyGrid<T>& G, const TapTables<T>& taps,
-                                   const SliceGrid& s, long j, T* out) {
-  std::fill(out, out + s.L1, T(0));
-  const long k2 = j < s.L2 / 2 ? j : j - s.L2;
+void add_hartley_line(const HartleyGrid<T>& G, const TapTables<T>& taps, const SliceGrid& s, long j,
+                      long k2, std::complex<double> row_phase, double weight, T* out) {
   if (std::abs(k2) > s.k2_limit) return;
   const Vec3 base = static_cast<double>(k2) * s.step2;
-  // Non-negative and negative k1 inside the Nyquist box
-  const auto [p0, p1] = inside_box(base, s.step1, s.L1 / 2 - 1);
-  const auto [n0, n1] = inside_box(base, -s.step1, s.L1 / 2);
+  const long n1 = s.L1 / 2;
   const auto sample = [&](long k1) {
     const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const T hp = gather<W>(G, taps, kappa), hm = gather<W>(G, taps, -kappa);
     const std::complex<double> F(0.5 * (hp + hm), 0.5 * (hm - hp));
     const long a = std::abs(k1);
-    std::complex<double> f =
-        s.phase2[j] * s.scale * (k1 >= 0 ? s.phase1[a] : std::conj(s.phase1[a]));
+    std::complex<double> f = row_phase * (s.scale * (a == n1 ? 0.5 * weight : weight)) *
+                             (k1 >= 0 ? s.phase1[a] : std::conj(s.phase1[a]));
     for (int ax = 0; ax < 3; ++ax)
       if (s.halve_face[ax] && std::abs(std::abs(kappa[ax]) - 0.5) < 1e-6) f *= 0.5;
     if (s.weighted)
       f *= s.taper1[a] * s.taper2[j] * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2));
     const std::complex<double> X = F * f;
-    out[k1 >= 0 ? k1 : k1 + s.L1] = static_cast<T>(X.real() - X.imag());
+    out[k1 >= 0 ? k1 : k1 + s.L1] += static_cast<T>(X.real() - X.imag());
   };
-  for (long k1 = std::max(p0, 0L); k1 <= std::min(p1, s.k1_limit); ++k1) sample(k1);
-  for (long k = std::max(n0, 1L); k <= std::min(n1, s.k1_limit); ++k) sample(-k);
+  // Non-negative and negative k1 inside the Nyquist box, each run's ends checked
+  const auto run = [&](long first, long last, long sign) {
+    if (first > last) return;
+    check_run_in_box(base + static_cast<double>(sign * first) * s.step1,
+                     base + static_cast<double>(sign * last) * s.step1);
+    for (long k = first; k <= last; ++k) sample(sign * k);
+  };
+  const auto [p0, p1] = inside_box(base, s.step1, n1);
+  const auto [m0, m1] = inside_box(base, -s.step1, n1);
+  run(std::max(p0, 0L), std::min(p1, s.k1_limit), 1);
+  run(std::max(m0, 1L), std::min(m1, s.k1_limit), -1);
+}
+
+// Row j of the full slice plane. The image's Nyquist row stands for the lines k2 = -L2/2 and
+// +L2/2, each weighted one half.
+template <int W, typename T>
+FVR_TARGET_CLONES void hartley_row(const HartleyGrid<T>& G, const TapTables<T>& taps,
+                                   const SliceGrid& s, long j, T* out) {
+  std::fill(out, out + s.L1, T(0));
+  const long n2 = s.L2 / 2;
+  if (j != n2) {
+    add_hartley_line<W>(G, taps, s, j, j < n2 ? j : j - s.L2, s.phase2[j], 1, out);
+    return;
+  }
+  add_hartley_line<W>(G, taps, s, j, -n2, s.phase2[j], 0.5, out);
+  add_hartley_line<W>(G, taps, s, j, n2, std::conj(s.phase2[j]), 0.5, out);
 }
 
 template <typename T>
@@ -177,6 +199,20 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
         }
   });
 
+  // Largest |H| on the Nyquist faces relative to H(0) (SpectrumGrid::face_ratio)
+  {
+    const auto on_face = [](long m, long M) { return std::min(m, M - m) >= M / 2 - 1; };
+    double peak = 0;
+    for (long z = 0; z < Mz; ++z)
+      for (long y = 0; y < My; ++y) {
+        const bool yz_face = on_face(y, My) || on_face(z, Mz);
+        for (long x = 0; x < Mx; ++x)
+          if (yz_face || on_face(x, Mx)) peak = std::max(peak, std::abs(double(*G.at(x, y, z))));
+      }
+    const double dc = std::abs(double(*G.at(0, 0, 0)));
+    G.face_ratio = dc > 0 ? peak / dc : (peak > 0 ? 1 : 0);
+  }
+
   // Periodic tail
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
@@ -190,19 +226,18 @@ template <typename T>
 Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
                    const View& view, const ProjectOptions& options, int threads,
                    std::size_t memory_limit, ProjectStats* stats) {
-  if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
-  if (!(view.pixel_spacing > 0) || !std::isfinite(view.pixel_spacing))
-    throw UsageError("pixel spacing must be positive");
+  check_request(view, options);
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is available on the Fourier path only");
-  const double image_bytes = static_cast<double>(view.width) * view.height * sizeof(float);
-  require_memory(image_bytes * 6, memory_limit,
-                 "a " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
-  SliceGrid s = make_slice_grid(geom, G.centre, view);
+  const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
+  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, G.period_factor));
+  require_memory(2.0 * L[0] * L[1] * sizeof(T) + slice_table_bytes(L, view), limit,
+                 "the slice of this " + std::to_string(view.width) + "x" +
+                     std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
+                     std::to_string(L[1]) + " samples)");
+  SliceGrid s = make_slice_grid(geom, G.centre, view, L);
   apply_options(s, options, view.pixel_spacing);
   const TapTables<T> taps(kernel);
-  require_memory(2.0 * s.L2 * s.L1 * sizeof(T) + image_bytes, memory_limit,
-                 "the slice of this view");
 
   // Resample the full slice plane as Hartley values
   std::vector<T> slice(static_cast<std::size_t>(s.L2) * s.L1), plane(slice.size());

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "check.h"
 #include "fvr/error.h"
 #include "fvr/filter.h"
 #include "fvr/memory.h"
@@ -21,20 +22,41 @@ namespace fvr::detail {
 
 namespace {
 
-// Samples [k1a, k1b) of row j (k2) of the slice; those outside the Nyquist box are zero.
+// The x footprint of a sample at |kappa_x| (the widest of a run at its ends) within the row.
+template <int W, typename T>
+void check_footprint(const SpectrumGrid<T>& G, double kappa_x) {
+  const long mx = static_cast<long>(std::ceil(std::abs(kappa_x) * G.padded[0] - 0.5 * W));
+  FVR_CHECK(mx >= -G.ghost && mx + padded_width(W) <= G.padded[0] / 2 + 1 + G.ghost + G.tail,
+            "kernel footprint " << mx << " .. " << mx + padded_width(W) - 1
+                                << " outside the stored columns of M_x = " << G.padded[0]);
+}
+
+// One run of row k2 of the slice: samples [k1a, k1b), those outside the Nyquist box zero, each
+// multiplied by `weight` and written to out[k1] (or added to it). `j` is the row's index in
+// the transform, `row_phase` its centring phase.
 template <int W, typename T>
 FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>& taps,
-                                    const SliceGrid& s, long j, long k1a, long k1b,
-                                    std::complex<T>* out) {
-  const long k2 = j < s.L2 / 2 ? j : j - s.L2;
+                                    const SliceGrid& s, long j, long k2,
+                                    std::complex<double> row_phase, double weight, bool add,
+                                    long k1a, long k1b, std::complex<T>* out) {
   const Vec3 base = static_cast<double>(k2) * s.step2;
   auto [k1_begin, k1_end] = inside_box(base, s.step1, s.L1 / 2);
   k1_end = std::abs(k2) > s.k2_limit ? -1 : std::min(k1_end, s.k1_limit);
   const long b = std::clamp<long>(k1_begin, k1a, k1b), e = std::clamp<long>(k1_end + 1, b, k1b);
-  std::fill(out + k1a, out + b, std::complex<T>(0));
-  std::fill(out + e, out + k1b, std::complex<T>(0));
+  if (!add) {
+    std::fill(out + k1a, out + b, std::complex<T>(0));
+    std::fill(out + e, out + k1b, std::complex<T>(0));
+  }
+  if (b < e) {
+    const Vec3 first = base + static_cast<double>(b) * s.step1;
+    const Vec3 last = base + static_cast<double>(e - 1) * s.step1;
+    check_run_in_box(first, last);
+    check_footprint<W>(G, first.x);
+    check_footprint<W>(G, last.x);
+  }
   const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
-  const std::complex<T> row_factor(s.phase2[j] * s.scale);
+  const std::complex<T> row_factor(row_phase * (s.scale * weight));
+  const double taper2 = s.weighted ? s.taper2[j] : 1;
   long skipped = 0;
   double skipped_bound = 0;
   constexpr long ahead = 8;
@@ -51,13 +73,13 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
       bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
       const long brick = s.energy->brick(std::min(bx, G.padded[0] / 2), by, bz);
       if (s.energy->energy[brick] <= s.energy_level) {
-        double w = s.scale * s.kernel_l1_cubed * s.energy->bound[brick];
+        double w = weight * s.scale * s.kernel_l1_cubed * s.energy->bound[brick];
         if (s.weighted)
-          w *= std::abs(s.taper1[k1] * s.taper2[j] *
-                        s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
+          w *=
+              std::abs(s.taper1[k1] * taper2 * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
         skipped_bound += 2 * w;  // the sample and its Hermitian partner
         ++skipped;
-        out[k1] = 0;
+        if (!add) out[k1] = 0;
         continue;
       }
     }
@@ -69,9 +91,12 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
         if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) f *= T(0.5);
     if (s.weighted) {
       const double e1 = k1 * s.d1, e2 = k2 * s.d2;
-      f *= static_cast<T>(s.taper1[k1] * s.taper2[j] * s.filter.response(std::hypot(e1, e2)));
+      f *= static_cast<T>(s.taper1[k1] * taper2 * s.filter.response(std::hypot(e1, e2)));
     }
-    out[k1] = multiply(v, f);
+    if (add)
+      out[k1] += multiply(v, f);
+    else
+      out[k1] = multiply(v, f);
   }
   if (s.sampled) {
     (*s.sampled)[j] += e - b;
@@ -82,7 +107,23 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
 
 template <typename T>
 using RowFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceGrid&, long, long,
-                       long, std::complex<T>*);
+                       std::complex<double>, double, bool, long, long, std::complex<T>*);
+
+// Row j of the transform over [k1a, k1b). The image's Nyquist row (j = L2/2) stands for the
+// two lines k2 = -L2/2 and +L2/2 on the edge of the integration square: the trapezoid rule
+// weighs each of them one half (CONVENTIONS.md). The Nyquist column k1 = L1/2 needs nothing:
+// the real inverse transform takes the real part of its line, which is the same average.
+template <typename T>
+void transform_row(RowFn<T> row, const SpectrumGrid<T>& G, const TapTables<T>& taps,
+                   const SliceGrid& s, long j, long k1a, long k1b, std::complex<T>* out) {
+  if (j != s.L2 / 2) {
+    row(G, taps, s, j, j < s.L2 / 2 ? j : j - s.L2, s.phase2[j], 1, false, k1a, k1b, out);
+    return;
+  }
+  const long n = s.L2 / 2;
+  row(G, taps, s, j, -n, s.phase2[j], 0.5, false, k1a, k1b, out);
+  row(G, taps, s, j, n, std::conj(s.phase2[j]), 0.5, true, k1a, k1b, out);
+}
 
 // The row resampler compiled for the kernel's width (runtime width dispatched once per view).
 template <typename T, int... Ws>
@@ -111,17 +152,6 @@ std::complex<T> interpolate(const SpectrumGrid<T>& G, const Kernel& kernel, Vec3
   return std::complex<T>(sum);
 }
 
-// Per-thread buffers of one precision, reused across views (no allocation per view).
-template <typename T>
-struct Workspace {
-  FftwArray<std::complex<T>> slice;
-  FftwArray<T> plane;
-  void reserve(std::size_t complex_count, std::size_t real_count) {
-    if (slice.size() < complex_count) slice = FftwArray<std::complex<T>>(complex_count);
-    if (plane.size() < real_count) plane = FftwArray<T>(real_count);
-  }
-};
-
 template <typename T>
 typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int threads) {
   std::lock_guard lock(G.plan_mutex);
@@ -144,14 +174,17 @@ template <typename T>
 Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
                    const View& view, const ProjectOptions& options, int threads,
                    std::size_t memory_limit, ProjectStats* stats) {
-  // Check the request
-  if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
-  if (!(view.pixel_spacing > 0) || !std::isfinite(view.pixel_spacing))
-    throw UsageError("pixel spacing must be positive");
-  const double image_bytes = static_cast<double>(view.width) * view.height * sizeof(float);
-  require_memory(image_bytes * 6, memory_limit,
-                 "a " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
-  SliceGrid s = make_slice_grid(geom, G.centre, view);
+  // Check the request, then what it costs, before allocating anything
+  check_request(view, options);
+  const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
+  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, G.period_factor));
+  const double half_bytes = (L[0] / 2 + 1.0) * L[1] * sizeof(std::complex<T>);
+  const double plane_bytes = static_cast<double>(L[0]) * L[1] * sizeof(T);
+  require_memory(half_bytes + plane_bytes + slice_table_bytes(L, view), limit,
+                 "the slice of this " + std::to_string(view.width) + "x" +
+                     std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
+                     std::to_string(L[1]) + " samples)");
+  SliceGrid s = make_slice_grid(geom, G.centre, view, L);
   apply_options(s, options, view.pixel_spacing);
   const TapTables<T> taps(kernel);
   std::vector<long> sampled, skipped;
@@ -170,15 +203,12 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
     s.kernel_l1_cubed = std::pow(kernel_l1(kernel), 3);
   }
   const long half = s.L1 / 2 + 1;
-  require_memory(static_cast<double>(s.L2) * half * sizeof(std::complex<T>) +
-                     static_cast<double>(s.L2) * s.L1 * sizeof(T) + image_bytes,
-                 memory_limit, "the slice of this view");
 
   // Resample the central plane, row by row (k2), over the Hermitian half k1 >= 0
-  thread_local Workspace<T> work;
-  work.reserve(static_cast<std::size_t>(s.L2) * half, static_cast<std::size_t>(s.L2) * s.L1);
+  const auto work = G.workspaces.take();
+  work->reserve(static_cast<std::size_t>(s.L2) * half, static_cast<std::size_t>(s.L2) * s.L1);
   const RowFn<T> row = row_function<T>(kernel.width(), std::make_integer_sequence<int, 16>{});
-  std::complex<T>* slice = work.slice.data();
+  std::complex<T>* slice = work->slice.data();
   // Tiles of the slice map to compact patches of the spectrum, which stay in cache while the
   // tile's samples, whose kernel footprints overlap, are gathered.
   constexpr long tile = 32;
@@ -187,13 +217,13 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
     for (long t = t0; t < t1; ++t) {
       const long j0 = (t / tiles1) * tile, k0 = (t % tiles1) * tile;
       for (long j = j0; j < std::min(j0 + tile, static_cast<long>(s.L2)); ++j)
-        row(G, taps, s, j, k0, std::min(k0 + tile, half), slice + j * half);
+        transform_row(row, G, taps, s, j, k0, std::min(k0 + tile, half), slice + j * half);
     }
   });
 
   // Inverse 2-D transform and crop to the image
-  Fftw<T>::execute_c2r(c2r_plan(G, s.L1, s.L2, threads), slice, work.plane.data());
-  const T* plane = work.plane.data();
+  Fftw<T>::execute_c2r(c2r_plan(G, s.L1, s.L2, threads), slice, work->plane.data());
+  const T* plane = work->plane.data();
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "check.h"
 #include "fvr/error.h"
 #include "fvr/filter.h"
 #include "fvr/kernel.h"
@@ -48,14 +49,68 @@ struct SliceGrid {
   std::vector<double>* skipped_bound = nullptr;
 };
 
-inline int period(double lo, double hi, int size, double twice_extent) {
-  // The period (pixels) is at least twice the volume's largest side (the paper's slice
-  // sampling at twice the grid density, section 5.2.1), and copies of the projection's support
-  // [lo, hi] shifted by it miss the image [-0.5, size - 0.5] with a margin.
-  const double margin = 2;
-  const double need = std::max(
-      {static_cast<double>(size), twice_extent, size - 0.5 - lo + margin, hi + 0.5 + margin});
-  return static_cast<int>(fft_size(static_cast<std::int64_t>(std::ceil(need - 1e-9))));
+// Transform size (pixels) of one image axis. The 2-D transform folds the projection with its
+// period, and the band-limited projection has slowly decaying tails (docs/math.md, "The
+// period"): the copies of the projection's support [lo, hi] shifted by the period must miss
+// the image [-0.5, size - 0.5] by `margin` pixels, and the period is at least `factor_extent`
+// (twice the volume's largest side: the paper's twice-dense slice, section 5.2.1). Returned
+// as a double, before rounding to an FFT size, so that the caller can check what it costs
+// before anything is allocated.
+inline double period_needed(double lo, double hi, int size, double factor_extent, double margin) {
+  return std::max(
+      {static_cast<double>(size), factor_extent, size - 0.5 - lo + margin, hi + 0.5 + margin});
+}
+
+// Largest period (pixels) of a slice axis: beyond it no slice fits in any memory.
+constexpr double kMaxPeriod = 1 << 28;
+
+// Periods {L1, L2} of a view's slice along right and down, as doubles (see period_needed).
+inline std::array<double, 2> slice_period_needed(const VolumeGeometry& geom, const View& view,
+                                                 double factor) {
+  const double ps = view.pixel_spacing;
+  const Vec3 e1 = view.right, e2 = -view.up;
+  const Vec3 origin_pixel = view.pixel_center(0, 0);
+  const Vec3 box_centre = geom.center();
+  double side = 0;
+  for (int a = 0; a < 3; ++a)
+    side = std::max(side, static_cast<double>(geom.size[a]) * geom.spacing[a]);
+  const auto axis = [&](Vec3 e, int size) {
+    const double c = dot(e, box_centre - origin_pixel) / ps;
+    const double h = geom.projected_half_extent(e) / ps;
+    return period_needed(c - h, c + h, size, factor * side / ps,
+                         std::max(2.0, (factor - 1) * side / ps));
+  };
+  return {axis(e1, view.width), axis(e2, view.height)};
+}
+
+// The FFT sizes of those periods; throws fvr::Error when they are beyond any memory.
+inline std::array<int, 2> slice_period(const std::array<double, 2>& need) {
+  std::array<int, 2> L{};
+  for (int i = 0; i < 2; ++i) {
+    if (!(need[i] <= kMaxPeriod))
+      throw Error("the slice of this view would need a period of " +
+                  std::to_string(static_cast<double>(need[i])) +
+                  " pixels; use a larger pixel spacing");
+    L[i] = static_cast<int>(fft_size(static_cast<std::int64_t>(std::ceil(need[i] - 1e-9))));
+  }
+  return L;
+}
+
+// Checks what a projection request asks for in itself (size, pixel spacing, options).
+inline void check_request(const View& view, const ProjectOptions& opt) {
+  if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
+  if (!(view.pixel_spacing > 0) || !std::isfinite(view.pixel_spacing))
+    throw UsageError("pixel spacing must be positive");
+  if (opt.level < 0 || opt.level > 8) throw UsageError("level must be between 0 and 8");
+  if (!(opt.energy_threshold >= 0 && opt.energy_threshold < 1))
+    throw UsageError("energy threshold must be in [0, 1)");
+}
+
+// Bytes of a view's tables besides the slice itself: phases, tapers, statistics, the image.
+inline double slice_table_bytes(const std::array<int, 2>& L, const View& view) {
+  const double lines = L[0] / 2 + 1.0 + L[1];
+  return lines * (sizeof(std::complex<double>) + sizeof(double)) + L[1] * 3.0 * sizeof(double) +
+         static_cast<double>(view.width) * view.height * sizeof(float);
 }
 
 inline Mat3 inverse_transpose(const Mat3& a) {
@@ -93,24 +148,13 @@ inline Vec3 centre_world(const VolumeGeometry& geom, const std::array<long, 3>& 
 }
 
 inline SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<long, 3>& centre,
-                                 const View& view) {
+                                 const View& view, const std::array<int, 2>& period) {
   SliceGrid s;
   const double ps = view.pixel_spacing;
   const Vec3 e1 = view.right, e2 = -view.up;
   const Vec3 origin_pixel = view.pixel_center(0, 0);
-
-  // Period of the transform along each image axis
-  const Vec3 box_centre = geom.center();
-  double side = 0;
-  for (int a = 0; a < 3; ++a)
-    side = std::max(side, static_cast<double>(geom.size[a]) * geom.spacing[a]);
-  const auto axis_period = [&](Vec3 e, int size) {
-    const double c = dot(e, box_centre - origin_pixel) / ps;
-    const double h = geom.projected_half_extent(e) / ps;
-    return period(c - h, c + h, size, 2 * side / ps);
-  };
-  s.L1 = axis_period(e1, view.width);
-  s.L2 = axis_period(e2, view.height);
+  s.L1 = period[0];
+  s.L2 = period[1];
   const double d1 = 1.0 / (s.L1 * ps), d2 = 1.0 / (s.L2 * ps);
 
   // World frequency eta maps to index frequency kappa = diag(spacing) D^T eta
@@ -148,13 +192,15 @@ inline SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<lo
   return s;
 }
 
-// Range of k1 in [0, kmax] for which base + k1 step stays inside the Nyquist box |kappa| <= 1/2.
+// Range of k1 in [0, kmax] for which base + k1 step stays inside the Nyquist box |kappa| <= 1/2
+// (empty: first > second). The bounds are clamped to [0, kmax] before they become integers: a
+// step component that is zero but for rounding (1e-17) puts them far beyond any integer.
 inline std::pair<long, long> inside_box(Vec3 base, Vec3 step, long kmax) {
   double lo = 0, hi = static_cast<double>(kmax);
   const double lim = 0.5 + 1e-6;  // faces hit to the precision of the geometry
   for (int a = 0; a < 3; ++a) {
     if (step[a] == 0) {
-      if (std::abs(base[a]) > lim) return {1, 0};
+      if (!(std::abs(base[a]) <= lim)) return {1, 0};
       continue;
     }
     double t0 = (-lim - base[a]) / step[a], t1 = (lim - base[a]) / step[a];
@@ -162,7 +208,17 @@ inline std::pair<long, long> inside_box(Vec3 base, Vec3 step, long kmax) {
     lo = std::max(lo, t0);
     hi = std::min(hi, t1);
   }
+  if (!(lo <= hi)) return {1, 0};
   return {static_cast<long>(std::ceil(lo)), static_cast<long>(std::floor(hi))};
+}
+
+// The index frequencies of a run of samples along a row lie between its two ends (the row is a
+// line and the box convex): checks both ends against the box. Once per run, never per sample.
+inline void check_run_in_box(Vec3 first, Vec3 last) {
+  for (int a = 0; a < 3; ++a)
+    FVR_CHECK(std::abs(first[a]) <= 0.5 + 2e-6 && std::abs(last[a]) <= 0.5 + 2e-6,
+              "slice sample outside the Nyquist box: axis " << a << ", kappa " << first[a] << " .. "
+                                                            << last[a]);
 }
 
 // Taps per axis rounded up to whole vectors: the extra taps have weight 0.
@@ -337,9 +393,6 @@ inline double kernel_l1(const Kernel& kernel) {
 
 // Applies ProjectOptions to a slice grid: the level's band limit and taper, and the filter.
 inline void apply_options(SliceGrid& s, const ProjectOptions& opt, double ps) {
-  if (opt.level < 0 || opt.level > 8) throw UsageError("level must be between 0 and 8");
-  if (!(opt.energy_threshold >= 0 && opt.energy_threshold < 1))
-    throw UsageError("energy threshold must be in [0, 1)");
   s.filter = opt.filter;
   s.weighted = opt.filter.active() || opt.level > 0;
   if (!s.weighted) return;

@@ -112,6 +112,18 @@ long ghost_columns(int width) {
   return width / 2 + 2;
 }
 
+// The resampler loads the x taps of a sample as whole vectors of padded_width(width) elements,
+// starting at the first tap, ceil(u - width/2) >= -(width/2); the last one starts at most at
+// M_x/2 - width/2 + 1. Zero columns after the right ghosts keep those loads inside the row.
+long tail_columns(int width) {
+  const long vector = (width + 7) / 8 * 8;
+  return std::max(0L, vector - width / 2 - ghost_columns(width));
+}
+
+long row_length(long mx, int width) {
+  return mx / 2 + 1 + 2 * ghost_columns(width) + tail_columns(width);
+}
+
 std::array<long, 3> padded_size_for(std::array<std::int64_t, 3> n, const Settings& s) {
   std::array<long, 3> m{};
   const long min_size = 2 * ghost_columns(s.width) + 2;
@@ -160,6 +172,28 @@ template void premultiply<double>(const Volume&, const Kernel&, const std::array
 
 namespace {
 
+// Largest |G| on the Nyquist faces of the box (the planes m_a = M_a/2 and their inner
+// neighbours) relative to |G(0)|: how sharply the band-limited volume's spectrum is cut there,
+// which sets how slowly its projections' tails decay (docs/math.md, "The period").
+template <typename T>
+double face_ratio(const SpectrumGrid<T>& G) {
+  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
+  const auto on_face = [](long m, long M) {
+    const long f = m <= M / 2 ? m : M - m;  // |m| on the periodic grid
+    return f >= M / 2 - 1;
+  };
+  double peak = 0;
+  for (long z = 0; z < Mz; ++z)
+    for (long y = 0; y < My; ++y) {
+      const std::complex<T>* row = G.at(0, y, z);
+      const bool yz_face = on_face(y, My) || on_face(z, Mz);
+      for (long x = yz_face ? 0 : Mx / 2 - 1; x <= Mx / 2; ++x)
+        peak = std::max(peak, static_cast<double>(std::abs(row[x])));
+    }
+  const double dc = std::abs(*G.at(0, 0, 0));
+  return dc > 0 ? peak / dc : (peak > 0 ? 1 : 0);
+}
+
 template <typename T>
 std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& kernel,
                                             const Settings& settings, int threads,
@@ -172,7 +206,8 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
   }
   G.padded = padded_size_for(vol.size, settings);
   G.ghost = ghost_columns(settings.width);
-  G.row = G.padded[0] / 2 + 1 + 2 * G.ghost;
+  G.tail = tail_columns(settings.width);
+  G.row = row_length(G.padded[0], settings.width);
   const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
   G.data = detail::HugeArray<std::complex<T>>(static_cast<std::size_t>(Mz * My * G.row));
   const auto report = [&](const char* stage, double f) {
@@ -211,6 +246,7 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
     detail::Fftw<T>::destroy(plan);
   }
   report("transform", 0.9);
+  G.face_ratio = face_ratio(G);
 
   // Phase-centre on voxel c: multiply by exp(+2 pi i m.c / M)
   constexpr double two_pi = 2 * std::numbers::pi;
@@ -250,6 +286,15 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
 
 }  // namespace
 
+double period_for(double tolerance, double face_ratio) {
+  // Measured against the independent reference on real volumes (docs/accuracy.md, oblique
+  // views): the fold of the tails falls about four-fold per doubling of the period. A volume
+  // whose spectrum is nearly zero on the Nyquist faces (smooth, band-limited data) has no
+  // tails to fold.
+  if (face_ratio <= 0.1 * tolerance || tolerance >= 1e-3) return 2;
+  return tolerance >= 1e-4 ? 4 : 8;
+}
+
 struct Spectrum::Impl {
   VolumeGeometry geometry;
   Settings settings;
@@ -268,7 +313,7 @@ double Spectrum::estimate_bytes(std::array<std::int64_t, 3> size, const Settings
   if (s.transform == Transform::hartley)  // all columns, real, plus the periodic tail
     return static_cast<double>(m[0] + 16) * static_cast<double>(m[1]) * static_cast<double>(m[2]) *
            real;
-  const double row = static_cast<double>(m[0] / 2 + 1 + 2 * ghost_columns(s.width));
+  const double row = static_cast<double>(row_length(m[0], s.width));
   const double elem = 2 * real;
   return row * static_cast<double>(m[1]) * static_cast<double>(m[2]) * elem;
 }
@@ -314,6 +359,12 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
   } else {
     impl_->grid = build_grid<double>(volume, kernel, settings, impl_->threads, options);
   }
+  // The slice period: from the tolerance and how sharply the band limit cuts this volume
+  if (options.period == 0) {
+    const double ratio = std::visit([](const auto& g) { return g->face_ratio; }, impl_->grid);
+    impl_->settings.period = period_for(options.tolerance > 0 ? options.tolerance : 1e-3, ratio);
+  }
+  std::visit([&](auto& g) { g->period_factor = impl_->settings.period; }, impl_->grid);
 }
 
 Spectrum::~Spectrum() = default;
@@ -351,6 +402,10 @@ std::complex<double> Spectrum::transform(Vec3 eta) const {
         return detail::transform_at(*grid, impl_->kernel, impl_->geometry, eta);
       },
       impl_->grid);
+}
+
+double Spectrum::face_ratio() const {
+  return std::visit([](const auto& g) { return g->face_ratio; }, impl_->grid);
 }
 
 const VolumeGeometry& Spectrum::geometry() const {

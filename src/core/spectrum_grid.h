@@ -44,14 +44,72 @@ struct EnergyMap {
   float level(double fraction) const;
 };
 
+// Buffers of one view's slice, reused across views: allocating them per view costs page faults
+// (about 10 us a page). A pool, not one per thread: threads that render once in a while (the
+// viewer's sessions) must not each keep a large slice's buffers alive.
+template <typename T>
+struct Workspace {
+  FftwArray<std::complex<T>> slice;
+  FftwArray<T> plane;
+  void reserve(std::size_t complex_count, std::size_t real_count) {
+    if (slice.size() < complex_count) slice = FftwArray<std::complex<T>>(complex_count);
+    if (plane.size() < real_count) plane = FftwArray<T>(real_count);
+  }
+  std::size_t bytes() const {
+    return slice.size() * sizeof(std::complex<T>) + plane.size() * sizeof(T);
+  }
+};
+
+template <typename T>
+class WorkspacePool {
+ public:
+  // Kept for reuse: at most this many, each at most this large (a 2048^2 slice in float).
+  static constexpr std::size_t kKeep = 2;
+  static constexpr std::size_t kKeepBytes = std::size_t{64} << 20;
+
+  // A workspace on loan; goes back to the pool (or is freed) when the lease ends.
+  class Lease {
+   public:
+    Lease(WorkspacePool& pool, std::unique_ptr<Workspace<T>> w) : pool_(pool), w_(std::move(w)) {}
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    ~Lease() { pool_.give(std::move(w_)); }
+    Workspace<T>* operator->() const { return w_.get(); }
+
+   private:
+    WorkspacePool& pool_;
+    std::unique_ptr<Workspace<T>> w_;
+  };
+
+  Lease take() {
+    std::lock_guard l(m_);
+    if (free_.empty()) return Lease(*this, std::make_unique<Workspace<T>>());
+    auto w = std::move(free_.back());
+    free_.pop_back();
+    return Lease(*this, std::move(w));
+  }
+
+ private:
+  void give(std::unique_ptr<Workspace<T>> w) {
+    if (!w || w->bytes() > kKeepBytes) return;
+    std::lock_guard l(m_);
+    if (free_.size() < kKeep) free_.push_back(std::move(w));
+  }
+  std::mutex m_;
+  std::vector<std::unique_ptr<Workspace<T>>> free_;
+};
+
 template <typename T>
 struct SpectrumGrid {
   std::array<long, 3> n{};       // volume size
   std::array<long, 3> padded{};  // M
   std::array<long, 3> centre{};  // c
-  long ghost = 0;
-  long row = 0;  // complex elements per stored row: M_x/2 + 1 + 2 ghost
+  long ghost = 0;                // Hermitian copies left and right of [0, M_x/2]
+  long tail = 0;  // zero columns after the right ghosts, for the vector loads' unused lanes
+  long row = 0;   // complex elements per stored row: M_x/2 + 1 + 2 ghost + tail
   HugeArray<std::complex<T>> data;
+  double period_factor = 2;  // slice period, in units of the volume's largest side
+  double face_ratio = 0;     // max |G| on the Nyquist faces / |G(0)|
 
   // Element (m_x, m_y, m_z); m_x may be in [-ghost, M_x/2 + ghost], m_y, m_z in range.
   std::complex<T>* at(long mx, long my, long mz) const {
@@ -62,6 +120,8 @@ struct SpectrumGrid {
   mutable std::once_flag energy_once;
   mutable EnergyMap energy;
   const EnergyMap& energy_map() const;
+
+  mutable WorkspacePool<T> workspaces;
 
   // 2-D inverse transforms, one plan per transform size and thread count, made once.
   mutable std::mutex plan_mutex;
@@ -81,6 +141,8 @@ struct HartleyGrid {
   long tail = 16;
   long row = 0;  // M_x + tail
   HugeArray<T> data;
+  double period_factor = 2;  // slice period, in units of the volume's largest side
+  double face_ratio = 0;     // as SpectrumGrid::face_ratio
   T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
 
   mutable std::mutex plan_mutex;

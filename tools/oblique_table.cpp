@@ -1,0 +1,127 @@
+// Oblique views of real volumes against the independent band-limited reference
+// (tools/reference_projection.h): the table of docs/accuracy.md, "Oblique views of real
+// volumes". Rerun: build/oblique_table [--data DIR] [--periods] [--volume NAME]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "fvr/error.h"
+#include "fvr/memory.h"
+#include "fvr/spectrum.h"
+#include "io/volume_io.h"
+#include "reference_projection.h"
+
+using namespace fvr;
+
+namespace {
+
+struct Case {
+  const char* name;
+  const char* path;
+};
+const Case kVolumes[] = {
+    {"headsq (CT)", "headsq/headsq.nhdr"},        {"tooth (CT)", "tooth/tooth.nhdr"},
+    {"ironProt (simulation)", "ironProt.vtk"},    {"headmr (MRI)", "headmr/HeadMRVolume.mhd"},
+    {"mr-dicom-series (MRI)", "mr-dicom-series"}, {"seg3D_MR (MRI)", "seg3D_MR.nii.gz"},
+    {"stroke_T1 (MRI)", "stroke_T1.nii.gz"},      {"ch2 (MRI)", "ch2.nii.gz"}};
+
+// Two oblique views, 220 x 220 at the smallest voxel spacing, centred on the volume.
+std::vector<View> oblique_views(const Volume& v) {
+  const VolumeGeometry g{v.size, v.spacing, v.origin, v.direction};
+  std::vector<View> views;
+  for (auto [az, el, roll] : {std::array<double, 3>{30, 20, 0}, {-65, -35, 10}}) {
+    ViewRequest r;
+    r.azimuth = az;
+    r.elevation = el;
+    r.roll = roll;
+    r.width = r.height = 220;
+    views.push_back(resolve_view(r, g));
+  }
+  return views;
+}
+
+double median_ms(std::vector<double> t) {
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string data = FVR_SHARED_DATA, only;
+  bool periods = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--data") == 0 && i + 1 < argc) data = argv[++i];
+    if (std::strcmp(argv[i], "--volume") == 0 && i + 1 < argc) only = argv[++i];
+    if (std::strcmp(argv[i], "--periods") == 0) periods = true;
+  }
+  const double tolerances[] = {0, 1e-4, 1e-5};
+  if (periods)
+    std::printf(
+        "| volume | view | tolerance | period | error | ms/view |\n|---|---|---|---|---|---|\n");
+  else
+    std::printf(
+        "| volume | view | reference 8x vs 16x | default (1e-3) | --tolerance 1e-4 | "
+        "--tolerance 1e-5 |\n|---|---|---|---|---|---|\n");
+  for (const Case& c : kVolumes) {
+    if (!only.empty() && only != c.path) continue;
+    Volume vol;
+    try {
+      vol = io::read_volume(data + "/" + c.path, available_memory() / 2);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "skipping %s: %s\n", c.path, e.what());
+      continue;
+    }
+    const auto views = oblique_views(vol);
+    std::vector<Image> ref16, ref8;
+    for (const View& v : views) {
+      ref16.push_back(reference::band_limited_projection(vol, v, 16));
+      ref8.push_back(reference::band_limited_projection(vol, v, 8));
+    }
+    std::vector<std::string> cells(views.size());
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.1e", reference::relative_error(ref8[i], ref16[i]));
+      cells[i] = b;
+    }
+    for (double tol : tolerances) {
+      const std::vector<double> factors =
+          periods ? std::vector<double>{2, 3, 4, 6, 8} : std::vector<double>{0};
+      for (double factor : factors) {
+        SpectrumOptions opt;
+        opt.tolerance = tol;
+        opt.period = factor;
+        const Spectrum spectrum(vol, opt);
+        for (std::size_t i = 0; i < views.size(); ++i) {
+          std::vector<double> ms;
+          Image img;
+          for (int rep = 0; rep < 3; ++rep) {
+            const auto t0 = std::chrono::steady_clock::now();
+            img = spectrum.project(views[i]);
+            ms.push_back(
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count());
+          }
+          const double err = reference::relative_error(img, ref16[i]);
+          char b[96];
+          if (periods) {
+            std::printf("| %s | %zu | %s | %.0f | %.2e | %.1f |\n", c.name, i + 1,
+                        tol > 0 ? std::to_string(tol).c_str() : "default",
+                        spectrum.settings().period, err, median_ms(ms));
+          } else {
+            std::snprintf(b, sizeof b, " | %.1e (%.0f ms)", err, median_ms(ms));
+            cells[i] += b;
+          }
+        }
+      }
+    }
+    if (!periods)
+      for (std::size_t i = 0; i < views.size(); ++i)
+        std::printf("| %s | %zu | %s |\n", c.name, i + 1, cells[i].c_str());
+    std::fflush(stdout);
+  }
+  return 0;
+}
