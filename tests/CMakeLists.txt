@@ -25,6 +25,7 @@ fvr_test(filter_design_test filter_design_test.cpp)
 target_link_libraries(filter_test PRIVATE PkgConfig::FFTW3)
 fvr_test(correlate_test correlate_test.cpp)
 fvr_test(colour_test colour_test.cpp)
+fvr_test(geometry_fuzz_test geometry_fuzz_test.cpp)
 
 if(FVR_BUILD_IO)
   fvr_test(io_test io_test.cpp)

@@ -97,6 +97,10 @@ std::string to_string(Precision p) {
   return p == Precision::single ? "float" : "double";
 }
 
+std::string to_string(Transform t) {
+  return t == Transform::fourier ? "fourier" : "hartley";
+}
+
 std::int64_t fft_size(std::int64_t n) {
   for (std::int64_t m = std::max<std::int64_t>(2, n + (n & 1));; m += 2) {
     std::int64_t r = m;
