@@ -76,6 +76,8 @@ int main(int argc, char** argv) {
       continue;
     }
     const auto views = oblique_views(vol);
+    double side = 0;
+    for (int a = 0; a < 3; ++a) side = std::max(side, vol.size[a] * vol.spacing[a]);
     std::vector<Image> ref16, ref8;
     for (const View& v : views) {
       ref16.push_back(reference::band_limited_projection(vol, v, 16));
@@ -98,9 +100,10 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < views.size(); ++i) {
           std::vector<double> ms;
           Image img;
+          ProjectStats st;
           for (int rep = 0; rep < 3; ++rep) {
             const auto t0 = std::chrono::steady_clock::now();
-            img = spectrum.project(views[i]);
+            img = spectrum.project(views[i], {}, &st);
             ms.push_back(
                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                     .count());
@@ -112,7 +115,8 @@ int main(int argc, char** argv) {
                         tol > 0 ? std::to_string(tol).c_str() : "default",
                         spectrum.settings().period, err, median_ms(ms));
           } else {
-            std::snprintf(b, sizeof b, " | %.1e (%.0f ms)", err, median_ms(ms));
+            std::snprintf(b, sizeof b, " | %.1e (%.0f ms, %.0fx)", err, median_ms(ms),
+                          st.period / side);
             cells[i] += b;
           }
         }

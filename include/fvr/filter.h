@@ -57,6 +57,14 @@ struct ProjectStats {
   // Upper bound of max |error| / max |image| caused by the skipped samples: the sum of their
   // largest possible magnitudes (kernel L1 norm cubed x the largest spectrum value near them).
   double error_bound = 0;
+  // Largest |slice sample| on the boundary of the integration region (the Nyquist box's faces,
+  // the image's Nyquist square) relative to the sample at frequency 0.
+  double boundary_ratio = 0;
+  double period = 0;  // of the 2-D transform (the shorter axis), world units
+  // Estimated max |fold of the projection's tails| / max |image| at that period, and whether it
+  // is within the spectrum's tolerance (false: the memory limit capped the period).
+  double fold_estimate = 0;
+  bool tolerance_met = true;
 };
 
 }  // namespace fvr

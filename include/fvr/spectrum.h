@@ -38,9 +38,10 @@ struct Settings {
   double oversampling = 2;  // padded size / volume size, per axis (at least)
   Precision precision = Precision::single;
   Transform transform = Transform::fourier;
-  // Period of every view's 2-D transform, in units of the volume's largest side (at least 2:
+  // Period of the views' 2-D transforms, in units of the volume's largest side (at least 2:
   // the paper's twice-dense slice). Larger keeps more of the projection's tails off the image
-  // (docs/math.md, "The period"); the cost per view grows with its square.
+  // (docs/math.md, "The period"); the cost per view grows with its square. Unless it was given,
+  // each view starts at 2 and lengthens it where its estimated fold exceeds the tolerance.
   double period = 2;
 };
 
@@ -52,7 +53,7 @@ struct SpectrumOptions {
   int kernel_width = 0;     // 0: the kernel's default
   double oversampling = 0;  // 0: the kernel's default
   std::optional<Precision> precision;
-  double period = 0;  // 0: chosen from the tolerance and the volume (Settings::period)
+  double period = 0;  // 0: chosen view by view for the tolerance (Settings::period)
   Transform transform = Transform::fourier;
   double tolerance = 0;
   // A kernel made elsewhere (a designed filter read from a file) instead of kernel/width.
@@ -68,9 +69,6 @@ struct SpectrumOptions {
 
 // Resolves options to settings (the accuracy table lives in accuracy.cpp).
 Settings choose_settings(const SpectrumOptions& options);
-
-// The slice period (Settings::period) chosen for a tolerance and a volume's face_ratio().
-double period_for(double tolerance, double face_ratio);
 
 // Smallest size >= n of the form 2^a 3^b 5^c that is even.
 std::int64_t fft_size(std::int64_t n);
@@ -100,10 +98,6 @@ class Spectrum {
   // The continuous Fourier transform of the band-limited volume at world frequency eta
   // (cycles per world unit): integral f(x) exp(-2 pi i eta.x) dx, zero outside the Nyquist box.
   std::complex<double> transform(Vec3 eta) const;
-
-  // Largest |spectrum| on the faces of the Nyquist box relative to |spectrum(0)|, measured at
-  // preparation: how sharply the band limit cuts this volume (it picks the slice period).
-  double face_ratio() const;
 
   const VolumeGeometry& geometry() const;
   const Settings& settings() const;

@@ -199,20 +199,6 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
         }
   });
 
-  // Largest |H| on the Nyquist faces relative to H(0) (SpectrumGrid::face_ratio)
-  {
-    const auto on_face = [](long m, long M) { return std::min(m, M - m) >= M / 2 - 1; };
-    double peak = 0;
-    for (long z = 0; z < Mz; ++z)
-      for (long y = 0; y < My; ++y) {
-        const bool yz_face = on_face(y, My) || on_face(z, Mz);
-        for (long x = 0; x < Mx; ++x)
-          if (yz_face || on_face(x, Mx)) peak = std::max(peak, std::abs(double(*G.at(x, y, z))));
-      }
-    const double dc = std::abs(double(*G.at(0, 0, 0)));
-    G.face_ratio = dc > 0 ? peak / dc : (peak > 0 ? 1 : 0);
-  }
-
   // Periodic tail
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
@@ -222,19 +208,51 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
   return grid;
 }
 
+// Largest |value| on the boundary of the sampled region of a full Hartley slice plane (the
+// outermost sample of every row on each side of k1 = 0, the first and last rows and the
+// Nyquist row), relative to |value(0, 0)| (see slice.cpp's boundary_ratio).
+template <typename T>
+double boundary_ratio(const T* slice, long L1, long L2) {
+  const long n1 = L1 / 2;
+  double peak = 0;
+  long first_row = -1, last_row = -1;
+  const auto row_peak = [&](long j) {
+    for (long k = 0; k < L1; ++k) peak = std::max(peak, std::abs(double(slice[j * L1 + k])));
+  };
+  for (long i = 0; i < L2; ++i) {
+    const long j = (i + L2 / 2 + 1) % L2;
+    const T* row = slice + j * L1;
+    long hi = n1, lo = n1 + 1;  // k1 = n1 .. 0, then k1 = -n1 + 1 .. -1
+    while (hi >= 0 && row[hi] == 0) --hi;
+    while (lo < L1 && row[lo] == 0) ++lo;
+    if (hi < 0 && lo == L1) continue;
+    if (first_row < 0) first_row = j;
+    last_row = j;
+    if (hi >= 0) peak = std::max(peak, std::abs(double(row[hi])));
+    if (lo < L1) peak = std::max(peak, std::abs(double(row[lo])));
+  }
+  if (first_row >= 0) {
+    row_peak(first_row);
+    row_peak(last_row);
+    row_peak(L2 / 2);
+  }
+  const double dc = std::abs(double(slice[0]));
+  return dc > 0 ? peak / dc : 0;
+}
+
 template <typename T>
 Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, int threads,
-                   std::size_t memory_limit, ProjectStats* stats) {
+                   const View& view, const ProjectOptions& options, double period_factor,
+                   int threads, std::size_t memory_limit, ProjectStats* stats) {
   check_request(view, options);
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is available on the Fourier path only");
   const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
-  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, G.period_factor));
-  require_memory(2.0 * L[0] * L[1] * sizeof(T) + slice_table_bytes(L, view), limit,
-                 "the slice of this " + std::to_string(view.width) + "x" +
-                     std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
-                     std::to_string(L[1]) + " samples)");
+  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, period_factor));
+  require_slice_memory(2.0 * L[0] * L[1] * sizeof(T) + slice_table_bytes(L, view), limit,
+                       "the slice of this " + std::to_string(view.width) + "x" +
+                           std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
+                           std::to_string(L[1]) + " samples)");
   SliceGrid s = make_slice_grid(geom, G.centre, view, L);
   apply_options(s, options, view.pixel_spacing);
   const TapTables<T> taps(kernel);
@@ -245,6 +263,9 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   parallel_for(s.L2, threads, [&](std::int64_t j0, std::int64_t j1) {
     for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice.data() + j * s.L1);
   });
+
+  const double boundary = stats ? boundary_ratio(slice.data(), s.L1, s.L2) : 0;
+  const double f0 = std::abs(static_cast<double>(slice[0])) / (s.d1 * s.d2);
 
   // True 2-D cas transform from FFTW's separable one: reflect, then transform
   for (long j = 0; j <= s.L2 / 2; ++j)
@@ -274,7 +295,14 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)
       img.at(a, b) = static_cast<float>(slice[static_cast<std::size_t>(b) * s.L1 + a]);
-  if (stats) *stats = ProjectStats{};
+  if (stats) {
+    *stats = ProjectStats{};
+    float peak = 0;
+    for (float p : img.pixels) peak = std::max(peak, std::abs(p));
+    stats->boundary_ratio = boundary;
+    stats->period = std::min(s.L1, s.L2) * view.pixel_spacing;
+    stats->fold_estimate = fold_estimate(boundary, f0, peak, largest_side(geom), stats->period);
+  }
   return img;
 }
 
@@ -316,10 +344,10 @@ template std::unique_ptr<HartleyGrid<double>> build_hartley<double>(const Volume
                                                                     const std::array<long, 3>&, int,
                                                                     bool);
 template Image project_view<float>(const HartleyGrid<float>&, const Kernel&, const VolumeGeometry&,
-                                   const View&, const ProjectOptions&, int, std::size_t,
+                                   const View&, const ProjectOptions&, double, int, std::size_t,
                                    ProjectStats*);
 template Image project_view<double>(const HartleyGrid<double>&, const Kernel&,
-                                    const VolumeGeometry&, const View&, const ProjectOptions&, int,
-                                    std::size_t, ProjectStats*);
+                                    const VolumeGeometry&, const View&, const ProjectOptions&,
+                                    double, int, std::size_t, ProjectStats*);
 
 }  // namespace fvr::detail

@@ -152,6 +152,38 @@ std::complex<T> interpolate(const SpectrumGrid<T>& G, const Kernel& kernel, Vec3
   return std::complex<T>(sum);
 }
 
+// Largest |sample| on the boundary of the sampled region of a slice (the last sample of every
+// row, the first where it is not at k1 = 0, the first and last rows and the Nyquist row),
+// relative to |sample(0, 0)|: how sharply the slice is cut there.
+template <typename T>
+double boundary_ratio(const std::complex<T>* slice, long L1, long L2) {
+  const long half = L1 / 2 + 1;
+  double peak = 0;
+  long first_row = -1, last_row = -1;
+  const auto row_peak = [&](long j) {
+    for (long k = 0; k < half; ++k) peak = std::max(peak, double(std::abs(slice[j * half + k])));
+  };
+  for (long i = 0; i < L2; ++i) {
+    const long j = (i + L2 / 2 + 1) % L2;  // rows in order of k2, -L2/2 + 1 .. L2/2
+    const std::complex<T>* row = slice + j * half;
+    long a = 0, b = half - 1;
+    while (a < half && row[a] == std::complex<T>(0)) ++a;
+    if (a == half) continue;
+    while (row[b] == std::complex<T>(0)) --b;
+    if (first_row < 0) first_row = j;
+    last_row = j;
+    peak = std::max(peak, double(std::abs(row[b])));
+    if (a > 0) peak = std::max(peak, double(std::abs(row[a])));
+  }
+  if (first_row >= 0) {
+    row_peak(first_row);
+    row_peak(last_row);
+    row_peak(L2 / 2);
+  }
+  const double dc = std::abs(slice[0]);
+  return dc > 0 ? peak / dc : 0;
+}
+
 template <typename T>
 typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int threads) {
   std::lock_guard lock(G.plan_mutex);
@@ -172,18 +204,18 @@ typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int th
 
 template <typename T>
 Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, int threads,
-                   std::size_t memory_limit, ProjectStats* stats) {
+                   const View& view, const ProjectOptions& options, double period_factor,
+                   int threads, std::size_t memory_limit, ProjectStats* stats) {
   // Check the request, then what it costs, before allocating anything
   check_request(view, options);
   const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
-  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, G.period_factor));
+  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, period_factor));
   const double half_bytes = (L[0] / 2 + 1.0) * L[1] * sizeof(std::complex<T>);
   const double plane_bytes = static_cast<double>(L[0]) * L[1] * sizeof(T);
-  require_memory(half_bytes + plane_bytes + slice_table_bytes(L, view), limit,
-                 "the slice of this " + std::to_string(view.width) + "x" +
-                     std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
-                     std::to_string(L[1]) + " samples)");
+  require_slice_memory(half_bytes + plane_bytes + slice_table_bytes(L, view), limit,
+                       "the slice of this " + std::to_string(view.width) + "x" +
+                           std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
+                           std::to_string(L[1]) + " samples)");
   SliceGrid s = make_slice_grid(geom, G.centre, view, L);
   apply_options(s, options, view.pixel_spacing);
   const TapTables<T> taps(kernel);
@@ -221,6 +253,9 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
     }
   });
 
+  const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
+  const double f0 = std::abs(std::complex<double>(slice[0])) / (s.d1 * s.d2);
+
   // Inverse 2-D transform and crop to the image
   Fftw<T>::execute_c2r(c2r_plan(G, s.L1, s.L2, threads), slice, work->plane.data());
   const T* plane = work->plane.data();
@@ -240,6 +275,9 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
     for (float p : img.pixels) peak = std::max(peak, std::abs(p));
     stats->skipped_fraction = total > 0 ? static_cast<double>(skip) / total : 0;
     stats->error_bound = peak > 0 ? bound / peak : (bound > 0 ? INFINITY : 0);
+    stats->boundary_ratio = boundary;
+    stats->period = std::min(s.L1, s.L2) * view.pixel_spacing;
+    stats->fold_estimate = fold_estimate(boundary, f0, peak, largest_side(geom), stats->period);
   }
   return img;
 }
@@ -261,10 +299,10 @@ template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, co
 template std::complex<double> transform_at<double>(const SpectrumGrid<double>&, const Kernel&,
                                                    const VolumeGeometry&, Vec3);
 template Image project_view<float>(const SpectrumGrid<float>&, const Kernel&, const VolumeGeometry&,
-                                   const View&, const ProjectOptions&, int, std::size_t,
+                                   const View&, const ProjectOptions&, double, int, std::size_t,
                                    ProjectStats*);
 template Image project_view<double>(const SpectrumGrid<double>&, const Kernel&,
-                                    const VolumeGeometry&, const View&, const ProjectOptions&, int,
-                                    std::size_t, ProjectStats*);
+                                    const VolumeGeometry&, const View&, const ProjectOptions&,
+                                    double, int, std::size_t, ProjectStats*);
 
 }  // namespace fvr::detail

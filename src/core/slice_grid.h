@@ -16,6 +16,7 @@
 #include "fvr/error.h"
 #include "fvr/filter.h"
 #include "fvr/kernel.h"
+#include "fvr/memory.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "spectrum_grid.h"
@@ -64,6 +65,24 @@ inline double period_needed(double lo, double hi, int size, double factor_extent
 // Largest period (pixels) of a slice axis: beyond it no slice fits in any memory.
 constexpr double kMaxPeriod = 1 << 28;
 
+// Estimated fold error of a view's image (relative max), from the largest slice sample on the
+// boundary of the integration region relative to the sample at 0 (`boundary`), the
+// projection's integral f0 (= F(0)), its peak, the volume's largest side and the period:
+// fold ~ C boundary f0 / (peak side^2) (side / period)^2. C = 70 bounds what was measured
+// against the independent reference on every shared volume (docs/accuracy.md) with a margin.
+inline double fold_estimate(double boundary, double f0, double peak, double side, double period) {
+  if (!(peak > 0) || !(side > 0)) return 0;
+  const double q = period / side;
+  return 70 * boundary * f0 / (peak * side * side) / (q * q);
+}
+
+inline double largest_side(const VolumeGeometry& geom) {
+  double side = 0;
+  for (int a = 0; a < 3; ++a)
+    side = std::max(side, static_cast<double>(geom.size[a]) * geom.spacing[a]);
+  return side;
+}
+
 // Periods {L1, L2} of a view's slice along right and down, as doubles (see period_needed).
 inline std::array<double, 2> slice_period_needed(const VolumeGeometry& geom, const View& view,
                                                  double factor) {
@@ -71,9 +90,7 @@ inline std::array<double, 2> slice_period_needed(const VolumeGeometry& geom, con
   const Vec3 e1 = view.right, e2 = -view.up;
   const Vec3 origin_pixel = view.pixel_center(0, 0);
   const Vec3 box_centre = geom.center();
-  double side = 0;
-  for (int a = 0; a < 3; ++a)
-    side = std::max(side, static_cast<double>(geom.size[a]) * geom.spacing[a]);
+  const double side = largest_side(geom);
   const auto axis = [&](Vec3 e, int size) {
     const double c = dot(e, box_centre - origin_pixel) / ps;
     const double h = geom.projected_half_extent(e) / ps;
@@ -88,9 +105,9 @@ inline std::array<int, 2> slice_period(const std::array<double, 2>& need) {
   std::array<int, 2> L{};
   for (int i = 0; i < 2; ++i) {
     if (!(need[i] <= kMaxPeriod))
-      throw Error("the slice of this view would need a period of " +
-                  std::to_string(static_cast<double>(need[i])) +
-                  " pixels; use a larger pixel spacing");
+      throw MemoryError("the slice of this view would need a period of " +
+                        std::to_string(static_cast<double>(need[i])) +
+                        " pixels; use a larger pixel spacing");
     L[i] = static_cast<int>(fft_size(static_cast<std::int64_t>(std::ceil(need[i] - 1e-9))));
   }
   return L;

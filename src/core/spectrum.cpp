@@ -176,28 +176,6 @@ template void premultiply<double>(const Volume&, const Kernel&, const std::array
 
 namespace {
 
-// Largest |G| on the Nyquist faces of the box (the planes m_a = M_a/2 and their inner
-// neighbours) relative to |G(0)|: how sharply the band-limited volume's spectrum is cut there,
-// which sets how slowly its projections' tails decay (docs/math.md, "The period").
-template <typename T>
-double face_ratio(const SpectrumGrid<T>& G) {
-  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
-  const auto on_face = [](long m, long M) {
-    const long f = m <= M / 2 ? m : M - m;  // |m| on the periodic grid
-    return f >= M / 2 - 1;
-  };
-  double peak = 0;
-  for (long z = 0; z < Mz; ++z)
-    for (long y = 0; y < My; ++y) {
-      const std::complex<T>* row = G.at(0, y, z);
-      const bool yz_face = on_face(y, My) || on_face(z, Mz);
-      for (long x = yz_face ? 0 : Mx / 2 - 1; x <= Mx / 2; ++x)
-        peak = std::max(peak, static_cast<double>(std::abs(row[x])));
-    }
-  const double dc = std::abs(*G.at(0, 0, 0));
-  return dc > 0 ? peak / dc : (peak > 0 ? 1 : 0);
-}
-
 template <typename T>
 std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& kernel,
                                             const Settings& settings, int threads,
@@ -250,7 +228,6 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
     detail::Fftw<T>::destroy(plan);
   }
   report("transform", 0.9);
-  G.face_ratio = face_ratio(G);
 
   // Phase-centre on voxel c: multiply by exp(+2 pi i m.c / M)
   constexpr double two_pi = 2 * std::numbers::pi;
@@ -290,21 +267,13 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
 
 }  // namespace
 
-double period_for(double tolerance, double face_ratio) {
-  // Measured against the independent reference on real volumes (docs/accuracy.md, oblique
-  // views): the fold of the tails falls about four-fold per doubling of the period. A volume
-  // whose spectrum is nearly zero on the Nyquist faces (smooth, band-limited data) has no
-  // tails to fold.
-  if (face_ratio <= 0.1 * tolerance || tolerance >= 1e-3) return 2;
-  return tolerance >= 1e-4 ? 4 : 8;
-}
-
 struct Spectrum::Impl {
   VolumeGeometry geometry;
   Settings settings;
   Kernel kernel;
   int threads;
   std::size_t memory_limit;
+  double target_error = 0;  // fold error the period is chosen for; 0: the settings' period
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>,
                std::unique_ptr<detail::HartleyGrid<float>>,
                std::unique_ptr<detail::HartleyGrid<double>>>
@@ -345,6 +314,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
            kernel,
            options.threads > 0 ? options.threads : hardware_threads(),
            options.memory_limit,
+           0,
            {}});
   detail::fftw_init_threads_once();
   const bool single = settings.precision == Precision::single;
@@ -363,12 +333,11 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
   } else {
     impl_->grid = build_grid<double>(volume, kernel, settings, impl_->threads, options);
   }
-  // The slice period: from the tolerance and how sharply the band limit cuts this volume
-  if (options.period == 0) {
-    const double ratio = std::visit([](const auto& g) { return g->face_ratio; }, impl_->grid);
-    impl_->settings.period = period_for(options.tolerance > 0 ? options.tolerance : 1e-3, ratio);
-  }
-  std::visit([&](auto& g) { g->period_factor = impl_->settings.period; }, impl_->grid);
+  // The error the slice period is chosen for, view by view (none for explicit settings)
+  const bool explicit_settings = options.kernel || options.kernel_width > 0 ||
+                                 options.oversampling != 0 || options.custom_kernel ||
+                                 options.period != 0 || !options.premultiply;
+  impl_->target_error = options.tolerance > 0 ? options.tolerance : (explicit_settings ? 0 : 1e-3);
 }
 
 Spectrum::~Spectrum() = default;
@@ -377,12 +346,40 @@ Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
 
 Image Spectrum::project(const View& view, const ProjectOptions& options,
                         ProjectStats* stats) const {
-  return std::visit(
-      [&](const auto& grid) {
-        return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, options,
-                                    impl_->threads, impl_->memory_limit, stats);
-      },
-      impl_->grid);
+  const auto render = [&](double factor, ProjectStats& st) {
+    return std::visit(
+        [&](const auto& grid) {
+          return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, options, factor,
+                                      impl_->threads, impl_->memory_limit, &st);
+        },
+        impl_->grid);
+  };
+  ProjectStats local;
+  ProjectStats& st = stats ? *stats : local;
+  double factor = impl_->settings.period;
+  Image img = render(factor, st);
+
+  // The slice period for the tolerance: the fold of the projection's tails, estimated from the
+  // slice's boundary (docs/math.md, "The period"), falls with the square of the period
+  const double target = impl_->target_error;
+  const bool plain =
+      !options.filter.active() && options.level == 0 && options.energy_threshold == 0;
+  if (target > 0 && plain && st.fold_estimate > target) {
+    const double wanted =
+        std::min(detail::kMaxPeriodFactor, factor * std::sqrt(st.fold_estimate / target) * 1.05);
+    for (double f = wanted; f > factor * 1.01; f = factor + (f - factor) / 2) {
+      try {
+        ProjectStats again;
+        img = render(f, again);
+        st = again;
+        break;
+      } catch (const detail::MemoryError&) {
+        // Not within the memory limit: a shorter period
+      }
+    }
+  }
+  st.tolerance_met = target <= 0 || !plain || st.fold_estimate <= target;
+  return img;
 }
 
 void Spectrum::project(const std::vector<View>& views,
@@ -406,10 +403,6 @@ std::complex<double> Spectrum::transform(Vec3 eta) const {
         return detail::transform_at(*grid, impl_->kernel, impl_->geometry, eta);
       },
       impl_->grid);
-}
-
-double Spectrum::face_ratio() const {
-  return std::visit([](const auto& g) { return g->face_ratio; }, impl_->grid);
 }
 
 const VolumeGeometry& Spectrum::geometry() const {

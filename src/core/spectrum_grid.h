@@ -8,17 +8,39 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include "fft.h"
+#include "fvr/error.h"
 #include "fvr/filter.h"
 #include "fvr/image.h"
 #include "fvr/kernel.h"
+#include "fvr/memory.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 
 namespace fvr::detail {
+
+// Longest period factor a view may grow to (Settings::period).
+constexpr double kMaxPeriodFactor = 64;
+
+// The memory a view's slice needs is beyond the limit (an fvr::Error for the user; the
+// period search catches it and takes a shorter period).
+class MemoryError : public Error {
+ public:
+  explicit MemoryError(const std::string& message) : Error(message) {}
+};
+
+// require_memory, throwing MemoryError.
+inline void require_slice_memory(double bytes, std::size_t limit, const std::string& what) {
+  try {
+    require_memory(bytes, limit, what);
+  } catch (const Error& e) {
+    throw MemoryError(e.what());
+  }
+}
 
 // Half spectrum of the padded, premultiplied volume, phase-shifted so that it is the transform
 // of the volume centred on voxel c = floor(n/2):
@@ -108,8 +130,6 @@ struct SpectrumGrid {
   long tail = 0;  // zero columns after the right ghosts, for the vector loads' unused lanes
   long row = 0;   // complex elements per stored row: M_x/2 + 1 + 2 ghost + tail
   HugeArray<std::complex<T>> data;
-  double period_factor = 2;  // slice period, in units of the volume's largest side
-  double face_ratio = 0;     // max |G| on the Nyquist faces / |G(0)|
 
   // Element (m_x, m_y, m_z); m_x may be in [-ghost, M_x/2 + ghost], m_y, m_z in range.
   std::complex<T>* at(long mx, long my, long mz) const {
@@ -141,8 +161,6 @@ struct HartleyGrid {
   long tail = 16;
   long row = 0;  // M_x + tail
   HugeArray<T> data;
-  double period_factor = 2;  // slice period, in units of the volume's largest side
-  double face_ratio = 0;     // as SpectrumGrid::face_ratio
   T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
 
   mutable std::mutex plan_mutex;
@@ -168,8 +186,8 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
 
 template <typename T>
 Image project_view(const HartleyGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, int threads,
-                   std::size_t memory_limit, ProjectStats* stats);
+                   const View& view, const ProjectOptions& options, double period_factor,
+                   int threads, std::size_t memory_limit, ProjectStats* stats);
 
 template <typename T>
 std::complex<double> transform_at(const HartleyGrid<T>& grid, const Kernel& kernel,
@@ -178,8 +196,8 @@ std::complex<double> transform_at(const HartleyGrid<T>& grid, const Kernel& kern
 // Renders one view from a spectrum grid (slice.cpp).
 template <typename T>
 Image project_view(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, int threads,
-                   std::size_t memory_limit, ProjectStats* stats);
+                   const View& view, const ProjectOptions& options, double period_factor,
+                   int threads, std::size_t memory_limit, ProjectStats* stats);
 
 // The volume's continuous Fourier transform at world frequency eta (slice.cpp).
 template <typename T>
