@@ -74,7 +74,8 @@ if(FVR_BUILD_IO)
   string(APPEND web_content "}  // namespace fvr::server\n")
   file(WRITE "${web_cpp}.new" "${web_content}")
   file(COPY_FILE "${web_cpp}.new" "${web_cpp}" ONLY_IF_DIFFERENT)
-  add_library(fvr_server src/server/view_server.cpp "${web_cpp}")
+  add_library(fvr_server src/server/view_server.cpp src/server/renderer.cpp
+              src/server/access.cpp "${web_cpp}")
   target_include_directories(fvr_server PUBLIC src)
   target_link_libraries(fvr_server PUBLIC fvr_io fvr_core PRIVATE Boost::boost Threads::Threads
                         nlohmann_json::nlohmann_json)

@@ -1,7 +1,12 @@
-// fvr view's server under abuse: malformed and oversized requests, abrupt disconnects, eight
-// viewers at once for a minute; it keeps answering, its memory stays flat, SIGINT stops it.
+// fvr view's server under abuse, over loopback: malformed and oversized requests, abrupt
+// disconnects, eight viewers at once with flat memory; requests from other sites (token, Host,
+// Origin), security headers, listening warnings; views too large for memory, sessions that
+// would keep render memory; idle, slow and too many connections, running out of descriptors;
+// SIGINT stops it.
 #include <gtest/gtest.h>
+#include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,92 +18,239 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
+
+#include "fvr/error.h"
+#include "server/access.h"
 
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
 using tcp = boost::asio::ip::tcp;
 using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
 
 namespace {
 
-// The server as a child process; its port is read from its first line of output.
-struct Server {
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// A child process running FVR_BINARY with `args`, under resource limits; stdout and stderr
+// are pipes.
+struct Child {
   pid_t pid = -1;
-  int port = 0;
-  Server() {
-    int out[2];
-    if (pipe(out) != 0) return;
+  FILE* out = nullptr;
+  int err = -1;
+  Child(const std::vector<std::string>& args, const std::vector<std::pair<int, rlim_t>>& limits) {
+    int o[2], e[2];
+    if (pipe(o) != 0 || pipe(e) != 0) return;
     pid = fork();
     if (pid == 0) {
-      dup2(out[1], 1);
-      close(out[0]);
-      execl(FVR_BINARY, FVR_BINARY, "view", "--phantom", "blobs", "--size-3d", "48", "--port", "0",
-            "--quiet", "--max-size", "512", static_cast<char*>(nullptr));
+      dup2(o[1], 1);
+      dup2(e[1], 2);
+      close(o[0]);
+      close(e[0]);
+      for (const auto& [resource, value] : limits) {
+        const rlimit l{value, value};
+        setrlimit(resource, &l);
+      }
+      std::vector<char*> argv{const_cast<char*>(FVR_BINARY)};
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(FVR_BINARY, argv.data());
       _exit(127);
     }
-    close(out[1]);
-    FILE* f = fdopen(out[0], "r");
-    char line[256] = {};
-    if (std::fgets(line, sizeof line, f)) std::sscanf(std::strrchr(line, ':') + 1, "%d", &port);
-    std::fclose(f);
+    close(o[1]);
+    close(e[1]);
+    out = fdopen(o[0], "r");
+    err = e[0];
   }
-  ~Server() {
+  ~Child() {
     if (pid > 0) {
       kill(pid, SIGKILL);
       waitpid(pid, nullptr, 0);
     }
+    if (out) std::fclose(out);
+    if (err >= 0) close(err);
   }
-  long rss_kib() const {
-    std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-    std::string key;
-    long value = 0;
-    while (in >> key)
-      if (key == "VmRSS:") return in >> value, value;
-    return 0;
+  // Everything on stderr until it closes or `seconds` pass.
+  std::string read_stderr(double seconds) {
+    std::string text;
+    const auto t0 = Clock::now();
+    for (;;) {
+      const int left = static_cast<int>(1000 * (seconds - seconds_since(t0)));
+      if (left <= 0) break;
+      pollfd p{err, POLLIN, 0};
+      if (poll(&p, 1, left) <= 0) break;
+      char buf[4096];
+      const ssize_t n = read(err, buf, sizeof buf);
+      if (n <= 0) break;
+      text.append(buf, static_cast<std::size_t>(n));
+    }
+    return text;
   }
-  // Stops with SIGINT; returns the exit status, or -1 if it did not stop within `seconds`.
-  int interrupt(int seconds) {
-    kill(pid, SIGINT);
-    for (int i = 0; i < seconds * 20; ++i) {
+  // The exit status, or -1 if it is still running after `seconds`.
+  int wait(double seconds) {
+    const auto t0 = Clock::now();
+    do {
       int status = 0;
       if (waitpid(pid, &status, WNOHANG) == pid) {
         pid = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -2;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    } while (seconds_since(t0) < seconds);
     return -1;
   }
 };
 
-int http_get(int port, const std::string& target) {
+// The server as a child process; its URL (address, port, token) is its first line of output.
+struct Server {
+  std::unique_ptr<Child> child;
+  pid_t pid = -1;
+  int port = 0;
+  std::string url, host, address, token;  // host "127.0.0.1:PORT", address "127.0.0.1"
+
+  explicit Server(const std::vector<std::string>& extra = {},
+                  const std::vector<std::pair<int, rlim_t>>& limits = {}) {
+    std::vector<std::string> args{"view",   "--phantom", "blobs",   "--size-3d",  "48",
+                                  "--port", "0",         "--quiet", "--max-size", "512"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    child = std::make_unique<Child>(args, limits);
+    pid = child->pid;
+    char line[512] = {};
+    if (!child->out || !std::fgets(line, sizeof line, child->out)) return;
+    // fvr view: http://ADDRESS:PORT/?token=TOKEN
+    const char* http = std::strstr(line, "http://");
+    if (!http) return;
+    url = std::string(http, std::strcspn(http, "\r\n"));
+    host = url.substr(7, url.find('/', 7) - 7);
+    const auto colon = host.rfind(':');
+    address = host.substr(0, colon);
+    if (address.front() == '[') address = address.substr(1, address.size() - 2);
+    port = std::atoi(host.c_str() + colon + 1);
+    const auto t = url.find("?token=");
+    if (t != std::string::npos) token = url.substr(t + 7);
+  }
+  std::string page() const { return "/?token=" + token; }
+  std::string ws_target() const { return "/ws?token=" + token; }
+  std::string origin() const { return "http://" + host; }
+
+  long status_field(const std::string& field) const {
+    std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+    std::string key;
+    long value = 0;
+    while (in >> key)
+      if (key == field) return in >> value, value;
+    return 0;
+  }
+  long rss_kib() const { return status_field("VmRSS:"); }
+  long threads() const { return status_field("Threads:"); }
+  long open_files() const {
+    long n = 0;
+    std::error_code ec;
+    for (auto it = std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec);
+         !ec && it != std::filesystem::directory_iterator(); ++it)
+      ++n;
+    return n;
+  }
+  double cpu_seconds() const {
+    std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+    std::string stat((std::istreambuf_iterator<char>(in)), {});
+    std::istringstream fields(stat.substr(stat.rfind(')') + 2));
+    std::string f;
+    double ticks = 0;
+    for (int i = 3; i <= 15 && fields >> f; ++i)
+      if (i >= 14) ticks += std::stod(f);  // utime, stime
+    return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+  }
+  bool alive() const { return child->pid > 0 && kill(pid, 0) == 0 && child->wait(0) == -1; }
+  // Stops with SIGINT; returns the exit status, or -1 if it did not stop within `seconds`.
+  int interrupt(int seconds) {
+    kill(pid, SIGINT);
+    return child->wait(seconds);
+  }
+};
+
+tcp::endpoint endpoint(const std::string& address, int port) {
+  return {boost::asio::ip::make_address(address), static_cast<unsigned short>(port)};
+}
+
+// One HTTP request with a deadline; nothing when it fails or times out. `host`: the Host
+// header, none when empty.
+struct Fetch {
+  http::verb method = http::verb::get;
+  std::string target = "/";
+  std::optional<std::string> host = std::nullopt;  // default: the server's own
+  std::vector<std::pair<std::string, std::string>> fields = {};
+  double timeout = 5;
+};
+std::optional<http::response<http::string_body>> fetch(const Server& s, const Fetch& f) {
   boost::asio::io_context io;
-  tcp::socket socket(io);
-  socket.connect(tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
-  http::request<http::empty_body> req(http::verb::get, target, 11);
-  req.set(http::field::host, "localhost");
-  http::write(socket, req);
+  beast::tcp_stream stream(io);
+  http::request<http::string_body> req(f.method, f.target, 11);
+  const std::string host = f.host.value_or(s.host);
+  if (!host.empty()) req.set(http::field::host, host);
+  for (const auto& [name, value] : f.fields) req.set(name, value);
+  if (f.method == http::verb::post) req.body() = "x";
+  req.prepare_payload();
   beast::flat_buffer buffer;
   http::response<http::string_body> res;
-  http::read(socket, buffer, res);
-  return res.result_int();
+  beast::error_code result = boost::asio::error::timed_out;
+  stream.expires_after(std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
+  stream.async_connect(endpoint(s.address, s.port), [&](beast::error_code ec) {
+    if (ec) return void(result = ec);
+    http::async_write(stream, req, [&](beast::error_code ec, std::size_t) {
+      if (ec) return void(result = ec);
+      http::async_read(stream, buffer, res,
+                       [&](beast::error_code ec, std::size_t) { result = ec; });
+    });
+  });
+  io.run();
+  if (result) return std::nullopt;
+  return res;
 }
+
+int status(const Server& s, const std::string& target, std::optional<std::string> host = {}) {
+  const auto res = fetch(s, {http::verb::get, target, std::move(host)});
+  return res ? res->result_int() : -1;
+}
+
+// A WebSocket handshake: where to, from which page.
+struct Upgrade {
+  // Default: the server's own; "" omits the header
+  std::optional<std::string> host = std::nullopt, target = std::nullopt, origin = std::nullopt;
+};
 
 struct Client {
   boost::asio::io_context io;
   websocket::stream<tcp::socket> ws{io};
+  websocket::response_type response;
+  beast::error_code handshake_error;
   json info;
-  explicit Client(int port) {
-    ws.next_layer().connect(tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
-    ws.handshake("localhost", "/ws");
-    info = json::parse(read_text());
+
+  explicit Client(const Server& s, const Upgrade& u = {}) {
+    ws.next_layer().connect(endpoint(s.address, s.port));
+    const std::string origin = u.origin.value_or(s.origin());
+    if (!origin.empty())
+      ws.set_option(websocket::stream_base::decorator(
+          [origin](websocket::request_type& r) { r.set(http::field::origin, origin); }));
+    ws.handshake(response, u.host.value_or(s.host), u.target.value_or(s.ws_target()),
+                 handshake_error);
+    if (!handshake_error) info = json::parse(read_text());
   }
+  int status() const { return response.result_int(); }
   std::string read_text() {
     beast::flat_buffer b;
     ws.read(b);
@@ -108,7 +260,7 @@ struct Client {
     ws.text(true);
     ws.write(boost::asio::buffer(j.dump()));
   }
-  json render(long id, double angle, int size) {
+  json render(long id, double angle, int size, double pixel_spacing = 1.0) {
     const double a = angle * M_PI / 180;
     return {{"type", "render"},
             {"id", id},
@@ -117,7 +269,7 @@ struct Client {
             {"center", info["center"]},
             {"width", size},
             {"height", size},
-            {"pixel_spacing", 1.0},
+            {"pixel_spacing", pixel_spacing},
             {"level", id % 2},
             {"window", "auto"}};
   }
@@ -136,31 +288,45 @@ struct Client {
   }
 };
 
+// A raw TCP connection that sends what it is told and reports when the server closes it.
+struct Raw {
+  boost::asio::io_context io;
+  tcp::socket socket{io};
+  explicit Raw(const Server& s) { socket.connect(endpoint(s.address, s.port)); }
+  void send(const std::string& bytes) {
+    beast::error_code ec;
+    boost::asio::write(socket, boost::asio::buffer(bytes), ec);
+  }
+  // True when the server has closed the connection (or reset it) within `wait_ms`.
+  bool closed_by_server(int wait_ms = 0) {
+    pollfd p{socket.native_handle(), POLLRDHUP, 0};
+    return poll(&p, 1, wait_ms) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR));
+  }
+};
+
 }  // namespace
 
 TEST(Server, SurvivesAbuseAndSharesRendering) {
   Server server;
   ASSERT_GT(server.port, 0) << "the server did not report its port";
-  ASSERT_EQ(http_get(server.port, "/"), 200);
-  EXPECT_EQ(http_get(server.port, "/app.js"), 200);
-  EXPECT_EQ(http_get(server.port, "/../../etc/passwd"), 404);  // nothing else is ever read
-  EXPECT_EQ(http_get(server.port, "/etc/passwd"), 404);
+  ASSERT_EQ(status(server, server.page()), 200);
+  EXPECT_EQ(status(server, "/app.js"), 200);
+  EXPECT_EQ(status(server, "/../../etc/passwd"), 404);  // nothing else is ever read
+  EXPECT_EQ(status(server, "/etc/passwd"), 404);
 
   // Malformed and oversized HTTP
   for (const std::string& junk : {std::string("\x01\x02garbage\r\n\r\n"),
                                   "GET / HTTP/1.1\r\nX: " + std::string(20000, 'a') + "\r\n\r\n"}) {
-    boost::asio::io_context io;
-    tcp::socket s(io);
-    s.connect(tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), server.port));
-    boost::asio::write(s, boost::asio::buffer(junk));
+    Raw r(server);
+    r.send(junk);
     beast::error_code ec;
-    s.shutdown(tcp::socket::shutdown_both, ec);
+    r.socket.shutdown(tcp::socket::shutdown_both, ec);
   }
-  EXPECT_EQ(http_get(server.port, "/"), 200);
+  EXPECT_EQ(status(server, server.page()), 200);
 
   // Malformed and oversized WebSocket requests get errors; the session and server go on
   {
-    Client c(server.port);
+    Client c(server);
     EXPECT_EQ(c.info["type"], "info");
     c.ws.text(true);
     c.ws.write(boost::asio::buffer(std::string("{not json")));
@@ -180,7 +346,7 @@ TEST(Server, SurvivesAbuseAndSharesRendering) {
     EXPECT_EQ(f["bytes"], 64 * 64);
   }
   {
-    Client c(server.port);  // a message over the size limit closes only this session
+    Client c(server);  // a message over the size limit closes only this session
     c.ws.text(true);
     beast::error_code ec;
     c.ws.write(boost::asio::buffer(std::string(200000, ' ')), ec);
@@ -190,25 +356,25 @@ TEST(Server, SurvivesAbuseAndSharesRendering) {
   }
   // Abrupt disconnects mid-render
   for (int i = 0; i < 20; ++i) {
-    Client c(server.port);
+    Client c(server);
     c.send(c.render(i, i, 256));
     beast::error_code ec;
     c.ws.next_layer().shutdown(tcp::socket::shutdown_both, ec);
     c.ws.next_layer().close(ec);
   }
-  EXPECT_EQ(http_get(server.port, "/"), 200);
+  EXPECT_EQ(status(server, server.page()), 200);
 
-  // Eight viewers at once for a minute; every one keeps getting frames
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  // Eight viewers at once for 30 s; every one keeps getting frames
+  const auto until = Clock::now() + std::chrono::seconds(30);
   std::atomic<long> frames{0}, failures{0};
   long rss_early = 0;
   std::vector<std::thread> viewers;
   for (int v = 0; v < 8; ++v)
     viewers.emplace_back([&, v] {
       try {
-        Client c(server.port);
+        Client c(server);
         long id = 0, got = 0;
-        while (std::chrono::steady_clock::now() < until) {
+        while (Clock::now() < until) {
           // A burst of requests: only the newest is rendered, stale ones are skipped
           for (int k = 0; k < 3; ++k) {
             ++id;
@@ -231,16 +397,355 @@ TEST(Server, SurvivesAbuseAndSharesRendering) {
         ++failures;
       }
     });
-  std::this_thread::sleep_for(std::chrono::seconds(10));
+  std::this_thread::sleep_for(std::chrono::seconds(8));
   rss_early = server.rss_kib();
   for (auto& t : viewers) t.join();
   const long rss_late = server.rss_kib();
   EXPECT_EQ(failures, 0);
-  EXPECT_GT(frames, 8 * 20);
+  EXPECT_GT(frames, 8 * 10);
   EXPECT_LT(rss_late, rss_early * 1.15 + 4096) << "memory grew from " << rss_early << " KiB";
-  EXPECT_EQ(http_get(server.port, "/"), 200);
+  EXPECT_EQ(status(server, server.page()), 200);
   RecordProperty("frames", std::to_string(frames.load()));
 
   // A clean stop on SIGINT
   EXPECT_EQ(server.interrupt(5), 0);
+}
+
+// --- Other sites: the token, Host and Origin ---------------------------------------------
+
+TEST(Server, PageNeedsTheTokenAndTheServersOwnHost) {
+  Server server;
+  ASSERT_GT(server.port, 0);
+  ASSERT_EQ(server.token.size(), 32u) << "no 128-bit token in " << server.url;
+  EXPECT_EQ(server.token.find_first_not_of("0123456789abcdef"), std::string::npos);
+  EXPECT_EQ(status(server, server.page()), 200);
+  EXPECT_EQ(status(server, "/"), 403);
+  EXPECT_EQ(status(server, "/index.html"), 403);
+  EXPECT_EQ(status(server, "/?token="), 403);
+  std::string wrong = server.token;
+  wrong.back() = wrong.back() == '0' ? '1' : '0';
+  EXPECT_EQ(status(server, "/?token=" + wrong), 403);
+  EXPECT_EQ(status(server, "/?token=" + server.token + "0"), 403);
+  EXPECT_EQ(status(server, "/?other=1&token=" + server.token), 200);
+
+  // DNS rebinding: the right token, a foreign Host
+  const std::string port = ":" + std::to_string(server.port);
+  EXPECT_EQ(status(server, server.page(), "attacker.example" + port), 403);
+  EXPECT_EQ(status(server, server.page(), "attacker.example"), 403);
+  EXPECT_EQ(status(server, server.page(), "127.0.0.1"), 403);  // the port is part of it
+  EXPECT_EQ(status(server, server.page(), "127.0.0.1:1"), 403);
+  EXPECT_EQ(status(server, server.page(), ""), 403);
+  EXPECT_EQ(status(server, "/app.js", "attacker.example" + port), 403);
+  EXPECT_EQ(status(server, server.page(), "localhost" + port), 200);
+  EXPECT_EQ(status(server, server.page(), "[::1]" + port), 200);
+  EXPECT_EQ(status(server, server.page(), "LOCALHOST" + port), 200);
+
+  // Another server, another token
+  Server other;
+  ASSERT_GT(other.port, 0);
+  EXPECT_NE(other.token, server.token);
+  EXPECT_EQ(status(other, "/?token=" + server.token), 403);
+}
+
+TEST(Server, WebSocketOnlyFromTheServersOwnPage) {
+  Server server;
+  ASSERT_GT(server.port, 0);
+  {
+    Client c(server);
+    ASSERT_FALSE(c.handshake_error) << c.handshake_error.message();
+    EXPECT_EQ(c.status(), 101);
+    EXPECT_EQ(c.info["type"], "info");
+  }
+  {
+    Client c(server, {.origin = "http://localhost:" + std::to_string(server.port)});
+    EXPECT_EQ(c.status(), 101);  // the same server by another of its names
+  }
+  const std::string port = std::to_string(server.port);
+  const std::vector<std::pair<std::string, Upgrade>> refused{
+      {"a page of another site", {.origin = "http://evil.example"}},
+      {"Origin: null", {.origin = "null"}},
+      {"no Origin", {.origin = ""}},
+      {"https origin", {.origin = "https://127.0.0.1:" + port}},
+      {"another port", {.origin = "http://127.0.0.1:1"}},
+      {"a suffix", {.origin = "http://127.0.0.1:" + port + ".evil.example"}},
+      {"a foreign Host (DNS rebinding)", {.host = "attacker.example:" + port}},
+      {"no token", {.target = "/ws"}},
+      {"a wrong token", {.target = "/ws?token=00000000000000000000000000000000"}},
+  };
+  for (const auto& [what, u] : refused) {
+    Fetch f{.target = u.target.value_or(server.ws_target()), .host = u.host};
+    f.fields = {{"Connection", "Upgrade"},
+                {"Upgrade", "websocket"},
+                {"Sec-WebSocket-Version", "13"},
+                {"Sec-WebSocket-Key", "dGhlIHNhbXBsZSBub25jZQ=="}};
+    const std::string origin = u.origin.value_or(server.origin());
+    if (!origin.empty()) f.fields.emplace_back("Origin", origin);
+    const auto res = fetch(server, f);
+    ASSERT_TRUE(res) << what;
+    EXPECT_EQ(res->result_int(), 403) << what;
+    EXPECT_EQ(res->body().find("info"), std::string::npos) << what;
+  }
+  {
+    Client c(server, {.origin = "http://evil.example"});  // as a client library sees it
+    EXPECT_TRUE(c.handshake_error);
+    EXPECT_TRUE(c.info.is_null());
+  }
+  EXPECT_EQ(status(server, server.ws_target()), 400);  // not an upgrade
+}
+
+TEST(Server, SecurityHeaders) {
+  Server server;
+  ASSERT_GT(server.port, 0);
+  const auto page = fetch(server, {.target = server.page()});
+  ASSERT_TRUE(page);
+  EXPECT_EQ((*page)["X-Content-Type-Options"], "nosniff");
+  const std::string csp((*page)["Content-Security-Policy"]);
+  EXPECT_NE(csp.find("frame-ancestors 'none'"), std::string::npos) << csp;
+  EXPECT_NE(csp.find("script-src 'self'"), std::string::npos) << csp;
+  EXPECT_EQ((*page)[http::field::content_type], "text/html; charset=utf-8");
+  const auto js = fetch(server, {.target = "/app.js"});
+  ASSERT_TRUE(js);
+  EXPECT_EQ((*js)["X-Content-Type-Options"], "nosniff");
+  for (const auto& [f, code] :
+       std::vector<std::pair<Fetch, int>>{{{.target = "/nothing"}, 404},
+                                          {{.target = "/"}, 403},
+                                          {{.target = server.page(), .host = "evil.example"}, 403},
+                                          {{.target = server.ws_target()}, 400},
+                                          {{.method = http::verb::post}, 405},
+                                          {{.method = http::verb::delete_}, 405}}) {
+    const auto res = fetch(server, f);
+    ASSERT_TRUE(res) << f.target;
+    EXPECT_EQ(res->result_int(), code) << f.target;
+    EXPECT_EQ((*res)[http::field::content_type], "text/plain; charset=utf-8") << code;
+    EXPECT_EQ((*res)["X-Content-Type-Options"], "nosniff") << code;
+    EXPECT_NE(std::string((*res)["Content-Security-Policy"]).find("frame-ancestors 'none'"),
+              std::string::npos)
+        << code;
+    if (code == 405) {
+      EXPECT_EQ((*res)[http::field::allow], "GET");
+    }
+  }
+}
+
+// --- Listening addresses -----------------------------------------------------------------
+
+TEST(Server, EveryNonLoopbackAddressIsExposed) {
+  namespace ip = boost::asio::ip;
+  for (const char* a :
+       {"0.0.0.0", "::", "::0", "0:0::0", "0000:0000::", "::ffff:0.0.0.0", "192.168.1.10",
+        "10.0.0.1", "198.51.100.7", "fe80::1", "2001:db8::1", "::ffff:192.168.1.10"})
+    EXPECT_NE(fvr::server::exposure(ip::make_address(a)), "") << a;
+  for (const char* a : {"127.0.0.1", "127.0.0.53", "::1", "0:0:0:0:0:0:0:1", "::ffff:127.0.0.1"})
+    EXPECT_EQ(fvr::server::exposure(ip::make_address(a)), "") << a;
+  EXPECT_EQ(fvr::server::url_host(ip::make_address("::1")), "[::1]");
+  EXPECT_EQ(fvr::server::url_host(ip::make_address("::ffff:127.0.0.1")), "127.0.0.1");
+  EXPECT_EQ(fvr::server::url_host(ip::make_address("::0")), "[::]");
+  EXPECT_EQ(fvr::server::reachable_address(ip::make_address("0:0::0")).to_string(), "::1");
+  EXPECT_EQ(fvr::server::reachable_address(ip::make_address("0.0.0.0")).to_string(), "127.0.0.1");
+  EXPECT_THROW(fvr::server::parse_listen_address("localhost"), fvr::UsageError);
+
+  const fvr::server::HostPolicy any(ip::make_address("::"), 80),
+      lan(ip::make_address("10.1.2.3"), 8080);
+  const auto lo = ip::make_address("127.0.0.1"), at_lan = ip::make_address("10.1.2.3");
+  EXPECT_TRUE(any.host_allowed("127.0.0.1", lo));        // port 80 goes without
+  EXPECT_TRUE(any.host_allowed("10.1.2.3:80", at_lan));  // the address it was reached at
+  EXPECT_FALSE(any.host_allowed("10.1.2.3:80", lo));
+  EXPECT_FALSE(any.host_allowed("[::]:80", lo));
+  EXPECT_TRUE(lan.host_allowed("10.1.2.3:8080", lo));
+  EXPECT_FALSE(lan.host_allowed("10.1.2.3", lo));
+  EXPECT_TRUE(lan.origin_allowed("http://10.1.2.3:8080", lo));
+  EXPECT_FALSE(lan.origin_allowed("http://10.1.2.3:8080/", lo));
+  EXPECT_FALSE(lan.origin_allowed("http://", lo));
+  EXPECT_TRUE(fvr::server::same_secret("abc", "abc"));
+  EXPECT_FALSE(fvr::server::same_secret("abc", "abd"));
+  EXPECT_FALSE(fvr::server::same_secret("abc", "abcd"));
+  EXPECT_EQ(fvr::server::query_value("/ws?a=1&token=xy", "token").value_or("-"), "xy");
+  EXPECT_FALSE(fvr::server::query_value("/ws?tokens=xy", "token"));
+  EXPECT_FALSE(fvr::server::query_value("/ws", "token"));
+}
+
+TEST(Server, WarnsForANonLoopbackHostAndBracketsIPv6) {
+  // An address of no interface here (TEST-NET-2): the warning, then the bind fails
+  {
+    Child c({"view", "--phantom", "blobs", "--size-3d", "48", "--port", "0", "--quiet", "--host",
+             "198.51.100.7"},
+            {});
+    const std::string err = c.read_stderr(20);
+    EXPECT_NE(err.find("warning: listening on 198.51.100.7, which is not a loopback address"),
+              std::string::npos)
+        << err;
+    EXPECT_NE(err.find("cannot listen on 198.51.100.7"), std::string::npos) << err;
+    EXPECT_EQ(c.wait(5), 1);
+  }
+  {
+    Child c({"view", "--phantom", "blobs", "--size-3d", "48", "--host", "localhost"}, {});
+    EXPECT_NE(c.read_stderr(20).find("not an IP address"), std::string::npos);
+    EXPECT_EQ(c.wait(5), 2);
+  }
+  // IPv6 loopback: no warning, a bracketed URL that works
+  Server v6({"--host", "::1"});
+  ASSERT_GT(v6.port, 0) << v6.url;
+  EXPECT_EQ(v6.url.rfind("http://[::1]:" + std::to_string(v6.port) + "/?token=", 0), 0) << v6.url;
+  EXPECT_EQ(status(v6, v6.page()), 200);
+  Client c(v6);
+  EXPECT_EQ(c.status(), 101);
+  EXPECT_EQ(v6.interrupt(5), 0);
+  EXPECT_EQ(v6.child->read_stderr(1), "");
+}
+
+// --- Memory ------------------------------------------------------------------------------
+
+TEST(Server, RefusesAViewTooLargeForMemoryAtOnce) {
+  Server server;
+  ASSERT_GT(server.port, 0);
+  Client a(server), b(server);
+  const auto budget = a.info["memory_budget"].get<double>();
+  EXPECT_GT(budget, 0);
+  EXPECT_LE(budget, 1024.0 * 1024 * 1024);
+  // A pixel spacing inside the accepted range whose slice would take terabytes
+  const auto t0 = Clock::now();
+  a.send(a.render(1, 30, 256, 1e-6));
+  b.send(b.render(2, 40, 256));
+  const json e = a.frame();
+  const double refused = seconds_since(t0);
+  const json f = b.frame();
+  const double other = seconds_since(t0);
+  EXPECT_EQ(e["type"], "error");
+  const std::string message = e.value("message", "");
+  EXPECT_NE(message.find("memory"), std::string::npos) << message;
+  EXPECT_LT(refused, 2.0) << message;
+  EXPECT_EQ(f["type"], "frame");
+  EXPECT_LT(other, 2.0);
+  EXPECT_LT(server.rss_kib(), 512 * 1024);
+  RecordProperty("refused_after_ms", std::to_string(std::lround(1000 * refused)));
+  // The session goes on
+  a.send(a.render(3, 50, 128));
+  EXPECT_EQ(a.frame()["type"], "frame");
+}
+
+TEST(Server, SessionsDoNotKeepRenderMemory) {
+  // Sessions wait their turn without reading: a long idle timeout keeps them
+  Server server({"--idle-timeout", "120"});
+  ASSERT_GT(server.port, 0);
+  const long rss_start = server.rss_kib();
+  // Each view's slice takes about 300 MB (a 6144-point period for a 48-voxel volume at pixel
+  // spacing 0.0157): within the budget, but three kept at once would be 0.9 GB
+  std::vector<std::unique_ptr<Client>> sessions;
+  for (int i = 0; i < 3; ++i) sessions.push_back(std::make_unique<Client>(server));
+  if (sessions[0]->info["memory_budget"].get<double>() < 400e6)
+    GTEST_SKIP() << "the default budget is below one view of this test";
+  double render_ms = 0;
+  for (int i = 0; i < 3; ++i) {
+    auto& c = *sessions[i];
+    c.send(c.render(i + 1, 20 * i, 256, 0.0157));
+    const json f = c.frame();
+    EXPECT_EQ(f["type"], "frame") << f.dump();
+    render_ms = std::max(render_ms, f.value("ms", 0.0));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const long rss = server.rss_kib();
+  RecordProperty("rss_start_kib", std::to_string(rss_start));
+  RecordProperty("rss_after_three_sessions_kib", std::to_string(rss));
+  RecordProperty("slowest_render_ms", std::to_string(std::lround(render_ms)));
+  EXPECT_LT(rss, rss_start + 256 * 1024)
+      << "three sessions hold " << (rss - rss_start) / 1024 << " MiB after their renders";
+  for (auto& c : sessions) {  // still served
+    c->send(c->render(9, 5, 64));
+    EXPECT_EQ(c->frame()["type"], "frame");
+  }
+}
+
+// --- Connections -------------------------------------------------------------------------
+
+TEST(Server, ClosesIdleAndSlowConnectionsAndServesMeanwhile) {
+  Server server({"--idle-timeout", "1"});
+  ASSERT_GT(server.port, 0);
+  EXPECT_EQ(status(server, server.page()), 200);
+  const long files_before = server.open_files(), threads_before = server.threads();
+  const auto t0 = Clock::now();
+  std::vector<std::unique_ptr<Raw>> idle;
+  for (int i = 0; i < 100; ++i) idle.push_back(std::make_unique<Raw>(server));
+  Raw headers(server), trickle(server);
+  headers.send("GET " + server.page() + " HTTP/1.1\r\nHost: " + server.host + "\r\n");
+  Client viewer(server);
+  ASSERT_EQ(viewer.status(), 101);
+
+  // A normal client is answered at once; no thread per connection
+  const auto t1 = Clock::now();
+  EXPECT_EQ(status(server, server.page()), 200);
+  EXPECT_LT(seconds_since(t1), 0.5);
+  EXPECT_LE(server.threads(), threads_before) << "threads grew with the connections";
+  EXPECT_LE(server.open_files(), files_before + 32 + 4) << "more connections than the cap";
+
+  viewer.send(viewer.render(1, 0, 64));
+  EXPECT_EQ(viewer.frame()["type"], "frame");
+
+  // The idle, slow and trickling ones are closed once their time is up
+  const std::string request = "GET " + server.page() + " HTTP/1.1\r\nHost: " + server.host;
+  std::size_t sent = 0;
+  while (seconds_since(t0) < 3 && !trickle.closed_by_server(150))
+    if (sent < request.size()) trickle.send(request.substr(sent++, 1));
+  const double trickle_closed = seconds_since(t0);
+  EXPECT_LT(trickle_closed, 2.5) << "a request trickling in kept its connection";
+  EXPECT_GT(trickle_closed, 0.9);
+  long open = 0;
+  for (auto& r : idle)
+    open += !r->closed_by_server(std::max(0, 2500 - static_cast<int>(1000 * seconds_since(t0))));
+  EXPECT_EQ(open, 0) << "idle connections still open after " << seconds_since(t0) << " s";
+  EXPECT_TRUE(headers.closed_by_server(500)) << "incomplete headers kept their connection";
+  RecordProperty("trickle_closed_after_ms", std::to_string(std::lround(1000 * trickle_closed)));
+
+  idle.clear();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_LE(server.open_files(), files_before + 2);
+  EXPECT_EQ(status(server, server.page()), 200);
+}
+
+TEST(Server, ClosesAViewerThatStopsAnswering) {
+  Server server({"--idle-timeout", "1"});
+  ASSERT_GT(server.port, 0);
+  Client quiet(server), silent(server);
+  ASSERT_EQ(quiet.status(), 101);
+  ASSERT_EQ(silent.status(), 101);
+  // `quiet` reads (and so answers pings) without sending anything; `silent` reads nothing
+  std::atomic<int> pings{0};
+  std::atomic<bool> quiet_failed{false};
+  quiet.ws.control_callback([&](websocket::frame_type kind, beast::string_view) {
+    if (kind == websocket::frame_type::ping) ++pings;
+  });
+  std::thread reader([&] {
+    beast::flat_buffer b;
+    beast::error_code ec;
+    quiet.ws.read(b, ec);
+    if (ec && ec != boost::asio::error::operation_aborted &&
+        ec != boost::asio::error::bad_descriptor)
+      quiet_failed = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  EXPECT_GE(pings.load(), 2);
+  EXPECT_FALSE(quiet_failed) << "a viewer answering pings was closed";
+  // The one that answered nothing was closed
+  pollfd p{silent.ws.next_layer().native_handle(), POLLRDHUP, 0};
+  EXPECT_TRUE(poll(&p, 1, 500) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)))
+      << "a viewer that answered no ping is still connected";
+  beast::error_code ignored;
+  quiet.ws.next_layer().shutdown(tcp::socket::shutdown_both, ignored);
+  reader.join();
+}
+
+TEST(Server, BacksOffWhenOutOfDescriptors) {
+  Server server({}, {{RLIMIT_NOFILE, 24}});
+  ASSERT_GT(server.port, 0);
+  std::vector<std::unique_ptr<Raw>> held;
+  for (int i = 0; i < 40; ++i) held.push_back(std::make_unique<Raw>(server));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const double cpu0 = server.cpu_seconds();
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const double cpu = server.cpu_seconds() - cpu0;
+  RecordProperty("cpu_ms_in_2s", std::to_string(std::lround(1000 * cpu)));
+  EXPECT_LT(cpu, 0.3) << "the server spins when out of descriptors";
+  EXPECT_TRUE(server.alive());
+  EXPECT_EQ(status(server, server.page()), 200);  // the oldest waiting connection gave way
+  held.clear();
+  EXPECT_EQ(status(server, server.page()), 200);
 }

@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "fvr/error.h"
+#include "server/access.h"
 #include "server/view_server.h"
 
 namespace fvr::cli {
@@ -18,6 +19,8 @@ struct ViewArgs {
   int port = 8080;
   int max_size = 2048;
   int threads = 0;
+  double idle_timeout = 10;
+  double view_memory_mib = 0;
   bool quiet = false;
 };
 
@@ -48,6 +51,11 @@ void run(const ViewArgs& a) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   if (a.port < 0 || a.port > 65535) throw UsageError("--port: must be 0 to 65535");
   if (a.max_size < 16 || a.max_size > 8192) throw UsageError("--max-size: must be 16 to 8192");
+  server::parse_listen_address(a.host);  // before loading the volume
+  if (!(a.idle_timeout >= 0.1 && a.idle_timeout <= 3600))
+    throw UsageError("--idle-timeout: must be 0.1 to 3600 seconds");
+  if (!(a.view_memory_mib >= 0 && a.view_memory_mib <= 1 << 24))
+    throw UsageError("--view-memory: must be 0 to 16777216 MiB");
   Progress progress(a.quiet);
   std::string what;
   const Volume vol = load_volume(a.source, progress, &what);
@@ -57,6 +65,8 @@ void run(const ViewArgs& a) {
   opt.max_size = a.max_size;
   opt.threads = a.threads;
   opt.quiet = a.quiet;
+  opt.idle_timeout = a.idle_timeout;
+  opt.memory_budget = static_cast<std::size_t>(a.view_memory_mib * 1024 * 1024);
   opt.source_args = source_args(a.source);
   progress.summary("serving " + what);
   const int status = server::run_view_server(vol, opt);
@@ -69,12 +79,20 @@ void add_view_command(CLI::App& app) {
   auto args = std::make_shared<ViewArgs>();
   auto* cmd = app.add_subcommand("view", "Serve an interactive X-ray viewer to the browser");
   add_source_options(*cmd, args->source);
-  cmd->add_option("--host", args->host, "Address to listen on (0.0.0.0: all, with a warning)")
+  cmd->add_option("--host", args->host,
+                  "IP address to listen on (any but loopback warns: see docs/viewer.md)")
       ->capture_default_str();
   cmd->add_option("--port", args->port, "Port (0: any free port)")->capture_default_str();
   cmd->add_option("--max-size", args->max_size, "Largest image side a viewer may request")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
+  cmd->add_option("--idle-timeout", args->idle_timeout,
+                  "Seconds a connection may take to send its request, or a viewer to answer a "
+                  "ping")
+      ->capture_default_str();
+  cmd->add_option("--view-memory", args->view_memory_mib,
+                  "MiB one view may allocate (default: 1024, or a quarter of the available "
+                  "memory if less)");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress on stderr");
   cmd->callback([args] { run(*args); });
 }

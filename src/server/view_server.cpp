@@ -1,36 +1,31 @@
-// The viewer's server. One thread per connection: HTTP requests get the embedded page, a
-// WebSocket upgrade gets a session that renders the newest request it has (latest wins), in
-// turn with the other sessions (a FIFO ticket lock: rendering is shared fairly).
+// The viewer's server, on one I/O thread (Boost.Asio, asynchronous): HTTP requests get the
+// embedded page, a WebSocket upgrade gets a viewer session that renders the newest request it
+// has (latest wins). Renders run on the renderer's own thread, one at a time in arrival order
+// across viewers. Every connection has a deadline; the number of connections is capped.
 #include "view_server.h"
 
 #include <pthread.h>
 #include <signal.h>
 
-#include <algorithm>
 #include <atomic>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <cerrno>
 #include <chrono>
-#include <cmath>
-#include <condition_variable>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
+#include <deque>
 #include <list>
-#include <map>
-#include <mutex>
-#include <nlohmann/json.hpp>
+#include <memory>
 #include <optional>
 #include <thread>
-#include <tuple>
 
+#include "access.h"
 #include "fvr/error.h"
-#include "fvr/filter.h"
-#include "fvr/spectrum.h"
-#include "io/image_output.h"
-#include "io/volume_io.h"
+#include "renderer.h"
 
 namespace fvr::server {
 
@@ -41,353 +36,374 @@ namespace {
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
-using tcp = boost::asio::ip::tcp;
-using json = nlohmann::json;
+namespace ip = boost::asio::ip;
+using tcp = ip::tcp;
 
-// Rendering in arrival order across sessions.
-class TicketLock {
- public:
-  void lock() {
-    std::unique_lock l(m_);
-    const unsigned long mine = next_++;
-    cv_.wait(l, [&] { return serving_ == mine; });
-  }
-  void unlock() {
-    std::lock_guard l(m_);
-    ++serving_;
-    cv_.notify_all();
+class HttpSession;
+class ViewerSession;
+
+// What the sessions share, on the I/O thread; the worker's jobs use only `renderer` and `io`.
+struct Server {
+  Server(boost::asio::io_context& io, tcp::acceptor& acceptor, Renderer& renderer,
+         const ViewServerOptions& options, const ip::address& address, int port)
+      : io(io),
+        acceptor(acceptor),
+        renderer(renderer),
+        options(options),
+        policy(address, port),
+        token(make_token()),
+        timeout(static_cast<long>(options.idle_timeout * 1000)) {}
+
+  void accept();
+  void on_accept(beast::error_code ec, tcp::socket socket);
+  bool close_oldest_request();  // false when there is none
+  void stop();
+  template <typename T>
+  static std::size_t live(std::list<std::weak_ptr<T>>& list) {
+    list.remove_if([](const std::weak_ptr<T>& w) { return w.expired(); });
+    return list.size();
   }
 
- private:
-  std::mutex m_;
-  std::condition_variable cv_;
-  unsigned long next_ = 0, serving_ = 0;
+  boost::asio::io_context& io;
+  tcp::acceptor& acceptor;
+  Renderer& renderer;
+  const ViewServerOptions& options;
+  const HostPolicy policy;
+  const std::string token;
+  const std::chrono::milliseconds timeout;
+  boost::asio::steady_timer retry{io};
+  bool stopping = false;
+  std::chrono::steady_clock::time_point last_accept_warning{};
+  std::list<std::weak_ptr<HttpSession>> requests;  // oldest first
+  std::list<std::weak_ptr<ViewerSession>> viewers;
+  // Last, so that it ends first: the render it may be running finishes while all the above
+  // still exist, and the sessions its queued jobs hold end with it
+  Worker worker;
 };
 
-// The spectra the viewers use: the default, and a few made for requested tolerances.
-class Spectra {
- public:
-  Spectra(const Volume& v, int threads) : volume_(v), threads_(threads) {
-    SpectrumOptions o;
-    o.threads = threads;
-    by_tolerance_.emplace(0.0, std::make_shared<Spectrum>(v, o));
-  }
-  std::shared_ptr<const Spectrum> get(double tolerance) {
-    std::lock_guard l(m_);
-    auto it = by_tolerance_.find(tolerance);
-    if (it != by_tolerance_.end()) return it->second;
-    if (by_tolerance_.size() >= 3) by_tolerance_.erase(std::prev(by_tolerance_.end()));
-    SpectrumOptions o;
-    o.threads = threads_;
-    o.tolerance = tolerance;
-    return by_tolerance_.emplace(tolerance, std::make_shared<Spectrum>(volume_, o)).first->second;
-  }
-  const Spectrum& base() { return *by_tolerance_.at(0.0); }
-
- private:
-  const Volume& volume_;
-  int threads_;
-  std::mutex m_;
-  std::map<double, std::shared_ptr<const Spectrum>> by_tolerance_;
-};
-
-struct Shared {
-  Spectra* spectra = nullptr;
-  const Volume* volume = nullptr;
-  ViewServerOptions options;
-  TicketLock render_lock;
-  std::atomic<bool> stopping{false};
-  std::mutex sockets_mutex;
-  std::list<tcp::socket*> sockets;  // open connections, closed on shutdown
-};
-
-// --- Request validation -----------------------------------------------------------------
-
-Vec3 vec3(const json& j, const char* key) {
-  if (!j.contains(key) || !j[key].is_array() || j[key].size() != 3)
-    throw UsageError(std::string(key) + " must be an array of three numbers");
-  Vec3 v;
-  for (int i = 0; i < 3; ++i) {
-    if (!j[key][i].is_number()) throw UsageError(std::string(key) + " must hold numbers");
-    v[i] = j[key][i].get<double>();
-    if (!std::isfinite(v[i])) throw UsageError(std::string(key) + " must be finite");
-  }
-  return v;
-}
-
-double number(const json& j, const char* key, double fallback, double lo, double hi) {
-  if (!j.contains(key)) return fallback;
-  if (!j[key].is_number()) throw UsageError(std::string(key) + " must be a number");
-  const double v = j[key].get<double>();
-  if (!std::isfinite(v) || v < lo || v > hi) throw UsageError(std::string(key) + " out of range");
-  return v;
-}
-
-struct Request {
-  long id = 0;
-  std::string type;
-  View view;
-  ProjectOptions project;
-  std::optional<std::pair<double, double>> window;
-  bool invert = false;
-  double tolerance = 0;
-};
-
-// The request's id, when the message has a numeric one (errors echo it).
-long request_id(const std::string& text) {
-  try {
-    const json j = json::parse(text);
-    if (j.is_object() && j.contains("id") && j["id"].is_number_integer())
-      return j["id"].get<long>();
-  } catch (const std::exception&) {
-  }
-  return 0;
-}
-
-Request parse_request(const std::string& text, const Shared& s) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const std::exception&) {
-    throw UsageError("the message is not JSON");
-  }
-  if (!j.is_object() || !j.contains("type") || !j["type"].is_string())
-    throw UsageError("the message has no type");
-  Request r;
-  r.type = j["type"].get<std::string>();
-  if (r.type != "render" && r.type != "save") throw UsageError("unknown message type");
-  r.id = static_cast<long>(number(j, "id", 0, -1e15, 1e15));
-  const int max = s.options.max_size;
-  ViewRequest v;
-  v.direction = vec3(j, "direction");
-  v.up = vec3(j, "up");
-  v.center = vec3(j, "center");
-  v.width = static_cast<int>(number(j, "width", 0, 1, max));
-  v.height = static_cast<int>(number(j, "height", 0, 1, max));
-  if (v.width < 1 || v.height < 1) throw UsageError("width and height are required");
-  v.pixel_spacing = number(j, "pixel_spacing", 0, 1e-6, 1e6);
-  const auto& g = s.spectra->base().geometry();
-  r.view = resolve_view(v, g);
-  r.project.level = r.type == "save" ? 0 : static_cast<int>(number(j, "level", 0, 0, 6));
-  if (j.contains("filter") && j["filter"].is_string() && !j["filter"].get<std::string>().empty())
-    r.project.filter =
-        FrequencyFilter::parse(j["filter"].get<std::string>(), 1 / (8 * g.min_spacing()));
-  if (j.contains("window") && j["window"].is_array()) {
-    if (j["window"].size() != 2 || !j["window"][0].is_number() || !j["window"][1].is_number())
-      throw UsageError("window must be \"auto\" or [lo, hi]");
-    const double lo = j["window"][0].get<double>(), hi = j["window"][1].get<double>();
-    if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo))
-      throw UsageError("window needs finite lo < hi");
-    r.window = std::pair{lo, hi};
-  }
-  r.invert = j.contains("invert") && j["invert"].is_boolean() && j["invert"].get<bool>();
-  r.tolerance = number(j, "tolerance", 0, 0, 0.1);
-  if (r.tolerance > 0 && r.tolerance < 2e-7) throw UsageError("tolerance below 2e-7");
-  return r;
+std::string_view view(beast::string_view s) {
+  return {s.data(), s.size()};
 }
 
 // --- HTTP -------------------------------------------------------------------------------
 
-template <typename Body>
-void send(tcp::socket& socket, http::response<Body>& res) {
-  res.prepare_payload();
-  http::write(socket, res);
-}
+using Response = http::response<http::string_body>;
 
-void serve_http(tcp::socket& socket, const http::request<http::string_body>& req) {
-  http::response<http::string_body> res;
-  res.version(req.version());
+constexpr const char* kPlainPolicy =
+    "default-src 'none'; frame-ancestors 'none'; base-uri 'none'; form-action 'none'";
+
+Response response(unsigned version, http::status status, const std::string& type,
+                  std::string body) {
+  Response res(status, version);
   res.set(http::field::server, "fvr");
   res.set(http::field::cache_control, "no-store");
+  res.set(http::field::content_type, type);
+  res.set("X-Content-Type-Options", "nosniff");
+  res.set("X-Frame-Options", "DENY");
+  res.set("Referrer-Policy", "no-referrer");
+  res.set("Cross-Origin-Resource-Policy", "same-origin");
+  res.set("Content-Security-Policy", kPlainPolicy);
   res.keep_alive(false);
-  const std::string target(req.target());
-  if (req.method() != http::verb::get) {
-    res.result(http::status::method_not_allowed);
-    res.body() = "only GET\n";
-  } else if (target == "/" || target == "/index.html") {
-    res.set(http::field::content_type, "text/html; charset=utf-8");
-    res.body() = std::string(web_index_html);
-  } else if (target == "/app.js") {
-    res.set(http::field::content_type, "text/javascript; charset=utf-8");
-    res.body() = std::string(web_app_js);
-  } else if (target == "/style.css") {
-    res.set(http::field::content_type, "text/css; charset=utf-8");
-    res.body() = std::string(web_style_css);
-  } else {
-    res.result(http::status::not_found);
-    res.body() = "not found\n";
-  }
-  send(socket, res);
+  res.body() = std::move(body);
+  res.prepare_payload();
+  return res;
 }
 
-// --- WebSocket session ------------------------------------------------------------------
-
-json info_message(Shared& s) {
-  const Volume& v = *s.volume;
-  const auto& g = s.spectra->base().geometry();
-  const View def = resolve_view({}, g);
-  const auto [lo, hi] = value_range(v);
-  // Window presets from the histogram of a typical projection (the default view): the
-  // percentiles that bound all of it, its thinner part and its denser part
-  const Image img = s.spectra->base().project(def);
-  std::vector<float> sorted = img.pixels;
-  std::sort(sorted.begin(), sorted.end());
-  const auto at = [&](double q) {
-    return static_cast<double>(sorted[static_cast<std::size_t>(q * (sorted.size() - 1))]);
-  };
-  json presets = json::array();
-  for (const auto& [name, lo, hi] :
-       {std::tuple{"full range (0.5-99.5 %)", 0.005, 0.995},
-        std::tuple{"thin (1-60 %)", 0.01, 0.60}, std::tuple{"dense (40-99.9 %)", 0.40, 0.999}})
-    if (at(hi) > at(lo)) presets.push_back({{"name", name}, {"window", {at(lo), at(hi)}}});
-  return {{"type", "info"},
-          {"size", {v.size[0], v.size[1], v.size[2]}},
-          {"spacing", {v.spacing.x, v.spacing.y, v.spacing.z}},
-          {"center", {def.center.x, def.center.y, def.center.z}},
-          {"extent", 2 * g.projected_half_extent(def.right)},
-          {"range", {lo, hi}},
-          {"presets", presets},
-          {"default_width", def.width},
-          {"default_height", def.height},
-          {"pixel_spacing", def.pixel_spacing},
-          {"source", s.options.source_args},
-          {"max_size", s.options.max_size},
-          {"labels", s.options.source_args.find("--phantom") == std::string::npos}};
+Response plain(unsigned version, http::status status, std::string body) {
+  return response(version, status, "text/plain; charset=utf-8", std::move(body));
 }
 
-void run_session(Shared& s, websocket::stream<tcp::socket>& ws) {
-  ws.read_message_max(64 * 1024);
-  ws.text(true);
-  ws.write(boost::asio::buffer(info_message(s).dump()));
-  beast::flat_buffer buffer;
-  std::optional<Request> pending_save, pending_render;
-  const auto reply_error = [&](long id, const std::string& message) {
-    ws.text(true);
-    ws.write(boost::asio::buffer(json{{"type", "error"}, {"id", id}, {"message", message}}.dump()));
-  };
-  while (!s.stopping) {
-    // Wait for a message when nothing is pending, then take everything already queued: only
-    // the newest request is rendered
-    const bool idle = !pending_save && !pending_render;
-    while (idle || ws.next_layer().available() > 0) {
-      buffer.clear();
-      ws.read(buffer);
-      if (!ws.got_text()) {
-        reply_error(0, "binary messages are not accepted");
-        continue;
-      }
-      const std::string text = beast::buffers_to_string(buffer.data());
-      try {
-        Request r = parse_request(text, s);
-        (r.type == "save" ? pending_save : pending_render) = std::move(r);
-      } catch (const Error& e) {
-        reply_error(request_id(text), e.what());
-      }
-      if (ws.next_layer().available() == 0) break;
-    }
-    // A save first (it asked for an exact file), then the newest view
-    std::optional<Request>& next = pending_save ? pending_save : pending_render;
-    if (!next) continue;
-    const Request r = std::move(*next);
-    next.reset();
-
-    // Render in turn with the other sessions
-    Image img;
-    double ms = 0;
-    try {
-      const auto spectrum = s.spectra->get(r.tolerance);
-      std::lock_guard turn(s.render_lock);
-      const auto t0 = std::chrono::steady_clock::now();
-      img = spectrum->project(r.view, r.project);
-      ms = 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    } catch (const Error& e) {
-      reply_error(r.id, e.what());
-      continue;
-    }
-    const auto window = r.window ? *r.window : io::auto_window(img);
-    if (r.type == "render") {
-      const std::vector<std::uint8_t> grey = io::grey8(img, window, r.invert);
-      ws.text(true);
-      ws.write(boost::asio::buffer(json{{"type", "frame"},
-                                        {"id", r.id},
-                                        {"width", img.width},
-                                        {"height", img.height},
-                                        {"ms", ms},
-                                        {"level", r.project.level},
-                                        {"window", {window.first, window.second}}}
-                                       .dump()));
-      ws.binary(true);
-      ws.write(boost::asio::buffer(grey));
-    } else {
-      // The PNG fvr render writes for this view
-      io::OutputOptions out;
-      out.window = window;
-      out.invert = r.invert;
-      const auto dir = std::filesystem::temp_directory_path();
-      const std::string path =
-          (dir / ("fvr-view-" + std::to_string(::getpid()) + "-" +
-                  std::to_string(reinterpret_cast<std::uintptr_t>(&ws)) + ".png"))
-              .string();
-      io::write_image(img, path, out);
-      std::ifstream in(path, std::ios::binary);
-      const std::string png((std::istreambuf_iterator<char>(in)), {});
-      std::filesystem::remove(path);
-      ws.text(true);
-      ws.write(
-          boost::asio::buffer(json{{"type", "png"}, {"id", r.id}, {"bytes", png.size()}}.dump()));
-      ws.binary(true);
-      ws.write(boost::asio::buffer(png));
-    }
-  }
-}
-
-// Keeps a connection's socket where shutdown can reach it, for as long as it lives.
-class Registered {
+// A connection before (or instead of) a WebSocket: reads one request within the deadline,
+// answers it and closes, or hands the connection to a viewer session.
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  Registered(Shared& s, tcp::socket* socket) : s_(s), socket_(socket) {
-    std::lock_guard l(s_.sockets_mutex);
-    s_.sockets.push_back(socket_);
-    if (s_.stopping) {
-      beast::error_code ec;
-      socket_->shutdown(tcp::socket::shutdown_both, ec);
-    }
+  HttpSession(Server& s, tcp::socket socket) : s_(s), stream_(std::move(socket)) {}
+
+  void start() {
+    parser_.emplace();
+    parser_->header_limit(8 * 1024);
+    parser_->body_limit(16 * 1024);
+    stream_.expires_after(s_.timeout);  // the whole request, however slowly it trickles in
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
   }
-  ~Registered() {
-    std::lock_guard l(s_.sockets_mutex);
-    s_.sockets.remove(socket_);
+
+  void close() {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+    stream_.close();
   }
 
  private:
-  Shared& s_;
-  tcp::socket* socket_;
+  void on_read(beast::error_code ec, std::size_t) {
+    if (ec) return close();  // malformed, too large, too slow or abandoned
+    http::request<http::string_body> req = parser_->release();
+    std::optional<Response> res = answer(req);
+    if (!res) return;  // now a viewer session
+    res_ = std::move(*res);
+    stream_.expires_after(s_.timeout);
+    http::async_write(stream_, res_,
+                      beast::bind_front_handler(&HttpSession::on_write, shared_from_this()));
+  }
+
+  void on_write(beast::error_code, std::size_t) {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    stream_.close();
+  }
+
+  // The response, or nothing when the connection became a viewer session.
+  std::optional<Response> answer(http::request<http::string_body>& req);
+
+  Server& s_;
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  Response res_;
 };
 
-void handle_connection(Shared& s, tcp::socket socket) {
-  try {
-    std::optional<Registered> registered(std::in_place, s, &socket);
-    beast::flat_buffer buffer;
-    http::request_parser<http::string_body> parser;
-    parser.header_limit(8 * 1024);
-    parser.body_limit(16 * 1024);
-    http::read(socket, buffer, parser);
-    auto req = parser.release();
-    if (websocket::is_upgrade(req) && req.target() == "/ws") {
-      registered.reset();
-      websocket::stream<tcp::socket> ws(std::move(socket));
-      const Registered again(s, &ws.next_layer());
-      try {
-        ws.accept(req);
-        run_session(s, ws);
-      } catch (...) {
-      }
-      return;
-    }
-    serve_http(socket, req);
-    beast::error_code ec;
-    socket.shutdown(tcp::socket::shutdown_send, ec);
-  } catch (const std::exception&) {
-    // A malformed or abandoned request: drop this connection, keep serving
+// --- WebSocket session ------------------------------------------------------------------
+
+class ViewerSession : public std::enable_shared_from_this<ViewerSession> {
+ public:
+  ViewerSession(Server& s, beast::tcp_stream stream) : s_(s), ws_(std::move(stream)) {}
+
+  void start(http::request<http::string_body> req) {
+    req_ = std::move(req);
+    beast::get_lowest_layer(ws_).expires_never();  // the WebSocket keeps its own time
+    websocket::stream_base::timeout t;
+    t.handshake_timeout = s_.timeout;
+    t.idle_timeout = s_.timeout;  // a ping at half of it; closed if the peer stays silent
+    t.keep_alive_pings = true;
+    ws_.set_option(t);
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::response_type& res) { res.set(http::field::server, "fvr"); }));
+    ws_.read_message_max(64 * 1024);
+    ws_.async_accept(req_,
+                     beast::bind_front_handler(&ViewerSession::on_accept, shared_from_this()));
   }
+
+  void close() {
+    closed_ = true;
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
+    beast::get_lowest_layer(ws_).close();
+  }
+
+ private:
+  void on_accept(beast::error_code ec) {
+    if (ec) return close();
+    send({{false, s_.renderer.info()}});
+    read();
+  }
+
+  void read() {
+    ws_.async_read(buffer_, beast::bind_front_handler(&ViewerSession::on_read, shared_from_this()));
+  }
+
+  void on_read(beast::error_code ec, std::size_t) {
+    if (ec) return close();  // closed, too large a message, or the peer went silent
+    if (!ws_.got_text()) {
+      send({error_message(0, "binary messages are not accepted")});
+    } else {
+      const std::string text = beast::buffers_to_string(buffer_.data());
+      try {
+        Request r = s_.renderer.parse(text);
+        (r.type == "save" ? pending_save_ : pending_render_) = std::move(r);
+      } catch (const Error& e) {
+        send({error_message(request_id(text), e.what())});
+      }
+    }
+    buffer_.consume(buffer_.size());
+    if (closed_) return;
+    render_next();
+    read();
+  }
+
+  // A save first (it asked for an exact file), then the newest view: one at a time, the next
+  // once the reply to the last is written
+  void render_next() {
+    if (busy_ || closed_ || s_.stopping) return;
+    std::optional<Request>& next = pending_save_ ? pending_save_ : pending_render_;
+    if (!next) return;
+    busy_ = true;
+    s_.worker.post([self = shared_from_this(), r = std::move(*next)]() mutable {
+      std::vector<Message> reply;
+      try {
+        if (!self->closed_) reply = self->s_.renderer.render(r);
+      } catch (const std::exception& e) {
+        reply = {error_message(r.id, std::string("the render failed: ") + e.what())};
+      }
+      boost::asio::io_context& io = self->s_.io;
+      // The session ends on the I/O thread, never here
+      boost::asio::post(io, [self = std::move(self), reply = std::move(reply)]() mutable {
+        self->on_rendered(std::move(reply));
+      });
+    });
+    next.reset();
+  }
+
+  void on_rendered(std::vector<Message> reply) {
+    if (closed_) return;
+    if (reply.empty()) {
+      busy_ = false;
+      return render_next();
+    }
+    send(std::move(reply), true);
+  }
+
+  // Queues whole messages (a header is never parted from its pixels); a peer that lets many
+  // pile up unread is dropped. `reply`: they answer the render that keeps this session busy.
+  void send(std::vector<Message> messages, bool reply = false) {
+    for (auto& m : messages) out_.push_back({std::move(m), false});
+    out_.back().ends_reply = reply;
+    if (out_.size() > 64) return close();
+    if (!writing_) write();
+  }
+
+  void write() {
+    writing_ = true;
+    ws_.text(!out_.front().message.binary);
+    ws_.async_write(boost::asio::buffer(out_.front().message.data),
+                    beast::bind_front_handler(&ViewerSession::on_write, shared_from_this()));
+  }
+
+  void on_write(beast::error_code ec, std::size_t) {
+    writing_ = false;
+    if (ec) return close();
+    const bool ended_reply = out_.front().ends_reply;
+    out_.pop_front();
+    if (!out_.empty()) write();
+    if (ended_reply) {
+      busy_ = false;
+      render_next();
+    }
+  }
+
+  struct Outgoing {
+    Message message;
+    bool ends_reply;
+  };
+
+  Server& s_;
+  websocket::stream<beast::tcp_stream> ws_;
+  http::request<http::string_body> req_;
+  beast::flat_buffer buffer_;
+  std::optional<Request> pending_save_, pending_render_;
+  std::atomic<bool> closed_{false};  // read by the worker, to skip a render nobody awaits
+  bool busy_ = false;                // a render queued or running, or its reply being written
+  bool writing_ = false;
+  std::deque<Outgoing> out_;
+};
+
+std::optional<Response> HttpSession::answer(http::request<http::string_body>& req) {
+  const unsigned version = req.version();
+  beast::error_code ec;
+  const ip::address local = stream_.socket().local_endpoint(ec).address();
+  const std::string_view host = view(req[http::field::host]);
+  if (!s_.policy.host_allowed(host, local))
+    return plain(version, http::status::forbidden,
+                 "forbidden: the Host is not this server's address and port\n");
+  if (req.method() != http::verb::get) {
+    Response res = plain(version, http::status::method_not_allowed, "only GET\n");
+    res.set(http::field::allow, "GET");
+    return res;
+  }
+  const std::string_view target = view(req.target());
+  const std::string_view path = target_path(target);
+  const auto token = query_value(target, "token");
+  const bool authorised = token && same_secret(*token, s_.token);
+  if (path == "/ws") {
+    if (!websocket::is_upgrade(req))
+      return plain(version, http::status::bad_request, "a WebSocket only\n");
+    // A page of another site may open a WebSocket here: only this server's page may
+    if (!authorised || !s_.policy.origin_allowed(view(req[http::field::origin]), local))
+      return plain(version, http::status::forbidden, "forbidden\n");
+    if (Server::live(s_.viewers) >= static_cast<std::size_t>(s_.options.max_viewers))
+      return plain(version, http::status::service_unavailable, "too many viewers\n");
+    auto viewer = std::make_shared<ViewerSession>(s_, std::move(stream_));
+    s_.viewers.push_back(viewer);
+    viewer->start(std::move(req));
+    return std::nullopt;
+  }
+  if (path == "/" || path == "/index.html") {
+    if (!authorised)
+      return plain(version, http::status::forbidden,
+                   "forbidden: open the URL fvr view printed, with its token\n");
+    Response res = response(version, http::status::ok, "text/html; charset=utf-8",
+                            std::string(web_index_html));
+    // Scripts and styles from this server only; the WebSocket to it; no framing
+    res.set("Content-Security-Policy",
+            "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
+            "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'none'");
+    return res;
+  }
+  if (path == "/app.js")
+    return response(version, http::status::ok, "text/javascript; charset=utf-8",
+                    std::string(web_app_js));
+  if (path == "/style.css")
+    return response(version, http::status::ok, "text/css; charset=utf-8",
+                    std::string(web_style_css));
+  return plain(version, http::status::not_found, "not found\n");
+}
+
+// --- Accepting --------------------------------------------------------------------------
+
+void Server::accept() {
+  acceptor.async_accept(
+      [this](beast::error_code ec, tcp::socket socket) { on_accept(ec, std::move(socket)); });
+}
+
+void Server::on_accept(beast::error_code ec, tcp::socket socket) {
+  if (stopping) return;
+  if (ec) {
+    // Out of descriptors or memory: free the oldest waiting connection and try again, or wait
+    // a little when there is none; never spin on the error
+    const int e = ec.value();
+    const bool resources = ec.category() == boost::system::system_category() &&
+                           (e == EMFILE || e == ENFILE || e == ENOBUFS || e == ENOMEM);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_accept_warning > std::chrono::minutes(1)) {
+      last_accept_warning = now;
+      std::fprintf(stderr, "fvr view: cannot accept a connection (%s); retrying\n",
+                   ec.message().c_str());
+    }
+    if (resources && close_oldest_request()) return accept();
+    retry.expires_after(std::chrono::milliseconds(100));
+    retry.async_wait([this](beast::error_code e) {
+      if (!e && !stopping) accept();
+    });
+    return;
+  }
+  try {
+    beast::error_code ignored;
+    socket.set_option(tcp::no_delay(true), ignored);  // frames are two messages: no Nagle delay
+    if (live(requests) >= static_cast<std::size_t>(options.max_requests)) close_oldest_request();
+    auto session = std::make_shared<HttpSession>(*this, std::move(socket));
+    requests.push_back(session);
+    session->start();
+  } catch (const std::exception&) {
+    // Refused: the socket closes with it
+  }
+  accept();
+}
+
+bool Server::close_oldest_request() {
+  if (live(requests) == 0) return false;
+  if (auto oldest = requests.front().lock()) oldest->close();
+  requests.pop_front();
+  return true;
+}
+
+void Server::stop() {
+  stopping = true;
+  beast::error_code ec;
+  acceptor.close(ec);
+  retry.cancel();
+  for (auto& w : requests)
+    if (auto p = w.lock()) p->close();
+  for (auto& w : viewers)
+    if (auto p = w.lock()) p->close();
 }
 
 }  // namespace
@@ -401,83 +417,50 @@ int run_view_server(const Volume& volume, const ViewServerOptions& options) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
 
-  Spectra spectra(volume, options.threads);
-  Shared s;
-  s.spectra = &spectra;
-  s.volume = &volume;
-  s.options = options;
-
-  boost::asio::io_context io;
+  const ip::address address = parse_listen_address(options.host);
+  if (!(options.idle_timeout > 0)) throw UsageError("the idle timeout must be positive");
+  const std::string exposed = exposure(address);
+  if (!exposed.empty())
+    std::fprintf(stderr,
+                 "fvr: warning: listening on %s: anyone who can reach it and learns the URL can "
+                 "view the volume (an SSH tunnel to 127.0.0.1 is safer: see docs/viewer.md)\n",
+                 exposed.c_str());
+  boost::asio::io_context io(1);
   tcp::acceptor acceptor(io);
   try {
-    const tcp::endpoint endpoint(boost::asio::ip::make_address(options.host),
-                                 static_cast<unsigned short>(options.port));
+    const tcp::endpoint endpoint(address, static_cast<unsigned short>(options.port));
     acceptor.open(endpoint.protocol());
     acceptor.set_option(boost::asio::socket_base::reuse_address(true));
     acceptor.bind(endpoint);
     acceptor.listen();
   } catch (const std::exception& e) {
-    throw Error("cannot listen on " + options.host + ":" + std::to_string(options.port) + ": " +
-                e.what());
+    throw Error("cannot listen on " + url_host(address) + ":" + std::to_string(options.port) +
+                ": " + e.what());
   }
   const int port = acceptor.local_endpoint().port();
-  if (options.host == "0.0.0.0" || options.host == "::")
-    std::fprintf(stderr,
-                 "fvr: warning: listening on all interfaces (%s): anyone who can reach "
-                 "this machine can view the volume\n",
-                 options.host.c_str());
-  std::printf("fvr view: http://%s:%d/\n",
-              options.host == "0.0.0.0" ? "127.0.0.1" : options.host.c_str(), port);
+
+  Renderer renderer(volume, options);  // connections wait in the backlog meanwhile
+  Server s(io, acceptor, renderer, options, address, port);
+  std::printf("fvr view: http://%s:%d/?token=%s\n", url_host(reachable_address(address)).c_str(),
+              port, s.token.c_str());
   std::fflush(stdout);
 
   std::thread waiter([&] {
     int sig = 0;
     sigwait(&signals, &sig);
-    s.stopping = true;
-    beast::error_code ec;
-    {
-      // Wake the blocking accept with a connection of our own
-      boost::asio::io_context wake_io;
-      tcp::socket wake(wake_io);
-      const auto address = options.host == "0.0.0.0" ? boost::asio::ip::make_address("127.0.0.1")
-                           : options.host == "::"    ? boost::asio::ip::make_address("::1")
-                                                     : boost::asio::ip::make_address(options.host);
-      wake.connect(tcp::endpoint(address, static_cast<unsigned short>(port)), ec);
-    }
-    std::lock_guard l(s.sockets_mutex);
-    for (tcp::socket* socket : s.sockets) socket->shutdown(tcp::socket::shutdown_both, ec);
+    boost::asio::post(io, [&] { s.stop(); });
   });
-
-  struct Connection {
-    std::thread thread;
-    std::shared_ptr<std::atomic<bool>> done;
-  };
-  std::list<Connection> connections;
-  while (!s.stopping) {
-    beast::error_code ec;
-    tcp::socket socket(io);
-    acceptor.accept(socket, ec);
-    // Reap the connections that have ended
-    for (auto it = connections.begin(); it != connections.end();)
-      if (*it->done) {
-        it->thread.join();
-        it = connections.erase(it);
-      } else {
-        ++it;
-      }
-    if (ec) continue;
-    socket.set_option(tcp::no_delay(true), ec);  // frames are two messages: no Nagle delay
-    auto done = std::make_shared<std::atomic<bool>>(false);
-    connections.push_back({std::thread([&s, done, sock = std::move(socket)]() mutable {
-                             handle_connection(s, std::move(sock));
-                             *done = true;
-                           }),
-                           done});
+  s.accept();
+  // A handler that throws (out of memory, say) loses its connection, not the server
+  for (;;) {
+    try {
+      io.run();
+      break;
+    } catch (const std::exception& e) {
+      if (!options.quiet) std::fprintf(stderr, "fvr view: %s\n", e.what());
+    }
   }
   waiter.join();
-  beast::error_code ec;
-  acceptor.close(ec);
-  for (auto& c : connections) c.thread.join();
   if (!options.quiet) std::fprintf(stderr, "fvr view: stopped\n");
   return 0;
 }

@@ -1,6 +1,7 @@
 // fvr view's server: HTTP for the page, a WebSocket per viewer for frames (Boost.Beast).
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "fvr/volume.h"
@@ -8,17 +9,28 @@
 namespace fvr::server {
 
 struct ViewServerOptions {
-  std::string host = "127.0.0.1";
+  std::string host = "127.0.0.1";  // an IP address (checked with parse_listen_address)
   int port = 8080;
   int max_size = 2048;      // largest image side a client may ask for
   std::string source_args;  // how `fvr render` names the volume (for "copy the command")
   bool quiet = false;
   int threads = 0;
+  // Seconds a connection has to send its request, and that a viewer may leave a ping
+  // unanswered, before it is closed.
+  double idle_timeout = 10;
+  // Bytes one projection may allocate; 0: min(1 GiB, a quarter of the memory available).
+  std::size_t memory_budget = 0;
+  // At most this many viewers (WebSockets) and this many other connections at once; when the
+  // latter are all taken, a new connection closes the oldest.
+  int max_viewers = 32;
+  int max_requests = 32;
 };
 
 // Builds the spectrum, serves until SIGINT or SIGTERM, returns the exit status (0 on a clean
-// shutdown). Throws fvr::Error when the address cannot be bound. The caller blocks SIGINT and
-// SIGTERM before starting any thread (they are taken with sigwait).
+// shutdown). Prints the viewer's URL, with its secret token, as the first line on stdout.
+// Throws fvr::UsageError for a host that is not an IP address, fvr::Error when the address
+// cannot be bound. The caller blocks SIGINT and SIGTERM before starting any thread (they are
+// taken with sigwait).
 int run_view_server(const Volume& volume, const ViewServerOptions& options);
 
 }  // namespace fvr::server

@@ -1,6 +1,7 @@
 // fvr view: the browser side. The view state (direction d, up u, centre c, pixel spacing ps)
 // lives here; the server renders what it is asked for over the WebSocket at /ws and answers
-// each render with a JSON header and the W*H grey bytes (row 0 at the top).
+// each render with a JSON header and the W*H grey bytes (row 0 at the top). The page's URL
+// carries the server's secret token (?token=...), which the WebSocket presents in turn.
 // Geometry as in CONVENTIONS.md: right = d x up; pixel (a, b) is centred at
 // c + (a - (W-1)/2) ps right - (b - (H-1)/2) ps up.
 'use strict';
@@ -823,7 +824,9 @@
   }
 
   function connect() {
-    const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
+    const token = new URLSearchParams(location.search).get('token') || '';
+    const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host +
+      '/ws?token=' + encodeURIComponent(token);
     ws = new WebSocket(url);
     ws.binaryType = 'arraybuffer';
     ws.onopen = () => setStatus('connected, waiting for the volume\u2026');
