@@ -1,7 +1,9 @@
 // End-to-end test of `fvr view` in Debian's Chromium (headless, through playwright-core):
 //   node viewer.test.mjs FVR_BINARY        (tests/e2e/run.sh installs playwright-core first)
-// Starts the server on the blob phantom, drives the page with the mouse and the controls, and
-// checks the frames, the saved PNG, the copied fvr render command and a clean shutdown.
+// Starts the server on the blob phantom, opens the URL it prints (with its token), drives the
+// page with the mouse and the controls, and checks the frames, the saved PNG, the copied fvr
+// render command, that the page breaks none of its Content-Security-Policy, and a clean
+// shutdown.
 import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
@@ -186,7 +188,7 @@ async function main() {
   };
 
   try {
-    // Step 1: the server, on a free port
+    // Step 1: the server, on a free port; its URL (with the token) is its first line
     const port = await freePort();
     const base = `http://127.0.0.1:${port}`;
     server = spawn(binary, ['view', '--phantom', 'blobs', '--size-3d', '64', '--port', String(port),
@@ -197,28 +199,45 @@ async function main() {
     });
     let hasExited = null;
     exited.then((r) => { hasExited = r; });
-    server.stdout.on('data', (d) => serverLog.push(d.toString()));
+    let pageUrl = null;
+    server.stdout.on('data', (d) => {
+      serverLog.push(d.toString());
+      const m = /(http:\/\/\S+\?token=[0-9a-f]+)/.exec(serverLog.join(''));
+      if (m && !pageUrl) pageUrl = m[1];
+    });
     server.stderr.on('data', (d) => serverLog.push(d.toString()));
 
-    const up = await check('server answers GET / within 30 s', async () => {
+    const up = await check('server prints its URL and answers it within 30 s', async () => {
       const deadline = Date.now() + 30000;
       for (;;) {
         if (hasExited) throw new Error(`the server exited first (${JSON.stringify(hasExited.code ?? hasExited.signal ?? String(hasExited.error))})`);
-        try {
-          const res = await fetch(base + '/', { signal: AbortSignal.timeout(2000) });
-          if (res.ok) {
-            const html = await res.text();
-            assert(/<canvas[^>]+id="canvas"/.test(html), 'GET / is not the viewer page');
-            return `${((Date.now() - started) / 1000).toFixed(1)} s`;
+        if (pageUrl) {
+          assert(pageUrl.startsWith(base + '/?token='), `printed URL ${pageUrl}`);
+          try {
+            const res = await fetch(pageUrl, { signal: AbortSignal.timeout(2000) });
+            if (res.ok) {
+              const html = await res.text();
+              assert(/<canvas[^>]+id="canvas"/.test(html), 'GET / is not the viewer page');
+              return `${((Date.now() - started) / 1000).toFixed(1)} s`;
+            }
+          } catch (e) {
+            if (e instanceof Error && e.message.startsWith('GET /')) throw e;
           }
-        } catch (e) {
-          if (e instanceof Error && e.message.startsWith('GET /')) throw e;
         }
         if (Date.now() > deadline) throw new Error('no answer within 30 s');
         await sleep(200);
       }
     });
     if (!up) { showServerLog(); throw new Abort(); }
+
+    await check('without the token the page is refused (403)', async () => {
+      const res = await fetch(base + '/', { signal: AbortSignal.timeout(5000) });
+      assert(res.status === 403, `GET / without the token: HTTP ${res.status}`);
+      const csp = (await fetch(pageUrl, { signal: AbortSignal.timeout(5000) }))
+        .headers.get('content-security-policy') || '';
+      assert(/frame-ancestors 'none'/.test(csp), `Content-Security-Policy: ${csp}`);
+      return 'HTTP 403';
+    });
 
     await check('server serves /app.js and /style.css', async () => {
       const types = [];
@@ -245,6 +264,12 @@ async function main() {
     const page = await context.newPage();
     page.setDefaultTimeout(15000);
     page.on('pageerror', (e) => pageErrors.push(e.message));
+    // What the Content-Security-Policy blocks is reported, not thrown: collect it
+    await page.addInitScript(() => {
+      window.cspViolations = [];
+      document.addEventListener('securitypolicyviolation', (e) =>
+        window.cspViolations.push(`${e.violatedDirective} ${e.blockedURI}`));
+    });
 
     const pixels = () => page.evaluate(() => Array.from(window.fvrViewer.pixels()));
     const frame = () => page.evaluate(() => window.fvrViewer.lastFrame);
@@ -261,7 +286,7 @@ async function main() {
     };
 
     const shown = await check('page loads and shows a full frame (fvrViewer.ready)', async () => {
-      await page.goto(base + '/', { waitUntil: 'load' });
+      await page.goto(pageUrl, { waitUntil: 'load' });
       await page.waitForFunction(() => !!window.fvrViewer, null, { timeout: 10000 });
       const f = await withTimeout(page.evaluate(() => window.fvrViewer.ready), 30000,
         'fvrViewer.ready');
@@ -429,6 +454,11 @@ async function main() {
 
     await check('no JavaScript errors in the page', async () => {
       assert(pageErrors.length === 0, pageErrors.join('; '));
+    });
+
+    await check('nothing broke the Content-Security-Policy', async () => {
+      const v = await page.evaluate(() => window.cspViolations);
+      assert(v.length === 0, v.join('; '));
     });
 
     // Step 5: a clean shutdown with the page still connected
