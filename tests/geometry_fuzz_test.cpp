@@ -81,9 +81,17 @@ Case random_case(Rng& r, bool blobs) {
   std::ostringstream d;
   const double base = r.uniform(0.25, 4);
   for (int a = 0; a < 3; ++a) {
-    c.grid.size[a] = blobs ? r.integer(28, 72) : r.small(1, 96);
     c.grid.spacing[a] = r.chance(0.3) ? base : std::exp(r.uniform(std::log(0.25), std::log(4)));
     c.grid.origin[a] = r.uniform(-50, 50);
+  }
+  const double min_spacing = c.grid.min_spacing();
+  c.view.pixel_spacing = min_spacing * std::exp(r.uniform(std::log(0.2), std::log(3)));
+  if (blobs) c.view.pixel_spacing = min_spacing * std::exp(r.uniform(std::log(0.5), std::log(1.5)));
+  for (int a = 0; a < 3; ++a) {
+    // Blobs need room for 12 standard deviations (resolvable_blobs) on every axis
+    const double cells = 12 * std::max(2.2, 1.9 * c.view.pixel_spacing / c.grid.spacing[a]);
+    c.grid.size[a] = blobs ? static_cast<long>(std::ceil(1.15 * cells)) + r.integer(1, 24)
+                           : r.small(1, 96);
   }
   c.grid.direction = random_frame(r);
   d << "grid " << c.grid.size[0] << "x" << c.grid.size[1] << "x" << c.grid.size[2] << " spacing "
@@ -100,9 +108,6 @@ Case random_case(Rng& r, bool blobs) {
   c.view.azimuth = r.chance(0.5) ? r.uniform(-180, 180) : 0;
   c.view.elevation = r.chance(0.5) ? r.uniform(-89, 89) : 0;
   c.view.roll = r.chance(0.5) ? r.uniform(-180, 180) : 0;
-  const double min_spacing = c.grid.min_spacing();
-  c.view.pixel_spacing = min_spacing * std::exp(r.uniform(std::log(0.2), std::log(3)));
-  if (blobs) c.view.pixel_spacing = min_spacing * std::exp(r.uniform(std::log(0.5), std::log(2)));
   c.view.width = static_cast<int>(r.small(1, 300));
   c.view.height = static_cast<int>(r.small(1, 300));
   if (r.chance(0.3)) c.view.center = c.grid.center() + r.uniform(0, 20) * r.direction();
@@ -216,18 +221,19 @@ void run_case(const Case& c, const Volume& vol, const std::vector<GaussianBlob>*
     for (float p : img.pixels) ASSERT_TRUE(std::isfinite(p)) << "a pixel is " << p;
     ++out.rendered;
     if (blobs && c.exact) {
+      // Relative to the projection's peak over the whole plane (the line through a blob's
+      // mean), not the image's: a cropped image may see only faint tails
       const Image truth = blob_projection(*blobs, view);
       double err = 0, peak = 0;
-      for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+      for (std::size_t i = 0; i < img.pixels.size(); ++i)
         err = std::max(err, std::abs(static_cast<double>(img.pixels[i]) - truth.pixels[i]));
-        peak = std::max(peak, std::abs(static_cast<double>(truth.pixels[i])));
-      }
-      if (peak > 1e-3 * blobs->front().amplitude) {
-        const double ratio = err / peak / allowed_error(c.spectrum.tolerance);
-        EXPECT_LE(ratio, 1) << "error " << err / peak << " at tolerance " << c.spectrum.tolerance;
-        out.worst_ratio = std::max(out.worst_ratio, ratio);
-        ++out.checked;
-      }
+      for (const GaussianBlob& b : *blobs)
+        peak = std::max(peak, blob_line_integral(*blobs, b.mean - 1e3 * view.direction,
+                                                 view.direction));
+      const double ratio = err / peak / allowed_error(c.spectrum.tolerance);
+      EXPECT_LE(ratio, 1) << "error " << err / peak << " at tolerance " << c.spectrum.tolerance;
+      out.worst_ratio = std::max(out.worst_ratio, ratio);
+      ++out.checked;
     }
   } catch (const Error& e) {
     // A clean refusal (too much memory, an impossible request): fine, and named
@@ -279,7 +285,7 @@ TEST(GeometryFuzz, BlobsWithinTheToleranceAtRandomGeometry) {
   }
   std::printf("[ fuzz ] seed %lu: %ld blob cases, %ld checked, worst error %.2f of the allowed\n",
               seed, cases, out.checked, out.worst_ratio);
-  EXPECT_GT(out.checked, cases / 4);
+  EXPECT_GT(out.checked, cases * 3 / 4);
 }
 
 // The reported crashes: strongly anisotropic grids at views turned by angles, whose slice rows
