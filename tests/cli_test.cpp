@@ -379,3 +379,73 @@ TEST_F(Cli, InfoDescribesTheVolume) {
   EXPECT_EQ(run("").status, 2);      // no subcommand
   EXPECT_EQ(run("render --help").status, 0);
 }
+
+// No output may be one of the inputs: the volume itself, through a link or another name, its
+// detached data file, an orbit frame, or an option's file. Refused before any work, exit 2,
+// the input unchanged.
+TEST_F(Cli, NeverOverwritesAnInput) {
+  const std::string f = float_volume("in.nrrd", std::vector<float>(4096, 2.f), 16);
+  std::ofstream(path("in.nhdr"))
+      << "NRRD0004\ntype: float\ndimension: 3\nsizes: 16 16 16\nencoding: raw\n"
+         "endian: little\ndata file: in.raw\n\n";
+  {
+    std::ofstream raw(path("in.raw"), std::ios::binary);
+    const std::vector<float> v(4096, 1.f);
+    raw.write(reinterpret_cast<const char*>(v.data()), 4096 * 4);
+  }
+  fs::create_symlink(f, path("link.nrrd"));
+  fs::copy_file(f, path("fr001.nrrd"));
+  const auto bytes = [](const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const std::string original = bytes(f), original_raw = bytes(path("in.raw"));
+  for (const std::string& args :
+       {"render " + f + " -o " + f, "render " + f + " -o " + path("link.nrrd"),
+        "render " + path("link.nrrd") + " -o " + f,
+        "render " + f + " -o " + dir_.string() + "/./in.nrrd",
+        "render " + path("in.nhdr") + " -o " + path("in.raw"),
+        "render " + path("in.nhdr") + " -o " + path("in.nhdr"),
+        "render " + path("fr001.nrrd") + " --orbit 2 -o " + path("fr%03d.nrrd")}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_MESSAGE(r, "is the input");
+  }
+  EXPECT_EQ(bytes(f), original);
+  EXPECT_EQ(bytes(path("in.raw")), original_raw);
+  EXPECT_TRUE(fs::is_symlink(path("link.nrrd")));
+}
+
+TEST_F(Cli, BoundsOnOrbitsThreadsAndPixelSpacing) {
+  Result r = run("render --size-3d 16 --orbit 0 -o " + path("o_%03d.png"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_FALSE(fs::exists(path("o_%03d.png")));
+  r = run("render --size-3d 16 --orbit 1000000 -o " + path("o_%03d.png"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  r = run("render --size-3d 16 --threads 10000 -o " + path("t.png"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_MESSAGE(r, "--threads");
+  // Pixels so small that the slice could not fit anywhere: a clear error, no output
+  for (const char* ps : {"1e-30", "1e-12", "1e-6"}) {
+    r = run("render --size-3d 16 --pixel-spacing " + std::string(ps) + " --size 4x4 -o " +
+            path("x.nrrd"));
+    EXPECT_EQ(r.status, 1) << ps << "\n" << r.output;
+    EXPECT_TRUE(r.err.find("period") != std::string::npos ||
+                r.err.find("memory") != std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(path("x.nrrd")));
+  }
+}
+
+TEST_F(Cli, HugeAndTinyViewVectorsAreNormalised) {
+  const Result ref = run("render --size-3d 16 --view-dir 1,0,0 -o " + path("ref.nrrd"));
+  ASSERT_EQ(ref.status, 0) << ref.output;
+  for (const char* v : {"1e308,0,0", "1e-320,0,0"}) {
+    const Result r =
+        run("render --size-3d 16 --view-dir " + std::string(v) + " -o " + path("v.nrrd"));
+    ASSERT_EQ(r.status, 0) << v << "\n" << r.output;
+    const Image a = io::read_image(path("v.nrrd")), b = io::read_image(path("ref.nrrd"));
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) ASSERT_EQ(a.pixels[i], b.pixels[i]) << v;
+  }
+}

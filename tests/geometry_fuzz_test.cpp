@@ -90,8 +90,8 @@ Case random_case(Rng& r, bool blobs) {
   for (int a = 0; a < 3; ++a) {
     // Blobs need room for 12 standard deviations (resolvable_blobs) on every axis
     const double cells = 12 * std::max(2.2, 1.9 * c.view.pixel_spacing / c.grid.spacing[a]);
-    c.grid.size[a] = blobs ? static_cast<long>(std::ceil(1.15 * cells)) + r.integer(1, 24)
-                           : r.small(1, 96);
+    c.grid.size[a] =
+        blobs ? static_cast<long>(std::ceil(1.15 * cells)) + r.integer(1, 24) : r.small(1, 96);
   }
   c.grid.direction = random_frame(r);
   d << "grid " << c.grid.size[0] << "x" << c.grid.size[1] << "x" << c.grid.size[2] << " spacing "
@@ -228,8 +228,8 @@ void run_case(const Case& c, const Volume& vol, const std::vector<GaussianBlob>*
       for (std::size_t i = 0; i < img.pixels.size(); ++i)
         err = std::max(err, std::abs(static_cast<double>(img.pixels[i]) - truth.pixels[i]));
       for (const GaussianBlob& b : *blobs)
-        peak = std::max(peak, blob_line_integral(*blobs, b.mean - 1e3 * view.direction,
-                                                 view.direction));
+        peak = std::max(peak,
+                        blob_line_integral(*blobs, b.mean - 1e3 * view.direction, view.direction));
       const double ratio = err / peak / allowed_error(c.spectrum.tolerance);
       EXPECT_LE(ratio, 1) << "error " << err / peak << " at tolerance " << c.spectrum.tolerance;
       out.worst_ratio = std::max(out.worst_ratio, ratio);

@@ -108,7 +108,7 @@ void run(const BenchArgs& a) {
   // Validate, then load
   if (a.views < 1) throw UsageError("--views: must be at least 1");
   if (a.raysum_views < 0) throw UsageError("--raysum-views: must be 0 or more");
-  if (a.threads < 0) throw UsageError("--threads: must be positive");
+  check_threads(a.threads);
   if (!(a.pixel_spacing >= 0) || !std::isfinite(a.pixel_spacing))
     throw UsageError("--pixel-spacing: must be positive");
   SpectrumOptions opt;

@@ -77,7 +77,7 @@ void print_json(const std::vector<Peak>& peaks) {
 void run(const FindArgs& a) {
   // Validate the flags before reading anything
   if (a.top < 1) throw UsageError("--top: must be at least 1, got " + std::to_string(a.top));
-  if (a.threads < 0) throw UsageError("--threads: must be positive");
+  check_threads(a.threads);
   if (a.threshold && !std::isfinite(*a.threshold))
     throw UsageError("--threshold: must be a finite number");
   if (!a.map.empty()) check_map_output(a.map);

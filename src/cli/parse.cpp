@@ -104,4 +104,16 @@ std::string extension(const std::string& path) {
   return dot == std::string::npos ? "" : name.substr(dot);
 }
 
+void check_threads(int threads) {
+  if (threads < 0 || threads > 1024) throw UsageError("--threads: must be 0 (all cores) to 1024");
+}
+
+void check_finite(const Image& image) {
+  long bad = 0;
+  for (float p : image.pixels) bad += !std::isfinite(p);
+  if (bad > 0)
+    throw Error("the image has " + std::to_string(bad) +
+                " NaN or infinite pixels; nothing was written");
+}
+
 }  // namespace fvr::cli

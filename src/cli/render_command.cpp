@@ -14,11 +14,14 @@
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
 #include "io/image_output.h"
+#include "io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {
 
 namespace {
+
+constexpr int kMaxOrbit = 100000;
 
 struct RenderArgs {
   SourceArgs source;
@@ -34,6 +37,7 @@ struct RenderArgs {
   std::string view_dir, up, center, size;
   double azimuth = 0, elevation = 0, roll = 0, pixel_spacing = 0;
   int orbit = 0;
+  bool orbit_given = false;
   std::string filter;
   int level = 0;
   double energy_threshold = 0;
@@ -94,6 +98,7 @@ SpectrumOptions spectrum_options(const RenderArgs& a) {
 }
 
 void check_output(const std::string& path) {
+  io::check_not_an_input(path);
   if (!io::is_supported_image_extension(path))
     throw UsageError("output '" + path +
                      "': unsupported extension (use .png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif)");
@@ -106,13 +111,17 @@ void check_output(const std::string& path) {
 
 void run(const RenderArgs& a) {
   // Validate everything that needs no volume first
-  if (a.orbit < 0) throw UsageError("--orbit: must be positive");
+  if (a.orbit_given && (a.orbit < 1 || a.orbit > kMaxOrbit))
+    throw UsageError("--orbit: must be 1 to " + std::to_string(kMaxOrbit) + " views");
   if (a.bit_depth != 8 && a.bit_depth != 16) throw UsageError("--bit-depth: must be 8 or 16");
-  if (a.threads < 0) throw UsageError("--threads: must be positive");
+  check_threads(a.threads);
   const int frames = std::max(1, a.orbit);
   if (a.orbit > 0) frame_path(a.output, 0);  // throws without a %d field
-  const std::string first = a.orbit > 0 ? frame_path(a.output, 0) : a.output;
-  check_output(first);
+  // Nothing the user gave may be overwritten: the volume's files and the option files
+  if (!a.source.input.empty()) io::protect_inputs(io::volume_files(a.source.input));
+  io::protect_inputs({a.kernel_file, a.tf});
+  for (int i = 0; i < (a.orbit > 0 ? frames : 1); ++i)
+    check_output(a.orbit > 0 ? frame_path(a.output, i) : a.output);
   io::OutputOptions out;
   out.invert = a.invert;
   out.bit_depth = a.bit_depth;
@@ -171,31 +180,42 @@ void run(const RenderArgs& a) {
   std::vector<View> views;
   for (int i = 0; i < frames; ++i)
     views.push_back(a.orbit > 0 ? orbit(base, 360.0 * i / frames) : base);
+  bool tolerance_missed = false;
+  double worst_fold = 0;
   const auto write = [&](std::size_t i, Image&& img) {
+    check_finite(img);
     io::write_image(img, a.orbit > 0 ? frame_path(a.output, static_cast<int>(i)) : a.output, out);
     if (frames > 1) progress.update("rendering views", (i + 1.0) / frames);
   };
   std::string energy_note;
-  if (spectrum && a.energy_threshold > 0) {
-    // One view at a time, to report what the threshold skipped
+  if (spectrum) {
+    // One view at a time, keeping what each view reports
     double skipped = 0, bound = 0;
     for (std::size_t i = 0; i < views.size(); ++i) {
       ProjectStats stats;
       write(i, spectrum->project(views[i], project, &stats));
       skipped += stats.skipped_fraction / views.size();
       bound = std::max(bound, stats.error_bound);
+      tolerance_missed = tolerance_missed || !stats.tolerance_met;
+      worst_fold = std::max(worst_fold, stats.fold_estimate);
     }
-    char note[160];
-    std::snprintf(note, sizeof note,
-                  "; energy threshold %g skipped %.1f%% of the samples, "
-                  "error bound %.2g of the image maximum",
-                  a.energy_threshold, 100 * skipped, bound);
-    energy_note = note;
-  } else if (spectrum) {
-    spectrum->project(views, write, project);
+    if (a.energy_threshold > 0) {
+      char note[160];
+      std::snprintf(note, sizeof note,
+                    "; energy threshold %g skipped %.1f%% of the samples, "
+                    "error bound %.2g of the image maximum",
+                    a.energy_threshold, 100 * skipped, bound);
+      energy_note = note;
+    }
   } else {
     for (std::size_t i = 0; i < views.size(); ++i) write(i, raysum(vol, views[i], a.threads));
   }
+  if (tolerance_missed)
+    std::fprintf(stderr,
+                 "fvr: warning: the memory limit capped the slice period; the fold of the "
+                 "projection's tails is estimated at up to %.1e of the image maximum, above the "
+                 "tolerance\n",
+                 worst_fold);
   char line[768];
   std::snprintf(line, sizeof line, "%d view%s %dx%d of %s (%s) in %.2f s (prepare %.2f s) -> %s%s",
                 frames, frames > 1 ? "s" : "", base.width, base.height, what.c_str(),
@@ -238,7 +258,8 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--pixel-spacing", args->pixel_spacing,
                   "Pixel size in world units (default: the smallest voxel spacing)");
   cmd->add_option("--center", args->center, "Image centre X,Y,Z (default: the volume centre)");
-  cmd->add_option("--orbit", args->orbit, "Render N views around the up axis");
+  cmd->add_option("--orbit", args->orbit, "Render N views around the up axis")
+      ->each([args](const std::string&) { args->orbit_given = true; });
   cmd->add_option("--filter", args->filter,
                   "Frequency-domain filter: lowpass:F, highpass:F, bandpass:F1,F2, "
                   "highboost:GAIN[,F] (cycles per world unit, Gaussian roll-off)");

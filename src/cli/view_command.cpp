@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "fvr/error.h"
+#include "parse.h"
 #include "server/access.h"
 #include "server/view_server.h"
 
@@ -51,6 +52,7 @@ void run(const ViewArgs& a) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   if (a.port < 0 || a.port > 65535) throw UsageError("--port: must be 0 to 65535");
   if (a.max_size < 16 || a.max_size > 8192) throw UsageError("--max-size: must be 16 to 8192");
+  check_threads(a.threads);
   server::parse_listen_address(a.host);  // before loading the volume
   if (!(a.idle_timeout >= 0.1 && a.idle_timeout <= 3600))
     throw UsageError("--idle-timeout: must be 0.1 to 3600 seconds");

@@ -6,8 +6,10 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <cstring>
 #include <numbers>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -83,6 +85,12 @@ inline double largest_side(const VolumeGeometry& geom) {
   return side;
 }
 
+inline std::string format_count(double n) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", n);
+  return b;
+}
+
 // Periods {L1, L2} of a view's slice along right and down, as doubles (see period_needed).
 inline std::array<double, 2> slice_period_needed(const VolumeGeometry& geom, const View& view,
                                                  double factor) {
@@ -105,8 +113,7 @@ inline std::array<int, 2> slice_period(const std::array<double, 2>& need) {
   std::array<int, 2> L{};
   for (int i = 0; i < 2; ++i) {
     if (!(need[i] <= kMaxPeriod))
-      throw MemoryError("the slice of this view would need a period of " +
-                        std::to_string(static_cast<double>(need[i])) +
+      throw MemoryError("the slice of this view would need a period of " + format_count(need[i]) +
                         " pixels; use a larger pixel spacing");
     L[i] = static_cast<int>(fft_size(static_cast<std::int64_t>(std::ceil(need[i] - 1e-9))));
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "fvr/error.h"
 
@@ -36,10 +37,14 @@ View resolve_view(const ViewRequest& req, const VolumeGeometry& vol) {
   for (int a = 0; a < 3; ++a)
     if (!std::isfinite(req.direction[a]) || !std::isfinite(req.up[a]))
       throw UsageError("view and up vectors must be finite");
-  const double dn = norm(req.direction), un = norm(req.up);
-  if (dn == 0) throw UsageError("the view direction is the zero vector");
-  if (un == 0) throw UsageError("the up vector is the zero vector");
-  Vec3 d = (1 / dn) * req.direction, up = (1 / un) * req.up;
+  // Normalise without overflow or underflow: scale by the largest component first
+  const auto unit = [](Vec3 v, const char* what) {
+    const double m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (m == 0) throw UsageError(std::string("the ") + what + " is the zero vector");
+    v = {v.x / m, v.y / m, v.z / m};
+    return (1 / norm(v)) * v;
+  };
+  Vec3 d = unit(req.direction, "view direction"), up = unit(req.up, "up vector");
   if (norm(cross(d, up)) < 1e-6)
     throw UsageError("the up vector is parallel to the view direction");
 

@@ -44,6 +44,19 @@ std::vector<Volume> read_volume_channels(const std::string& path, std::size_t ma
 // Writes a volume (float32) in the format its extension names. Used by tests and tools.
 void write_volume(const Volume& v, const std::string& path);
 
+// The files a volume is read from: the file itself and its detached data files (NRRD
+// "data file", MetaImage ElementDataFile, in their single, LIST and numbered forms; Analyze
+// .hdr/.img pairs), or every regular file of a folder (a DICOM series). Paths that do not
+// exist are left out.
+std::vector<std::string> volume_files(const std::string& path);
+
+// Marks files as inputs of this process: write_atomically refuses (fvr::UsageError) to write
+// any file that is one of them, also through a link or another name of the same file.
+void protect_inputs(const std::vector<std::string>& files);
+
+// Throws fvr::UsageError when `path` exists and is one of the protected inputs.
+void check_not_an_input(const std::string& path);
+
 // Writes files through a temporary name in the destination folder and renames them into place
 // when complete, so a failure leaves no partial output. `write` receives the temporary path
 // (same file name, inside a temporary folder) and may create several files there (a detached
