@@ -104,20 +104,30 @@ TEST(Filter, HighPassPlusLowPassIsTheImage) {
 }
 
 TEST(Filter, ProgressiveLevelIsTheImageLowPassedToItsCore) {
+  // On a canvas much larger than the projection, so that the image-domain filter's own period
+  // (the canvas) and the slice's are both far beyond the taper's kernel; compared inside the
+  // fixture's view
   const Fixture f;
-  const Image full = f.spectrum.project(f.view);
+  View canvas = f.view;
+  canvas.width = canvas.height = 400;
+  const auto crop = [&](const Image& big) {
+    Image small(f.view.width, f.view.height, f.view.pixel_spacing);
+    const int dx = (canvas.width - f.view.width) / 2, dy = (canvas.height - f.view.height) / 2;
+    for (int b = 0; b < small.height; ++b)
+      for (int a = 0; a < small.width; ++a) small.at(a, b) = big.at(a + dx, b + dy);
+    return small;
+  };
+  const Image full = f.spectrum.project(canvas);
   for (int level : {1, 2}) {
     ProjectOptions opt;
     opt.level = level;
-    const Image coarse = f.spectrum.project(f.view, opt);
-    ASSERT_EQ(coarse.width, full.width);
-    ASSERT_EQ(coarse.height, full.height);
+    const Image coarse = crop(f.spectrum.project(canvas, opt));
     const double band = 1 / (2 * f.view.pixel_spacing * std::ldexp(1.0, level));
-    const Image truth = filter_by_fft(full, [&](double e1, double e2) {
+    const Image truth = crop(filter_by_fft(full, [&](double e1, double e2) {
       return level_taper(e1 / band) * level_taper(e2 / band);
-    });
+    }));
     EXPECT_LE(cases::relative_error(coarse, truth), 1e-4) << "level " << level;
-    EXPECT_GT(cases::relative_error(coarse, full), 5e-4) << "level " << level;
+    EXPECT_GT(cases::relative_error(coarse, crop(full)), 5e-4) << "level " << level;
     RecordProperty("level" + std::to_string(level),
                    std::to_string(cases::relative_error(coarse, truth)));
   }

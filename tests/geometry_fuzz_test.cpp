@@ -117,7 +117,7 @@ Case random_case(Rng& r, bool blobs) {
 
   // The settings
   c.spectrum.threads = static_cast<int>(r.integer(1, 3));
-  c.spectrum.memory_limit = std::size_t{48} << 20;  // larger requests: refused, cleanly
+  c.spectrum.memory_limit = std::size_t{24} << 20;  // larger requests: refused, cleanly
   c.spectrum.transform = r.chance(0.2) ? Transform::hartley : Transform::fourier;
   if (blobs || r.chance(0.4)) {
     const double tols[] = {0, 1e-3, 1e-4, 1e-5};
@@ -304,6 +304,7 @@ TEST(GeometryFuzz, ReportedAnisotropicCrashesRender) {
     for (float& v : vol.data) v = static_cast<float>(r.uniform(0, 1));
     SpectrumOptions opt;
     opt.tolerance = 1e-5;
+    opt.period = 2;  // the crash is in the resampler, whatever the period
     const Spectrum spectrum(vol, opt);
     ViewRequest req;
     req.azimuth = c.azimuth;

@@ -2,12 +2,17 @@
 // equal exact voxel sums, and every file format renders to the same image.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "blob_cases.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
 #include "io/volume_io.h"
+#include "oblique_cases.h"
+#include "reference_projection.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;
@@ -106,3 +111,39 @@ TEST(RealVolumeFormats, DicomSeriesLoadsAndRenders) {
   EXPECT_GT(peak, 0);
   EXPECT_LE(cases::relative_error(img, truth), 1e-3);
 }
+
+// Oblique views of every shared volume hold the tolerance asked against the independent
+// band-limited reference (tools/reference_projection.h), at the default, 1e-4 and 1e-5.
+class ObliqueRealVolume : public ::testing::TestWithParam<cases::SharedVolume> {};
+
+TEST_P(ObliqueRealVolume, ToleranceHoldsAgainstTheReference) {
+  const cases::SharedVolume& c = GetParam();
+  REQUIRE_DATA(c.path);
+  const Volume vol = load(c.path);
+  const auto views = cases::oblique_views(vol);
+  std::vector<Image> refs;
+  for (const View& v : views)
+    refs.push_back(reference::band_limited_projection(vol, v, cases::reference_factor(vol, v)));
+  for (double tol : {0.0, 1e-4, 1e-5}) {
+    SpectrumOptions opt;
+    opt.tolerance = tol;
+    const Spectrum sp(vol, opt);
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      ProjectStats st;
+      const Image img = sp.project(views[i], {}, &st);
+      const double err = reference::relative_error(img, refs[i]);
+      EXPECT_LE(err, cases::allowed_error(tol))
+          << c.name << " view " << i << " tolerance " << tol << " period "
+          << st.period / vol.spacing.x << " fold estimate " << st.fold_estimate;
+      EXPECT_TRUE(st.tolerance_met);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, ObliqueRealVolume, ::testing::ValuesIn(cases::kSharedVolumes),
+                         [](const auto& info) {
+                           std::string n = info.param.path;
+                           for (char& ch : n)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return n;
+                         });

@@ -139,5 +139,11 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("\n`--method raysum` (trilinear, half-voxel steps): %.2e\n", worst);
+  std::printf(
+      "\nThe kernel errors above are those of axis views and smooth blobs. At oblique views of "
+      "real volumes the fold of the projection's tails adds to them; the slice period grows "
+      "view by view to keep it within the tolerance (docs/math.md, \"The period\"). "
+      "`docs/accuracy-oblique.md` has those errors against an independent reference, and the "
+      "cost per view at each tolerance (`build/oblique_table` reproduces it).\n");
   return 0;
 }

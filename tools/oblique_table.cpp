@@ -11,37 +11,14 @@
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
+#include "fvr/threads.h"
 #include "io/volume_io.h"
+#include "oblique_cases.h"
 #include "reference_projection.h"
 
 using namespace fvr;
 
 namespace {
-
-struct Case {
-  const char* name;
-  const char* path;
-};
-const Case kVolumes[] = {
-    {"headsq (CT)", "headsq/headsq.nhdr"},        {"tooth (CT)", "tooth/tooth.nhdr"},
-    {"ironProt (simulation)", "ironProt.vtk"},    {"headmr (MRI)", "headmr/HeadMRVolume.mhd"},
-    {"mr-dicom-series (MRI)", "mr-dicom-series"}, {"seg3D_MR (MRI)", "seg3D_MR.nii.gz"},
-    {"stroke_T1 (MRI)", "stroke_T1.nii.gz"},      {"ch2 (MRI)", "ch2.nii.gz"}};
-
-// Two oblique views, 220 x 220 at the smallest voxel spacing, centred on the volume.
-std::vector<View> oblique_views(const Volume& v) {
-  const VolumeGeometry g{v.size, v.spacing, v.origin, v.direction};
-  std::vector<View> views;
-  for (auto [az, el, roll] : {std::array<double, 3>{30, 20, 0}, {-65, -35, 10}}) {
-    ViewRequest r;
-    r.azimuth = az;
-    r.elevation = el;
-    r.roll = roll;
-    r.width = r.height = 220;
-    views.push_back(resolve_view(r, g));
-  }
-  return views;
-}
 
 double median_ms(std::vector<double> t) {
   std::sort(t.begin(), t.end());
@@ -64,9 +41,9 @@ int main(int argc, char** argv) {
         "| volume | view | tolerance | period | error | ms/view |\n|---|---|---|---|---|---|\n");
   else
     std::printf(
-        "| volume | view | reference 8x vs 16x | default (1e-3) | --tolerance 1e-4 | "
+        "| volume | view | reference: half its period vs it | default (1e-3) | --tolerance 1e-4 | "
         "--tolerance 1e-5 |\n|---|---|---|---|---|---|\n");
-  for (const Case& c : kVolumes) {
+  for (const auto& c : cases::kSharedVolumes) {
     if (!only.empty() && only != c.path) continue;
     Volume vol;
     try {
@@ -75,18 +52,17 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "skipping %s: %s\n", c.path, e.what());
       continue;
     }
-    const auto views = oblique_views(vol);
+    const auto views = cases::oblique_views(vol);
     double side = 0;
     for (int a = 0; a < 3; ++a) side = std::max(side, vol.size[a] * vol.spacing[a]);
     std::vector<Image> ref16, ref8;
-    for (const View& v : views) {
-      ref16.push_back(reference::band_limited_projection(vol, v, 16));
-      ref8.push_back(reference::band_limited_projection(vol, v, 8));
-    }
     std::vector<std::string> cells(views.size());
     for (std::size_t i = 0; i < views.size(); ++i) {
+      const double f = cases::reference_factor(vol, views[i]);
+      ref16.push_back(reference::band_limited_projection(vol, views[i], f));
+      ref8.push_back(reference::band_limited_projection(vol, views[i], f / 2));
       char b[64];
-      std::snprintf(b, sizeof b, "%.1e", reference::relative_error(ref8[i], ref16[i]));
+      std::snprintf(b, sizeof b, "%.1e (%.0fx)", reference::relative_error(ref8[i], ref16[i]), f);
       cells[i] = b;
     }
     for (double tol : tolerances) {

@@ -83,6 +83,7 @@ std::vector<Volume> load_channels(const ColourRequest& r, Progress& progress, st
   // Step 1: a 3-component file is its own three channels.
   if (!mapped) {
     progress.update("reading", 0);
+    io::protect_inputs(io::volume_files(r.source.input));
     std::vector<Volume> channels = io::read_volume_channels(r.source.input, available_memory());
     if (channels.size() != 3) throw Error("'" + r.source.input + "' is not a 3-component volume");
     for (int c = 0; c < 3; ++c) prepare_channel(channels[c], r.source, kChannel[c]);

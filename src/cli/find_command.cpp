@@ -87,6 +87,8 @@ void run(const FindArgs& a) {
   // Read the volume and the template
   Progress progress(a.quiet);
   progress.update("reading", 0);
+  io::protect_inputs(io::volume_files(a.volume));
+  io::protect_inputs(io::volume_files(a.pattern));
   const Volume volume = io::read_volume(a.volume, available_memory());
   const Volume pattern = io::read_volume(a.pattern, available_memory());
   if (!a.quiet)

@@ -40,6 +40,7 @@ Volume load_volume(const SourceArgs& a, Progress& progress, std::string* descrip
     if (description) *description = a.phantom + " phantom " + std::to_string(a.size_3d) + "^3";
   } else {
     progress.update("reading", 0);
+    io::protect_inputs(io::volume_files(a.input));
     vol = io::read_volume(a.input, available_memory());
     if (description)
       *description = a.input + " (" + std::to_string(vol.size[0]) + "x" +

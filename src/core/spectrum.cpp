@@ -365,8 +365,16 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
   const bool plain =
       !options.filter.active() && options.level == 0 && options.energy_threshold == 0;
   if (target > 0 && plain && st.fold_estimate > target) {
-    const double wanted =
-        std::min(detail::kMaxPeriodFactor, factor * std::sqrt(st.fold_estimate / target) * 1.05);
+    // Grown with the square root of the excess, within the period budget (slice memory)
+    const double samples = std::pow(st.period / view.pixel_spacing, 2);
+    const double per_sample = impl_->settings.precision == Precision::single ? 12 : 24;
+    const double budget = std::min(detail::kPeriodBudgetBytes,
+                                   static_cast<double>(options.memory_limit  ? options.memory_limit
+                                                       : impl_->memory_limit ? impl_->memory_limit
+                                                                             : available_memory()));
+    const double affordable = factor * std::sqrt(budget / (samples * per_sample));
+    const double wanted = std::min({detail::kMaxPeriodFactor, affordable,
+                                    factor * std::sqrt(st.fold_estimate / target) * 1.05});
     for (double f = wanted; f > factor * 1.01; f = factor + (f - factor) / 2) {
       try {
         ProjectStats again;

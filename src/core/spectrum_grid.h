@@ -25,6 +25,8 @@ namespace fvr::detail {
 
 // Longest period factor a view may grow to (Settings::period).
 constexpr double kMaxPeriodFactor = 64;
+// Most memory a view's slice may take when its period grows for the tolerance.
+constexpr double kPeriodBudgetBytes = 1024.0 * 1024 * 1024;
 
 // The memory a view's slice needs is beyond the limit (an fvr::Error for the user; the
 // period search catches it and takes a shorter period).

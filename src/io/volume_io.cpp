@@ -323,7 +323,6 @@ VolumeInfo read_volume_info(const std::string& path) {
 }
 
 Volume read_volume(const std::string& path, std::size_t max_bytes) {
-  protect_inputs(volume_files(path));
   ensure_itk_ready();
   check_exists(path);
   CaptureCerr printed;
@@ -353,7 +352,6 @@ Volume read_volume(const std::string& path, std::size_t max_bytes) {
 }
 
 std::vector<Volume> read_volume_channels(const std::string& path, std::size_t max_bytes) {
-  protect_inputs(volume_files(path));
   // Step 1: the header decides; scalar volumes are read as read_volume reads them.
   const VolumeInfo info = read_volume_info(path);
   if (info.components == 1) {
