@@ -78,12 +78,6 @@ inline double fold_estimate(double boundary, double f0, double peak, double side
   return 70 * boundary * f0 / (peak * side * side) / (q * q);
 }
 
-inline double largest_side(const VolumeGeometry& geom) {
-  double side = 0;
-  for (int a = 0; a < 3; ++a)
-    side = std::max(side, static_cast<double>(geom.size[a]) * geom.spacing[a]);
-  return side;
-}
 
 inline std::string format_count(double n) {
   char b[32];

@@ -372,9 +372,11 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
                                    static_cast<double>(options.memory_limit  ? options.memory_limit
                                                        : impl_->memory_limit ? impl_->memory_limit
                                                                              : available_memory()));
-    const double affordable = factor * std::sqrt(budget / (samples * per_sample));
+    // (in units of the largest side: the period it had, q, may exceed the factor asked for)
+    const double q = st.period / detail::largest_side(impl_->geometry);
+    const double affordable = q * std::sqrt(budget / (samples * per_sample));
     const double wanted = std::min({detail::kMaxPeriodFactor, affordable,
-                                    factor * std::sqrt(st.fold_estimate / target) * 1.05});
+                                    q * std::sqrt(st.fold_estimate / target) * 1.05});
     for (double f = wanted; f > factor * 1.01; f = factor + (f - factor) / 2) {
       try {
         ProjectStats again;

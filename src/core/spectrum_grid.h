@@ -23,6 +23,14 @@
 
 namespace fvr::detail {
 
+// The volume's largest side (world units).
+inline double largest_side(const VolumeGeometry& geom) {
+  double side = 0;
+  for (int a = 0; a < 3; ++a)
+    side = std::max(side, static_cast<double>(geom.size[a]) * geom.spacing[a]);
+  return side;
+}
+
 // Longest period factor a view may grow to (Settings::period).
 constexpr double kMaxPeriodFactor = 64;
 // Most memory a view's slice may take when its period grows for the tolerance.
