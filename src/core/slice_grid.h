@@ -78,7 +78,6 @@ inline double fold_estimate(double boundary, double f0, double peak, double side
   return 70 * boundary * f0 / (peak * side * side) / (q * q);
 }
 
-
 inline std::string format_count(double n) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3g", n);

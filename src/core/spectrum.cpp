@@ -368,15 +368,16 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
     // Grown with the square root of the excess, within the period budget (slice memory)
     const double samples = std::pow(st.period / view.pixel_spacing, 2);
     const double per_sample = impl_->settings.precision == Precision::single ? 12 : 24;
-    const double budget = std::min(detail::kPeriodBudgetBytes,
-                                   static_cast<double>(options.memory_limit  ? options.memory_limit
-                                                       : impl_->memory_limit ? impl_->memory_limit
-                                                                             : available_memory()));
+    const double budget =
+        std::min(detail::kPeriodBudgetBytes,
+                 static_cast<double>(options.memory_limit  ? options.memory_limit
+                                     : impl_->memory_limit ? impl_->memory_limit
+                                                           : available_memory() / 2));
     // (in units of the largest side: the period it had, q, may exceed the factor asked for)
     const double q = st.period / detail::largest_side(impl_->geometry);
     const double affordable = q * std::sqrt(budget / (samples * per_sample));
-    const double wanted = std::min({detail::kMaxPeriodFactor, affordable,
-                                    q * std::sqrt(st.fold_estimate / target) * 1.05});
+    const double wanted = std::min(
+        {detail::kMaxPeriodFactor, affordable, q * std::sqrt(st.fold_estimate / target) * 1.05});
     for (double f = wanted; f > factor * 1.01; f = factor + (f - factor) / 2) {
       try {
         ProjectStats again;

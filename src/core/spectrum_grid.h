@@ -34,7 +34,7 @@ inline double largest_side(const VolumeGeometry& geom) {
 // Longest period factor a view may grow to (Settings::period).
 constexpr double kMaxPeriodFactor = 64;
 // Most memory a view's slice may take when its period grows for the tolerance.
-constexpr double kPeriodBudgetBytes = 1024.0 * 1024 * 1024;
+constexpr double kPeriodBudgetBytes = 4.0 * 1024 * 1024 * 1024;
 
 // The memory a view's slice needs is beyond the limit (an fvr::Error for the user; the
 // period search catches it and takes a shorter period).
