@@ -36,6 +36,22 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--periods") == 0) periods = true;
   }
   const double tolerances[] = {0, 1e-4, 1e-5};
+  if (!periods)
+    std::printf(
+        "# Accuracy at oblique views of real volumes\n\n"
+        "Relative max error (max |image - reference| / max |reference|) of fvr's float renders "
+        "of every shared volume, two oblique views each (azimuth 30, elevation 20; azimuth -65, "
+        "elevation -35, roll 10), 220 x 220 pixels at the smallest voxel spacing, against the "
+        "independent float64 reference of `tools/reference_projection.h`: the slice of the "
+        "voxels' spectrum as a 2-D non-uniform DFT of their projected positions (no 3-D "
+        "spectrum, no resampling kernel), cut to the Nyquist box and the image's band with "
+        "trapezoid weights, inverse transformed with a period of 32 (16 where 32 does not fit "
+        "in memory) times the volume's largest side. The third column is the reference's own "
+        "convergence: the same at half that period. Each cell: the error, the median time per "
+        "view (%d threads), and the period the view chose, in units of the volume's largest "
+        "side. Allowed: 1e-3, 1e-4 and 2e-5. Produced by `build/oblique_table` (this file is "
+        "its output).\n\n",
+        hardware_threads());
   if (periods)
     std::printf(
         "| volume | view | tolerance | period | error | ms/view |\n|---|---|---|---|---|---|\n");
