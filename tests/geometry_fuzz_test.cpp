@@ -294,22 +294,22 @@ TEST(GeometryFuzz, ReportedAnisotropicCrashesRender) {
   struct Reported {
     std::array<std::int64_t, 3> size;
     Vec3 spacing;
-    double azimuth, elevation;
+    double azimuth, elevation, tolerance;
   };
-  for (const Reported& c : {Reported{{57, 81, 77}, {0.3, 1, 4}, -151.255, -11.125},
-                            Reported{{82, 88, 85}, {0.3, 2.5, 4}, -97.129, -39.347},
-                            Reported{{64, 64, 44}, {0.625, 0.625, 2.5}, 30, 15}}) {
+  for (const Reported& c : {Reported{{57, 81, 77}, {0.3, 1, 4}, -151.255, -11.125, 1e-5},
+                            Reported{{82, 88, 85}, {0.3, 2.5, 4}, -97.129, -39.347, 0},
+                            Reported{{64, 64, 44}, {0.625, 0.625, 2.5}, 30, 15, 0}}) {
     Rng r(7);
     Volume vol(c.size, c.spacing);
     for (float& v : vol.data) v = static_cast<float>(r.uniform(0, 1));
     SpectrumOptions opt;
-    opt.tolerance = 1e-5;
+    opt.tolerance = c.tolerance;
     opt.period = 2;  // the crash is in the resampler, whatever the period
     const Spectrum spectrum(vol, opt);
     ViewRequest req;
     req.azimuth = c.azimuth;
     req.elevation = c.elevation;
-    req.width = req.height = 96;
+    req.width = req.height = 64;
     const Image img = spectrum.project(resolve_view(req, spectrum.geometry()));
     double sum = 0;
     for (float p : img.pixels) {

@@ -32,6 +32,9 @@ PocsDesign design_pocs(int width, double oversampling, int max_iterations, doubl
   fftw_plan to_spectrum, to_kernel;
   {
     std::lock_guard lock(detail::fftw_planner_mutex());
+    // Single-threaded: tiny 1-D plans made under another caller's thread count (FFTW's setting
+    // is global) were reported as leaked by LeakSanitizer
+    fftw_plan_with_nthreads(1);
     to_spectrum =
         fftw_plan_r2r_1d(half + 1, k.data(), spectrum.data(), FFTW_REDFT00, FFTW_ESTIMATE);
     to_kernel = fftw_plan_r2r_1d(half + 1, spectrum.data(), k.data(), FFTW_REDFT00, FFTW_ESTIMATE);
