@@ -55,7 +55,7 @@ if(FVR_BUILD_IO)
 
   # File IO on ITK: volumes in, images out.
   add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp)
-  target_include_directories(fvr_io PUBLIC src)
+  target_include_directories(fvr_io PUBLIC include PRIVATE src/io)
   find_package(ZLIB REQUIRED)
   target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
 
@@ -76,7 +76,7 @@ if(FVR_BUILD_IO)
   file(COPY_FILE "${web_cpp}.new" "${web_cpp}" ONLY_IF_DIFFERENT)
   add_library(fvr_server src/server/view_server.cpp src/server/renderer.cpp
               src/server/access.cpp "${web_cpp}")
-  target_include_directories(fvr_server PUBLIC src)
+  target_include_directories(fvr_server PUBLIC src/server)
   target_link_libraries(fvr_server PUBLIC fvr_io fvr_core PRIVATE Boost::boost Threads::Threads
                         nlohmann_json::nlohmann_json)
 
@@ -86,7 +86,7 @@ if(FVR_BUILD_IO)
                      src/cli/source.cpp src/cli/bench_command.cpp src/cli/filter_command.cpp
                      src/cli/find_command.cpp src/cli/colour_render.cpp
                      src/cli/view_command.cpp)
-  target_include_directories(fvr PRIVATE src tools)
+  target_include_directories(fvr PRIVATE src/cli tools)
   target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)
 
   # Input-to-frame latency of the viewer (docs/viewer.md).

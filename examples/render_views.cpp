@@ -12,8 +12,8 @@
 #include "fvr/memory.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"
-#include "io/image_output.h"
-#include "io/volume_io.h"
+#include "fvr/io/image_output.h"
+#include "fvr/io/volume_io.h"
 
 int main(int argc, char** argv) {
   using clock = std::chrono::steady_clock;

@@ -14,8 +14,8 @@
 
 #include "cli_support.h"
 #include "fvr/phantom.h"
-#include "io/image_output.h"
-#include "io/volume_io.h"
+#include "fvr/io/image_output.h"
+#include "fvr/io/volume_io.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;
@@ -66,7 +66,7 @@ TEST_F(Cli, FloatOutputIsTheLineIntegral) {
   const Volume v = blob_phantom(40);
   ViewRequest req;
   req.direction = {1, 2, 0.5};
-  const View view = resolve_view(req, {v.size, v.spacing, v.origin, v.direction});
+  const View view = resolve_view(req, v.geometry());
   const Image truth = blob_projection(blob_phantom_blobs(40), view);
   ASSERT_EQ(img.width, truth.width);
   ASSERT_EQ(img.height, truth.height);

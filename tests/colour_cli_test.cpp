@@ -15,8 +15,8 @@
 #include "fvr/colour.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
-#include "io/image_output.h"
-#include "io/volume_io.h"
+#include "fvr/io/image_output.h"
+#include "fvr/io/volume_io.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;

@@ -16,7 +16,7 @@
 #include <sstream>
 #include <variant>
 
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;

@@ -16,8 +16,8 @@
 #include "fvr/geometry.h"
 #include "fvr/image.h"
 #include "fvr/volume.h"
-#include "io/image_output.h"
-#include "io/volume_io.h"
+#include "fvr/io/image_output.h"
+#include "fvr/io/volume_io.h"
 
 #ifndef FVR_SHARED_DATA
 #define FVR_SHARED_DATA "../shared/data"

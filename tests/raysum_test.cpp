@@ -25,14 +25,14 @@ TEST(Raysum, AxisAlignedConstantVolume) {
   // integral along y is (n_y - 1) * spacing.
   Volume v({8, 10, 6}, {1, 2, 1});
   std::fill(v.data.begin(), v.data.end(), 1.f);
-  VolumeGeometry g{v.size, v.spacing, v.origin, v.direction};
+  const VolumeGeometry& g = v.geometry();
   const Image img = raysum(v, resolve_view({}, g));
   for (float p : img.pixels) EXPECT_NEAR(p, 18.0, 1e-4);
 }
 
 TEST(Raysum, ThreadsGiveTheSameImage) {
   const Volume v = blob_phantom(32);
-  VolumeGeometry g{v.size, v.spacing, v.origin, v.direction};
+  const VolumeGeometry& g = v.geometry();
   ViewRequest r;
   r.direction = {1, 2, 3};
   const View view = resolve_view(r, g);

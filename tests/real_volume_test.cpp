@@ -10,7 +10,7 @@
 #include "blob_cases.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 #include "oblique_cases.h"
 #include "reference_projection.h"
 

@@ -31,7 +31,7 @@
 #include <vector>
 
 #include "fvr/error.h"
-#include "server/access.h"
+#include "access.h"
 
 namespace beast = boost::beast;
 namespace http = beast::http;

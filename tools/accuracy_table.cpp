@@ -10,7 +10,7 @@
 #include "fvr/raysum.h"
 #include "fvr/spectrum.h"
 #ifdef FVR_HAVE_IO
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 #endif
 
 using namespace fvr;

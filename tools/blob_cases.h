@@ -116,7 +116,7 @@ inline View axis_view(const Volume& v, int axis, int sign = 1) {
   req.pixel_spacing = v.spacing[a1];
   req.width = static_cast<int>(v.size[a1]);
   req.height = static_cast<int>(v.size[a2]);
-  return resolve_view(req, {v.size, v.spacing, v.origin, v.direction});
+  return resolve_view(req, v.geometry());
 }
 
 // True when the view along `axis` has square pixels on the voxel grid.

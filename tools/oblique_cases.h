@@ -26,7 +26,7 @@ inline constexpr SharedVolume kSharedVolumes[] = {
     {"stroke_T1 (MRI)", "stroke_T1.nii.gz"},      {"ch2 (MRI)", "ch2.nii.gz"}};
 
 inline std::vector<View> oblique_views(const Volume& v) {
-  const VolumeGeometry g{v.size, v.spacing, v.origin, v.direction};
+  const VolumeGeometry& g = v.geometry();
   std::vector<View> views;
   for (auto [az, el, roll] : {std::array<double, 3>{30, 20, 0}, {-65, -35, 10}}) {
     ViewRequest r;

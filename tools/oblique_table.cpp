@@ -12,7 +12,7 @@
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 #include "oblique_cases.h"
 #include "reference_projection.h"
 

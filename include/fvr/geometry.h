@@ -58,6 +58,21 @@ struct Mat3 {
   }
 };
 
+constexpr double determinant(const Mat3& a) {
+  return dot(a.column(0), cross(a.column(1), a.column(2)));
+}
+
+// Inverse of an invertible matrix (columns of its transpose are the dual basis of a's columns).
+constexpr Mat3 inverse(const Mat3& a) {
+  const Vec3 c0 = a.column(0), c1 = a.column(1), c2 = a.column(2);
+  const double s = 1 / determinant(a);
+  const Vec3 d[3] = {s * cross(c1, c2), s * cross(c2, c0), s * cross(c0, c1)};
+  Mat3 r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.m[i][j] = d[i][j];
+  return r;
+}
+
 // Rotation by `degrees` about the unit axis `axis` (right-handed), applied to v.
 inline Vec3 rotate(Vec3 v, Vec3 axis, double degrees) {
   const double a = degrees * M_PI / 180.0, c = std::cos(a), s = std::sin(a);

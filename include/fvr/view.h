@@ -7,24 +7,9 @@
 #include <optional>
 
 #include "fvr/geometry.h"
+#include "fvr/volume.h"
 
 namespace fvr {
-
-// Where the volume sits in the world, without its voxels.
-struct VolumeGeometry {
-  std::array<std::int64_t, 3> size{0, 0, 0};
-  Vec3 spacing{1, 1, 1};
-  Vec3 origin{0, 0, 0};
-  Mat3 direction;
-
-  // World position of a (fractional) voxel index.
-  Vec3 world(Vec3 index) const;
-  // Centre of the bounding box of the voxel centres.
-  Vec3 center() const;
-  double min_spacing() const;
-  // Half of the volume's extent (size * spacing, the voxels' full box) projected on a unit axis.
-  double projected_half_extent(Vec3 axis) const;
-};
 
 // A fully specified view. Pixel (a, b), row 0 at the top, is centred at
 //   center + (a - (width-1)/2) ps right - (b - (height-1)/2) ps up.

@@ -12,31 +12,40 @@
 
 namespace fvr {
 
-// Voxel index (i, j, k), i fastest, sits at origin + direction * diag(spacing) * (i, j, k).
-// Values are float32; the continuous volume is their band-limited (sinc) interpolant.
-struct Volume {
+// Where the volume sits in the world, without its voxels.
+struct VolumeGeometry {
   std::array<std::int64_t, 3> size{0, 0, 0};
   Vec3 spacing{1, 1, 1};
   Vec3 origin{0, 0, 0};
   Mat3 direction;  // column a is the world direction of index axis a
-  std::vector<float> data;
-
-  Volume() = default;
-  Volume(std::array<std::int64_t, 3> n, Vec3 spacing_, Vec3 origin_ = {}, Mat3 direction_ = {});
 
   std::int64_t voxel_count() const { return size[0] * size[1] * size[2]; }
-  float& at(std::int64_t i, std::int64_t j, std::int64_t k) {
-    return data[static_cast<std::size_t>((k * size[1] + j) * size[0] + i)];
-  }
-  float at(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    return data[static_cast<std::size_t>((k * size[1] + j) * size[0] + i)];
-  }
   // World position of a (possibly fractional) voxel index.
   Vec3 world(Vec3 index) const;
   // Continuous index of a world position (inverse of world()).
   Vec3 index(Vec3 world_point) const;
   // Centre of the bounding box of the voxel centres.
   Vec3 center() const;
+  double min_spacing() const;
+  // Half of the volume's extent (size * spacing, the voxels' full box) projected on a unit axis.
+  double projected_half_extent(Vec3 axis) const;
+};
+
+// Voxel index (i, j, k), i fastest, sits at origin + direction * diag(spacing) * (i, j, k).
+// Values are float32; the continuous volume is their band-limited (sinc) interpolant.
+struct Volume : VolumeGeometry {
+  std::vector<float> data;
+
+  Volume() = default;
+  Volume(std::array<std::int64_t, 3> n, Vec3 spacing_, Vec3 origin_ = {}, Mat3 direction_ = {});
+
+  const VolumeGeometry& geometry() const { return *this; }
+  float& at(std::int64_t i, std::int64_t j, std::int64_t k) {
+    return data[static_cast<std::size_t>((k * size[1] + j) * size[0] + i)];
+  }
+  float at(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return data[static_cast<std::size_t>((k * size[1] + j) * size[0] + i)];
+  }
 };
 
 // Throws fvr::Error unless the geometry is usable: three positive sizes, positive finite

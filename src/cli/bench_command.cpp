@@ -125,7 +125,7 @@ void run(const BenchArgs& a) {
   Progress progress(a.json);
   std::string what;
   const Volume vol = load_volume(a.source, progress, &what);
-  const VolumeGeometry geom{vol.size, vol.spacing, vol.origin, vol.direction};
+  const VolumeGeometry& geom = vol.geometry();
   if (width == 0) {
     width = height = static_cast<int>(*std::max_element(vol.size.begin(), vol.size.end()));
   }

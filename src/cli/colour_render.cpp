@@ -13,7 +13,7 @@
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/raysum.h"
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {
@@ -138,7 +138,7 @@ void render_colour(const ColourRequest& r) {
   std::string what, how;
   std::vector<Volume> channels = load_channels(r, progress, &what, &how);
   const Volume& first = channels[0];
-  const VolumeGeometry geom{first.size, first.spacing, first.origin, first.direction};
+  const VolumeGeometry& geom = first.geometry();
   const View base = resolve_view(r.view, geom);
   ProjectOptions project = r.project;
   if (!r.filter.empty())  // highboost's default cut-off, as for scalar volumes

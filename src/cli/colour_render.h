@@ -8,7 +8,7 @@
 #include "fvr/filter.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
-#include "io/image_output.h"
+#include "fvr/io/image_output.h"
 
 namespace fvr::cli {
 

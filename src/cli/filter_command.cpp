@@ -15,7 +15,7 @@
 #include "fvr/error.h"
 #include "fvr/filter_design.h"
 #include "fvr/spectrum.h"
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {

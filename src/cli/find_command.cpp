@@ -14,7 +14,7 @@
 #include "fvr/correlate.h"
 #include "fvr/error.h"
 #include "fvr/memory.h"
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {

@@ -5,7 +5,7 @@
 #include "commands.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 
 namespace fvr::cli {
 

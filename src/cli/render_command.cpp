@@ -13,8 +13,8 @@
 #include "fvr/raysum.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
-#include "io/image_output.h"
-#include "io/volume_io.h"
+#include "fvr/io/image_output.h"
+#include "fvr/io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {
@@ -160,7 +160,7 @@ void run(const RenderArgs& a) {
   Progress progress(a.quiet);
   std::string what;
   const Volume vol = load_volume(a.source, progress, &what);
-  const VolumeGeometry geom{vol.size, vol.spacing, vol.origin, vol.direction};
+  const VolumeGeometry& geom = vol.geometry();
   const View base = resolve_view(request, geom);
   if (!a.filter.empty())  // highboost's default cut-off: a quarter of the voxels' Nyquist
     project.filter = FrequencyFilter::parse(a.filter, 1 / (8 * geom.min_spacing()));

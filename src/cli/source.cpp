@@ -5,7 +5,7 @@
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/phantom.h"
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {

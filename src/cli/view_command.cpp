@@ -7,8 +7,8 @@
 #include "commands.h"
 #include "fvr/error.h"
 #include "parse.h"
-#include "server/access.h"
-#include "server/view_server.h"
+#include "access.h"
+#include "view_server.h"
 
 namespace fvr::cli {
 

@@ -11,24 +11,6 @@ namespace fvr {
 
 namespace {
 
-Mat3 inverse_sym(const Mat3& a) {
-  const auto& m = a.m;
-  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-  Mat3 r;
-  r.m[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
-  r.m[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
-  r.m[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
-  r.m[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
-  r.m[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
-  r.m[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
-  r.m[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
-  r.m[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
-  r.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
-  return r;
-}
-
 Mat3 multiply(const Mat3& a, const Mat3& b) {
   Mat3 r;
   for (int i = 0; i < 3; ++i)
@@ -63,7 +45,7 @@ Mat3 rotation_zyx(double az, double ay, double ax) {
 Volume sample_blobs(const std::vector<GaussianBlob>& blobs, const VolumeGeometry& g) {
   Volume v(g.size, g.spacing, g.origin, g.direction);
   std::vector<Mat3> q;
-  for (const auto& b : blobs) q.push_back(inverse_sym(b.covariance));
+  for (const auto& b : blobs) q.push_back(inverse(b.covariance));
   parallel_for(g.size[2], 0, [&](std::int64_t k0, std::int64_t k1) {
     for (std::int64_t k = k0; k < k1; ++k)
       for (std::int64_t j = 0; j < g.size[1]; ++j)
@@ -84,7 +66,7 @@ Volume sample_blobs(const std::vector<GaussianBlob>& blobs, const VolumeGeometry
 double blob_line_integral(const std::vector<GaussianBlob>& blobs, Vec3 p, Vec3 d) {
   double sum = 0;
   for (const auto& b : blobs) {
-    const Mat3 q = inverse_sym(b.covariance);
+    const Mat3 q = inverse(b.covariance);
     const Vec3 r = p - b.mean, qr = q * r, qd = q * d;
     const double dqd = dot(d, qd), dqr = dot(d, qr);
     sum += b.amplitude * std::sqrt(2 * std::numbers::pi / dqd) *

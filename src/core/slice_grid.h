@@ -130,21 +130,6 @@ inline double slice_table_bytes(const std::array<int, 2>& L, const View& view) {
          static_cast<double>(view.width) * view.height * sizeof(float);
 }
 
-inline Mat3 inverse_transpose(const Mat3& a) {
-  // Columns of the inverse transpose are the dual basis of a's columns.
-  const Vec3 c0 = a.column(0), c1 = a.column(1), c2 = a.column(2);
-  const double det = dot(c0, cross(c1, c2));
-  const Vec3 d0 = (1 / det) * cross(c1, c2), d1 = (1 / det) * cross(c2, c0),
-             d2 = (1 / det) * cross(c0, c1);
-  Mat3 r;
-  for (int i = 0; i < 3; ++i) {
-    r.m[i][0] = d0[i];
-    r.m[i][1] = d1[i];
-    r.m[i][2] = d2[i];
-  }
-  return r;
-}
-
 // Index frequency (cycles per voxel) of a world frequency: kappa = diag(spacing) D^T eta.
 inline Vec3 index_frequency(const VolumeGeometry& geom, Vec3 eta) {
   const Vec3 t = geom.direction.transposed() * eta;
@@ -196,7 +181,7 @@ inline SliceGrid make_slice_grid(const VolumeGeometry& geom, const std::array<lo
 
   // A Nyquist face of the volume whose opposite face is another bin of this grid: both
   // samples stand for the same frequency, so each is counted half.
-  const Mat3 dual = inverse_transpose(D);
+  const Mat3 dual = inverse(D).transposed();
   for (int a = 0; a < 3; ++a) {
     const Vec3 eta = (1.0 / geom.spacing[a]) * dual.column(a);  // kappa_a += 1
     if (std::abs(dot(eta, view.direction)) > 1e-6 * norm(eta)) continue;

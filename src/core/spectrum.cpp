@@ -308,14 +308,13 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
   require_memory(estimate_bytes(volume.size, settings), options.memory_limit,
                  "the " + to_string(settings.precision) + " spectrum");
 
-  impl_ = std::make_unique<Impl>(
-      Impl{VolumeGeometry{volume.size, volume.spacing, volume.origin, volume.direction},
-           settings,
-           kernel,
-           options.threads > 0 ? options.threads : hardware_threads(),
-           options.memory_limit,
-           0,
-           {}});
+  impl_ = std::make_unique<Impl>(Impl{volume.geometry(),
+                                      settings,
+                                      kernel,
+                                      options.threads > 0 ? options.threads : hardware_threads(),
+                                      options.memory_limit,
+                                      0,
+                                      {}});
   detail::fftw_init_threads_once();
   const bool single = settings.precision == Precision::single;
   if (settings.transform == Transform::hartley) {

@@ -8,51 +8,16 @@
 
 namespace fvr {
 
-namespace {
-
-double determinant(const Mat3& a) {
-  const auto& m = a.m;
-  return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-         m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-         m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-}
-
-Mat3 inverse(const Mat3& a) {
-  const auto& m = a.m;
-  const double det = determinant(a);
-  Mat3 r;
-  r.m[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
-  r.m[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
-  r.m[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
-  r.m[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
-  r.m[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
-  r.m[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
-  r.m[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
-  r.m[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
-  r.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
-  return r;
-}
-
-}  // namespace
-
 Volume::Volume(std::array<std::int64_t, 3> n, Vec3 spacing_, Vec3 origin_, Mat3 direction_)
-    : size(n), spacing(spacing_), origin(origin_), direction(direction_) {
+    : VolumeGeometry{n, spacing_, origin_, direction_} {
   for (auto s : n)
     if (s <= 0) throw UsageError("volume size must be positive in every axis");
   data.assign(static_cast<std::size_t>(n[0] * n[1] * n[2]), 0.f);
 }
 
-Vec3 Volume::world(Vec3 idx) const {
-  return origin + direction * Vec3{idx.x * spacing.x, idx.y * spacing.y, idx.z * spacing.z};
-}
-
-Vec3 Volume::index(Vec3 p) const {
+Vec3 VolumeGeometry::index(Vec3 p) const {
   const Vec3 q = inverse(direction) * (p - origin);
   return {q.x / spacing.x, q.y / spacing.y, q.z / spacing.z};
-}
-
-Vec3 Volume::center() const {
-  return world({(size[0] - 1) / 2.0, (size[1] - 1) / 2.0, (size[2] - 1) / 2.0});
 }
 
 void validate(const Volume& v) {

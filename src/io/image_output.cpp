@@ -1,4 +1,4 @@
-#include "io/image_output.h"
+#include "fvr/io/image_output.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "fvr/error.h"
-#include "io/itk_support.h"
-#include "io/volume_io.h"
+#include "itk_support.h"
+#include "fvr/io/volume_io.h"
 #include "itkImage.h"
 #include "itkImageFileReader.h"
 #include "itkImageFileWriter.h"

@@ -1,4 +1,4 @@
-#include "io/volume_io.h"
+#include "fvr/io/volume_io.h"
 
 #include <stdlib.h>
 
@@ -18,7 +18,7 @@
 #include <zlib.h>
 
 #include "fvr/error.h"
-#include "io/itk_support.h"
+#include "itk_support.h"
 #include "itkGDCMImageIO.h"
 #include "itkGDCMSeriesFileNames.h"
 #include "itkImage.h"

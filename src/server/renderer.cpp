@@ -15,7 +15,7 @@
 
 #include "fvr/error.h"
 #include "fvr/memory.h"
-#include "io/image_output.h"
+#include "fvr/io/image_output.h"
 #include "view_server.h"
 
 namespace fvr::server {
