@@ -12,6 +12,12 @@ endif()
 option(FVR_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(FVR_BUILD_IO "Build the ITK-based IO layer, the command line and their tests" ON)
 option(FVR_BUILD_TESTS "Build the test suite" ON)
+option(FVR_INSTALL "Install the libraries, headers, fvr and the CMake package" ON)
+
+include(GNUInstallDirs)
+# fvr_core and fvr_io are shared libraries; the internal ones are static and position independent.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 add_compile_options(-Wall -Wextra)
 if(FVR_SANITIZE)
@@ -25,7 +31,7 @@ find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 # Library core: spectrum, kernels, slice, view. Knows nothing of files or command lines.
-add_library(fvr_core
+add_library(fvr_core SHARED
   src/core/volume.cpp
   src/core/kernels.cpp
   src/core/spectrum.cpp
@@ -41,7 +47,12 @@ add_library(fvr_core
   src/core/filter_design.cpp
   src/core/correlate.cpp
   src/core/colour.cpp)
-target_include_directories(fvr_core PUBLIC include PRIVATE src/core)
+target_include_directories(fvr_core PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                                    PRIVATE src/core)
+set_target_properties(fvr_core PROPERTIES EXPORT_NAME core VERSION ${PROJECT_VERSION}
+                                          SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+add_library(fvr::core ALIAS fvr_core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
 set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads
@@ -54,10 +65,16 @@ if(FVR_BUILD_IO)
   find_package(CLI11 CONFIG QUIET)
 
   # File IO on ITK: volumes in, images out.
-  add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp)
-  target_include_directories(fvr_io PUBLIC include PRIVATE src/io)
+  add_library(fvr_io SHARED src/io/volume_io.cpp src/io/image_output.cpp src/io/filter_file.cpp)
+  target_include_directories(fvr_io PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                                  PRIVATE src/io)
   find_package(ZLIB REQUIRED)
-  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
+  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB
+                                                       nlohmann_json::nlohmann_json)
+  set_target_properties(fvr_io PROPERTIES EXPORT_NAME io VERSION ${PROJECT_VERSION}
+                                          SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  add_library(fvr::io ALIAS fvr_io)
 
   # The viewer's server: Boost.Beast (HTTP, WebSocket), the page embedded in the binary.
   find_package(Boost 1.74 REQUIRED)
@@ -74,7 +91,7 @@ if(FVR_BUILD_IO)
   string(APPEND web_content "}  // namespace fvr::server\n")
   file(WRITE "${web_cpp}.new" "${web_content}")
   file(COPY_FILE "${web_cpp}.new" "${web_cpp}" ONLY_IF_DIFFERENT)
-  add_library(fvr_server src/server/view_server.cpp src/server/renderer.cpp
+  add_library(fvr_server STATIC src/server/view_server.cpp src/server/renderer.cpp
               src/server/access.cpp "${web_cpp}")
   target_include_directories(fvr_server PUBLIC src/server)
   target_link_libraries(fvr_server PUBLIC fvr_io fvr_core PRIVATE Boost::boost Threads::Threads
@@ -102,9 +119,13 @@ if(FVR_BUILD_IO)
   target_compile_definitions(oblique_table PRIVATE
                              FVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 
-  # Example: the library used directly.
-  add_executable(render_views examples/render_views.cpp)
-  target_link_libraries(render_views PRIVATE fvr_io fvr_core)
+  # The filter-performance study (docs/filters.md; scripts/plot_filters.sh draws its figures).
+  add_executable(filter_report tools/filter_report.cpp)
+  target_include_directories(filter_report PRIVATE tools)
+  target_link_libraries(filter_report PRIVATE fvr_io fvr_core)
+
+  # The library used directly (also built on its own against an installed fvr, see .ci/run).
+  add_subdirectory(examples)
 endif()
 
 # Accuracy table generator (docs/accuracy.md).
@@ -116,6 +137,27 @@ target_compile_definitions(accuracy_table PRIVATE
 if(FVR_BUILD_IO)
   target_link_libraries(accuracy_table PRIVATE fvr_io)
   target_compile_definitions(accuracy_table PRIVATE FVR_HAVE_IO=1)
+endif()
+
+if(FVR_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(fvr_targets fvr_core)
+  if(FVR_BUILD_IO)
+    list(APPEND fvr_targets fvr_io fvr)
+  endif()
+  install(TARGETS ${fvr_targets} EXPORT fvrTargets
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/fvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  set(fvr_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/fvr)
+  install(EXPORT fvrTargets NAMESPACE fvr:: DESTINATION ${fvr_cmake_dir})
+  configure_package_config_file(cmake/fvrConfig.cmake.in ${CMAKE_BINARY_DIR}/fvrConfig.cmake
+                                INSTALL_DESTINATION ${fvr_cmake_dir})
+  write_basic_package_version_file(${CMAKE_BINARY_DIR}/fvrConfigVersion.cmake
+                                   COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_BINARY_DIR}/fvrConfig.cmake ${CMAKE_BINARY_DIR}/fvrConfigVersion.cmake
+          DESTINATION ${fvr_cmake_dir})
 endif()
 
 if(FVR_BUILD_TESTS)

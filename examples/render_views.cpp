@@ -9,11 +9,11 @@
 #include <string>
 
 #include "fvr/error.h"
+#include "fvr/io/image_output.h"
+#include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"
-#include "fvr/io/image_output.h"
-#include "fvr/io/volume_io.h"
 
 int main(int argc, char** argv) {
   using clock = std::chrono::steady_clock;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what fvr needs, builds it, and runs the whole test suite: the release build with
-# every test, the viewer's end-to-end test in Chromium, then the library core under
-# AddressSanitizer and UndefinedBehaviorSanitizer.
+# every test, the installed package used by the examples, the viewer's end-to-end test in
+# Chromium, then the library core under AddressSanitizer and UndefinedBehaviorSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -11,6 +11,17 @@ echo "== release build and tests"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$jobs"
 ctest --test-dir build --output-on-failure -j 1
+
+echo "== the installed package: the examples built against it in a fresh folder"
+stage=$(mktemp -d)
+trap 'rm -rf "$stage"' EXIT
+cmake --install build --prefix "$stage/prefix" > /dev/null
+cmake -S examples -B "$stage/examples" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$stage/prefix"
+cmake --build "$stage/examples" -j "$jobs"
+"$stage/examples/check_accuracy"
+(cd "$stage" && "$stage/examples/render_views" > /dev/null && test -s view_3.png)
+"$stage/prefix/bin/fvr" info > /dev/null
 
 echo "== the viewer in a real browser (Debian's Chromium driven by Playwright)"
 if ! command -v chromium > /dev/null; then

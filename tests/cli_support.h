@@ -37,9 +37,12 @@ class CliTest : public ::testing::Test {
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
   // Runs `fvr ARGS` with stdout and stderr captured.
-  CommandResult run(const std::string& args) const {
+  CommandResult run(const std::string& args) const { return run_program(FVR_BINARY, args); }
+
+  // Runs `PROGRAM ARGS` with stdout and stderr captured.
+  CommandResult run_program(const std::string& program, const std::string& args) const {
     const std::string out = path(".stdout"), err = path(".stderr");
-    const std::string cmd = std::string(FVR_BINARY) + " " + args + " > " + out + " 2> " + err;
+    const std::string cmd = program + " " + args + " > " + out + " 2> " + err;
     CommandResult r;
     const int raw = std::system(cmd.c_str());
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

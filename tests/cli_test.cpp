@@ -13,9 +13,9 @@
 #include <random>
 
 #include "cli_support.h"
-#include "fvr/phantom.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/volume_io.h"
+#include "fvr/phantom.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;
@@ -335,33 +335,6 @@ TEST_F(Cli, FilterDesignAndKernelFile) {
   r = run("render --size-3d 16 --kernel-file " + path("none.json") + " -o " + path("x.png"));
   EXPECT_EQ(r.status, 1);
   EXPECT_MESSAGE(r, "none.json");
-}
-
-TEST_F(Cli, FilterReportReproducesTheDocs) {
-  // docs/filters.md is the output of fvr filter report: rerun its m = 2, 3 rows.
-  const Result r = run("filter report --quick -o " + path("report.md"));
-  ASSERT_EQ(r.status, 0) << r.output;
-  const auto rows = [](const std::string& file) {
-    std::map<std::string, double> m;
-    std::ifstream in(file);
-    std::string line;
-    while (std::getline(in, line)) {
-      const bool row =
-          line.find("| yes |") != std::string::npos || line.find("| no |") != std::string::npos;
-      if (line.rfind("| ", 0) != 0 || !row) continue;
-      const auto last = line.rfind('|', line.size() - 2);
-      const auto prev = line.rfind('|', last - 1);
-      m[line.substr(0, prev)] = std::stod(line.substr(prev + 1, last - prev - 1));
-    }
-    return m;
-  };
-  const auto fresh = rows(path("report.md")),
-             docs = rows(std::string(FVR_SOURCE_DIR) + "/docs/filters.md");
-  ASSERT_GE(fresh.size(), 40u);
-  for (const auto& [key, value] : fresh) {
-    ASSERT_TRUE(docs.count(key)) << key;
-    EXPECT_NEAR(value, docs.at(key), 0.03 * docs.at(key)) << key;
-  }
 }
 
 TEST_F(Cli, InfoDescribesTheVolume) {

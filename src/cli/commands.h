@@ -33,7 +33,7 @@ void add_info_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_filter_command(CLI::App& app);
 void add_view_command(CLI::App& app);
-// Reads a filter written by fvr filter design: the kernel and its oversampling.
+// Reads a filter written by fvr filter design (io::read_filter_file).
 std::pair<Kernel, double> read_kernel_file(const std::string& path);
 void add_find_command(CLI::App& app);
 

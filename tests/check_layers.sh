@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The layers the build promises: the core (src/core, include/fvr/*.h) includes only the standard
+# library, POSIX system headers, FFTW and its own headers; io (src/io, include/fvr/io) only the
+# core, itself and its file libraries; the server never the command line. Prints each offending
+# line and exits 1.
+set -uo pipefail
+root=${1:-$(dirname "$0")/..}
+cd "$root"
+status=0
+fail() {
+  echo "layer violation: $1" >&2
+  status=1
+}
+core_files=$(ls src/core/*.{h,cpp} include/fvr/*.h)
+for f in $core_files; do
+  while IFS= read -r line; do
+    inc=$(sed -E 's/^#include[[:space:]]*[<"]([^>"]+)[>"].*/\1/' <<< "$line")
+    case "$line" in
+      *'<'*)
+        # <vector>, <sys/mman.h>, <fftw3.h>, <immintrin.h>-style headers
+        [[ $inc =~ ^[a-z_0-9]+$ || $inc =~ ^sys/[a-z_]+\.h$ || $inc == fftw3.h ||
+           $inc =~ ^(unistd|sched|pthread|immintrin|x86intrin)\.h$ ]] || fail "$f: $line" ;;
+      *)
+        if [[ $inc == fvr/* ]]; then
+          [[ $inc != fvr/io/* && -f include/$inc ]] || fail "$f: $line"
+        else
+          [[ -f src/core/$inc ]] || fail "$f: $line"
+        fi ;;
+    esac
+  done < <(grep -E '^#include' "$f")
+done
+for f in src/io/* include/fvr/io/*; do
+  grep -HnE '^#include.*(CLI/|boost/|"(commands|parse|progress|view_server|renderer|access)\.h")' \
+    "$f" && fail "$f includes the command line or the server"
+done
+for f in src/server/*.{h,cpp}; do
+  grep -HnE '^#include.*(CLI/|"(commands|parse|progress)\.h")' "$f" &&
+    fail "$f includes the command line"
+done
+exit $status
