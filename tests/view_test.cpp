@@ -1,7 +1,10 @@
 // View geometry: the CONVENTIONS defaults, angles, default sizes, and refused requests.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "fvr/error.h"
+#include "fvr/phantom.h"
 #include "fvr/view.h"
 
 using namespace fvr;
@@ -103,4 +106,19 @@ TEST(View, OrbitTurnsAboutUp) {
   expect_vec(v.direction, {-1, 0, 0});
   expect_vec(v.up, {0, 0, 1});
   expect_vec(v.right, cross(v.direction, v.up));
+}
+
+TEST(Phantom, SheppLoganDensitiesAtKnownPoints) {
+  // n = 65: voxel 32 is the origin. Inside skull and brain only: 2 - 0.98 (Kak-Slaney) or
+  // 1 - 0.8 (Toft). At (0, 0.35, -0.25) * n/2 the large ventricle-free ellipsoid adds 0.02 / 0.1.
+  const int n = 65;
+  const Volume a = make_phantom("shepp-logan", n), b = make_phantom("modified-shepp-logan", n);
+  EXPECT_NEAR(a.at(32, 32, 32), 1.02, 1e-6);
+  EXPECT_NEAR(b.at(32, 32, 32), 0.2, 1e-6);
+  const int j = 32 + static_cast<int>(std::lround(0.35 * n / 2)),
+            k = 32 - static_cast<int>(std::lround(0.25 * n / 2));
+  EXPECT_NEAR(a.at(32, j, k), 1.04, 1e-6);
+  EXPECT_NEAR(b.at(32, j, k), 0.3, 1e-6);
+  EXPECT_EQ(a.at(0, 0, 0), 0.f);
+  EXPECT_THROW(make_phantom("modified", n), UsageError);
 }

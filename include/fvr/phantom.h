@@ -33,14 +33,16 @@ std::vector<GaussianBlob> random_blobs(const VolumeGeometry& grid, int count, un
                                        bool anisotropic);
 
 // The 3-D Shepp-Logan head phantom (Kak and Slaney's ten ellipsoids) on an n^3 grid of unit
-// spacing centred on the origin; z is the head's long axis, y anterior-posterior.
-Volume shepp_logan(int n);
+// spacing centred on the origin; z is the head's long axis, y anterior-posterior. `modified`:
+// Toft's higher-contrast densities (1, -0.8, -0.2, -0.2, 0.1 ...), whose inner structures show
+// in a projection.
+Volume shepp_logan(int n, bool modified = false);
 
 // A band-limited blob phantom on an n^3 grid of unit spacing (exact projections known).
 Volume blob_phantom(int n);
 std::vector<GaussianBlob> blob_phantom_blobs(int n);
 
-// "shepp-logan" or "blobs"; throws fvr::UsageError for other names or n < 8.
+// "shepp-logan", "modified-shepp-logan" or "blobs"; throws fvr::UsageError for other names or n < 8.
 Volume make_phantom(const std::string& name, int n);
 
 }  // namespace fvr

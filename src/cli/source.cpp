@@ -3,9 +3,9 @@
 
 #include "commands.h"
 #include "fvr/error.h"
+#include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
 #include "fvr/phantom.h"
-#include "fvr/io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {
@@ -13,7 +13,8 @@ namespace fvr::cli {
 void add_source_options(CLI::App& cmd, SourceArgs& a) {
   cmd.add_option("input", a.input,
                  "Volume file (.nrrd .nhdr .mha .mhd .nii .nii.gz .vtk) or DICOM folder");
-  cmd.add_option("--phantom", a.phantom, "Built-in phantom when no input: shepp-logan or blobs")
+  cmd.add_option("--phantom", a.phantom,
+                 "Built-in phantom when no input: shepp-logan, modified-shepp-logan or blobs")
       ->capture_default_str();
   cmd.add_option("--size-3d", a.size_3d, "Grid size of the phantom")->capture_default_str();
   cmd.add_flag("--hu", a.hu, "Convert CT Hounsfield units to linear attenuation");

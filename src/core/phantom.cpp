@@ -124,7 +124,7 @@ std::vector<GaussianBlob> random_blobs(const VolumeGeometry& g, int count, unsig
   return blobs;
 }
 
-Volume shepp_logan(int n) {
+Volume shepp_logan(int n, bool modified) {
   // Kak & Slaney, Principles of Computerized Tomographic Imaging, table for the 3-D phantom:
   // semi-axes a, b, c; centre x0, y0, z0; rotation about z (degrees); density.
   struct Ellipsoid {
@@ -142,6 +142,8 @@ Volume shepp_logan(int n) {
       {0.0560, 0.040, 0.100, 0.060, -0.105, 0.625, 90, 0.02},
       {0.0560, 0.056, 0.100, 0.000, 0.100, 0.625, 0, -0.02},
   };
+  // Toft's higher-contrast densities, the usual "modified" phantom
+  static const double modified_rho[] = {1, -0.8, -0.2, -0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1};
   const double o = -(n - 1) / 2.0;
   Volume v({n, n, n}, {1, 1, 1}, {o, o, o});
   parallel_for(n, 0, [&](std::int64_t k0, std::int64_t k1) {
@@ -150,12 +152,13 @@ Volume shepp_logan(int n) {
         for (int i = 0; i < n; ++i) {
           const double x = (i + o) / (n / 2.0), y = (j + o) / (n / 2.0), z = (k + o) / (n / 2.0);
           double sum = 0;
-          for (const auto& e : table) {
+          for (int q = 0; q < 10; ++q) {
+            const Ellipsoid& e = table[q];
             const double t = e.phi * std::numbers::pi / 180, c = std::cos(t), s = std::sin(t);
             const double dx = x - e.x0, dy = y - e.y0, dz = z - e.z0;
             const double xr = c * dx + s * dy, yr = -s * dx + c * dy;
             if (std::pow(xr / e.a, 2) + std::pow(yr / e.b, 2) + std::pow(dz / e.c, 2) <= 1)
-              sum += e.rho;
+              sum += modified ? modified_rho[q] : e.rho;
           }
           v.at(i, j, static_cast<std::int64_t>(k)) = static_cast<float>(sum);
         }
@@ -179,13 +182,15 @@ Volume make_phantom(const std::string& name, int n) {
   if (n < 8)
     throw UsageError("phantom grid size must be at least 8 (got " + std::to_string(n) + ")");
   if (name == "shepp-logan") return shepp_logan(n);
+  if (name == "modified-shepp-logan") return shepp_logan(n, true);
   if (name == "blobs") {
     if (n < 32)
       throw UsageError("the blobs phantom needs a grid of at least 32 (got " + std::to_string(n) +
                        ")");
     return blob_phantom(n);
   }
-  throw UsageError("unknown phantom '" + name + "' (choose shepp-logan or blobs)");
+  throw UsageError("unknown phantom '" + name +
+                   "' (choose shepp-logan, modified-shepp-logan or blobs)");
 }
 
 }  // namespace fvr
