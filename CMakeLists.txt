@@ -40,12 +40,13 @@ add_library(fvr_core
   src/core/hartley.cpp
   src/core/filter_design.cpp
   src/core/correlate.cpp
-  src/core/colour.cpp)
+  src/core/colour.cpp
+  src/core/percentile.cpp
+  src/core/renderer.cpp)
 target_include_directories(fvr_core PUBLIC include PRIVATE src/core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
 set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
-target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads
-                                               nlohmann_json::nlohmann_json)
+target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 
 if(FVR_BUILD_IO)
   find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI ITKIOMeta
@@ -54,10 +55,12 @@ if(FVR_BUILD_IO)
   find_package(CLI11 CONFIG QUIET)
 
   # File IO on ITK: volumes in, images out.
-  add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp)
+  add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp src/io/source.cpp
+              src/io/sink.cpp src/io/transfer_function.cpp)
   target_include_directories(fvr_io PUBLIC include PRIVATE src/io)
   find_package(ZLIB REQUIRED)
-  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
+  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB
+                        nlohmann_json::nlohmann_json)
 
   # The viewer's server: Boost.Beast (HTTP, WebSocket), the page embedded in the binary.
   find_package(Boost 1.74 REQUIRED)
@@ -84,7 +87,7 @@ if(FVR_BUILD_IO)
   add_executable(fvr src/cli/main.cpp src/cli/render_command.cpp src/cli/info_command.cpp
                      src/cli/progress.cpp src/cli/parse.cpp
                      src/cli/source.cpp src/cli/bench_command.cpp src/cli/filter_command.cpp
-                     src/cli/find_command.cpp src/cli/colour_render.cpp
+                     src/cli/find_command.cpp src/cli/json_line.cpp
                      src/cli/view_command.cpp)
   target_include_directories(fvr PRIVATE src/cli tools)
   target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)

@@ -14,9 +14,10 @@
 #include "cli_support.h"
 #include "fvr/colour.h"
 #include "fvr/error.h"
-#include "fvr/phantom.h"
 #include "fvr/io/image_output.h"
+#include "fvr/io/transfer_function.h"
 #include "fvr/io/volume_io.h"
+#include "fvr/phantom.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;
@@ -225,7 +226,7 @@ TEST_F(ColourCli, TransferFunctionFileMatchesTheLibrary) {
   ASSERT_EQ(run("render " + f + " --view-dir 1,1,0 --tf " + tf + " -o " + path("c.nrrd")).status,
             0);
   const auto colour = io::read_colour_image(path("c.nrrd"));
-  const auto channels = apply_transfer_function(v, parse_transfer_function(json));
+  const auto channels = apply_transfer_function(v, io::parse_transfer_function(json));
   for (int k = 0; k < 3; ++k) {
     const std::string scalar = path("ch" + std::to_string(k) + ".nrrd");
     io::write_volume(channels[k], scalar);

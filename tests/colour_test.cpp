@@ -1,5 +1,5 @@
-// Colour (paper section 6): transfer functions, colour maps, their JSON form, and colour
-// renderings as three scalar renderings of the channel volumes.
+// Colour (paper section 6): transfer functions, colour maps, and colour renderings as three
+// scalar renderings of the channel volumes. Their JSON form: transfer_function_test.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -35,16 +35,6 @@ std::array<double, 3> reference_tf(const std::vector<std::array<double, 4>>& pts
     }
   }
   return {p[1], p[2], p[3]};
-}
-
-// The expected message is part of the UsageError.
-void expect_parse_error(const std::string& json, const std::string& text) {
-  try {
-    parse_transfer_function(json);
-    ADD_FAILURE() << "no error for " << json;
-  } catch (const UsageError& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << json << ": " << e.what();
-  }
 }
 
 double max_abs(const Image& img) {
@@ -109,34 +99,6 @@ TEST(Colour, ColormapEndpoints) {
   }
   EXPECT_THROW(colormap("hot", 1, 1), UsageError);
   EXPECT_THROW(colormap("hot", 0, std::numeric_limits<double>::infinity()), UsageError);
-}
-
-TEST(Colour, ParsesJson) {
-  const TransferFunction tf = parse_transfer_function(
-      R"({"comment": "ignored", "points": [[0, 0, 0, 0], [0.5, 1, 0, 0.25], [2, 1, 1, 1e-3]]})");
-  ASSERT_EQ(tf.points.size(), 3u);
-  EXPECT_EQ(tf.points[1], (std::array<double, 4>{0.5, 1, 0, 0.25}));
-  EXPECT_EQ(tf.points[2][3], 1e-3);
-  EXPECT_EQ(tf(1.25), (std::array<double, 3>{1, 0.5, 0.25 + 0.5 * (1e-3 - 0.25)}));
-}
-
-TEST(Colour, ParseErrors) {
-  expect_parse_error("", "not valid JSON");
-  expect_parse_error("{\"points\": [[0, 1, 1, 1]", "not valid JSON");
-  expect_parse_error("points: 1", "not valid JSON");
-  expect_parse_error("{}", "no \"points\"");
-  expect_parse_error("[[0, 1, 1, 1]]", "no \"points\"");
-  expect_parse_error("{\"points\": []}", "non-empty array");
-  expect_parse_error("{\"points\": 3}", "non-empty array");
-  expect_parse_error("{\"points\": [[0, 1, 1]]}", "point 1 is [0,1,1]; each point must be 4");
-  expect_parse_error("{\"points\": [[0, 0, 0, 0], [1, 1, 1, \"a\"]]}", "point 2");
-  expect_parse_error("{\"points\": [[0, 0, 0, 0], 5]}", "point 2");
-  expect_parse_error("{\"points\": [[0, 0, 0, 0, 0]]}", "4 finite numbers");
-  expect_parse_error("{\"points\": [[1e999, 0, 0, 0]]}", "");  // overflow: JSON error or non-finite
-  expect_parse_error("{\"points\": [[0, 0, 0, 0], [0, 1, 1, 1]]}", "values must increase");
-  expect_parse_error("{\"points\": [[1, 0, 0, 0], [0.5, 1, 1, 1]]}",
-                     "point 2 has value 0.5 after 1");
-  expect_parse_error("{\"points\": [[0, 0, -0.1, 0]]}", "negative density");
 }
 
 TEST(Colour, ChannelsAreScalarRenderingsOfTheChannelVolumes) {

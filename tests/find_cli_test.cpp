@@ -4,17 +4,15 @@
 #include <sys/wait.h>
 #include "cli_support.h"
 
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 #include <sstream>
-#include <variant>
 
 #include "fvr/io/volume_io.h"
 
@@ -25,84 +23,7 @@ namespace {
 
 using Index3 = std::array<std::int64_t, 3>;
 
-// A minimal JSON value and parser, enough to check the shape of the output.
-struct Json {
-  std::variant<std::nullptr_t, double, std::string, std::vector<Json>, std::map<std::string, Json>>
-      value;
-  bool is_number() const { return std::holds_alternative<double>(value); }
-  double number() const { return std::get<double>(value); }
-  const std::vector<Json>& array() const { return std::get<std::vector<Json>>(value); }
-  const std::map<std::string, Json>& object() const {
-    return std::get<std::map<std::string, Json>>(value);
-  }
-};
-
-class JsonParser {
- public:
-  explicit JsonParser(const std::string& text) : s_(text) {}
-  Json parse_document() {
-    Json v = parse();
-    skip();
-    if (i_ != s_.size()) throw std::runtime_error("trailing text at " + std::to_string(i_));
-    return v;
-  }
-
- private:
-  void skip() {
-    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
-  }
-  void expect(char c) {
-    skip();
-    if (i_ >= s_.size() || s_[i_] != c)
-      throw std::runtime_error(std::string("expected '") + c + "' at " + std::to_string(i_));
-    ++i_;
-  }
-  std::string parse_string() {
-    expect('"');
-    std::string out;
-    while (i_ < s_.size() && s_[i_] != '"') out += s_[i_++];
-    expect('"');
-    return out;
-  }
-  Json parse() {
-    skip();
-    if (i_ >= s_.size()) throw std::runtime_error("unexpected end");
-    const char c = s_[i_];
-    if (c == '{') {
-      ++i_;
-      std::map<std::string, Json> obj;
-      skip();
-      if (s_[i_] == '}') return ++i_, Json{obj};
-      for (;;) {
-        const std::string key = parse_string();
-        expect(':');
-        obj[key] = parse();
-        skip();
-        if (s_[i_] == '}') return ++i_, Json{obj};
-        expect(',');
-      }
-    }
-    if (c == '[') {
-      ++i_;
-      std::vector<Json> arr;
-      skip();
-      if (s_[i_] == ']') return ++i_, Json{arr};
-      for (;;) {
-        arr.push_back(parse());
-        skip();
-        if (s_[i_] == ']') return ++i_, Json{arr};
-        expect(',');
-      }
-    }
-    if (c == '"') return Json{parse_string()};
-    std::size_t used = 0;
-    const double d = std::stod(s_.substr(i_), &used);
-    i_ += used;
-    return Json{d};
-  }
-  std::string s_;
-  std::size_t i_ = 0;
-};
+using Json = nlohmann::json;
 
 using Result = fvr::testing::CommandResult;
 
@@ -156,24 +77,28 @@ class FindCli : public fvr::testing::CliTest {
 TEST_F(FindCli, JsonListsThePlantedPeaks) {
   const Result r = run("find " + inputs() + " --normalized --json --top 10");
   ASSERT_EQ(r.status, 0) << r.err;
-  const Json doc = JsonParser(r.out).parse_document();
-  ASSERT_EQ(doc.object().size(), 1u);
-  const auto& peaks = doc.object().at("peaks").array();
+  const Json doc = Json::parse(r.out);  // the whole output, nothing after the object
+  ASSERT_TRUE(doc.is_object());
+  ASSERT_EQ(doc.size(), 1u);
+  const Json& peaks = doc.at("peaks");
+  ASSERT_TRUE(peaks.is_array());
   ASSERT_EQ(peaks.size(), planted.size()) << r.out;  // nothing else above 0.5
   std::set<Index3> found;
-  for (const Json& peak : peaks) {
-    const auto& o = peak.object();
+  for (const Json& o : peaks) {
+    ASSERT_TRUE(o.is_object());
     ASSERT_EQ(o.size(), 3u);
-    const auto& index = o.at("index").array();
-    const auto& world = o.at("world").array();
+    const Json& index = o.at("index");
+    const Json& world = o.at("world");
+    ASSERT_TRUE(index.is_array() && world.is_array());
     ASSERT_EQ(index.size(), 3u);
     ASSERT_EQ(world.size(), 3u);
     ASSERT_TRUE(o.at("score").is_number());
-    EXPECT_GT(o.at("score").number(), 0.9);
+    EXPECT_GT(o.at("score").get<double>(), 0.9);
     Index3 at{};
     for (int a = 0; a < 3; ++a) {
-      at[a] = static_cast<std::int64_t>(index[a].number());
-      EXPECT_NEAR(world[a].number(), origin[a] + spacing[a] * at[a], 1e-7);
+      ASSERT_TRUE(index[a].is_number_integer());
+      at[a] = index[a].get<std::int64_t>();
+      EXPECT_NEAR(world[a].get<double>(), origin[a] + spacing[a] * at[a], 1e-7);
     }
     found.insert(at);
   }
@@ -211,15 +136,14 @@ TEST_F(FindCli, MapIsWrittenWithTheVolumeGeometry) {
   EXPECT_NEAR(map.spacing.y, spacing.y, 1e-9);
   EXPECT_NEAR(map.origin.x, origin.x, 1e-9);
   // The best voxel of the map file is the reported peak
-  const Json doc = JsonParser(r.out).parse_document();
-  const Json& peak = doc.object().at("peaks").array().at(0);
-  const auto& index = peak.object().at("index").array();
+  const Json doc = Json::parse(r.out);
+  const Json& peak = doc.at("peaks").at(0);
+  const Json& index = peak.at("index");
   const float best = *std::max_element(map.data.begin(), map.data.end());
-  EXPECT_EQ(map.at(static_cast<std::int64_t>(index[0].number()),
-                   static_cast<std::int64_t>(index[1].number()),
-                   static_cast<std::int64_t>(index[2].number())),
+  EXPECT_EQ(map.at(index[0].get<std::int64_t>(), index[1].get<std::int64_t>(),
+                   index[2].get<std::int64_t>()),
             best);
-  EXPECT_NEAR(best, peak.object().at("score").number(), 1e-6);
+  EXPECT_NEAR(best, peak.at("score").get<double>(), 1e-6);
 }
 
 TEST_F(FindCli, MissingTemplateIsARuntimeError) {

@@ -1,6 +1,7 @@
 // Colour (Malzbender 1993, section 6): an X-ray-like colour image is three projections, one per
 // channel, of three emission-density volumes. A transfer function maps each voxel value to
 // red, green and blue densities; each channel volume is then rendered like any scalar volume.
+// Transfer function files (JSON) are read by fvr/io/transfer_function.h.
 #pragma once
 
 #include <array>
@@ -32,10 +33,5 @@ TransferFunction colormap(const std::string& name, double lo, double hi);
 
 // The three channel volumes (r, g, b densities per voxel, float32), each with v's geometry.
 std::array<Volume, 3> apply_transfer_function(const Volume& v, const TransferFunction& tf);
-
-// Parses {"points": [[value, r, g, b], ...]}. Throws fvr::UsageError naming what is wrong:
-// not JSON, no "points" array or an empty one, a point that is not 4 finite numbers, values
-// not strictly increasing, a negative density. Other keys are ignored.
-TransferFunction parse_transfer_function(const std::string& json_text);
 
 }  // namespace fvr

@@ -23,8 +23,9 @@ struct FrequencyFilter {
   bool active() const { return kind != Kind::none; }
   std::string describe() const;
 
-  // Parses the forms above; `default_cut` is used for highboost:GAIN without F. Throws
-  // fvr::UsageError for anything else.
+  // Parses the forms above; `default_cut` is used for highboost:GAIN without F (0: left for
+  // fvr::Renderer to set from the volume). Throws fvr::UsageError, "filter 'TEXT' ..." saying
+  // what is wrong and the forms, for anything else.
   static FrequencyFilter parse(const std::string& text, double default_cut);
 };
 

@@ -12,9 +12,12 @@
 #include "commands.h"
 #include "fvr/error.h"
 #include "fvr/memory.h"
+#include "fvr/percentile.h"
 #include "fvr/raysum.h"
+#include "fvr/renderer.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
+#include "json_line.h"
 #include "parse.h"
 
 namespace fvr::cli {
@@ -45,19 +48,14 @@ struct Stats {
   double median = 0, p10 = 0, p90 = 0;
 };
 
-Stats stats(std::vector<double> ms) {
+Stats stats(const std::vector<double>& ms) {
   Stats s;
   if (ms.empty()) return s;
-  std::sort(ms.begin(), ms.end());
-  const auto at = [&](double q) {
-    const double pos = q * static_cast<double>(ms.size() - 1);
-    const std::size_t i = static_cast<std::size_t>(pos);
-    const double f = pos - static_cast<double>(i);
-    return i + 1 < ms.size() ? ms[i] * (1 - f) + ms[i + 1] * f : ms[i];
-  };
-  s.median = at(0.5);
-  s.p10 = at(0.1);
-  s.p90 = at(0.9);
+  const double q[3] = {0.5, 0.1, 0.9};
+  const std::vector<double> p = percentiles(ms, q);
+  s.median = p[0];
+  s.p10 = p[1];
+  s.p90 = p[2];
   return s;
 }
 
@@ -95,15 +93,6 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::string json_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out;
-}
-
 void run(const BenchArgs& a) {
   // Validate, then load
   if (a.views < 1) throw UsageError("--views: must be at least 1");
@@ -113,6 +102,7 @@ void run(const BenchArgs& a) {
     throw UsageError("--pixel-spacing: must be positive");
   SpectrumOptions opt;
   if (!a.kernel.empty()) opt.kernel = parse_kernel_type(a.kernel);
+  check_kernel_choice(a.tolerance, a.kernel);
   opt.kernel_width = a.kernel_width;
   opt.oversampling = a.pad;
   opt.tolerance = a.tolerance;
@@ -135,8 +125,7 @@ void run(const BenchArgs& a) {
   ProjectOptions project;
   if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
   project.level = a.level;
-  if (!a.filter.empty())
-    project.filter = FrequencyFilter::parse(a.filter, 1 / (8 * geom.min_spacing()));
+  if (!a.filter.empty()) project.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
 
   // Preprocessing
   auto t0 = std::chrono::steady_clock::now();
@@ -191,36 +180,45 @@ void run(const BenchArgs& a) {
 
   const Stats f = stats(fourier_ms), r = stats(raysum_ms);
   const double ratio = r.median > 0 ? r.median / f.median : 0;
-  const Settings& s = spectrum.settings();
-  char kernel[160];
-  std::snprintf(kernel, sizeof kernel, "%s, pad %.2f, %s", spectrum.kernel().name().c_str(),
-                s.oversampling, to_string(s.precision).c_str());
+  const std::string kernel = describe_settings(spectrum);
   const std::string image = std::to_string(width) + "x" + std::to_string(height);
   const double peak_mb = peak_rss() / 1048576.0, spectrum_mb = spectrum.bytes() / 1048576.0,
                volume_mb = vol.voxel_count() * 4.0 / 1048576.0;
   const auto p = spectrum.padded_size();
   if (a.json) {
-    std::printf(
-        "{\"volume\": \"%s\", \"image\": \"%s\", \"kernel\": \"%s\", \"threads\": %d, "
-        "\"cpu\": \"%s\", \"views\": %d, \"prepare_s\": %.4f, \"fourier_ms_median\": %.4f, "
-        "\"fourier_ms_p10\": %.4f, \"fourier_ms_p90\": %.4f, \"raysum_views\": %zu, "
-        "\"raysum_ms_median\": %.3f, \"raysum_ms_p10\": %.3f, \"raysum_ms_p90\": %.3f, "
-        "\"ratio\": %.2f, \"views_per_s\": %.1f, \"batch_views_per_s\": %.1f, "
-        "\"peak_rss_mb\": %.1f, \"spectrum_mb\": %.1f, \"volume_mb\": %.1f, "
-        "\"hartley_prepare_s\": %.4f, \"hartley_ms_median\": %.4f, \"hartley_spectrum_mb\": "
-        "%.1f}\n",
-        json_escape(what).c_str(), image.c_str(), kernel, threads, json_escape(cpu_model()).c_str(),
-        a.views, prepare_s, f.median, f.p10, f.p90, raysum_ms.size(), r.median, r.p10, r.p90, ratio,
-        1e3 / f.median, batch_views_per_s, peak_mb, spectrum_mb, volume_mb, hartley_prepare_s,
-        h.median, hartley_mb);
+    const nlohmann::ordered_json j = {{"volume", what},
+                                      {"image", image},
+                                      {"kernel", kernel},
+                                      {"threads", threads},
+                                      {"cpu", cpu_model()},
+                                      {"views", a.views},
+                                      {"prepare_s", rounded(prepare_s, 4)},
+                                      {"fourier_ms_median", rounded(f.median, 4)},
+                                      {"fourier_ms_p10", rounded(f.p10, 4)},
+                                      {"fourier_ms_p90", rounded(f.p90, 4)},
+                                      {"raysum_views", raysum_ms.size()},
+                                      {"raysum_ms_median", rounded(r.median, 3)},
+                                      {"raysum_ms_p10", rounded(r.p10, 3)},
+                                      {"raysum_ms_p90", rounded(r.p90, 3)},
+                                      {"ratio", rounded(ratio, 2)},
+                                      {"views_per_s", rounded(1e3 / f.median, 1)},
+                                      {"batch_views_per_s", rounded(batch_views_per_s, 1)},
+                                      {"peak_rss_mb", rounded(peak_mb, 1)},
+                                      {"spectrum_mb", rounded(spectrum_mb, 1)},
+                                      {"volume_mb", rounded(volume_mb, 1)},
+                                      {"hartley_prepare_s", rounded(hartley_prepare_s, 4)},
+                                      {"hartley_ms_median", rounded(h.median, 4)},
+                                      {"hartley_spectrum_mb", rounded(hartley_mb, 1)}};
+    std::printf("%s\n", json_line(j).c_str());
     return;
   }
   progress.summary("benchmark done");
   std::printf("machine      %s, %d threads\n", cpu_model().c_str(), threads);
   std::printf("volume       %s\n", what.c_str());
   std::printf("image        %s, pixel %g\n", image.c_str(), views[0].pixel_spacing);
-  std::printf("kernel       %s (padded %lldx%lldx%lld)\n", kernel, static_cast<long long>(p[0]),
-              static_cast<long long>(p[1]), static_cast<long long>(p[2]));
+  std::printf("kernel       %s (padded %lldx%lldx%lld)\n", kernel.c_str(),
+              static_cast<long long>(p[0]), static_cast<long long>(p[1]),
+              static_cast<long long>(p[2]));
   std::printf("prepare      %.3f s\n", prepare_s);
   std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
               f.median, f.p10, f.p90, a.views, 1e3 / f.median);

@@ -7,6 +7,7 @@
 #include <string>
 #include <utility>
 
+#include "fvr/io/source.h"
 #include "fvr/kernel.h"
 #include "fvr/volume.h"
 #include "progress.h"
@@ -24,9 +25,14 @@ struct SourceArgs {
   std::optional<double> nan_as;
 };
 void add_source_options(CLI::App& cmd, SourceArgs& args);
-// Reads or builds the volume, refusing (fvr::Error) what does not fit in memory, and applies
-// --nan-as, --hu and --background.
+// The flags as the pipeline's source options; fvr::UsageError naming a flag whose value is
+// wrong.
+io::SourceOptions source_options(const SourceArgs& args);
+// Reads or builds the scalar volume (io::load_volume), refusing (fvr::Error) what does not fit
+// in memory, and applies --nan-as, --hu and --background.
 Volume load_volume(const SourceArgs& args, Progress& progress, std::string* description);
+// io::load_source with progress shown; errors worded with the flags' names.
+io::Source load_source(const io::SourceOptions& options, Progress& progress);
 
 void add_render_command(CLI::App& app);
 void add_info_command(CLI::App& app);

@@ -13,8 +13,9 @@
 #include "commands.h"
 #include "fvr/correlate.h"
 #include "fvr/error.h"
-#include "fvr/memory.h"
 #include "fvr/io/volume_io.h"
+#include "fvr/memory.h"
+#include "json_line.h"
 #include "parse.h"
 
 namespace fvr::cli {
@@ -62,16 +63,12 @@ void print_table(const std::vector<Peak>& peaks) {
 }
 
 void print_json(const std::vector<Peak>& peaks) {
-  std::printf("{\"peaks\": [");
-  for (std::size_t r = 0; r < peaks.size(); ++r) {
-    const Peak& p = peaks[r];
-    std::printf(
-        "%s{\"index\": [%lld, %lld, %lld], \"world\": [%.10g, %.10g, %.10g], "
-        "\"score\": %.10g}",
-        r ? ", " : "", static_cast<long long>(p.index[0]), static_cast<long long>(p.index[1]),
-        static_cast<long long>(p.index[2]), p.world.x, p.world.y, p.world.z, p.score);
-  }
-  std::printf("]}\n");
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const Peak& p : peaks)
+    list.push_back({{"index", {p.index[0], p.index[1], p.index[2]}},
+                    {"world", {p.world.x, p.world.y, p.world.z}},
+                    {"score", p.score}});
+  std::printf("%s\n", json_line({{"peaks", list}}).c_str());
 }
 
 void run(const FindArgs& a) {

@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <regex>
 #include <vector>
 
 #include "fvr/error.h"
@@ -74,25 +73,6 @@ std::pair<double, double> parse_pair(const std::string& text, const std::string&
   return {lo, hi};
 }
 
-bool has_frame_field(const std::string& pattern) {
-  static const std::regex field("%0?[0-9]*d");
-  const std::string without_literal = std::regex_replace(pattern, std::regex("%%"), "");
-  const auto n =
-      std::distance(std::sregex_iterator(without_literal.begin(), without_literal.end(), field),
-                    std::sregex_iterator());
-  const auto percents = std::count(without_literal.begin(), without_literal.end(), '%');
-  return n == 1 && percents == 1;
-}
-
-std::string frame_path(const std::string& pattern, int index) {
-  if (!has_frame_field(pattern))
-    throw UsageError("output '" + pattern +
-                     "' needs one frame-number field such as %03d to number the views");
-  char buf[4096];
-  std::snprintf(buf, sizeof buf, pattern.c_str(), index);
-  return buf;
-}
-
 std::string extension(const std::string& path) {
   std::string lower = path;
   std::transform(lower.begin(), lower.end(), lower.begin(),
@@ -108,12 +88,20 @@ void check_threads(int threads) {
   if (threads < 0 || threads > 1024) throw UsageError("--threads: must be 0 (all cores) to 1024");
 }
 
-void check_finite(const Image& image) {
-  long bad = 0;
-  for (float p : image.pixels) bad += !std::isfinite(p);
-  if (bad > 0)
-    throw Error("the image has " + std::to_string(bad) +
-                " NaN or infinite pixels; nothing was written");
+FrequencyFilter parse_filter(const std::string& text, double default_cut) {
+  try {
+    return FrequencyFilter::parse(text, default_cut);
+  } catch (const UsageError& e) {
+    // "filter 'TEXT' why" -> "--filter: 'TEXT' why"
+    std::string why = e.what();
+    if (why.rfind("filter ", 0) == 0) why.erase(0, 7);
+    throw UsageError("--filter: " + why);
+  }
+}
+
+void check_kernel_choice(double tolerance, const std::string& kernel) {
+  if (tolerance > 0 && !kernel.empty())
+    throw UsageError("--tolerance chooses the kernel; give --tolerance or --kernel, not both");
 }
 
 }  // namespace fvr::cli

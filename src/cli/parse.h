@@ -4,8 +4,8 @@
 #include <string>
 #include <utility>
 
+#include "fvr/filter.h"
 #include "fvr/geometry.h"
-#include "fvr/image.h"
 
 namespace fvr::cli {
 
@@ -16,17 +16,15 @@ Vec3 parse_vec3(const std::string& text, const std::string& flag);
 std::pair<int, int> parse_size(const std::string& text, const std::string& flag);
 std::pair<double, double> parse_pair(const std::string& text, const std::string& flag);
 
-// Expands a numbered-output pattern with one printf-style integer field ("out_%03d.png").
-// Throws fvr::UsageError if the pattern has no such field, or more than one.
-std::string frame_path(const std::string& pattern, int index);
-
 // --threads: 0 (all cores) up to 1024, else fvr::UsageError.
 void check_threads(int threads);
 
-// Throws fvr::Error when an image has NaN or infinite pixels (nothing is written then).
-void check_finite(const Image& image);
+// --filter: the frequency filter (fvr::FrequencyFilter::parse; a highboost without its cut-off
+// gets `default_cut`, 0 leaving it to the renderer), fvr::UsageError naming the flag.
+FrequencyFilter parse_filter(const std::string& text, double default_cut = 0);
 
-bool has_frame_field(const std::string& pattern);
+// --tolerance chooses the kernel: fvr::UsageError when --kernel is given too.
+void check_kernel_choice(double tolerance, const std::string& kernel);
 
 // The lower-case extension, ".nii.gz" counted as one.
 std::string extension(const std::string& path);

@@ -1,20 +1,19 @@
-// fvr render: load a volume, build its spectrum once, render one view or an orbit.
-#include <unistd.h>
-
+// fvr render: the pipeline wired to its flags. A source (the volume, --hu, --background,
+// --nan-as, its colour channels), a renderer (Fourier or raysum, one spectrum per channel,
+// built once) and a sink (PNG, float image, orbit frames).
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 
-#include "colour_render.h"
 #include "commands.h"
+#include "fvr/colour.h"
 #include "fvr/error.h"
-#include "fvr/memory.h"
-#include "fvr/raysum.h"
-#include "fvr/spectrum.h"
-#include "fvr/threads.h"
-#include "fvr/io/image_output.h"
+#include "fvr/io/sink.h"
+#include "fvr/io/source.h"
+#include "fvr/io/transfer_function.h"
 #include "fvr/io/volume_io.h"
+#include "fvr/renderer.h"
+#include "fvr/spectrum.h"
 #include "parse.h"
 
 namespace fvr::cli {
@@ -46,7 +45,7 @@ struct RenderArgs {
   int bit_depth = 8;
   int threads = 0;
   bool quiet = false;
-  std::string colormap, tf;  // colour (colour_render.cpp)
+  std::string colormap, tf;  // colour: a scalar volume through a map or transfer function
 };
 
 ViewRequest view_request(const RenderArgs& a) {
@@ -78,8 +77,7 @@ SpectrumOptions spectrum_options(const RenderArgs& a) {
   o.oversampling = a.pad;
   if (!(a.tolerance >= 0) || !std::isfinite(a.tolerance))
     throw UsageError("--tolerance: must be a positive number");
-  if (a.tolerance > 0 && !a.kernel.empty())
-    throw UsageError("--tolerance chooses the kernel; give --tolerance or --kernel, not both");
+  check_kernel_choice(a.tolerance, a.kernel);
   o.tolerance = a.tolerance;
   if (a.precision == "float") o.precision = Precision::single;
   if (a.precision == "double") o.precision = Precision::double_;
@@ -97,130 +95,122 @@ SpectrumOptions spectrum_options(const RenderArgs& a) {
   return o;
 }
 
-void check_output(const std::string& path) {
-  io::check_not_an_input(path);
-  if (!io::is_supported_image_extension(path))
-    throw UsageError("output '" + path +
-                     "': unsupported extension (use .png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif)");
-  const auto parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty() && !std::filesystem::is_directory(parent))
-    throw Error("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
-  if (access(parent.empty() ? "." : parent.c_str(), W_OK) != 0)
-    throw Error("cannot write '" + path + "': folder is not writable");
-}
-
-void run(const RenderArgs& a) {
-  // Validate everything that needs no volume first
-  if (a.orbit_given && (a.orbit < 1 || a.orbit > kMaxOrbit))
-    throw UsageError("--orbit: must be 1 to " + std::to_string(kMaxOrbit) + " views");
-  if (a.bit_depth != 8 && a.bit_depth != 16) throw UsageError("--bit-depth: must be 8 or 16");
-  check_threads(a.threads);
-  const int frames = std::max(1, a.orbit);
-  if (a.orbit > 0) frame_path(a.output, 0);  // throws without a %d field
-  // Nothing the user gave may be overwritten: the volume's files and the option files
-  if (!a.source.input.empty()) io::protect_inputs(io::volume_files(a.source.input));
-  io::protect_inputs({a.kernel_file, a.tf});
-  for (int i = 0; i < (a.orbit > 0 ? frames : 1); ++i)
-    check_output(a.orbit > 0 ? frame_path(a.output, i) : a.output);
-  io::OutputOptions out;
-  out.invert = a.invert;
-  out.bit_depth = a.bit_depth;
-  if (a.window != "auto") out.window = parse_pair(a.window, "--window");
-  const ViewRequest request = view_request(a);
-  const SpectrumOptions options = spectrum_options(a);
+// The renderer's options: method, spectrum settings, projection options.
+RenderOptions render_options(const RenderArgs& a) {
+  RenderOptions r;
+  r.method = a.method == "raysum" ? RenderMethod::raysum : RenderMethod::fourier;
+  r.spectrum = spectrum_options(a);
+  r.threads = a.threads;
   if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
   if ((a.level > 0 || !a.filter.empty()) && a.method == "raysum")
     throw UsageError("--filter and --level need --method fourier");
-  ProjectOptions project;
-  project.level = a.level;
+  r.project.level = a.level;
   if (!(a.energy_threshold >= 0 && a.energy_threshold < 1))
     throw UsageError("--energy-threshold: must be in [0, 1)");
   if (a.energy_threshold > 0 && a.method == "raysum")
     throw UsageError("--energy-threshold needs --method fourier");
-  project.energy_threshold = a.energy_threshold;
-  if (!a.filter.empty()) project.filter = FrequencyFilter::parse(a.filter, 1.0);  // checked
+  r.project.energy_threshold = a.energy_threshold;
+  // highboost's default cut-off (a quarter of the voxels' Nyquist) is the renderer's
+  if (!a.filter.empty()) r.project.filter = parse_filter(a.filter);
+  return r;
+}
 
-  // Colour (section 6): --colormap, --tf or a 3-component input, see colour_render.cpp
-  if (wants_colour(a.colormap, a.tf, a.source.input))
-    return render_colour({.source = a.source,
-                          .colormap = a.colormap,
-                          .tf_path = a.tf,
-                          .view = request,
-                          .spectrum = options,
-                          .project = project,
-                          .filter = a.filter,
-                          .raysum = a.method == "raysum",
-                          .threads = a.threads,
-                          .output = out,
-                          .output_path = a.output,
-                          .orbit = a.orbit,
-                          .quiet = a.quiet});
+// The source's options: the source flags, and the colour flags checked before any reading.
+io::SourceOptions source_options(const RenderArgs& a) {
+  io::SourceOptions o = source_options(a.source);
+  o.colormap = a.colormap;
+  if (!a.tf.empty()) {
+    try {
+      o.transfer_function = io::read_transfer_function(a.tf);
+    } catch (const UsageError& e) {
+      throw UsageError(std::string("--tf ") + e.what());
+    } catch (const Error& e) {
+      throw Error(std::string("--tf: ") + e.what());
+    }
+    o.transfer_function_name = a.tf;
+  } else if (!a.colormap.empty()) {
+    colormap(a.colormap, 0, 1);  // an unknown name fails before the volume is read
+  }
+  if ((!a.colormap.empty() || !a.tf.empty()) && !a.source.input.empty() &&
+      io::read_volume_info(a.source.input).components == 3)
+    throw UsageError(std::string(a.tf.empty() ? "--colormap" : "--tf") +
+                     " maps a scalar volume, but '" + a.source.input +
+                     "' has 3 components (rendered in colour without it)");
+  return o;
+}
 
-  // Load the volume and resolve the view
+// "; energy threshold 0.01 skipped 12.3% of the samples, error bound ..." or nothing.
+std::string energy_note(double threshold, const RenderReport& report) {
+  if (threshold <= 0) return "";
+  char note[160];
+  std::snprintf(note, sizeof note,
+                "; energy threshold %g skipped %.1f%% of the samples, "
+                "error bound %.2g of the image maximum",
+                threshold, 100 * report.skipped_fraction, report.error_bound);
+  return note;
+}
+
+void run(const RenderArgs& a) {
+  // Validate everything that needs no volume first: the sink's paths, the view, the renderer
+  if (a.orbit_given && (a.orbit < 1 || a.orbit > kMaxOrbit))
+    throw UsageError("--orbit: must be 1 to " + std::to_string(kMaxOrbit) + " views");
+  if (a.bit_depth != 8 && a.bit_depth != 16) throw UsageError("--bit-depth: must be 8 or 16");
+  check_threads(a.threads);
+  if (a.orbit > 0) io::frame_path(a.output, 0);  // throws without a %d field
+  // Nothing the user gave may be overwritten: the volume's files and the option files
+  if (!a.source.input.empty()) io::protect_inputs(io::volume_files(a.source.input));
+  io::protect_inputs({a.kernel_file, a.tf});
+  io::OutputOptions out;
+  out.invert = a.invert;
+  out.bit_depth = a.bit_depth;
+  if (a.window != "auto") out.window = parse_pair(a.window, "--window");
+  const io::ImageSink sink(a.output, out, a.orbit);
+  const ViewRequest request = view_request(a);
+  RenderOptions options = render_options(a);
+
+  // Source: the channel volumes, and the views
+  const io::SourceOptions source_opts = source_options(a);
   Progress progress(a.quiet);
-  std::string what;
-  const Volume vol = load_volume(a.source, progress, &what);
-  const VolumeGeometry& geom = vol.geometry();
-  const View base = resolve_view(request, geom);
-  if (!a.filter.empty())  // highboost's default cut-off: a quarter of the voxels' Nyquist
-    project.filter = FrequencyFilter::parse(a.filter, 1 / (8 * geom.min_spacing()));
+  io::Source source = load_source(source_opts, progress);
+  const bool colour = source.channels.size() == 3;
+  const View base = resolve_view(request, source.channels[0].geometry());
+  const std::vector<View> views = a.orbit > 0 ? orbit_views(base, a.orbit) : std::vector{base};
 
-  // Render and write each frame
-  std::unique_ptr<Spectrum> spectrum;
-  std::string method = "raysum";
-  if (a.method == "fourier") {
-    SpectrumOptions o = options;
-    o.progress = [&](const std::string& stage, double f) { progress.update(stage, f); };
-    spectrum = std::make_unique<Spectrum>(vol, o);
-    const Settings& s = spectrum->settings();
-    method = spectrum->kernel().name() + ", pad " + std::to_string(s.oversampling).substr(0, 4) +
-             ", " + to_string(s.precision) + (s.transform == Transform::hartley ? ", hartley" : "");
-  }
-  const double prepared = progress.seconds();
-  std::vector<View> views;
-  for (int i = 0; i < frames; ++i)
-    views.push_back(a.orbit > 0 ? orbit(base, 360.0 * i / frames) : base);
-  bool tolerance_missed = false;
-  double worst_fold = 0;
-  const auto write = [&](std::size_t i, Image&& img) {
-    check_finite(img);
-    io::write_image(img, a.orbit > 0 ? frame_path(a.output, static_cast<int>(i)) : a.output, out);
-    if (frames > 1) progress.update("rendering views", (i + 1.0) / frames);
+  // Renderer: one spectrum per channel (each channel volume freed once its spectrum holds it)
+  options.spectrum.progress = [&](const std::string& stage, double f) {
+    progress.update(stage, f);
   };
-  std::string energy_note;
-  if (spectrum) {
-    // One view at a time, keeping what each view reports
-    double skipped = 0, bound = 0;
-    for (std::size_t i = 0; i < views.size(); ++i) {
-      ProjectStats stats;
-      write(i, spectrum->project(views[i], project, &stats));
-      skipped += stats.skipped_fraction / views.size();
-      bound = std::max(bound, stats.error_bound);
-      tolerance_missed = tolerance_missed || !stats.tolerance_met;
-      worst_fold = std::max(worst_fold, stats.fold_estimate);
-    }
-    if (a.energy_threshold > 0) {
-      char note[160];
-      std::snprintf(note, sizeof note,
-                    "; energy threshold %g skipped %.1f%% of the samples, "
-                    "error bound %.2g of the image maximum",
-                    a.energy_threshold, 100 * skipped, bound);
-      energy_note = note;
-    }
-  } else {
-    for (std::size_t i = 0; i < views.size(); ++i) write(i, raysum(vol, views[i], a.threads));
-  }
-  if (tolerance_missed)
+  const Renderer renderer(std::move(source.channels), options);
+  const double prepared = progress.seconds();
+
+  // Sink: each view as it is done
+  RenderReport report;
+  renderer.render(
+      views,
+      [&](std::size_t i, std::vector<Image>&& images) {
+        sink.write(i, std::move(images));
+        if (views.size() > 1) progress.update("rendering views", (i + 1.0) / views.size());
+      },
+      &report);
+
+  // The summary
+  if (!report.tolerance_met)
     std::fprintf(stderr,
                  "fvr: warning: the memory limit capped the slice period; the fold of the "
                  "projection's tails is estimated at up to %.1e of the image maximum, above the "
                  "tolerance\n",
-                 worst_fold);
-  char line[768];
-  std::snprintf(line, sizeof line, "%d view%s %dx%d of %s (%s) in %.2f s (prepare %.2f s) -> %s%s",
-                frames, frames > 1 ? "s" : "", base.width, base.height, what.c_str(),
-                method.c_str(), progress.seconds(), prepared, a.output.c_str(),
-                energy_note.c_str());
+                 report.fold_estimate);
+  const std::string method =
+      colour ? (renderer.spectrum() ? renderer.describe() + ", 3 spectra" : "raysum per channel")
+             : renderer.describe();
+  const std::string what = colour ? source.description + " (" + source.colour + "; " + method + ")"
+                                  : source.description + " (" + method + ")";
+  const int frames = static_cast<int>(views.size());
+  char line[1024];
+  std::snprintf(line, sizeof line, "%d %sview%s %dx%d of %s in %.2f s (prepare %.2f s) -> %s%s",
+                frames, colour ? "colour " : "", frames > 1 ? "s" : "", base.width, base.height,
+                what.c_str(), progress.seconds(), prepared, a.output.c_str(),
+                energy_note(renderer.spectrum() ? a.energy_threshold : 0, report).c_str());
   progress.summary(line);
 }
 

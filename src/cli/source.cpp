@@ -1,14 +1,25 @@
-// Loading the volume for a command: a file, a DICOM folder or a built-in phantom.
+// The source flags of a command (a file, a DICOM folder or a built-in phantom, and what is
+// done to its voxels), wired to io::SourceOptions; errors worded with the flags' names.
 #include <cmath>
 
 #include "commands.h"
 #include "fvr/error.h"
-#include "fvr/memory.h"
-#include "fvr/phantom.h"
-#include "fvr/io/volume_io.h"
 #include "parse.h"
 
 namespace fvr::cli {
+
+namespace {
+
+// io's message for NaN voxels, with the flag that fixes them.
+[[noreturn]] void reword(const io::NonFiniteVoxels& e) {
+  throw Error(std::string(e.what()) + "; pass --nan-as VALUE to replace them");
+}
+
+io::SourceProgress progress_of(Progress& progress) {
+  return [&progress](const std::string& stage, double f) { progress.update(stage, f); };
+}
+
+}  // namespace
 
 void add_source_options(CLI::App& cmd, SourceArgs& a) {
   cmd.add_option("input", a.input,
@@ -24,44 +35,42 @@ void add_source_options(CLI::App& cmd, SourceArgs& a) {
   cmd.add_option("--nan-as", a.nan_as, "Replace NaN and infinite voxels by this value");
 }
 
-Volume load_volume(const SourceArgs& a, Progress& progress, std::string* description) {
+io::SourceOptions source_options(const SourceArgs& a) {
   if (a.nan_as && !std::isfinite(*a.nan_as)) throw UsageError("--nan-as: value must be finite");
   if (!std::isfinite(a.mu_water) || a.mu_water <= 0)
     throw UsageError("--mu-water: must be a positive number");
-  Volume vol;
-  if (a.input.empty()) {
-    // Built-in phantom, refused before allocating when it cannot fit
-    if (a.size_3d < 8 || a.size_3d > 4096)
-      throw UsageError("--size-3d: must be between 8 and 4096, got " + std::to_string(a.size_3d));
-    const double n = a.size_3d;
-    require_memory(n * n * n * 4, 0, "a " + std::to_string(a.size_3d) + "^3 phantom");
-    progress.update("building phantom", 0);
-    vol = make_phantom(a.phantom, a.size_3d);
-    if (description) *description = a.phantom + " phantom " + std::to_string(a.size_3d) + "^3";
-  } else {
-    progress.update("reading", 0);
-    io::protect_inputs(io::volume_files(a.input));
-    vol = io::read_volume(a.input, available_memory());
-    if (description)
-      *description = a.input + " (" + std::to_string(vol.size[0]) + "x" +
-                     std::to_string(vol.size[1]) + "x" + std::to_string(vol.size[2]) + ")";
+  if (a.input.empty() && (a.size_3d < 8 || a.size_3d > 4096))
+    throw UsageError("--size-3d: must be between 8 and 4096, got " + std::to_string(a.size_3d));
+  io::SourceOptions o;
+  o.input = a.input;
+  o.phantom = a.phantom;
+  o.phantom_size = a.size_3d;
+  o.nan_as = a.nan_as;
+  o.hu = a.hu;
+  o.mu_water = a.mu_water;
+  if (a.background == "auto") {
+    o.background = io::SourceOptions::Background::border_median;
+  } else if (!a.background.empty()) {
+    o.background = io::SourceOptions::Background::value;
+    o.background_value = parse_number(a.background, "--background");
   }
+  return o;
+}
 
-  // Non-finite voxels
-  if (const auto bad = count_nonfinite(vol); bad > 0) {
-    if (!a.nan_as)
-      throw Error("the volume has " + std::to_string(bad) +
-                  " NaN or infinite voxels; pass --nan-as VALUE to replace them");
-    replace_nonfinite(vol, static_cast<float>(*a.nan_as));
+Volume load_volume(const SourceArgs& a, Progress& progress, std::string* description) {
+  try {
+    return io::load_volume(source_options(a), progress_of(progress), description);
+  } catch (const io::NonFiniteVoxels& e) {
+    reword(e);
   }
-  // Units and background
-  if (a.hu) hounsfield_to_attenuation(vol, a.mu_water);
-  if (!a.background.empty()) {
-    const double b =
-        a.background == "auto" ? border_median(vol) : parse_number(a.background, "--background");
-    subtract(vol, b);
+}
+
+io::Source load_source(const io::SourceOptions& options, Progress& progress) {
+  try {
+    return io::load_source(options, progress_of(progress));
+  } catch (const io::NonFiniteVoxels& e) {
+    reword(e);
   }
-  return vol;
 }
 
 }  // namespace fvr::cli

@@ -57,7 +57,7 @@ Settings choose_settings(const SpectrumOptions& opt) {
     s.oversampling = pick->oversampling;
     s.precision = pick->precision;
     if (opt.kernel && *opt.kernel != KernelType::kaiser_bessel)
-      throw UsageError("--tolerance chooses the kernel itself; leave out --kernel");
+      throw UsageError("a tolerance chooses the kernel itself; ask for a tolerance or a kernel");
   } else {
     s.kernel = opt.kernel.value_or(KernelType::kaiser_bessel);
     s.width = opt.kernel_width > 0 ? opt.kernel_width : Kernel::default_width(s.kernel);

@@ -61,7 +61,7 @@ std::string FrequencyFilter::describe() const {
 
 FrequencyFilter FrequencyFilter::parse(const std::string& text, double default_cut) {
   const auto fail = [&](const std::string& why) -> FrequencyFilter {
-    throw UsageError("--filter: '" + text + "' " + why +
+    throw UsageError("filter '" + text + "' " + why +
                      " (lowpass:F, highpass:F, bandpass:F1,F2 or highboost:GAIN[,F], F in "
                      "cycles per world unit)");
   };

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fvr/error.h"
+#include "fvr/percentile.h"
 #include "itk_support.h"
 #include "fvr/io/volume_io.h"
 #include "itkImage.h"
@@ -116,27 +117,7 @@ bool is_supported_image_extension(const std::string& path) {
 }
 
 std::pair<double, double> auto_window(const Image& img) {
-  // Step 1: finite pixels only.
-  std::vector<float> v;
-  v.reserve(img.pixels.size());
-  for (float x : img.pixels)
-    if (std::isfinite(x)) v.push_back(x);
-  if (v.empty()) return {0.0, 1.0};
-  // Step 2: percentiles with linear interpolation between order statistics.
-  auto percentile = [&](double p) {
-    const double pos = p * static_cast<double>(v.size() - 1);
-    const auto k = static_cast<std::size_t>(std::floor(pos));
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-    const double a = v[k];
-    if (k + 1 >= v.size()) return a;
-    const double b = *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(k + 1), v.end());
-    return a + (pos - static_cast<double>(k)) * (b - a);
-  };
-  const double lo = percentile(0.005);
-  double hi = percentile(0.995);
-  // Step 3: a flat image still gets a non-empty window.
-  if (!(hi > lo)) hi = lo + std::max(std::abs(lo), 1.0);
-  return {lo, hi};
+  return percentile_range(img.pixels, 0.005, 0.995);
 }
 
 std::vector<std::uint8_t> grey8(const Image& img, std::pair<double, double> window, bool invert) {

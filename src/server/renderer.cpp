@@ -1,4 +1,5 @@
-// The viewer's rendering: request checks, the worker thread, spectra per tolerance, replies.
+// The viewer's rendering: request checks, the worker thread, the pipeline's renderer per
+// tolerance, replies.
 #include "renderer.h"
 
 #include <unistd.h>
@@ -14,8 +15,9 @@
 #include <tuple>
 
 #include "fvr/error.h"
-#include "fvr/memory.h"
 #include "fvr/io/image_output.h"
+#include "fvr/memory.h"
+#include "fvr/percentile.h"
 #include "view_server.h"
 
 namespace fvr::server {
@@ -115,26 +117,21 @@ Renderer::Renderer(const Volume& volume, const ViewServerOptions& options)
       threads_(options.threads),
       max_size_(options.max_size),
       budget_(options.memory_budget > 0 ? options.memory_budget : default_memory_budget()) {
-  SpectrumOptions o;
-  o.threads = threads_;
-  base_ = std::make_shared<Spectrum>(volume, o);
+  base_ = std::make_shared<const fvr::Renderer>(volume, options_at(0));
 
   // Window presets from the histogram of a typical projection (the default view): the
   // percentiles that bound all of it, its thinner part and its denser part
   const auto& g = base_->geometry();
   const View def = resolve_view({}, g);
   const auto [lo, hi] = value_range(volume);
-  const Image img = base_->project(def);
-  std::vector<float> sorted = img.pixels;
-  std::sort(sorted.begin(), sorted.end());
-  const auto at = [&](double q) {
-    return static_cast<double>(sorted[static_cast<std::size_t>(q * (sorted.size() - 1))]);
-  };
+  const Image img = base_->render(def)[0];
+  const double q[] = {0.005, 0.995, 0.01, 0.60, 0.40, 0.999};
+  const std::vector<double> at = percentiles(img.pixels, q);
   json presets = json::array();
   for (const auto& [name, lo, hi] :
-       {std::tuple{"full range (0.5-99.5 %)", 0.005, 0.995},
-        std::tuple{"thin (1-60 %)", 0.01, 0.60}, std::tuple{"dense (40-99.9 %)", 0.40, 0.999}})
-    if (at(hi) > at(lo)) presets.push_back({{"name", name}, {"window", {at(lo), at(hi)}}});
+       {std::tuple{"full range (0.5-99.5 %)", at[0], at[1]},
+        std::tuple{"thin (1-60 %)", at[2], at[3]}, std::tuple{"dense (40-99.9 %)", at[4], at[5]}})
+    if (hi > lo) presets.push_back({{"name", name}, {"window", {lo, hi}}});
   const Volume& v = volume;
   info_ = json{{"type", "info"},
                {"size", {v.size[0], v.size[1], v.size[2]}},
@@ -146,6 +143,7 @@ Renderer::Renderer(const Volume& volume, const ViewServerOptions& options)
                {"default_width", def.width},
                {"default_height", def.height},
                {"pixel_spacing", def.pixel_spacing},
+               {"settings", base_->describe()},
                {"source", options.source_args},
                {"max_size", options.max_size},
                {"memory_budget", budget_},
@@ -194,15 +192,20 @@ Request Renderer::parse(const std::string& text) const {
   return r;
 }
 
-std::shared_ptr<const Spectrum> Renderer::spectrum(double tolerance) {
+RenderOptions Renderer::options_at(double tolerance) const {
+  RenderOptions o;
+  o.spectrum.threads = threads_;
+  o.spectrum.tolerance = tolerance;
+  return o;
+}
+
+std::shared_ptr<const fvr::Renderer> Renderer::renderer(double tolerance) {
   if (tolerance == 0) return base_;
   auto it = by_tolerance_.find(tolerance);
   if (it != by_tolerance_.end()) return it->second;
   if (by_tolerance_.size() >= 2) by_tolerance_.erase(std::prev(by_tolerance_.end()));
-  SpectrumOptions o;
-  o.threads = threads_;
-  o.tolerance = tolerance;
-  return by_tolerance_.emplace(tolerance, std::make_shared<Spectrum>(volume_, o)).first->second;
+  const auto made = std::make_shared<const fvr::Renderer>(volume_, options_at(tolerance));
+  return by_tolerance_.emplace(tolerance, made).first->second;
 }
 
 std::vector<Message> Renderer::render(const Request& request) {
@@ -210,10 +213,10 @@ std::vector<Message> Renderer::render(const Request& request) {
   Image img;
   double ms = 0;
   try {
-    const auto s = spectrum(r.tolerance);
+    const auto renderer_at = renderer(r.tolerance);
     r.project.memory_limit = budget_;  // the core checks it before allocating
     const auto t0 = std::chrono::steady_clock::now();
-    img = s->project(r.view, r.project);
+    img = renderer_at->render(r.view, r.project)[0];
     ms = 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   } catch (const Error& e) {
     return {error_message(r.id, e.what())};

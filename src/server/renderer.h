@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "fvr/filter.h"
+#include "fvr/renderer.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
@@ -86,14 +87,17 @@ class Renderer {
   std::size_t memory_budget() const { return budget_; }
 
  private:
-  std::shared_ptr<const Spectrum> spectrum(double tolerance);
+  // The pipeline's renderer (fvr::Renderer, as fvr render uses it) of the default settings or
+  // of a tolerance, made on demand.
+  std::shared_ptr<const fvr::Renderer> renderer(double tolerance);
+  RenderOptions options_at(double tolerance) const;
 
   const Volume& volume_;
   int threads_;
   int max_size_;
   std::size_t budget_;
-  std::shared_ptr<const Spectrum> base_;
-  std::map<double, std::shared_ptr<const Spectrum>> by_tolerance_;  // a few, made on demand
+  std::shared_ptr<const fvr::Renderer> base_;
+  std::map<double, std::shared_ptr<const fvr::Renderer>> by_tolerance_;  // a few, on demand
   std::string info_;
   long saves_ = 0;
 };
