@@ -156,7 +156,6 @@ void run(const RenderArgs& a) {
     throw UsageError("--orbit: must be 1 to " + std::to_string(kMaxOrbit) + " views");
   if (a.bit_depth != 8 && a.bit_depth != 16) throw UsageError("--bit-depth: must be 8 or 16");
   check_threads(a.threads);
-  if (a.orbit > 0) io::frame_path(a.output, 0);  // throws without a %d field
   // Nothing the user gave may be overwritten: the volume's files and the option files
   if (!a.source.input.empty()) io::protect_inputs(io::volume_files(a.source.input));
   io::protect_inputs({a.kernel_file, a.tf});
@@ -164,7 +163,7 @@ void run(const RenderArgs& a) {
   out.invert = a.invert;
   out.bit_depth = a.bit_depth;
   if (a.window != "auto") out.window = parse_pair(a.window, "--window");
-  const io::ImageSink sink(a.output, out, a.orbit);
+  const io::ImageSink sink(a.output, out, a.orbit);  // a pattern's %d field, every path
   const ViewRequest request = view_request(a);
   RenderOptions options = render_options(a);
 
