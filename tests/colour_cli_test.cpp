@@ -18,18 +18,14 @@
 #include "fvr/io/transfer_function.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/phantom.h"
+#include "test_volumes.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;
 
 namespace {
 
-// A measured number for RecordProperty, three significant digits.
-std::string number(double x) {
-  std::ostringstream s;
-  s << std::setprecision(3) << x;
-  return s.str();
-}
+using fvr::testing::number;
 
 using Result = fvr::testing::CommandResult;
 
@@ -45,16 +41,7 @@ class ColourCli : public fvr::testing::CliTest {
   // A hand-written 3-component float NRRD (components fastest) of the three channel volumes.
   std::string rgb_nrrd(const std::string& name, const std::array<Volume, 3>& c,
                        const std::string& kind) const {
-    std::vector<float> data;
-    for (std::size_t i = 0; i < c[0].data.size(); ++i)
-      for (int k = 0; k < 3; ++k) data.push_back(c[k].data[i]);
-    const auto& n = c[0].size;
-    std::ofstream out(path(name), std::ios::binary);
-    out << "NRRD0004\ntype: float\ndimension: 4\nsizes: 3 " << n[0] << " " << n[1] << " " << n[2]
-        << "\nkinds: " << kind << " domain domain domain\nencoding: raw\nendian: little\n\n";
-    out.write(reinterpret_cast<const char*>(data.data()),
-              static_cast<std::streamsize>(data.size() * sizeof(float)));
-    return path(name);
+    return fvr::testing::write_three_component_nrrd(path(name), c, kind);
   }
 };
 

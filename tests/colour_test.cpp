@@ -12,17 +12,13 @@
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"
+#include "test_volumes.h"
 
 using namespace fvr;
 
 namespace {
 
-// A measured number for RecordProperty, three significant digits.
-std::string number(double x) {
-  std::ostringstream s;
-  s << std::setprecision(3) << x;
-  return s.str();
-}
+using fvr::testing::number;
 
 // The transfer function applied independently of the library: a linear scan for the segment.
 std::array<double, 3> reference_tf(const std::vector<std::array<double, 4>>& pts, double v) {

@@ -12,10 +12,13 @@
 
 #include "fvr/correlate.h"
 #include "fvr/error.h"
+#include "test_volumes.h"
 
 using namespace fvr;
 
 namespace {
+
+using fvr::testing::feature;
 
 using Index3 = std::array<std::int64_t, 3>;
 
@@ -66,22 +69,6 @@ double direct_pearson(const Volume& f, const Volume& p, Index3 v) {
     sbb += (b[i] - mb) * (b[i] - mb);
   }
   return sab / std::sqrt(saa * sbb);
-}
-
-// An asymmetric structured template: two offset blobs of opposite sign and a ripple.
-Volume feature(Index3 s) {
-  Volume p(s, {1, 1, 1});
-  for (std::int64_t k = 0; k < s[2]; ++k)
-    for (std::int64_t j = 0; j < s[1]; ++j)
-      for (std::int64_t i = 0; i < s[0]; ++i) {
-        const double x = i - s[0] / 2, y = j - s[1] / 2, z = k - s[2] / 2;
-        const double a = (x - 0.8) * (x - 0.8) + (y + 0.5) * (y + 0.5) + (z - 0.3) * (z - 0.3);
-        const double b = (x + 1.8) * (x + 1.8) + (y - 1.5) * (y - 1.5) + (z + 1) * (z + 1);
-        p.at(i, j, k) = static_cast<float>(std::exp(-a / (2 * 1.6 * 1.6)) -
-                                           0.7 * std::exp(-b / (2 * 1.2 * 1.2)) +
-                                           0.25 * std::sin(1.3 * x + 0.7 * y - 0.9 * z));
-      }
-  return p;
 }
 
 // Adds the template to the volume with its voxel c = floor(size / 2) on `centre`, cut at the box.

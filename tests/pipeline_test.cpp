@@ -19,6 +19,7 @@
 #include "fvr/io/volume_io.h"
 #include "fvr/phantom.h"
 #include "fvr/renderer.h"
+#include "test_volumes.h"
 
 namespace fs = std::filesystem;
 using namespace fvr;
@@ -49,16 +50,7 @@ class Pipeline : public ::testing::Test {
 
   // Three float components per voxel, component 0 first (a 3-vector NRRD).
   std::string vector_nrrd(const std::string& name, const std::array<Volume, 3>& c) const {
-    std::vector<float> data;
-    for (std::size_t i = 0; i < c[0].data.size(); ++i)
-      for (int k = 0; k < 3; ++k) data.push_back(c[k].data[i]);
-    const auto& n = c[0].size;
-    std::ofstream out(path(name), std::ios::binary);
-    out << "NRRD0004\ntype: float\ndimension: 4\nsizes: 3 " << n[0] << " " << n[1] << " " << n[2]
-        << "\nkinds: 3-vector domain domain domain\nencoding: raw\nendian: little\n\n";
-    out.write(reinterpret_cast<const char*>(data.data()),
-              static_cast<std::streamsize>(data.size() * sizeof(float)));
-    return path(name);
+    return fvr::testing::write_three_component_nrrd(path(name), c, "3-vector");
   }
 
   fs::path dir_;
