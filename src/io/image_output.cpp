@@ -8,15 +8,15 @@
 #include <vector>
 
 #include "fvr/error.h"
-#include "fvr/percentile.h"
-#include "itk_support.h"
 #include "fvr/io/volume_io.h"
+#include "fvr/percentile.h"
 #include "itkImage.h"
 #include "itkImageFileReader.h"
 #include "itkImageFileWriter.h"
 #include "itkRGBPixel.h"
 #include "itkVector.h"
 #include "itkVectorImage.h"
+#include "itk_support.h"
 
 namespace fvr::io {
 
@@ -181,18 +181,27 @@ void write_colour_image(const std::array<Image, 3>& rgb, const std::string& path
   write_itk(image, path);
 }
 
+namespace {
+
+// The reader of a 2-D image file (a 3-D file with one slice counts as 2-D), its header read.
+itk::ImageIOBase::Pointer open_2d_image(const std::string& path) {
+  auto io = create_reader_io(path, ".png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif .tiff");
+  io->SetFileName(path);
+  io->ReadImageInformation();
+  for (unsigned a = 2; a < io->GetNumberOfDimensions(); ++a)
+    if (io->GetDimensions(a) != 1) throw Error("cannot read '" + path + "': it is not a 2-D image");
+  return io;
+}
+
+}  // namespace
+
 std::array<Image, 3> read_colour_image(const std::string& path) {
   ensure_itk_ready();
   check_exists(path);
   CaptureCerr printed;
   try {
     // Step 1: header; a 2-D image (or one slice) of 3 components.
-    auto io = create_reader_io(path, ".png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif .tiff");
-    io->SetFileName(path);
-    io->ReadImageInformation();
-    for (unsigned a = 2; a < io->GetNumberOfDimensions(); ++a)
-      if (io->GetDimensions(a) != 1)
-        throw Error("cannot read '" + path + "': it is not a 2-D image");
+    auto io = open_2d_image(path);
     if (io->GetNumberOfComponents() != 3)
       throw Error("cannot read '" + path + "': it has " +
                   std::to_string(io->GetNumberOfComponents()) + " components, not 3");
@@ -222,13 +231,7 @@ Image read_image(const std::string& path) {
   CaptureCerr printed;
   try {
     // Step 1: header; a 3-D file with one slice counts as 2-D.
-    auto io = create_reader_io(path, ".png .nrrd .nhdr .mha .mhd .nii .nii.gz .tif .tiff");
-    io->SetFileName(path);
-    io->ReadImageInformation();
-    const unsigned dims = io->GetNumberOfDimensions();
-    for (unsigned a = 2; a < dims; ++a)
-      if (io->GetDimensions(a) != 1)
-        throw Error("cannot read '" + path + "': it is not a 2-D image");
+    auto io = open_2d_image(path);
     // Step 2: pixels as float (colour converted to grey by ITK).
     using FloatImage2 = itk::Image<float, 2>;
     auto reader = itk::ImageFileReader<FloatImage2>::New();
