@@ -54,10 +54,11 @@ if(FVR_BUILD_IO)
   find_package(CLI11 CONFIG QUIET)
 
   # File IO on ITK: volumes in, images out.
-  add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp)
+  add_library(fvr_io src/io/volume_io.cpp src/io/image_output.cpp src/io/png.cpp)
   target_include_directories(fvr_io PUBLIC include PRIVATE src/io)
   find_package(ZLIB REQUIRED)
-  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
+  find_package(PNG REQUIRED)
+  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB PNG::PNG)
 
   # The viewer's server: Boost.Beast (HTTP, WebSocket), the page embedded in the binary.
   find_package(Boost 1.74 REQUIRED)

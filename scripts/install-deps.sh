@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages fvr builds and tests with (run as root).
 set -euo pipefail
 packages=(build-essential cmake ninja-build pkg-config libfftw3-dev libinsighttoolkit5-dev libboost-dev
-          libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev nlohmann-json3-dev
+          libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libpng-dev nlohmann-json3-dev
           gnuplot-nox)
 missing=()
 for p in "${packages[@]}"; do

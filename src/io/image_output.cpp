@@ -1,14 +1,16 @@
 #include "fvr/io/image_output.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <limits>
 #include <sstream>
 #include <vector>
 
 #include "fvr/error.h"
-#include "itk_support.h"
 #include "fvr/io/volume_io.h"
 #include "itkImage.h"
 #include "itkImageFileReader.h"
@@ -16,6 +18,7 @@
 #include "itkRGBPixel.h"
 #include "itkVector.h"
 #include "itkVectorImage.h"
+#include "itk_support.h"
 
 namespace fvr::io {
 
@@ -79,15 +82,16 @@ Pixel grey_level(float value, double lo, double hi, bool invert) {
   return static_cast<Pixel>(std::lround(v * kMax));
 }
 
-template <typename Pixel>
+// Encoded in memory (encode_png), then written.
 void write_png(const Image& img, const std::string& path, const OutputOptions& opt) {
-  const auto [lo, hi] = opt.window ? *opt.window : auto_window(img);
-  check_window(lo, hi);
-  auto image = make_itk_image<Pixel>(img, 1.0, 0.0, 0.0);
-  Pixel* out = image->GetBufferPointer();
-  for (std::size_t i = 0; i < img.pixels.size(); ++i)
-    out[i] = grey_level<Pixel>(img.pixels[i], lo, hi, opt.invert);
-  write_itk(image, path);
+  const std::string png =
+      encode_png(img, opt.window ? *opt.window : auto_window(img), opt.invert, opt.bit_depth);
+  write_atomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(png.data(), static_cast<std::streamsize>(png.size()));
+    out.close();
+    if (!out) throw Error("cannot write '" + path + "': " + std::strerror(errno));
+  });
 }
 
 // The three channels windowed alike into one RGB PNG.
@@ -147,17 +151,21 @@ std::vector<std::uint8_t> grey8(const Image& img, std::pair<double, double> wind
   return out;
 }
 
+std::vector<std::uint16_t> grey16(const Image& img, std::pair<double, double> window, bool invert) {
+  check_window(window.first, window.second);
+  std::vector<std::uint16_t> out(img.pixels.size());
+  for (std::size_t i = 0; i < img.pixels.size(); ++i)
+    out[i] = grey_level<std::uint16_t>(img.pixels[i], window.first, window.second, invert);
+  return out;
+}
+
 void write_image(const Image& img, const std::string& path, const OutputOptions& opt) {
   ensure_itk_ready();
   check_writable_extension(path, kImageExtensions);
   if (img.width <= 0 || img.height <= 0 ||
       img.pixels.size() != static_cast<std::size_t>(img.width) * img.height)
     throw UsageError("cannot write '" + path + "': the image is empty or inconsistent");
-  if (extension_of(path) == ".png") {
-    if (opt.bit_depth == 8) return write_png<std::uint8_t>(img, path, opt);
-    if (opt.bit_depth == 16) return write_png<std::uint16_t>(img, path, opt);
-    throw UsageError("PNG bit depth must be 8 or 16, not " + std::to_string(opt.bit_depth));
-  }
+  if (extension_of(path) == ".png") return write_png(img, path, opt);
   // Float formats: line integrals as they are, image centre at plane coordinate (0, 0).
   const double ps = img.pixel_spacing;
   auto image =

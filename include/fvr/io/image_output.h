@@ -47,6 +47,15 @@ std::pair<double, double> auto_window(const std::array<Image, 3>& rgb);
 // The 8-bit grey levels a PNG of the image would hold (row 0 first) for a window and invert.
 std::vector<std::uint8_t> grey8(const Image& img, std::pair<double, double> window, bool invert);
 
+// The same at 16 bits (0 to 65535).
+std::vector<std::uint16_t> grey16(const Image& img, std::pair<double, double> window, bool invert);
+
+// The PNG file write_image writes for the image, window and invert, in memory: grey, 8 or 16
+// bit (bit_depth), the levels of grey8 or grey16. Throws fvr::UsageError for another bit depth,
+// an empty or inconsistent image or an empty window; fvr::Error if libpng fails.
+std::string encode_png(const Image& img, std::pair<double, double> window, bool invert,
+                       int bit_depth = 8);
+
 // Reads back a 2-D image as float (tests and tools).
 Image read_image(const std::string& path);
 
