@@ -2,11 +2,13 @@
 // disconnects, eight viewers at once with flat memory; requests from other sites (token, Host,
 // Origin), security headers, listening warnings; views too large for memory, sessions that
 // would keep render memory; idle, slow and too many connections, running out of descriptors;
-// SIGINT stops it.
+// SIGINT stops it; as a library, it stops when asked from another thread, and viewers that vanish
+// mid-frame raise no SIGPIPE.
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,6 +19,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -25,13 +28,16 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
+#include <stop_token>
 #include <string>
 #include <thread>
 #include <utility>
 #include <vector>
 
-#include "fvr/error.h"
 #include "access.h"
+#include "fvr/error.h"
+#include "fvr/phantom.h"
+#include "view_server.h"
 
 namespace beast = boost::beast;
 namespace http = beast::http;
@@ -115,7 +121,13 @@ struct Child {
   }
 };
 
+// The first line a server prints: "fvr view: http://ADDRESS:PORT/?token=TOKEN".
+struct UrlLine {
+  std::string text;
+};
+
 // The server as a child process; its URL (address, port, token) is its first line of output.
+// Or, from a UrlLine, a server this process runs itself.
 struct Server {
   std::unique_ptr<Child> child;
   pid_t pid = -1;
@@ -123,15 +135,21 @@ struct Server {
   std::string url, host, address, token;  // host "127.0.0.1:PORT", address "127.0.0.1"
 
   explicit Server(const std::vector<std::string>& extra = {},
-                  const std::vector<std::pair<int, rlim_t>>& limits = {}) {
-    std::vector<std::string> args{"view",   "--phantom", "blobs",   "--size-3d",  "48",
-                                  "--port", "0",         "--quiet", "--max-size", "512"};
+                  const std::vector<std::pair<int, rlim_t>>& limits = {},
+                  const std::vector<std::string>& source = {"--phantom", "blobs", "--size-3d",
+                                                            "48"}) {
+    std::vector<std::string> args{"view"};
+    args.insert(args.end(), source.begin(), source.end());
+    for (const char* a : {"--port", "0", "--quiet", "--max-size", "512"}) args.push_back(a);
     args.insert(args.end(), extra.begin(), extra.end());
     child = std::make_unique<Child>(args, limits);
     pid = child->pid;
     char line[512] = {};
     if (!child->out || !std::fgets(line, sizeof line, child->out)) return;
-    // fvr view: http://ADDRESS:PORT/?token=TOKEN
+    parse(line);
+  }
+  explicit Server(const UrlLine& line) { parse(line.text.c_str()); }
+  void parse(const char* line) {
     const char* http = std::strstr(line, "http://");
     if (!http) return;
     url = std::string(http, std::strcspn(http, "\r\n"));
@@ -527,6 +545,41 @@ TEST(Server, SecurityHeaders) {
   }
 }
 
+// --- What the page is told --------------------------------------------------------------
+
+TEST(Server, LabelsAFilesVolumeNotAPhantomAndNamesItsSourceExactly) {
+  // A phantom has no patient directions; its --hu and --nan-as numbers come back exact
+  {
+    Server server({"--hu", "--mu-water", "0.01234567890123", "--nan-as", "1e-09"});
+    ASSERT_GT(server.port, 0);
+    Client c(server);
+    EXPECT_EQ(c.info["labels"], false);
+    const std::string source = c.info["source"];
+    EXPECT_NE(source.find("--phantom blobs --size-3d 48"), std::string::npos) << source;
+    EXPECT_NE(source.find("--hu --mu-water 0.01234567890123"), std::string::npos) << source;
+    EXPECT_NE(source.find("--nan-as 1e-09"), std::string::npos) << source;
+  }
+  // A volume file is a patient's (LPS), whatever its name says
+  const std::string dir = testing::TempDir();
+  const std::string file = dir + "/fvr-server-test---phantom.nrrd";
+  {
+    std::ofstream out(file, std::ios::binary);
+    out << "NRRD0004\ntype: float\ndimension: 3\nsizes: 16 16 16\nspacings: 1 1 1\n"
+           "encoding: raw\nendian: little\n\n";
+    for (int i = 0; i < 16 * 16 * 16; ++i) {
+      const float v = static_cast<float>(i % 7);
+      out.write(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+  }
+  Server server({}, {}, {file});
+  ASSERT_GT(server.port, 0);
+  Client c(server);
+  EXPECT_EQ(c.info["labels"], true);
+  EXPECT_NE(c.info["source"].get<std::string>().find(file), std::string::npos);
+  EXPECT_EQ(server.interrupt(5), 0);
+  std::remove(file.c_str());
+}
+
 // --- Listening addresses -----------------------------------------------------------------
 
 TEST(Server, EveryNonLoopbackAddressIsExposed) {
@@ -748,4 +801,117 @@ TEST(Server, BacksOffWhenOutOfDescriptors) {
   EXPECT_EQ(status(server, server.page()), 200);  // the oldest waiting connection gave way
   held.clear();
   EXPECT_EQ(status(server, server.page()), 200);
+}
+
+// --- The server as a library -------------------------------------------------------------
+
+namespace {
+
+// Runs the server on a thread of this process until `stop`; its URL line is read from its
+// stdout through a pipe (fd 1 is the pipe only until that line is read).
+struct InProcess {
+  std::atomic<int> status{-1};
+  std::thread thread;
+  std::string line;
+
+  InProcess(const fvr::Volume& volume, const fvr::server::ViewServerOptions& options,
+            std::stop_token stop) {
+    int fds[2];
+    if (pipe(fds) != 0) return;
+    std::fflush(stdout);
+    const int saved = dup(1);
+    dup2(fds[1], 1);
+    close(fds[1]);
+    thread = std::thread([this, &volume, options, stop] {
+      try {
+        status = fvr::server::run_view_server(volume, options, stop);
+      } catch (const std::exception& e) {
+        std::printf("failed: %s\n", e.what());
+        std::fflush(stdout);
+        status = 1000;
+      }
+    });
+    FILE* out = fdopen(fds[0], "r");
+    char text[512] = {};
+    if (out && std::fgets(text, sizeof text, out)) line = text;
+    std::fflush(stdout);
+    dup2(saved, 1);
+    close(saved);
+    if (out) std::fclose(out);
+  }
+  // Seconds until the server returned, or -1 after `seconds`.
+  double wait(double seconds) {
+    const auto t0 = Clock::now();
+    while (status == -1 && seconds_since(t0) < seconds)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return status == -1 ? -1 : seconds_since(t0);
+  }
+  ~InProcess() {
+    if (thread.joinable()) thread.join();
+  }
+};
+
+}  // namespace
+
+TEST(Server, AsALibraryStopsWhenAskedAndRaisesNoSigpipe) {
+  // SIGPIPE keeps its default action in this process: a write that raised it would end the test
+  std::signal(SIGPIPE, SIG_DFL);
+  const fvr::Volume volume = fvr::blob_phantom(32);
+  fvr::server::ViewServerOptions options;
+  options.port = 0;
+  options.quiet = true;
+  options.max_size = 1024;
+  std::stop_source stop;
+  InProcess run(volume, options, stop.get_token());
+  const Server server(UrlLine{run.line});
+  ASSERT_GT(server.port, 0) << "no URL: " << run.line;
+
+  // Viewers that vanish while their 1024 x 1024 frames are written: a reset instead of a close
+  for (int i = 0; i < 12; ++i) {
+    Client c(server);
+    ASSERT_EQ(c.status(), 101);
+    c.send(c.render(i + 1, 15 * i, 1024));
+    if (i % 2) c.read_text();  // the header came: the pixels are being written
+    const linger reset{1, 0};
+    setsockopt(c.ws.next_layer().native_handle(), SOL_SOCKET, SO_LINGER, &reset, sizeof reset);
+    beast::error_code ec;
+    c.ws.next_layer().close(ec);
+  }
+  {
+    Client c(server);
+    c.send(c.render(100, 33, 256));
+    const json f = c.frame();
+    EXPECT_EQ(f["type"], "frame");
+    EXPECT_EQ(f["bytes"], 256 * 256);
+    EXPECT_EQ(status(server, server.page()), 200);
+  }
+
+  // Asked from another thread, with a viewer still connected: it closes everything and returns
+  Client viewer(server);
+  ASSERT_EQ(viewer.status(), 101);
+  std::thread([&] { stop.request_stop(); }).join();
+  const double stopped = run.wait(5);
+  EXPECT_GE(stopped, 0) << "still serving 5 s after the stop request";
+  EXPECT_LT(stopped, 1.0);
+  EXPECT_EQ(run.status, 0);
+  beast::flat_buffer b;
+  beast::error_code ec;
+  viewer.ws.read(b, ec);
+  EXPECT_TRUE(ec) << "the viewer's connection outlived the server";
+  RecordProperty("stop_ms", std::to_string(std::lround(1000 * stopped)));
+}
+
+TEST(Server, AsALibraryStopsAtOnceWhenAskedBeforeItServes) {
+  const fvr::Volume volume = fvr::blob_phantom(32);
+  fvr::server::ViewServerOptions options;
+  options.port = 0;
+  options.quiet = true;
+  std::stop_source stop;
+  stop.request_stop();
+  const auto t0 = Clock::now();
+  InProcess run(volume, options, stop.get_token());
+  EXPECT_NE(run.line.find("http://127.0.0.1:"), std::string::npos) << run.line;
+  EXPECT_GE(run.wait(5), 0);
+  EXPECT_EQ(run.status, 0);
+  EXPECT_LT(seconds_since(t0), 5.0);
 }

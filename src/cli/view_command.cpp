@@ -2,12 +2,16 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <atomic>
+#include <charconv>
 #include <memory>
+#include <stop_token>
+#include <thread>
 
+#include "access.h"
 #include "commands.h"
 #include "fvr/error.h"
 #include "parse.h"
-#include "access.h"
 #include "view_server.h"
 
 namespace fvr::cli {
@@ -25,6 +29,12 @@ struct ViewArgs {
   bool quiet = false;
 };
 
+// The shortest decimal that reads back as the same double.
+std::string exact(double x) {
+  char text[32];
+  return std::string(text, std::to_chars(text, text + sizeof text, x).ptr);
+}
+
 // The input as fvr render takes it, for the viewer's "copy the command".
 std::string source_args(const SourceArgs& a) {
   std::string s;
@@ -37,19 +47,49 @@ std::string source_args(const SourceArgs& a) {
     s = "--phantom " + a.phantom + " --size-3d " + std::to_string(a.size_3d);
   else
     s = quote(a.input);
-  if (a.hu) s += " --hu --mu-water " + std::to_string(a.mu_water);
+  if (a.hu) s += " --hu --mu-water " + exact(a.mu_water);
   if (!a.background.empty()) s += " --background " + a.background;
-  if (a.nan_as) s += " --nan-as " + std::to_string(*a.nan_as);
+  if (a.nan_as) s += " --nan-as " + exact(*a.nan_as);
   return s;
 }
 
+// SIGINT and SIGTERM ask for a stop: blocked in every thread (so this must exist before any
+// other thread starts, which inherit the mask) and taken by one thread with sigwait, not by a
+// handler. Ending, it wakes that thread with a SIGTERM of its own.
+class StopOnSignal {
+ public:
+  StopOnSignal() {
+    sigemptyset(&signals_);
+    sigaddset(&signals_, SIGINT);
+    sigaddset(&signals_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &signals_, nullptr);
+    thread_ = std::thread([this] {
+      for (;;) {
+        int sig = 0;
+        sigwait(&signals_, &sig);
+        if (done_) return;
+        stop_.request_stop();  // later signals are taken too, and change nothing
+      }
+    });
+  }
+  ~StopOnSignal() {
+    done_ = true;
+    pthread_kill(thread_.native_handle(), SIGTERM);
+    thread_.join();
+  }
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+  std::stop_token token() const { return stop_.get_token(); }
+
+ private:
+  sigset_t signals_;
+  std::stop_source stop_;
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
 void run(const ViewArgs& a) {
-  // SIGINT and SIGTERM go to the server's waiting thread: block them before any thread starts
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const StopOnSignal stop;
   if (a.port < 0 || a.port > 65535) throw UsageError("--port: must be 0 to 65535");
   if (a.max_size < 16 || a.max_size > 8192) throw UsageError("--max-size: must be 16 to 8192");
   check_threads(a.threads);
@@ -70,8 +110,9 @@ void run(const ViewArgs& a) {
   opt.idle_timeout = a.idle_timeout;
   opt.memory_budget = static_cast<std::size_t>(a.view_memory_mib * 1024 * 1024);
   opt.source_args = source_args(a.source);
+  opt.labels = !a.source.input.empty();  // a file's world is a patient's (LPS); the phantom's not
   progress.summary("serving " + what);
-  const int status = server::run_view_server(vol, opt);
+  const int status = server::run_view_server(vol, opt, stop.token());
   if (status != 0) throw Error("the viewer stopped with an error");
 }
 

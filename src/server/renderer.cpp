@@ -14,8 +14,8 @@
 #include <tuple>
 
 #include "fvr/error.h"
-#include "fvr/memory.h"
 #include "fvr/io/image_output.h"
+#include "fvr/memory.h"
 #include "view_server.h"
 
 namespace fvr::server {
@@ -149,7 +149,7 @@ Renderer::Renderer(const Volume& volume, const ViewServerOptions& options)
                {"source", options.source_args},
                {"max_size", options.max_size},
                {"memory_budget", budget_},
-               {"labels", options.source_args.find("--phantom") == std::string::npos}}
+               {"labels", options.labels}}
               .dump();
 }
 
@@ -232,24 +232,13 @@ std::vector<Message> Renderer::render(const Request& request) {
                   {"window", {window.first, window.second}}}),
             {true, std::string(grey.begin(), grey.end())}};
   }
-  // The PNG fvr render writes for this view
-  io::OutputOptions out;
-  out.window = window;
-  out.invert = r.invert;
-  const std::string path =
-      (std::filesystem::temp_directory_path() /
-       ("fvr-view-" + std::to_string(::getpid()) + "-" + std::to_string(++saves_) + ".png"))
-          .string();
+  // The PNG fvr render writes for this view, encoded in memory
+  std::string png;
   try {
-    io::write_image(img, path, out);
+    png = io::encode_png(img, window, r.invert, 8);
   } catch (const Error& e) {
     return {error_message(r.id, e.what())};
   }
-  std::ifstream in(path, std::ios::binary);
-  std::string png((std::istreambuf_iterator<char>(in)), {});
-  in.close();
-  std::error_code ec;
-  std::filesystem::remove(path, ec);
   return {text({{"type", "png"}, {"id", r.id}, {"bytes", png.size()}}), {true, std::move(png)}};
 }
 

@@ -4,9 +4,6 @@
 // across viewers. Every connection has a deadline; the number of connections is capped.
 #include "view_server.h"
 
-#include <pthread.h>
-#include <signal.h>
-
 #include <atomic>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
@@ -21,7 +18,7 @@
 #include <list>
 #include <memory>
 #include <optional>
-#include <thread>
+#include <stop_token>
 
 #include "access.h"
 #include "fvr/error.h"
@@ -408,15 +405,7 @@ void Server::stop() {
 
 }  // namespace
 
-int run_view_server(const Volume& volume, const ViewServerOptions& options) {
-  // Signals are taken by one thread with sigwait, not by handlers
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  ::signal(SIGPIPE, SIG_IGN);
-
+int run_view_server(const Volume& volume, const ViewServerOptions& options, std::stop_token stop) {
   const ip::address address = parse_listen_address(options.host);
   if (!(options.idle_timeout > 0)) throw UsageError("the idle timeout must be positive");
   const std::string exposed = exposure(address);
@@ -445,11 +434,8 @@ int run_view_server(const Volume& volume, const ViewServerOptions& options) {
               port, s.token.c_str());
   std::fflush(stdout);
 
-  std::thread waiter([&] {
-    int sig = 0;
-    sigwait(&signals, &sig);
-    boost::asio::post(io, [&] { s.stop(); });
-  });
+  // A stop request, from whichever thread, is carried out on the I/O thread
+  const std::stop_callback on_stop(stop, [&] { boost::asio::post(io, [&] { s.stop(); }); });
   s.accept();
   // A handler that throws (out of memory, say) loses its connection, not the server
   for (;;) {
@@ -460,7 +446,6 @@ int run_view_server(const Volume& volume, const ViewServerOptions& options) {
       if (!options.quiet) std::fprintf(stderr, "fvr view: %s\n", e.what());
     }
   }
-  waiter.join();
   if (!options.quiet) std::fprintf(stderr, "fvr view: stopped\n");
   return 0;
 }

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <stop_token>
 #include <string>
 
 #include "fvr/volume.h"
@@ -13,6 +14,9 @@ struct ViewServerOptions {
   int port = 8080;
   int max_size = 2048;      // largest image side a client may ask for
   std::string source_args;  // how `fvr render` names the volume (for "copy the command")
+  // The volume is in patient coordinates (LPS, mm): the page labels the image's edges with
+  // anatomical directions (L/R, P/A, S/I) and gives lengths in mm.
+  bool labels = false;
   bool quiet = false;
   int threads = 0;
   // Seconds a connection has to send its request, and that a viewer may leave a ping
@@ -26,11 +30,12 @@ struct ViewServerOptions {
   int max_requests = 32;
 };
 
-// Builds the spectrum, serves until SIGINT or SIGTERM, returns the exit status (0 on a clean
-// shutdown). Prints the viewer's URL, with its secret token, as the first line on stdout.
-// Throws fvr::UsageError for a host that is not an IP address, fvr::Error when the address
-// cannot be bound. The caller blocks SIGINT and SIGTERM before starting any thread (they are
-// taken with sigwait).
-int run_view_server(const Volume& volume, const ViewServerOptions& options);
+// Builds the spectrum, serves until `stop` is requested (from any thread; a request made before
+// or while the spectrum is built stops it as soon as it serves), returns the exit status (0 on
+// a clean shutdown). Prints the viewer's URL, with its secret token, as the first line on
+// stdout. Throws fvr::UsageError for a host that is not an IP address, fvr::Error when the
+// address cannot be bound. Signals are the caller's: the server installs no handler and
+// changes no signal mask (its sockets never raise SIGPIPE: Asio sends with MSG_NOSIGNAL).
+int run_view_server(const Volume& volume, const ViewServerOptions& options, std::stop_token stop);
 
 }  // namespace fvr::server
