@@ -1,9 +1,9 @@
 // End-to-end test of `fvr view` in Debian's Chromium (headless, through playwright-core):
 //   node viewer.test.mjs FVR_BINARY        (tests/e2e/run.sh installs playwright-core first)
 // Starts the server on the blob phantom, opens the URL it prints (with its token), drives the
-// page with the mouse and the controls, and checks the frames, the saved PNG, the copied fvr
-// render command, that the page breaks none of its Content-Security-Policy, and a clean
-// shutdown.
+// page with the mouse and the controls, and checks the frames, the image filling the window as
+// it is resized, numbers rounded for people, the saved PNG, the copied fvr render command, that
+// the page breaks none of its Content-Security-Policy, and a clean shutdown.
 import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
@@ -276,6 +276,36 @@ async function main() {
     const state = () => page.evaluate(() => window.fvrViewer.state());
     const settle = (what) =>
       withTimeout(page.evaluate(() => window.fvrViewer.settled()), 20000, `full frame after ${what}`);
+    // The canvas's displayed box and the space the page gives it (CSS pixels), and the frame.
+    const layout = () => page.evaluate(() => {
+      const c = document.getElementById('canvas').getBoundingClientRect();
+      const a = document.getElementById('stage-area');
+      const f = window.fvrViewer.lastFrame;
+      return { w: c.width, h: c.height, spaceW: a.clientWidth - 2, spaceH: a.clientHeight - 2,
+        frameW: f ? f.width : 0, frameH: f ? f.height : 0, dpr: window.devicePixelRatio };
+    });
+    // The displayed image fills the space in one direction and fits it in the other, its aspect
+    // that of the frame.
+    const assertFills = (l, what) => {
+      assert(l.w <= l.spaceW + 0.5 && l.h <= l.spaceH + 0.5,
+        `${what}: image ${l.w} x ${l.h} overflows ${l.spaceW} x ${l.spaceH}`);
+      assert(Math.abs(l.w - l.spaceW) <= 1 || Math.abs(l.h - l.spaceH) <= 1,
+        `${what}: image ${l.w} x ${l.h} leaves space in ${l.spaceW} x ${l.spaceH}`);
+      assert(Math.abs(l.w / l.h - l.frameW / l.frameH) < 0.01,
+        `${what}: shown ${l.w} x ${l.h}, frame ${l.frameW} x ${l.frameH}`);
+    };
+    // Waits until the page has laid the image out for the viewport (its resize observer runs
+    // after the resize) and, with `rendered`, until a full frame of the displayed size is shown.
+    const laidOut = (rendered) => page.waitForFunction((r) => {
+      const c = document.getElementById('canvas').getBoundingClientRect();
+      const a = document.getElementById('stage-area');
+      const sw = a.clientWidth - 2, sh = a.clientHeight - 2;
+      const fits = c.width <= sw + 0.5 && c.height <= sh + 0.5 &&
+        (Math.abs(c.width - sw) <= 1 || Math.abs(c.height - sh) <= 1);
+      const f = window.fvrViewer.lastFrame;
+      return fits && (!r || (f && f.level === 0 &&
+        Math.abs(f.width - c.width * window.devicePixelRatio) <= 1));
+    }, rendered, { timeout: 15000 });
     const canvasCentre = async () => {
       const box = await page.locator('#canvas').boundingBox();
       const scale = await page.evaluate(() => {
@@ -303,13 +333,53 @@ async function main() {
       return `mean ${mean.toFixed(1)}, std-dev ${std.toFixed(1)}`;
     });
 
-    await check('resolution 256 gives a 256-pixel frame', async () => {
+    await check('the image fits the window, rendered at its displayed size', async () => {
+      await laidOut(true);
+      const l = await layout();
+      assertFills(l, 'at 1280 x 900');
+      assert(l.spaceW > 600 && l.spaceH > 600, `space ${l.spaceW} x ${l.spaceH} at 1280 x 900`);
+      assert(Math.abs(l.frameW - l.w * l.dpr) <= 1 && Math.abs(l.frameH - l.h * l.dpr) <= 1,
+        `frame ${l.frameW} x ${l.frameH}, displayed ${l.w} x ${l.h}`);
+      return `${l.frameW}x${l.frameH} in ${l.spaceW}x${l.spaceH}`;
+    });
+
+    await check('resizing the window resizes the image and its frames', async () => {
+      const before = await layout(), s0 = await state();
+      await page.setViewportSize({ width: 900, height: 600 });
+      await laidOut(true);
+      await settle('the resize');
+      const after = await layout(), s1 = await state();
+      assertFills(after, 'at 900 x 600');
+      assert(after.h < before.h - 100, `displayed height ${before.h} -> ${after.h}`);
+      assert(Math.abs(after.frameW - after.w * after.dpr) <= 1, `frame ${after.frameW}, shown ${after.w}`);
+      // The same field of view in fewer pixels
+      const fov0 = s0.pixel_spacing * Math.max(s0.width, s0.height);
+      const fov1 = s1.pixel_spacing * Math.max(s1.width, s1.height);
+      assert(Math.abs(fov1 - fov0) < 1e-9 * fov0, `field of view ${fov0} -> ${fov1}`);
+      await page.setViewportSize({ width: 1280, height: 900 });
+      await laidOut(true);
+      await settle('the resize back');
+      assertFills(await layout(), 'back at 1280 x 900');
+      return `${before.w.toFixed(0)}x${before.h.toFixed(0)} -> ${after.w.toFixed(0)}x${after.h.toFixed(0)} px, frames ${before.frameW} -> ${after.frameW}`;
+    });
+
+    await check('resolution 256 gives a 256-pixel frame, shown at the window\'s size', async () => {
       await page.selectOption('#resolution', '256');
       const f = await settle('the resolution change');
       assert(Math.max(f.width, f.height) === 256, `frame ${f.width} x ${f.height}`);
       const s = await state();
       assert(s.width === f.width && s.height === f.height, 'state and frame sizes differ');
-      return `${f.width}x${f.height}`;
+      const big = await layout();
+      assertFills(big, '256 at 1280 x 900');
+      await page.setViewportSize({ width: 800, height: 560 });
+      await laidOut(false);
+      const small = await layout();
+      assertFills(small, '256 at 800 x 560');
+      assert(small.frameW === f.width, `the frame changed to ${small.frameW} wide`);
+      assert(small.h < big.h - 50, `displayed height ${big.h} -> ${small.h}`);
+      await page.setViewportSize({ width: 1280, height: 900 });
+      await laidOut(false);
+      return `${f.width}x${f.height} shown ${big.h.toFixed(0)} px high, then ${small.h.toFixed(0)}`;
     });
 
     // Step 3: rotate, pan, window
@@ -331,7 +401,7 @@ async function main() {
       return `mean abs difference ${mad.toFixed(1)}, turned ${angle.toFixed(1)} degrees`;
     });
 
-    await check('shift-drag 40 px right pans (content centroid moves right 20-60 px)', async () => {
+    await check('shift-drag 40 px right pans (content centroid moves right 20-60 screen px)', async () => {
       const before = await pixels(), f0 = await frame(), s0 = await state();
       const bg = mode(before);
       const c0 = centroid(before, f0.width, bg);
@@ -346,7 +416,9 @@ async function main() {
       const after = await pixels(), f1 = await frame(), s1 = await state();
       const c1 = centroid(after, f1.width, bg);
       const dx = c1.x - c0.x, dy = c1.y - c0.y;
-      assert(dx >= 20 && dx <= 60, `centroid moved ${dx.toFixed(1)} px right`);
+      // 40 CSS pixels are 40 * scale frame pixels
+      assert(dx >= 20 * c.scale && dx <= 60 * c.scale,
+        `centroid moved ${dx.toFixed(1)} px right, expected ${(40 * c.scale).toFixed(1)}`);
       assert(Math.abs(dy) < 10, `centroid moved ${dy.toFixed(1)} px down`);
       const right = cross(s0.direction, s0.up);
       const moved = dot([s1.center[0] - s0.center[0], s1.center[1] - s0.center[1],
@@ -377,6 +449,35 @@ async function main() {
       const sat0 = fraction(before, dense), sat1 = fraction(after, dense);
       assert(sat1 > sat0 + 0.002, `saturated ${(100 * sat0).toFixed(2)} % -> ${(100 * sat1).toFixed(2)} %`);
       return `saturated ${(100 * sat0).toFixed(2)} % -> ${(100 * sat1).toFixed(2)} %`;
+    });
+
+    await check('numbers on the page are rounded for people', async () => {
+      const ids = ['status', 'ms', 'fps', 'size-readout', 'view-readout', 'lo-value', 'hi-value'];
+      const texts = await page.evaluate((list) =>
+        list.map((id) => document.getElementById(id).textContent), ids);
+      const all = texts.join(' | ');
+      assert(!/\d{8,}/.test(all), `a run of 8 or more digits: ${all}`);
+      for (const t of texts)
+        for (const n of t.match(/\d+(\.\d+)?(e[+-]?\d+)?/g) || []) {
+          const mantissa = n.split('e')[0].replace('.', '').replace(/^0+/, '');
+          const significant = (n.includes('.') ? mantissa : mantissa.replace(/0+$/, '')).length;
+          assert(significant <= 4, `${n} in '${t}' has ${significant} significant digits`);
+        }
+      // The readouts show the state's numbers, rounded
+      const s = await state();
+      const close = (text, x) => Math.abs(Number(text) - x) <= 5e-4 * Math.abs(x);
+      const ps = /, (\S+) per px/.exec(texts[3]);
+      assert(ps && close(ps[1], s.pixel_spacing), `size readout '${texts[3]}', ps ${s.pixel_spacing}`);
+      const centre = /centre \(([^)]*)\)/.exec(texts[4]);
+      assert(centre && centre[1].split(', ').every((t, i) => close(t, s.center[i]) ||
+        Math.abs(s.center[i]) < 1e-12), `view readout '${texts[4]}', centre ${s.center}`);
+      assert(close(texts[6], s.window[1]), `high window ${texts[6]}, state ${s.window[1]}`);
+      // The command keeps every number exact, in its shortest form
+      const command = await page.evaluate(() => window.fvrViewer.command());
+      const numbers = command.match(/-?\d[\d.e+-]*/g);
+      for (const n of numbers) for (const x of n.split(/,/))
+        if (x) assert(String(Number(x)) === x, `'${x}' in the command is not the shortest form`);
+      return texts.slice(3, 5).join('; ');
     });
 
     await check('the hot colour map colours the display, not the frame', async () => {

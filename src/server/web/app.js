@@ -94,21 +94,21 @@
       bottom: axisLetter(scale(u, -1)) };
   }
 
-  // 17 significant digits (exact for a double); trailing zeros of the mantissa dropped.
-  // Four significant digits for display (the command keeps full precision).
-  function shortNumber(x) {
-    return String(Number(x.toPrecision(4)));
+  // A number for people to read: `digits` significant digits (4 by default), trailing zeros
+  // dropped, an exponent below 0.001 and from 10^6 (-7.841, 0.3535, 12.5, 2.891e-6).
+  function forPeople(x, digits) {
+    if (!Number.isFinite(x)) return String(x);
+    const r = Number(x.toPrecision(digits || 4)) + 0, a = Math.abs(r);
+    if (a !== 0 && (a < 1e-3 || a >= 1e6))
+      return r.toExponential().replace('e+', 'e');
+    return String(r);
   }
 
+  // A number for the command line: the shortest decimal that reads back as the same double
+  // (ECMAScript's Number to String), so -7.841 and not -7.8410000000000002; exact all the same.
   function formatNumber(x) {
     if (!Number.isFinite(x)) throw new Error('not a finite number: ' + x);
-    if (x === 0) return '0';
-    const s = x.toPrecision(17);
-    const e = s.indexOf('e');
-    let mant = e < 0 ? s : s.slice(0, e);
-    const exp = e < 0 ? '' : s.slice(e);
-    if (mant.indexOf('.') >= 0) mant = mant.replace(/0+$/, '').replace(/\.$/, '');
-    return mant + exp;
+    return String(x + 0);  // +0: no sign of zero
   }
   const formatVec = (v) => v.map(formatNumber).join(',');
 
@@ -149,8 +149,23 @@
     return { w: Math.max(1, Math.min(n, Math.round((n * defW) / defH))), h: n };
   }
 
+  // The size for the choice 'fit': the default's aspect, as large as fits (w, h) device pixels.
+  function fitSize(w, h, defW, defH, maxSize) {
+    const s = Math.min(w / defW, h / defH);
+    const n = Math.round(Math.max(defW, defH) * (Number.isFinite(s) && s > 0 ? s : 1));
+    return sizeFor(String(Math.max(16, n)), defW, defH, maxSize);
+  }
+
+  // The displayed size of a w x h frame in a box of (boxW, boxH): as large as fits, its aspect
+  // kept.
+  function displaySize(w, h, boxW, boxH) {
+    const s = Math.max(0, Math.min(boxW / w, boxH / h));
+    return { w: w * s, h: h * s };
+  }
+
   const pure = { dot, cross, normalize, orthonormalize, rotateView, panView, axisView,
-    edgeLabels, formatNumber, renderCommand, filterSpec, sizeFor };
+    edgeLabels, forPeople, formatNumber, renderCommand, filterSpec, sizeFor, fitSize,
+    displaySize };
   if (typeof document === 'undefined') {  // loaded outside a page (unit checks): maths only
     globalThis.fvrViewerMath = pure;
     return;
@@ -159,7 +174,7 @@
   // --- Page ------------------------------------------------------------------------------
 
   const $ = (id) => document.getElementById(id);
-  const canvas = $('canvas'), triad = $('triad'), stage = $('stage');
+  const canvas = $('canvas'), triad = $('triad'), stageArea = $('stage-area');
   const ctx = canvas.getContext('2d');
   const el = {
     lo: $('lo'), hi: $('hi'), loValue: $('lo-value'), hiValue: $('hi-value'),
@@ -168,6 +183,7 @@
     accuracy: $('accuracy'), filter: $('filter'), cutoff: $('cutoff'), gain: $('gain'),
     save: $('save'), copy: $('copy'), command: $('command'), ms: $('ms'), fps: $('fps'),
     status: $('status'), source: $('source'), sizeReadout: $('size-readout'),
+    viewReadout: $('view-readout'),
     labels: { top: $('label-top'), bottom: $('label-bottom'), left: $('label-left'),
       right: $('label-right') },
   };
@@ -404,10 +420,10 @@
         onFullFrame(req);
       }
       tickFps();
-      el.ms.textContent = (typeof header.ms === 'number' ? header.ms.toFixed(1) : '?') +
+      el.ms.textContent = (typeof header.ms === 'number' ? forPeople(header.ms, 3) : '?') +
         ' ms' + (level > 0 ? ' (level ' + level + ')' : '');
       el.sizeReadout.textContent = w + ' \u00d7 ' + h + ' px, ' +
-        shortNumber(view.ps) + ' per px';
+        forPeople(view.ps) + lengthUnit() + ' per px';
       if (!el.status.classList.contains('error') || level === 0) setStatus('connected');
     } else if (bytes.length !== w * h) {
       setStatus('frame ' + header.id + ': ' + bytes.length + ' bytes for ' + w + ' x ' + h,
@@ -422,9 +438,7 @@
       canvas.width = w;
       canvas.height = h;
       imageData = null;
-      const t = Math.max(40, Math.min(96, Math.round(0.3 * Math.min(w, h)))) + 'px';
-      triad.style.width = t;
-      triad.style.height = t;
+      layout();
       updateOrientation();
     }
     if (!imageData || imageData.width !== w || imageData.height !== h)
@@ -507,8 +521,8 @@
     widenSliderRange(lo, hi);
     el.lo.value = String(lo);
     el.hi.value = String(hi);
-    el.loValue.textContent = shortNumber(lo);
-    el.hiValue.textContent = shortNumber(hi);
+    el.loValue.textContent = forPeople(lo);
+    el.hiValue.textContent = forPeople(hi);
   }
 
   function setWindow(lo, hi, fromPreset) {
@@ -546,10 +560,17 @@
 
   // --- Orientation readout ---------------------------------------------------------------
 
+  // Lengths are in mm where the volume is a patient's (the server labels its directions), in
+  // the volume's own world units otherwise.
+  function lengthUnit() { return info && info.labels ? ' mm' : ''; }
+
   function updateOrientation() {
     if (!view) return;
     const r = cross(view.d, view.u);
     drawTriad(r);
+    const vec = (v) => '(' + v.map((x) => forPeople(x)).join(', ') + ')';
+    el.viewReadout.textContent = 'view ' + vec(view.d) + ', up ' + vec(view.u) + ', centre ' +
+      vec(view.c) + lengthUnit();
     const show = info && info.labels;
     const labels = edgeLabels(view.d, view.u);
     for (const k of ['top', 'bottom', 'left', 'right']) {
@@ -705,11 +726,54 @@
   el.gain.addEventListener('change', changed);
   el.resolution.addEventListener('change', () => {
     if (!info) return;
-    const old = Math.max(size.w, size.h);
-    size = sizeFor(el.resolution.value, info.default_width, info.default_height, info.max_size);
-    // Same field of view in more or fewer pixels
-    setView({ d: view.d, u: view.u, c: view.c, ps: (view.ps * old) / Math.max(size.w, size.h) });
+    resize(chosenSize());
+    layout();
   });
+
+  // --- Layout: the image takes the space the window gives it ------------------------------
+
+  // The space for the image, in CSS pixels (the stage's border taken off).
+  function space() {
+    return { w: Math.max(1, stageArea.clientWidth - 2), h: Math.max(1, stageArea.clientHeight - 2) };
+  }
+
+  // The frame size the resolution choice asks for; 'fit': the space in device pixels.
+  function chosenSize() {
+    if (el.resolution.value !== 'fit')
+      return sizeFor(el.resolution.value, info.default_width, info.default_height, info.max_size);
+    const s = space(), dpr = window.devicePixelRatio || 1;
+    return fitSize(s.w * dpr, s.h * dpr, info.default_width, info.default_height, info.max_size);
+  }
+
+  // A new frame size, the same field of view in more or fewer pixels.
+  function resize(next) {
+    if (next.w === size.w && next.h === size.h) return;
+    const old = Math.max(size.w, size.h);
+    size = next;
+    if (view) setView({ d: view.d, u: view.u, c: view.c, ps: (view.ps * old) / Math.max(size.w, size.h) });
+  }
+
+  // Scales the displayed frame to the space; with 'fit', asks for frames of the new size
+  // (previews while the window is being resized, then a full frame).
+  function layout() {
+    const s = space();
+    const shown = displaySize(canvas.width, canvas.height, s.w, s.h);
+    canvas.style.width = shown.w + 'px';
+    canvas.style.height = shown.h + 'px';
+    const t = Math.max(40, Math.min(96, Math.round(0.3 * Math.min(shown.w, shown.h)))) + 'px';
+    triad.style.width = t;
+    triad.style.height = t;
+    if (info && view && el.resolution.value === 'fit') {
+      const next = chosenSize();
+      if (next.w !== size.w || next.h !== size.h) {
+        startActive();
+        resize(next);
+      }
+    }
+  }
+
+  if (typeof ResizeObserver === 'function') new ResizeObserver(() => layout()).observe(stageArea);
+  window.addEventListener('resize', () => layout());
 
   el.copy.addEventListener('click', () => {
     let text;
@@ -798,7 +862,7 @@
     info.default_height = dh;
     info.center = Array.isArray(info.center) ? info.center.map(Number) : [0, 0, 0];
     info.presets = Array.isArray(info.presets) ? info.presets : [];
-    size = sizeFor(el.resolution.value, dw, dh, info.max_size);
+    size = chosenSize();
     for (const r of el.resolution.options) {
       if (r.value !== 'default' && info.max_size && Number(r.value) > info.max_size) r.disabled = true;
       if (r.value === 'default') r.textContent = 'default (' + dw + ' \u00d7 ' + dh + ')';
