@@ -66,13 +66,14 @@ if(FVR_BUILD_IO)
   find_package(CLI11 CONFIG QUIET)
 
   # File IO on ITK: volumes in, images out.
-  add_library(fvr_io SHARED src/io/volume_io.cpp src/io/image_output.cpp src/io/filter_file.cpp
-              src/io/source.cpp src/io/sink.cpp src/io/transfer_function.cpp)
+  add_library(fvr_io SHARED src/io/volume_io.cpp src/io/image_output.cpp src/io/png.cpp
+              src/io/filter_file.cpp src/io/source.cpp src/io/sink.cpp src/io/transfer_function.cpp)
   target_include_directories(fvr_io PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                   PRIVATE src/io)
   find_package(ZLIB REQUIRED)
-  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB
+  find_package(PNG REQUIRED)
+  target_link_libraries(fvr_io PUBLIC fvr_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB PNG::PNG
                                                        nlohmann_json::nlohmann_json)
   set_target_properties(fvr_io PROPERTIES EXPORT_NAME io VERSION ${PROJECT_VERSION}
                                           SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -99,7 +99,6 @@ class Renderer {
   std::shared_ptr<const fvr::Renderer> base_;
   std::map<double, std::shared_ptr<const fvr::Renderer>> by_tolerance_;  // a few, on demand
   std::string info_;
-  long saves_ = 0;
 };
 
 // The default budget of one projection: min(1 GiB, a quarter of the memory available now).
