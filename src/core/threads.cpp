@@ -1,19 +1,24 @@
 // A persistent pool of workers behind parallel_for: no thread is created per call.
 #include "fvr/threads.h"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace fvr {
 
 namespace {
 
-thread_local bool in_worker = false;
+// True while this thread runs chunks of a parallel_for (pool worker, caller or extra thread):
+// a parallel_for called from a body then runs inline, so nesting never waits on the pool.
+thread_local bool in_parallel = false;
 
 class Pool {
  public:
@@ -21,6 +26,8 @@ class Pool {
     static Pool pool(hardware_threads() - 1);
     return pool;
   }
+
+  int workers() const { return static_cast<int>(workers_.size()); }
 
   // Runs the job on `helpers` workers plus the caller; false if the pool is busy with another
   // caller's job (the caller then runs it alone).
@@ -57,7 +64,6 @@ class Pool {
   }
 
   void loop() {
-    in_worker = true;
     unsigned long seen = 0;
     for (;;) {
       const std::function<void()>* job;
@@ -84,9 +90,26 @@ class Pool {
   bool stop_ = false;
 };
 
+// CPUs in this thread's affinity mask (inherited from the process), 0 if it cannot be read.
+int affinity_cpus() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return CPU_COUNT(&set);
+  // More CPUs than a cpu_set_t holds: ask again with a larger set
+  for (int cpus = 2 * CPU_SETSIZE; cpus <= (1 << 20); cpus *= 2) {
+    cpu_set_t* big = CPU_ALLOC(cpus);
+    if (!big) return 0;
+    const std::size_t bytes = CPU_ALLOC_SIZE(cpus);
+    const int count = sched_getaffinity(0, bytes, big) == 0 ? CPU_COUNT_S(bytes, big) : -1;
+    CPU_FREE(big);
+    if (count >= 0) return count;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int hardware_threads() {
+  if (const int cpus = affinity_cpus(); cpus > 0) return cpus;
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
@@ -95,7 +118,7 @@ void parallel_for(std::int64_t n, int threads,
   if (n <= 0) return;
   const int t =
       static_cast<int>(std::min<std::int64_t>(threads > 0 ? threads : hardware_threads(), n));
-  if (t == 1 || in_worker) {
+  if (t == 1 || in_parallel) {
     body(0, n);
     return;
   }
@@ -105,9 +128,10 @@ void parallel_for(std::int64_t n, int threads,
   std::exception_ptr error;
   std::mutex error_mutex;
   const std::function<void()> worker = [&] {
+    const bool outer = std::exchange(in_parallel, true);
     for (;;) {
       const std::int64_t b = next.fetch_add(chunk);
-      if (b >= n) return;
+      if (b >= n) break;
       try {
         body(b, std::min(n, b + chunk));
       } catch (...) {
@@ -116,14 +140,16 @@ void parallel_for(std::int64_t n, int threads,
         next = n;
       }
     }
+    in_parallel = outer;
   };
-  if (t > hardware_threads()) {
-    // More threads than cores were asked for: honour it with threads of their own
+  Pool& pool = Pool::instance();
+  if (t - 1 > pool.workers()) {
+    // More threads than the pool holds were asked for: honour it with threads of their own
     std::vector<std::thread> extra;
     for (int i = 1; i < t; ++i) extra.emplace_back(worker);
     worker();
     for (auto& th : extra) th.join();
-  } else if (!Pool::instance().run(t - 1, worker)) {
+  } else if (!pool.run(t - 1, worker)) {
     worker();
   }
   if (error) std::rethrow_exception(error);
