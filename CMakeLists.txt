@@ -34,6 +34,7 @@ add_library(fvr_core
   src/core/raysum.cpp
   src/core/phantom.cpp
   src/core/threads.cpp
+  src/core/fft.cpp
   src/core/memory.cpp
   src/core/accuracy.cpp
   src/core/filter.cpp
@@ -95,7 +96,7 @@ if(FVR_BUILD_IO)
 
   # Oblique views of real volumes against an independent reference (docs/accuracy.md).
   add_library(fvr_reference STATIC tools/reference_projection.cpp)
-  target_include_directories(fvr_reference PUBLIC tools)
+  target_include_directories(fvr_reference PUBLIC tools PRIVATE src/core)
   target_link_libraries(fvr_reference PUBLIC fvr_core PRIVATE PkgConfig::FFTW3)
   add_executable(oblique_table tools/oblique_table.cpp)
   target_link_libraries(oblique_table PRIVATE fvr_reference fvr_io fvr_core)

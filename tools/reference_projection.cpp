@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "fft.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
 
@@ -122,11 +123,11 @@ Image band_limited_projection(const Volume& v, const View& view, double period_f
   const long half = Mf / 2 + 1;
   std::vector<std::complex<double>> G(static_cast<std::size_t>(Mf) * half);
   {
-    fftw_plan plan =
-        fftw_plan_dft_r2c_2d(static_cast<int>(Mf), static_cast<int>(Mf), grids[0].data(),
-                             reinterpret_cast<fftw_complex*>(G.data()), FFTW_ESTIMATE);
-    fftw_execute(plan);
-    fftw_destroy_plan(plan);
+    const detail::Plan<double> plan("the reference's spreading grid", [&] {
+      return fftw_plan_dft_r2c_2d(static_cast<int>(Mf), static_cast<int>(Mf), grids[0].data(),
+                                  reinterpret_cast<fftw_complex*>(G.data()), FFTW_ESTIMATE);
+    });
+    plan.execute(threads);
   }
   grids.clear();
   std::vector<double> deconv(L / 2 + 1);
@@ -164,11 +165,12 @@ Image band_limited_projection(const Volume& v, const View& view, double period_f
 
   // Inverse 2-D DFT at the pixels: P(a, b) = d^2 v_vox sum_k w_k c(k) exp(2 pi i (k1 a + k2 b) / L)
   {
-    fftw_plan plan = fftw_plan_dft_2d(
-        static_cast<int>(L), static_cast<int>(L), reinterpret_cast<fftw_complex*>(A.data()),
-        reinterpret_cast<fftw_complex*>(A.data()), FFTW_BACKWARD, FFTW_ESTIMATE);
-    fftw_execute(plan);
-    fftw_destroy_plan(plan);
+    const detail::Plan<double> plan("the reference's inverse transform", [&] {
+      return fftw_plan_dft_2d(
+          static_cast<int>(L), static_cast<int>(L), reinterpret_cast<fftw_complex*>(A.data()),
+          reinterpret_cast<fftw_complex*>(A.data()), FFTW_BACKWARD, FFTW_ESTIMATE);
+    });
+    plan.execute(threads);
   }
   const Mat3& D = v.direction;
   const double vvox = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) * v.spacing.x *

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <complex>
 #include <limits>
-#include <mutex>
 #include <string>
 
 #include "fft.h"
@@ -88,21 +87,14 @@ struct Grid {
 
 // In-place 3-D transform of a grid, forward (r2c) or inverse (c2r, unnormalised).
 void transform(Grid& g, bool forward, int threads) {
-  detail::fftw_init_threads_once();
-  fftw_plan plan;
-  {
-    std::lock_guard lock(detail::fftw_planner_mutex());
-    fftw_plan_with_nthreads(threads);
-    auto* c = reinterpret_cast<fftw_complex*>(g.data.data());
-    const int nz = static_cast<int>(g.m[2]), ny = static_cast<int>(g.m[1]),
-              nx = static_cast<int>(g.m[0]);
-    plan = forward ? fftw_plan_dft_r2c_3d(nz, ny, nx, g.data.data(), c, FFTW_ESTIMATE)
+  auto* c = reinterpret_cast<fftw_complex*>(g.data.data());
+  const int nz = static_cast<int>(g.m[2]), ny = static_cast<int>(g.m[1]),
+            nx = static_cast<int>(g.m[0]);
+  const detail::Plan<double> plan("the 3-D correlation transform", [&] {
+    return forward ? fftw_plan_dft_r2c_3d(nz, ny, nx, g.data.data(), c, FFTW_ESTIMATE)
                    : fftw_plan_dft_c2r_3d(nz, ny, nx, c, g.data.data(), FFTW_ESTIMATE);
-  }
-  if (!plan) throw Error("FFTW could not plan the 3-D correlation transform");
-  fftw_execute(plan);
-  std::lock_guard lock(detail::fftw_planner_mutex());
-  fftw_destroy_plan(plan);
+  });
+  plan.execute(threads);
 }
 
 // In place along one axis: out(v) = sum of in(v + d), d in [lo, hi], zero outside the volume.

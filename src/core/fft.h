@@ -1,4 +1,5 @@
-// Thin typed wrappers over FFTW's float and double interfaces (internal).
+// Thin typed wrappers over FFTW's float and double interfaces, and the plan every FFTW user
+// holds (internal).
 #pragma once
 
 #include <fftw3.h>
@@ -6,15 +7,36 @@
 #include <sys/mman.h>
 
 #include <complex>
+#include <cstdint>
 #include <cstdlib>
-#include <mutex>
 #include <new>
+#include <string>
+#include <utility>
+
+#include "fvr/error.h"
 
 namespace fvr::detail {
 
-// FFTW's planner is not thread-safe; every plan is made and destroyed under this lock.
-std::mutex& fftw_planner_mutex();
-void fftw_init_threads_once();
+// Prepares FFTW once per process: its planner made thread-safe, its parallel loops run on fvr's
+// thread pool (FFTW starts no threads of its own), every plan made for hardware_threads()
+// threads. Plan calls it before planning.
+void fftw_setup();
+
+// Parallel loops FFTW has handed to fvr's pool so far (a diagnostic).
+std::uint64_t fftw_parallel_loops();
+
+// While alive, FFTW plans this thread executes run their parallel loops on at most `threads`
+// threads (0: hardware_threads()).
+class FftwThreads {
+ public:
+  explicit FftwThreads(int threads);
+  ~FftwThreads();
+  FftwThreads(const FftwThreads&) = delete;
+  FftwThreads& operator=(const FftwThreads&) = delete;
+
+ private:
+  int saved_;
+};
 
 template <typename T>
 struct Fftw;
@@ -24,7 +46,6 @@ struct Fftw<float> {
   using plan = fftwf_plan;
   static void* malloc(std::size_t n) { return fftwf_malloc(n); }
   static void free(void* p) { fftwf_free(p); }
-  static void plan_with_nthreads(int t) { fftwf_plan_with_nthreads(t); }
   static plan r2c_3d_inplace(const int n[3], const int embed_real[3], const int embed_cplx[3],
                              float* in, std::complex<float>* out) {
     return fftwf_plan_many_dft_r2c(3, n, 1, in, embed_real, 1, 0,
@@ -34,8 +55,7 @@ struct Fftw<float> {
   static plan c2r_2d(int n0, int n1, std::complex<float>* in, float* out) {
     return fftwf_plan_dft_c2r_2d(n0, n1, reinterpret_cast<fftwf_complex*>(in), out, FFTW_ESTIMATE);
   }
-  static plan dht(int rank, const int* n, const int* embed, float* data, int nthreads_unused = 0) {
-    (void)nthreads_unused;
+  static plan dht(int rank, const int* n, const int* embed, float* data) {
     const fftwf_r2r_kind kinds[3] = {FFTW_DHT, FFTW_DHT, FFTW_DHT};
     return fftwf_plan_many_r2r(rank, n, 1, data, embed, 1, 0, data, embed, 1, 0, kinds,
                                FFTW_ESTIMATE);
@@ -48,6 +68,10 @@ struct Fftw<float> {
   static void execute_c2r(plan p, std::complex<float>* in, float* out) {
     fftwf_execute_dft_c2r(p, reinterpret_cast<fftwf_complex*>(in), out);
   }
+  static void execute_dft(plan p, std::complex<float>* in, std::complex<float>* out) {
+    fftwf_execute_dft(p, reinterpret_cast<fftwf_complex*>(in),
+                      reinterpret_cast<fftwf_complex*>(out));
+  }
   static void destroy(plan p) { fftwf_destroy_plan(p); }
 };
 
@@ -56,7 +80,6 @@ struct Fftw<double> {
   using plan = fftw_plan;
   static void* malloc(std::size_t n) { return fftw_malloc(n); }
   static void free(void* p) { fftw_free(p); }
-  static void plan_with_nthreads(int t) { fftw_plan_with_nthreads(t); }
   static plan r2c_3d_inplace(const int n[3], const int embed_real[3], const int embed_cplx[3],
                              double* in, std::complex<double>* out) {
     return fftw_plan_many_dft_r2c(3, n, 1, in, embed_real, 1, 0,
@@ -66,8 +89,7 @@ struct Fftw<double> {
   static plan c2r_2d(int n0, int n1, std::complex<double>* in, double* out) {
     return fftw_plan_dft_c2r_2d(n0, n1, reinterpret_cast<fftw_complex*>(in), out, FFTW_ESTIMATE);
   }
-  static plan dht(int rank, const int* n, const int* embed, double* data, int nthreads_unused = 0) {
-    (void)nthreads_unused;
+  static plan dht(int rank, const int* n, const int* embed, double* data) {
     const fftw_r2r_kind kinds[3] = {FFTW_DHT, FFTW_DHT, FFTW_DHT};
     return fftw_plan_many_r2r(rank, n, 1, data, embed, 1, 0, data, embed, 1, 0, kinds,
                               FFTW_ESTIMATE);
@@ -80,7 +102,69 @@ struct Fftw<double> {
   static void execute_c2r(plan p, std::complex<double>* in, double* out) {
     fftw_execute_dft_c2r(p, reinterpret_cast<fftw_complex*>(in), out);
   }
+  static void execute_dft(plan p, std::complex<double>* in, std::complex<double>* out) {
+    fftw_execute_dft(p, reinterpret_cast<fftw_complex*>(in), reinterpret_cast<fftw_complex*>(out));
+  }
   static void destroy(plan p) { fftw_destroy_plan(p); }
+};
+
+// An FFTW plan, owned: made by a planner call (after fftw_setup), destroyed with the object,
+// move-only. FFTW's planner is thread-safe after fftw_setup and its execute calls are too, so
+// one plan may run on several threads at once (the new-array calls on arrays of its own).
+template <typename T>
+class Plan {
+ public:
+  using Raw = typename Fftw<T>::plan;
+
+  Plan() = default;
+  // Runs `planner` (returning a plan, or null when FFTW cannot make it); throws fvr::Error
+  // naming `what` on null.
+  template <typename Planner>
+  Plan(const char* what, Planner&& planner) {
+    fftw_setup();
+    p_ = std::forward<Planner>(planner)();
+    if (!p_) throw Error(std::string("FFTW could not plan ") + what);
+  }
+  ~Plan() { reset(); }
+  Plan(Plan&& o) noexcept : p_(std::exchange(o.p_, nullptr)) {}
+  Plan& operator=(Plan&& o) noexcept {
+    if (this != &o) {
+      reset();
+      p_ = std::exchange(o.p_, nullptr);
+    }
+    return *this;
+  }
+  Plan(const Plan&) = delete;
+  Plan& operator=(const Plan&) = delete;
+
+  Raw get() const { return p_; }
+  explicit operator bool() const { return p_ != nullptr; }
+
+  // Executes on the arrays it was planned for, or on new ones of the same layout and alignment,
+  // on up to `threads` threads (0: all).
+  void execute(int threads) const {
+    const FftwThreads t(threads);
+    Fftw<T>::execute(p_);
+  }
+  void execute_c2r(std::complex<T>* in, T* out, int threads) const {
+    const FftwThreads t(threads);
+    Fftw<T>::execute_c2r(p_, in, out);
+  }
+  void execute_r2r(T* in, T* out, int threads) const {
+    const FftwThreads t(threads);
+    Fftw<T>::execute_r2r(p_, in, out);
+  }
+  void execute_dft(std::complex<T>* in, std::complex<T>* out, int threads) const {
+    const FftwThreads t(threads);
+    Fftw<T>::execute_dft(p_, in, out);
+  }
+
+ private:
+  void reset() {
+    if (p_) Fftw<T>::destroy(p_);
+    p_ = nullptr;
+  }
+  Raw p_ = nullptr;
 };
 
 template <typename T>

@@ -4,7 +4,6 @@
 #include <fftw3.h>
 
 #include <cmath>
-#include <mutex>
 #include <numbers>
 
 #include "fft.h"
@@ -29,22 +28,19 @@ PocsDesign design_pocs(int width, double oversampling, int max_iterations, doubl
   // K(u_i) = (1 / period) sum_j K^(nu_j) cos(...).
   const int half = n / 2;
   std::vector<double> k(half + 1), spectrum(half + 1);
-  fftw_plan to_spectrum, to_kernel;
-  {
-    std::lock_guard lock(detail::fftw_planner_mutex());
-    // Single-threaded: tiny 1-D plans made under another caller's thread count (FFTW's setting
-    // is global) were reported as leaked by LeakSanitizer
-    fftw_plan_with_nthreads(1);
-    to_spectrum =
-        fftw_plan_r2r_1d(half + 1, k.data(), spectrum.data(), FFTW_REDFT00, FFTW_ESTIMATE);
-    to_kernel = fftw_plan_r2r_1d(half + 1, spectrum.data(), k.data(), FFTW_REDFT00, FFTW_ESTIMATE);
-  }
+  // Tiny 1-D transforms: executed on the calling thread alone
+  const detail::Plan<double> to_spectrum("the filter's cosine transform", [&] {
+    return fftw_plan_r2r_1d(half + 1, k.data(), spectrum.data(), FFTW_REDFT00, FFTW_ESTIMATE);
+  });
+  const detail::Plan<double> to_kernel("the filter's inverse cosine transform", [&] {
+    return fftw_plan_r2r_1d(half + 1, spectrum.data(), k.data(), FFTW_REDFT00, FFTW_ESTIMATE);
+  });
   const auto forward = [&] {
-    fftw_execute(to_spectrum);
+    to_spectrum.execute(1);
     for (double& v : spectrum) v *= h;
   };
   const auto inverse = [&] {
-    fftw_execute(to_kernel);
+    to_kernel.execute(1);
     for (double& v : k) v /= d.period;
   };
   const auto support = [&] {
@@ -74,11 +70,6 @@ PocsDesign design_pocs(int width, double oversampling, int max_iterations, doubl
   }
   // The kernel: the last confined (band-limited) series, truncated to the support
   forward();
-  {
-    std::lock_guard lock(detail::fftw_planner_mutex());
-    fftw_destroy_plan(to_spectrum);
-    fftw_destroy_plan(to_kernel);
-  }
   const double dc = spectrum[0];
   for (int j = stop; j <= half; ++j) spectrum[j] = 0;
   d.cosines.assign(stop, 0.0);

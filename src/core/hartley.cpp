@@ -155,19 +155,12 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
       premultiply_on);
 
   // Separable 3-D DHT, in place
-  typename Fftw<T>::plan plan;
   {
-    std::lock_guard lock(fftw_planner_mutex());
-    Fftw<T>::plan_with_nthreads(threads);
     const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
     const int embed[3] = {n[0], n[1], static_cast<int>(G.row)};
-    plan = Fftw<T>::dht(3, n, embed, G.at(0, 0, 0));
-  }
-  if (!plan) throw Error("FFTW could not plan the 3-D Hartley transform");
-  Fftw<T>::execute(plan);
-  {
-    std::lock_guard lock(fftw_planner_mutex());
-    Fftw<T>::destroy(plan);
+    const Plan<T> plan("the 3-D Hartley transform",
+                       [&] { return Fftw<T>::dht(3, n, embed, G.at(0, 0, 0)); });
+    plan.execute(threads);
   }
 
   // Separable to true cas transform, and the shift that centres it on voxel c, one group of
@@ -207,6 +200,24 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
   });
   return grid;
 }
+
+namespace {
+
+// The grid's 2-D separable Hartley transform of an L2 x L1 plane, planned on first use (on
+// std::vector arrays like the planes it executes on: FFTW checks their alignment).
+template <typename T>
+const Plan<T>& dht_plan(const HartleyGrid<T>& G, int L1, int L2) {
+  std::lock_guard lock(G.plan_mutex);
+  const std::array<int, 2> key{L2, L1};
+  auto it = G.dht_plans.find(key);
+  if (it != G.dht_plans.end()) return it->second;
+  std::vector<T> a(static_cast<std::size_t>(L2) * L1), b(a.size());
+  Plan<T> plan("the 2-D Hartley transform",
+               [&] { return Fftw<T>::dht_2d(L2, L1, a.data(), b.data()); });
+  return G.dht_plans.emplace(key, std::move(plan)).first->second;
+}
+
+}  // namespace
 
 // Largest |value| on the boundary of the sampled region of a full Hartley slice plane (the
 // outermost sample of every row on each side of k1 = 0, the first and last rows and the
@@ -276,20 +287,7 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
       for (int q = 0; q < 4; ++q) Q[q] = 0.5 * (P[q] + P[q ^ 1] + P[q ^ 2] - P[q ^ 3]);
       for (int q = 0; q < 4; ++q) plane[js[q >> 1] * s.L1 + is[q & 1]] = static_cast<T>(Q[q]);
     }
-  typename Fftw<T>::plan plan;
-  {
-    std::lock_guard lock(G.plan_mutex);
-    const std::array<int, 3> key{s.L2, s.L1, 1};
-    auto it = G.dht_plans.find(key);
-    if (it == G.dht_plans.end()) {
-      std::vector<T> a(slice.size()), b(slice.size());
-      std::lock_guard planner(fftw_planner_mutex());
-      Fftw<T>::plan_with_nthreads(1);
-      it = G.dht_plans.emplace(key, Fftw<T>::dht_2d(s.L2, s.L1, a.data(), b.data())).first;
-    }
-    plan = it->second;
-  }
-  Fftw<T>::execute_r2r(plan, plane.data(), slice.data());
+  dht_plan(G, s.L1, s.L2).execute_r2r(plane.data(), slice.data(), 1);
 
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)

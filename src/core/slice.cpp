@@ -184,20 +184,18 @@ double boundary_ratio(const std::complex<T>* slice, long L1, long L2) {
   return dc > 0 ? peak / dc : 0;
 }
 
+// The grid's inverse 2-D transform of an L2 x L1 slice, planned on first use (on arrays of its
+// own, aligned like the workspaces' FFTW arrays it executes on).
 template <typename T>
-typename Fftw<T>::plan c2r_plan(const SpectrumGrid<T>& G, int L1, int L2, int threads) {
+const Plan<T>& c2r_plan(const SpectrumGrid<T>& G, int L1, int L2) {
   std::lock_guard lock(G.plan_mutex);
-  const std::array<int, 3> key{L2, L1, threads};
+  const std::array<int, 2> key{L2, L1};
   auto it = G.c2r_plans.find(key);
   if (it != G.c2r_plans.end()) return it->second;
   FftwArray<std::complex<T>> in(static_cast<std::size_t>(L2) * (L1 / 2 + 1));
   FftwArray<T> out(static_cast<std::size_t>(L2) * L1);
-  std::lock_guard planner(fftw_planner_mutex());
-  Fftw<T>::plan_with_nthreads(threads);
-  auto plan = Fftw<T>::c2r_2d(L2, L1, in.data(), out.data());
-  if (!plan) throw Error("FFTW could not plan the 2-D transform");
-  G.c2r_plans[key] = plan;
-  return plan;
+  Plan<T> plan("the 2-D transform", [&] { return Fftw<T>::c2r_2d(L2, L1, in.data(), out.data()); });
+  return G.c2r_plans.emplace(key, std::move(plan)).first->second;
 }
 
 }  // namespace
@@ -257,7 +255,7 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
   const double f0 = std::abs(std::complex<double>(slice[0])) / (s.d1 * s.d2);
 
   // Inverse 2-D transform and crop to the image
-  Fftw<T>::execute_c2r(c2r_plan(G, s.L1, s.L2, threads), slice, work->plane.data());
+  c2r_plan(G, s.L1, s.L2).execute_c2r(slice, work->plane.data(), threads);
   const T* plane = work->plane.data();
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)

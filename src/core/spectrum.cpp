@@ -13,23 +13,6 @@
 
 namespace fvr {
 
-namespace detail {
-
-std::mutex& fftw_planner_mutex() {
-  static std::mutex m;
-  return m;
-}
-
-void fftw_init_threads_once() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    fftwf_init_threads();
-    fftw_init_threads();
-  });
-}
-
-}  // namespace detail
-
 using detail::SpectrumGrid;
 
 namespace detail {
@@ -211,21 +194,15 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
 
   // In-place 3-D real-to-complex transform
   report("transform", 0.1);
-  typename detail::Fftw<T>::plan plan;
   {
-    std::lock_guard lock(detail::fftw_planner_mutex());
-    detail::Fftw<T>::plan_with_nthreads(threads);
     const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
     const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * G.row)};
     const int embed_cplx[3] = {n[0], n[1], static_cast<int>(G.row)};
-    plan = detail::Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx,
-                                           reinterpret_cast<T*>(G.at(0, 0, 0)), G.at(0, 0, 0));
-  }
-  if (!plan) throw Error("FFTW could not plan the 3-D transform");
-  detail::Fftw<T>::execute(plan);
-  {
-    std::lock_guard lock(detail::fftw_planner_mutex());
-    detail::Fftw<T>::destroy(plan);
+    const detail::Plan<T> plan("the 3-D transform", [&] {
+      return detail::Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx,
+                                             reinterpret_cast<T*>(G.at(0, 0, 0)), G.at(0, 0, 0));
+    });
+    plan.execute(threads);
   }
   report("transform", 0.9);
 
@@ -315,7 +292,6 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                       options.memory_limit,
                                       0,
                                       {}});
-  detail::fftw_init_threads_once();
   const bool single = settings.precision == Precision::single;
   if (settings.transform == Transform::hartley) {
     if (options.progress) options.progress("transform", 0);

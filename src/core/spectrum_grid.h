@@ -153,13 +153,10 @@ struct SpectrumGrid {
 
   mutable WorkspacePool<T> workspaces;
 
-  // 2-D inverse transforms, one plan per transform size and thread count, made once.
+  // 2-D inverse transforms, one plan per transform size (L2, L1), made once; the lock guards
+  // the map only (FFTW's planner is thread-safe).
   mutable std::mutex plan_mutex;
-  mutable std::map<std::array<int, 3>, typename Fftw<T>::plan> c2r_plans;
-  ~SpectrumGrid() {
-    std::lock_guard lock(fftw_planner_mutex());
-    for (auto& [size, plan] : c2r_plans) Fftw<T>::destroy(plan);
-  }
+  mutable std::map<std::array<int, 2>, Plan<T>> c2r_plans;
 };
 
 // The Hartley path (paper section 5.1): the true 3-D discrete Hartley transform (cas kernel) of
@@ -173,12 +170,9 @@ struct HartleyGrid {
   HugeArray<T> data;
   T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
 
+  // 2-D Hartley transforms, one plan per size (L2, L1); the lock guards the map only.
   mutable std::mutex plan_mutex;
-  mutable std::map<std::array<int, 3>, typename Fftw<T>::plan> dht_plans;  // 2-D, per size
-  ~HartleyGrid() {
-    std::lock_guard lock(fftw_planner_mutex());
-    for (auto& [size, plan] : dht_plans) Fftw<T>::destroy(plan);
-  }
+  mutable std::map<std::array<int, 2>, Plan<T>> dht_plans;
 };
 
 // Writes the volume divided by the kernel's spatial response into rows row(y, z) of a grid of
