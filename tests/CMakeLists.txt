@@ -31,7 +31,7 @@ fvr_test(geometry_fuzz_test geometry_fuzz_test.cpp)
 fvr_test(percentile_test percentile_test.cpp)
 fvr_test(renderer_test renderer_test.cpp)
 fvr_test(threads_test threads_test.cpp)
-target_link_libraries(threads_test PRIVATE PkgConfig::FFTW3)
+target_link_libraries(threads_test PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 fvr_test(thread_safety_test thread_safety_test.cpp)
 
 if(FVR_BUILD_IO)
