@@ -23,6 +23,10 @@
 
 namespace fvr {
 
+namespace detail {
+struct SpectrumAccess;  // the library's own view of a spectrum's grid (its tests' probes)
+}
+
 enum class Precision { single, double_ };
 std::string to_string(Precision p);  // "float", "double"
 
@@ -112,6 +116,7 @@ class Spectrum {
   struct Impl;
 
  private:
+  friend struct detail::SpectrumAccess;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -13,7 +13,10 @@
 
 #include "fvr/memory.h"
 #include "fvr/threads.h"
-#include "slice_grid.h"
+#include "simd.h"
+#include "taps.h"
+#include "view_slice.h"
+#include "width_dispatch.h"
 
 namespace fvr::detail {
 
@@ -83,8 +86,7 @@ void add_hartley_line(const HartleyGrid<T>& G, const TapTables<T>& taps, const S
     const long a = std::abs(k1);
     std::complex<double> f = row_phase * (s.scale * (a == n1 ? 0.5 * weight : weight)) *
                              (k1 >= 0 ? s.phase1[a] : std::conj(s.phase1[a]));
-    for (int ax = 0; ax < 3; ++ax)
-      if (s.halve_face[ax] && std::abs(std::abs(kappa[ax]) - 0.5) < 1e-6) f *= 0.5;
+    f *= face_weight(s, kappa);
     if (s.weighted)
       f *= s.taper1[a] * s.taper2[j] * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2));
     const std::complex<double> X = F * f;
@@ -122,11 +124,11 @@ template <typename T>
 using HartleyRowFn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const SliceGrid&, long,
                               T*);
 
-template <typename T, int... Ws>
-HartleyRowFn<T> hartley_row_function(int width, std::integer_sequence<int, Ws...>) {
-  HartleyRowFn<T> fn = nullptr;
-  ((width == Ws + 1 ? (fn = &hartley_row<Ws + 1, T>, 0) : 0), ...);
-  return fn;
+// The row resampler compiled for the kernel's width (dispatched once per view).
+template <typename T>
+HartleyRowFn<T> hartley_row_function(int width) {
+  return dispatch_width<kMaxWidth>(
+      width, [](auto w) -> HartleyRowFn<T> { return &hartley_row<decltype(w)::value, T>; });
 }
 
 }  // namespace
@@ -247,19 +249,14 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   check_request(view, options);
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is available on the Fourier path only");
-  const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
-  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, period_factor));
-  require_slice_memory(2.0 * L[0] * L[1] * sizeof(T) + slice_table_bytes(L, view), limit,
-                       "the slice of this " + std::to_string(view.width) + "x" +
-                           std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
-                           std::to_string(L[1]) + " samples)");
-  SliceGrid s = make_slice_grid(geom, G.centre, view, L);
-  apply_options(s, options, view.pixel_spacing);
+  const SliceGrid s =
+      view_slice(geom, G.centre, view, options, period_factor, memory_limit,
+                 [](const std::array<int, 2>& L) { return 2.0 * L[0] * L[1] * sizeof(T); });
   const TapTables<T> taps(kernel);
 
   // Resample the full slice plane as Hartley values
   std::vector<T> slice(static_cast<std::size_t>(s.L2) * s.L1), plane(slice.size());
-  const auto row = hartley_row_function<T>(kernel.width(), std::make_integer_sequence<int, 16>{});
+  const auto row = hartley_row_function<T>(kernel.width());
   parallel_for(s.L2, threads, [&](std::int64_t j0, std::int64_t j1) {
     for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice.data() + j * s.L1);
   });
@@ -297,11 +294,7 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
       img.at(a, b) = static_cast<float>(slice[static_cast<std::size_t>(b) * s.L1 + a]);
   if (stats) {
     *stats = ProjectStats{};
-    float peak = 0;
-    for (float p : img.pixels) peak = std::max(peak, std::abs(p));
-    stats->boundary_ratio = boundary;
-    stats->period = std::min(s.L1, s.L2) * view.pixel_spacing;
-    stats->fold_estimate = fold_estimate(boundary, f0, peak, largest_side(geom), stats->period);
+    fold_stats(s, geom, img, boundary, f0, *stats);
   }
   return img;
 }

@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <complex>
 #include <cstring>
-#include <numbers>
+#include <optional>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -15,28 +16,34 @@
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
-#include "slice_grid.h"
+#include "gather.h"
+#include "slice_probe.h"
 #include "spectrum_grid.h"
+#include "taps.h"
+#include "view_slice.h"
+#include "width_dispatch.h"
 
 namespace fvr::detail {
 
 namespace {
 
-// The x footprint of a sample at |kappa_x| (the widest of a run at its ends) within the row.
-template <int W, typename T>
-void check_footprint(const SpectrumGrid<T>& G, double kappa_x) {
-  const long mx = static_cast<long>(std::ceil(std::abs(kappa_x) * G.padded[0] - 0.5 * W));
-  FVR_CHECK(mx >= -G.ghost && mx + padded_width(W) <= G.padded[0] / 2 + 1 + G.ghost + G.tail,
-            "kernel footprint " << mx << " .. " << mx + padded_width(W) - 1
-                                << " outside the stored columns of M_x = " << G.padded[0]);
-}
+// Energy thresholding (ProjectOptions::energy_threshold): samples in bricks with energy <=
+// level are skipped; per row, the samples taken and skipped and the bound of what was skipped.
+struct EnergySkip {
+  const EnergyMap* map = nullptr;
+  float level = -1;
+  double kernel_l1_cubed = 1;
+  std::vector<long> sampled, skipped;
+  std::vector<double> skipped_bound;
+};
 
 // One run of row k2 of the slice: samples [k1a, k1b), those outside the Nyquist box zero, each
 // multiplied by `weight` and written to out[k1] (or added to it). `j` is the row's index in
-// the transform, `row_phase` its centring phase.
-template <int W, typename T>
+// the transform, `row_phase` its centring phase. With `Energy`, the samples in skipped bricks
+// are zero and counted in `energy`; without it the sample loop has no test for them.
+template <int W, typename T, bool Energy>
 FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>& taps,
-                                    const SliceGrid& s, long j, long k2,
+                                    const SliceGrid& s, EnergySkip* energy, long j, long k2,
                                     std::complex<double> row_phase, double weight, bool add,
                                     long k1a, long k1b, std::complex<T>* out) {
   const Vec3 base = static_cast<double>(k2) * s.step2;
@@ -57,23 +64,24 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
   const std::complex<T> row_factor(row_phase * (s.scale * weight));
   const double taper2 = s.weighted ? s.taper2[j] : 1;
-  long skipped = 0;
-  double skipped_bound = 0;
+  [[maybe_unused]] long skipped = 0;
+  [[maybe_unused]] double skipped_bound = 0;
   constexpr long ahead = 8;
   for (long k1 = b; k1 < e; ++k1) {
     if (k1 + ahead < e) prefetch_taps<W>(G, base + static_cast<double>(k1 + ahead) * s.step1);
     Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const bool mirrored = kappa.x < 0;
     if (mirrored) kappa = -kappa;
-    if (s.energy) {
-      // Energy thresholding: is the sample's brick among the skipped ones?
+    if constexpr (Energy) {
+      // Is the sample's brick among the skipped ones?
+      const EnergyMap& map = *energy->map;
       const long bx = std::lround(kappa.x * G.padded[0]);
       long by = std::lround(kappa.y * G.padded[1]), bz = std::lround(kappa.z * G.padded[2]);
       by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
       bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
-      const long brick = s.energy->brick(std::min(bx, G.padded[0] / 2), by, bz);
-      if (s.energy->energy[brick] <= s.energy_level) {
-        double w = weight * s.scale * s.kernel_l1_cubed * s.energy->bound[brick];
+      const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
+      if (map.energy[brick] <= energy->level) {
+        double w = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
         if (s.weighted)
           w *=
               std::abs(s.taper1[k1] * taper2 * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
@@ -86,9 +94,7 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
     std::complex<T> v = interpolate_w<W>(G, taps, kappa);
     if (mirrored) v = std::conj(v);
     std::complex<T> f = multiply(row_factor, std::complex<T>(s.phase1[k1]));
-    if (any_face)
-      for (int a = 0; a < 3; ++a)
-        if (s.halve_face[a] && std::abs(std::abs(kappa[a]) - 0.5) < 1e-6) f *= T(0.5);
+    if (any_face) f *= static_cast<T>(face_weight(s, kappa));
     if (s.weighted) {
       const double e1 = k1 * s.d1, e2 = k2 * s.d2;
       f *= static_cast<T>(s.taper1[k1] * taper2 * s.filter.response(std::hypot(e1, e2)));
@@ -98,16 +104,17 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
     else
       out[k1] = multiply(v, f);
   }
-  if (s.sampled) {
-    (*s.sampled)[j] += e - b;
-    (*s.skipped)[j] += skipped;
-    (*s.skipped_bound)[j] += skipped_bound;
+  if constexpr (Energy) {
+    energy->sampled[j] += e - b;
+    energy->skipped[j] += skipped;
+    energy->skipped_bound[j] += skipped_bound;
   }
 }
 
 template <typename T>
-using RowFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceGrid&, long, long,
-                       std::complex<double>, double, bool, long, long, std::complex<T>*);
+using RowFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceGrid&, EnergySkip*,
+                       long, long, std::complex<double>, double, bool, long, long,
+                       std::complex<T>*);
 
 // Row j of the transform over [k1a, k1b). The image's Nyquist row (j = L2/2) stands for the
 // two lines k2 = -L2/2 and +L2/2 on the edge of the integration square: the trapezoid rule
@@ -115,41 +122,60 @@ using RowFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceG
 // the real inverse transform takes the real part of its line, which is the same average.
 template <typename T>
 void transform_row(RowFn<T> row, const SpectrumGrid<T>& G, const TapTables<T>& taps,
-                   const SliceGrid& s, long j, long k1a, long k1b, std::complex<T>* out) {
+                   const SliceGrid& s, EnergySkip* energy, long j, long k1a, long k1b,
+                   std::complex<T>* out) {
   if (j != s.L2 / 2) {
-    row(G, taps, s, j, j < s.L2 / 2 ? j : j - s.L2, s.phase2[j], 1, false, k1a, k1b, out);
+    row(G, taps, s, energy, j, j < s.L2 / 2 ? j : j - s.L2, s.phase2[j], 1, false, k1a, k1b, out);
     return;
   }
   const long n = s.L2 / 2;
-  row(G, taps, s, j, -n, s.phase2[j], 0.5, false, k1a, k1b, out);
-  row(G, taps, s, j, n, std::conj(s.phase2[j]), 0.5, true, k1a, k1b, out);
+  row(G, taps, s, energy, j, -n, s.phase2[j], 0.5, false, k1a, k1b, out);
+  row(G, taps, s, energy, j, n, std::conj(s.phase2[j]), 0.5, true, k1a, k1b, out);
 }
 
-// The row resampler compiled for the kernel's width (runtime width dispatched once per view).
-template <typename T, int... Ws>
-RowFn<T> row_function(int width, std::integer_sequence<int, Ws...>) {
-  RowFn<T> fn = nullptr;
-  ((width == Ws + 1 ? (fn = &resample_row<Ws + 1, T>, 0) : 0), ...);
-  return fn;
-}
-
-// Kernel-weighted sum at one index frequency, any width (for single evaluations).
+// The row resampler compiled for the kernel's width (dispatched once per view), with or
+// without energy thresholding.
 template <typename T>
-std::complex<T> interpolate(const SpectrumGrid<T>& G, const Kernel& kernel, Vec3 kappa) {
-  const int w = kernel.width();
-  double wx[16], wy[16], wz[16];
-  const long mx = kernel.taps(kappa.x * G.padded[0], wx);
-  const long my = kernel.taps(kappa.y * G.padded[1], wy);
-  const long mz = kernel.taps(kappa.z * G.padded[2], wz);
-  std::complex<double> sum = 0;
-  for (int tz = 0; tz < w; ++tz)
-    for (int ty = 0; ty < w; ++ty) {
-      const long y = ((my + ty) % G.padded[1] + G.padded[1]) % G.padded[1];
-      const long z = ((mz + tz) % G.padded[2] + G.padded[2]) % G.padded[2];
-      const std::complex<T>* p = G.at(mx, y, z);
-      for (int tx = 0; tx < w; ++tx) sum += wz[tz] * wy[ty] * wx[tx] * std::complex<double>(p[tx]);
+RowFn<T> row_function(int width, bool energy) {
+  return dispatch_width<kMaxWidth>(width, [energy](auto w) -> RowFn<T> {
+    return energy ? &resample_row<decltype(w)::value, T, true>
+                  : &resample_row<decltype(w)::value, T, false>;
+  });
+}
+
+// Resamples the central plane of a view, row by row (k2), over the Hermitian half k1 >= 0,
+// into `slice` (L2 rows of L1/2 + 1 samples).
+template <typename T>
+void resample_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const SliceGrid& s,
+                    EnergySkip* energy, int threads, std::complex<T>* slice) {
+  const TapTables<T> taps(kernel);
+  const RowFn<T> row = row_function<T>(kernel.width(), energy != nullptr);
+  const long half = s.L1 / 2 + 1;
+  // Tiles of the slice map to compact patches of the spectrum, which stay in cache while the
+  // tile's samples, whose kernel footprints overlap, are gathered.
+  constexpr long tile = 32;
+  const long tiles1 = (half + tile - 1) / tile, tiles2 = (s.L2 + tile - 1) / tile;
+  parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
+    for (long t = t0; t < t1; ++t) {
+      const long j0 = (t / tiles1) * tile, k0 = (t % tiles1) * tile;
+      for (long j = j0; j < std::min(j0 + tile, static_cast<long>(s.L2)); ++j)
+        transform_row(row, G, taps, s, energy, j, k0, std::min(k0 + tile, half), slice + j * half);
     }
-  return std::complex<T>(sum);
+  });
+}
+
+// The front end of a Fourier view: the request checked and its half slice and real plane
+// costed, then the slice grid.
+template <typename T>
+SliceGrid fourier_slice(const SpectrumGrid<T>& G, const VolumeGeometry& geom, const View& view,
+                        const ProjectOptions& options, double period_factor,
+                        std::size_t memory_limit) {
+  return view_slice(geom, G.centre, view, options, period_factor, memory_limit,
+                    [](const std::array<int, 2>& L) {
+                      const double half_bytes = (L[0] / 2 + 1.0) * L[1] * sizeof(std::complex<T>);
+                      const double plane_bytes = static_cast<double>(L[0]) * L[1] * sizeof(T);
+                      return half_bytes + plane_bytes;
+                    });
 }
 
 // Largest |sample| on the boundary of the sampled region of a slice (the last sample of every
@@ -207,51 +233,24 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
                    const View& view, const ProjectOptions& options, double period_factor,
                    int threads, std::size_t memory_limit, ProjectStats* stats) {
   // Check the request, then what it costs, before allocating anything
-  check_request(view, options);
-  const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
-  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, period_factor));
-  const double half_bytes = (L[0] / 2 + 1.0) * L[1] * sizeof(std::complex<T>);
-  const double plane_bytes = static_cast<double>(L[0]) * L[1] * sizeof(T);
-  require_slice_memory(half_bytes + plane_bytes + slice_table_bytes(L, view), limit,
-                       "the slice of this " + std::to_string(view.width) + "x" +
-                           std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
-                           std::to_string(L[1]) + " samples)");
-  SliceGrid s = make_slice_grid(geom, G.centre, view, L);
-  apply_options(s, options, view.pixel_spacing);
-  const TapTables<T> taps(kernel);
-  std::vector<long> sampled, skipped;
-  std::vector<double> skipped_bound;
-  if (stats || options.energy_threshold > 0) {
-    sampled.assign(s.L2, 0);
-    skipped.assign(s.L2, 0);
-    skipped_bound.assign(s.L2, 0.0);
-    s.sampled = &sampled;
-    s.skipped = &skipped;
-    s.skipped_bound = &skipped_bound;
-  }
+  const SliceGrid s = fourier_slice(G, geom, view, options, period_factor, memory_limit);
+  std::optional<EnergySkip> energy;
   if (options.energy_threshold > 0) {
-    s.energy = &G.energy_map();
-    s.energy_level = s.energy->level(options.energy_threshold);
-    s.kernel_l1_cubed = std::pow(kernel_l1(kernel), 3);
+    energy.emplace();
+    energy->map = &G.energy_map();
+    energy->level = energy->map->level(options.energy_threshold);
+    energy->kernel_l1_cubed = std::pow(kernel_l1(kernel), 3);
+    energy->sampled.assign(s.L2, 0);
+    energy->skipped.assign(s.L2, 0);
+    energy->skipped_bound.assign(s.L2, 0.0);
   }
-  const long half = s.L1 / 2 + 1;
 
-  // Resample the central plane, row by row (k2), over the Hermitian half k1 >= 0
+  // Resample the central plane
   const auto work = G.workspaces.take();
-  work->reserve(static_cast<std::size_t>(s.L2) * half, static_cast<std::size_t>(s.L2) * s.L1);
-  const RowFn<T> row = row_function<T>(kernel.width(), std::make_integer_sequence<int, 16>{});
+  work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
+                static_cast<std::size_t>(s.L2) * s.L1);
   std::complex<T>* slice = work->slice.data();
-  // Tiles of the slice map to compact patches of the spectrum, which stay in cache while the
-  // tile's samples, whose kernel footprints overlap, are gathered.
-  constexpr long tile = 32;
-  const long tiles1 = (half + tile - 1) / tile, tiles2 = (s.L2 + tile - 1) / tile;
-  parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
-    for (long t = t0; t < t1; ++t) {
-      const long j0 = (t / tiles1) * tile, k0 = (t % tiles1) * tile;
-      for (long j = j0; j < std::min(j0 + tile, static_cast<long>(s.L2)); ++j)
-        transform_row(row, G, taps, s, j, k0, std::min(k0 + tile, half), slice + j * half);
-    }
-  });
+  resample_slice(G, kernel, s, energy ? &*energy : nullptr, threads, slice);
 
   const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
   const double f0 = std::abs(std::complex<double>(slice[0])) / (s.d1 * s.d2);
@@ -264,22 +263,39 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
     for (int a = 0; a < view.width; ++a)
       img.at(a, b) = static_cast<float>(plane[static_cast<std::size_t>(b) * s.L1 + a]);
   if (stats) {
-    long total = 0, skip = 0;
-    double bound = 0;
-    for (long j = 0; j < s.L2; ++j) {
-      total += sampled[j];
-      skip += skipped[j];
-      bound += skipped_bound[j];
+    *stats = ProjectStats{};
+    const float peak = fold_stats(s, geom, img, boundary, f0, *stats);
+    if (energy) {
+      long total = 0, skip = 0;
+      double bound = 0;
+      for (long j = 0; j < s.L2; ++j) {
+        total += energy->sampled[j];
+        skip += energy->skipped[j];
+        bound += energy->skipped_bound[j];
+      }
+      stats->skipped_fraction = total > 0 ? static_cast<double>(skip) / total : 0;
+      stats->error_bound = peak > 0 ? bound / peak : (bound > 0 ? INFINITY : 0);
     }
-    float peak = 0;
-    for (float p : img.pixels) peak = std::max(peak, std::abs(p));
-    stats->skipped_fraction = total > 0 ? static_cast<double>(skip) / total : 0;
-    stats->error_bound = peak > 0 ? bound / peak : (bound > 0 ? INFINITY : 0);
-    stats->boundary_ratio = boundary;
-    stats->period = std::min(s.L1, s.L2) * view.pixel_spacing;
-    stats->fold_estimate = fold_estimate(boundary, f0, peak, largest_side(geom), stats->period);
   }
   return img;
+}
+
+template <typename T>
+SliceSamples slice_samples(const SpectrumGrid<T>& G, const Kernel& kernel,
+                           const VolumeGeometry& geom, const View& view,
+                           const ProjectOptions& options, double period_factor, int threads,
+                           std::size_t memory_limit) {
+  if (options.energy_threshold > 0)
+    throw UsageError("slice samples are taken without energy thresholding");
+  const SliceGrid s = fourier_slice(G, geom, view, options, period_factor, memory_limit);
+  const std::size_t count = static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1);
+  FftwArray<std::complex<T>> slice(count);
+  resample_slice(G, kernel, s, nullptr, threads, slice.data());
+  SliceSamples out;
+  out.L1 = s.L1;
+  out.L2 = s.L2;
+  out.samples.assign(slice.data(), slice.data() + count);
+  return out;
 }
 
 template <typename T>
@@ -298,6 +314,12 @@ template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, co
                                                   const VolumeGeometry&, Vec3);
 template std::complex<double> transform_at<double>(const SpectrumGrid<double>&, const Kernel&,
                                                    const VolumeGeometry&, Vec3);
+template SliceSamples slice_samples<float>(const SpectrumGrid<float>&, const Kernel&,
+                                           const VolumeGeometry&, const View&,
+                                           const ProjectOptions&, double, int, std::size_t);
+template SliceSamples slice_samples<double>(const SpectrumGrid<double>&, const Kernel&,
+                                            const VolumeGeometry&, const View&,
+                                            const ProjectOptions&, double, int, std::size_t);
 template Image project_view<float>(const SpectrumGrid<float>&, const Kernel&, const VolumeGeometry&,
                                    const View&, const ProjectOptions&, double, int, std::size_t,
                                    ProjectStats*);

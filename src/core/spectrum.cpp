@@ -4,11 +4,13 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <type_traits>
 #include <variant>
 
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
+#include "slice_probe.h"
 #include "spectrum_grid.h"
 
 namespace fvr {
@@ -414,6 +416,48 @@ std::complex<double> Spectrum::transform(Vec3 eta) const {
       },
       impl_->grid);
 }
+
+namespace detail {
+
+struct SpectrumAccess {
+  static const Spectrum::Impl& impl(const Spectrum& s) { return *s.impl_; }
+};
+
+SliceSamples slice_samples(const Spectrum& spectrum, const View& view,
+                           const ProjectOptions& options) {
+  const Spectrum::Impl& impl = SpectrumAccess::impl(spectrum);
+  const auto sample = [&](const auto& grid) -> SliceSamples {
+    using Grid = std::decay_t<decltype(*grid)>;
+    if constexpr (std::is_same_v<Grid, SpectrumGrid<float>> ||
+                  std::is_same_v<Grid, SpectrumGrid<double>>)
+      return slice_samples(*grid, impl.kernel, impl.geometry, view, options, impl.settings.period,
+                           impl.threads, impl.memory_limit);
+    else
+      throw UsageError("slice samples are kept by Fourier spectra only");
+  };
+  return std::visit(sample, impl.grid);
+}
+
+std::complex<double> stored_sample(const Spectrum& spectrum, std::array<long, 3> m) {
+  const auto at = [&](const auto& grid) -> std::complex<double> {
+    using Grid = std::decay_t<decltype(*grid)>;
+    if constexpr (std::is_same_v<Grid, SpectrumGrid<float>> ||
+                  std::is_same_v<Grid, SpectrumGrid<double>>) {
+      std::array<long, 3> w{};
+      for (int a = 0; a < 3; ++a)
+        w[a] = ((m[a] % grid->padded[a]) + grid->padded[a]) % grid->padded[a];
+      if (w[0] <= grid->padded[0] / 2) return std::complex<double>(*grid->at(w[0], w[1], w[2]));
+      // G(m) = conj G(-m)
+      for (int a = 0; a < 3; ++a) w[a] = (grid->padded[a] - w[a]) % grid->padded[a];
+      return std::conj(std::complex<double>(*grid->at(w[0], w[1], w[2])));
+    } else {
+      throw UsageError("stored samples are read from Fourier spectra only");
+    }
+  };
+  return std::visit(at, SpectrumAccess::impl(spectrum).grid);
+}
+
+}  // namespace detail
 
 const VolumeGeometry& Spectrum::geometry() const {
   return impl_->geometry;

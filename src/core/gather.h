@@ -1,0 +1,112 @@
+// The Fourier path's gathers: the kernel-weighted sum of the stored half spectrum around one
+// index frequency, vectorised for a compile-time width (with its prefetch and footprint
+// check) and scalar for any width. Internal.
+#pragma once
+
+#include <cmath>
+#include <complex>
+
+#include "check.h"
+#include "fvr/kernel.h"
+#include "fvr/volume.h"
+#include "simd.h"
+#include "spectrum_grid.h"
+#include "taps.h"
+
+namespace fvr::detail {
+
+// Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the W x W rows
+// of WP consecutive x samples are accumulated as one vector of 2 WP reals, then weighted along
+// x by the interleaved x weights (coef_x holds each tap's coefficients twice, for re and im).
+// Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or |kappa_z M_z|
+// below W/2, the origin's among them) take the wrapped branch.
+template <int W, typename T, int WP = padded_width(W)>
+[[gnu::always_inline]] inline std::complex<T> interpolate_w(const SpectrumGrid<T>& G,
+                                                            const TapTables<T>& taps, Vec3 kappa) {
+  const int degree = taps.degree;
+  const T* coef = taps.yz.data();
+  const T* coef_x = taps.x.data();
+  using Acc = simd<T, 2 * WP>;
+  long mx, my, mz;
+  const auto wxx = tap_weights<W, 2 * WP>(coef_x, degree, kappa.x * G.padded[0], mx);
+  const auto wy = tap_weights<W, WP>(coef, degree, kappa.y * G.padded[1], my);
+  const auto wz = tap_weights<W, WP>(coef, degree, kappa.z * G.padded[2], mz);
+  Acc acc = {};
+  const std::complex<T>* base = G.data.data() + G.ghost + mx;
+  const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
+  my = my < 0 ? my + My : my;
+  mz = mz < 0 ? mz + Mz : mz;
+  if (my + W <= My && mz + W <= Mz) {
+    // Taps contiguous in y and z (all but a sliver of samples): constant strides
+    const std::complex<T>* pz = base + mz * plane + my * row;
+    for (int tz = 0; tz < W; ++tz, pz += plane) {
+      const std::complex<T>* p = pz;
+      Acc inner = wy[0] * load<Acc>(p);
+      for (int ty = 1; ty < W; ++ty) inner += wy[ty] * load<Acc>(p += row);
+      acc += wz[tz] * inner;
+    }
+  } else {
+    long iy[W], iz[W];
+    wrapped<W>(my, My, iy);
+    wrapped<W>(mz, Mz, iz);
+    for (int tz = 0; tz < W; ++tz)
+      for (int ty = 0; ty < W; ++ty)
+        acc += (wz[tz] * wy[ty]) * load<Acc>(base + iz[tz] * plane + iy[ty] * row);
+  }
+  acc *= wxx;
+  return sum_pairs(acc);
+}
+
+// Asks for the rows a later sample will gather (the access pattern, W x W short rows jumping
+// between planes, is one the hardware prefetchers do not follow).
+template <int W, typename T>
+[[gnu::always_inline]] inline void prefetch_taps(const SpectrumGrid<T>& G, Vec3 kappa) {
+  if (kappa.x < 0) kappa = -kappa;
+  const long mx = static_cast<long>(std::ceil(kappa.x * G.padded[0] - 0.5 * W));
+  long my = static_cast<long>(std::ceil(kappa.y * G.padded[1] - 0.5 * W));
+  long mz = static_cast<long>(std::ceil(kappa.z * G.padded[2] - 0.5 * W));
+  const long My = G.padded[1], Mz = G.padded[2];
+  my = my < 0 ? my + My : my;
+  mz = mz < 0 ? mz + Mz : mz;
+  if (my + W > My || mz + W > Mz) return;
+  const char* p =
+      reinterpret_cast<const char*>(G.data.data() + G.ghost + mx + mz * My * G.row + my * G.row);
+  for (int tz = 0; tz < W; ++tz)
+    for (int ty = 0; ty < W; ++ty) {
+      const char* r =
+          p + (tz * My * G.row + ty * G.row) * static_cast<long>(sizeof(std::complex<T>));
+      __builtin_prefetch(r);
+      __builtin_prefetch(r + 63);
+    }
+}
+
+// The x footprint of a sample at |kappa_x| (the widest of a run at its ends) within the row.
+template <int W, typename T>
+void check_footprint(const SpectrumGrid<T>& G, double kappa_x) {
+  const long mx = static_cast<long>(std::ceil(std::abs(kappa_x) * G.padded[0] - 0.5 * W));
+  FVR_CHECK(mx >= -G.ghost && mx + padded_width(W) <= G.padded[0] / 2 + 1 + G.ghost + G.tail,
+            "kernel footprint " << mx << " .. " << mx + padded_width(W) - 1
+                                << " outside the stored columns of M_x = " << G.padded[0]);
+}
+
+// Kernel-weighted sum at one index frequency (kappa_x >= 0), any width (for single
+// evaluations).
+template <typename T>
+std::complex<T> interpolate(const SpectrumGrid<T>& G, const Kernel& kernel, Vec3 kappa) {
+  const int w = kernel.width();
+  double wx[16], wy[16], wz[16];
+  const long mx = kernel.taps(kappa.x * G.padded[0], wx);
+  const long my = kernel.taps(kappa.y * G.padded[1], wy);
+  const long mz = kernel.taps(kappa.z * G.padded[2], wz);
+  std::complex<double> sum = 0;
+  for (int tz = 0; tz < w; ++tz)
+    for (int ty = 0; ty < w; ++ty) {
+      const long y = ((my + ty) % G.padded[1] + G.padded[1]) % G.padded[1];
+      const long z = ((mz + tz) % G.padded[2] + G.padded[2]) % G.padded[2];
+      const std::complex<T>* p = G.at(mx, y, z);
+      for (int tx = 0; tx < w; ++tx) sum += wz[tz] * wy[ty] * wx[tx] * std::complex<double>(p[tx]);
+    }
+  return std::complex<T>(sum);
+}
+
+}  // namespace fvr::detail

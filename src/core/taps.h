@@ -1,0 +1,76 @@
+// The kernel's tap weights on the resampler's hot path: polynomial tables in the working
+// precision, all taps of a sample at once, periodic tap indices. Internal.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+#include <vector>
+
+#include "fvr/kernel.h"
+#include "simd.h"
+
+namespace fvr::detail {
+
+// Taps per axis rounded up to whole vectors: the extra taps have weight 0.
+constexpr int padded_width(int w) {
+  return (w + 7) / 8 * 8;
+}
+
+// The kernel's tap polynomials in the working precision T, by power, taps padded to whole
+// vectors; `x` holds every tap twice (interleaved re, im) to weight complex samples directly.
+template <typename T>
+struct TapTables {
+  int degree = 0;
+  std::vector<T> yz, x;
+  TapTables(const Kernel& kernel) {
+    const auto& poly = kernel.polynomials(std::is_same_v<T, float>);
+    const int w = kernel.width(), wp = padded_width(w);
+    degree = poly.degree;
+    yz.assign(static_cast<std::size_t>(degree + 1) * wp, T(0));
+    x.assign(2 * yz.size(), T(0));
+    for (int p = 0; p <= degree; ++p)
+      for (int t = 0; t < w; ++t) {
+        const T c = static_cast<T>(poly.by_power[p * w + t]);
+        yz[p * wp + t] = c;
+        x[2 * (p * wp + t)] = x[2 * (p * wp + t) + 1] = c;
+      }
+  }
+};
+
+// Tap weights of a kernel at grid coordinate u, all taps at once: Horner over coefficient
+// vectors (one per power, N lanes); returns the first tap m0 (see Kernel::taps).
+template <int W, int N, typename T>
+[[gnu::always_inline]] inline simd<T, N> tap_weights(const T* coef, int degree, double u,
+                                                     long& m0) {
+  m0 = static_cast<long>(std::ceil(u - 0.5 * W));
+  const T s = static_cast<T>(2 * (u - static_cast<double>(m0) - (0.5 * W - 1)) - 1);
+  auto w = load<simd<T, N>>(coef + degree * N);
+#pragma GCC unroll 16
+  for (int p = degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * N);
+  return w;
+}
+
+// Indices m0 .. m0 + W - 1 wrapped into [0, M); m0 is within M/2 + W of 0 (|kappa| <= 1/2)
+// and M > 2W, so one conditional add or subtract suffices (no division).
+template <int W>
+[[gnu::always_inline]] inline void wrapped(long m0, long M, long* idx) {
+  for (int t = 0; t < W; ++t) {
+    const long m = m0 + t;
+    idx[t] = m < 0 ? m + M : (m >= M ? m - M : m);
+  }
+}
+
+// Largest sum of |tap weights| of a kernel over the sample positions (its L1 norm per axis).
+inline double kernel_l1(const Kernel& kernel) {
+  double worst = 0, w[16];
+  for (int i = 0; i <= 200; ++i) {
+    kernel.taps(i / 200.0, w);
+    double sum = 0;
+    for (int t = 0; t < kernel.width(); ++t) sum += std::abs(w[t]);
+    worst = std::max(worst, sum);
+  }
+  return worst;
+}
+
+}  // namespace fvr::detail

@@ -1,0 +1,57 @@
+// The front and back ends the Fourier (slice.cpp) and Hartley (hartley.cpp) paths share: a
+// request checked and its slice costed before anything is allocated, the slice grid built, and
+// the statistics of the image made from it. Internal.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <string>
+
+#include "fvr/image.h"
+#include "fvr/spectrum.h"
+#include "fvr/view.h"
+#include "fvr/volume.h"
+#include "slice_geometry.h"
+#include "slice_options.h"
+#include "spectrum_grid.h"
+
+namespace fvr::detail {
+
+// The slice of one view: its geometry and the weights of its options.
+struct SliceGrid : SliceGeometry, SliceWeights {};
+
+// Checks the request, then what its slice costs (`slice_bytes(L)`: the path's buffers for a
+// period L) against the memory limit, and only then builds the slice grid.
+template <typename SliceBytes>
+SliceGrid view_slice(const VolumeGeometry& geom, const std::array<long, 3>& centre,
+                     const View& view, const ProjectOptions& options, double period_factor,
+                     std::size_t memory_limit, SliceBytes slice_bytes) {
+  check_request(view, options);
+  const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
+  const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, period_factor));
+  require_slice_memory(slice_bytes(L) + slice_table_bytes(L, view), limit,
+                       "the slice of this " + std::to_string(view.width) + "x" +
+                           std::to_string(view.height) + " view (" + std::to_string(L[0]) + "x" +
+                           std::to_string(L[1]) + " samples)");
+  SliceGrid s;
+  static_cast<SliceGeometry&>(s) = make_slice_geometry(geom, centre, view, L);
+  static_cast<SliceWeights&>(s) = slice_weights(s, options, view.pixel_spacing);
+  return s;
+}
+
+// The image's statistics that do not depend on the path: the slice's boundary ratio, the
+// period, the estimated fold of the projection's tails (f0: the projection's integral).
+// Returns the image's peak |pixel|.
+inline float fold_stats(const SliceGrid& s, const VolumeGeometry& geom, const Image& img,
+                        double boundary, double f0, ProjectStats& stats) {
+  float peak = 0;
+  for (float p : img.pixels) peak = std::max(peak, std::abs(p));
+  stats.boundary_ratio = boundary;
+  stats.period = std::min(s.L1, s.L2) * img.pixel_spacing;
+  stats.fold_estimate = fold_estimate(boundary, f0, peak, largest_side(geom), stats.period);
+  return peak;
+}
+
+}  // namespace fvr::detail

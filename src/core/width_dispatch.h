@@ -1,0 +1,33 @@
+// The runtime kernel width to the resampler compiled for it, once per view. Internal.
+#pragma once
+
+#include <string>
+#include <type_traits>
+#include <utility>
+
+#include "fvr/error.h"
+
+namespace fvr::detail {
+
+// Widest kernel the resamplers are compiled for (Kernel's widest).
+constexpr int kMaxWidth = 16;
+
+// make(std::integral_constant<int, W>{}) for W = width, one of 1 .. MaxWidth. No
+// instantiation for the width is a broken invariant of the library (the kernels check their
+// widths): an fvr::Error that says so, never a null function.
+template <int MaxWidth, typename Make>
+auto dispatch_width(int width, Make make) {
+  using Fn = decltype(make(std::integral_constant<int, 1>{}));
+  Fn fn = nullptr;
+  [&]<int... Ws>(std::integer_sequence<int, Ws...>) {
+    ((width == Ws + 1 ? (fn = make(std::integral_constant<int, Ws + 1>{}), 0) : 0), ...);
+  }
+  (std::make_integer_sequence<int, MaxWidth>{});
+  if (!fn)
+    throw Error("internal error: no resampler compiled for kernel width " + std::to_string(width) +
+                " (widths 1 to " + std::to_string(MaxWidth) +
+                "); please report it with the command that caused it");
+  return fn;
+}
+
+}  // namespace fvr::detail
