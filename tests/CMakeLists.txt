@@ -26,6 +26,8 @@ target_link_libraries(filter_test PRIVATE PkgConfig::FFTW3)
 fvr_test(correlate_test correlate_test.cpp)
 fvr_test(colour_test colour_test.cpp)
 fvr_test(geometry_fuzz_test geometry_fuzz_test.cpp)
+fvr_test(width_test width_test.cpp)
+fvr_test(tolerance_sweep_test tolerance_sweep_test.cpp)
 
 if(FVR_BUILD_IO)
   fvr_test(io_test io_test.cpp)
