@@ -9,7 +9,10 @@
 
 namespace fvr::detail {
 
-// Widest kernel the resamplers are compiled for (Kernel's widest).
+// Widest kernel the resamplers are compiled for (Kernel's widest), in both precisions: float
+// stays faster than double at every width (per-view medians, 96^3 blobs, 192x192 image, pad 2,
+// 2 threads, AMD EPYC: 2.0 against 2.7 ms at width 2, 5.0 against 5.7 at 8, 10.6 against
+// 18.5 at 16), so float is not capped below it.
 constexpr int kMaxWidth = 16;
 
 // make(std::integral_constant<int, W>{}) for W = width, one of 1 .. MaxWidth. No
