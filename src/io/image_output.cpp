@@ -83,6 +83,15 @@ Pixel grey_level(float value, double lo, double hi, bool invert) {
   return static_cast<Pixel>(std::lround(v * kMax));
 }
 
+template <typename Pixel>
+std::vector<Pixel> grey_levels(const Image& img, std::pair<double, double> window, bool invert) {
+  check_window(window.first, window.second);
+  std::vector<Pixel> out(img.pixels.size());
+  for (std::size_t i = 0; i < img.pixels.size(); ++i)
+    out[i] = grey_level<Pixel>(img.pixels[i], window.first, window.second, invert);
+  return out;
+}
+
 // Encoded in memory (encode_png), then written.
 void write_png(const Image& img, const std::string& path, const OutputOptions& opt) {
   const std::string png =
@@ -125,19 +134,11 @@ std::pair<double, double> auto_window(const Image& img) {
 }
 
 std::vector<std::uint8_t> grey8(const Image& img, std::pair<double, double> window, bool invert) {
-  check_window(window.first, window.second);
-  std::vector<std::uint8_t> out(img.pixels.size());
-  for (std::size_t i = 0; i < img.pixels.size(); ++i)
-    out[i] = grey_level<std::uint8_t>(img.pixels[i], window.first, window.second, invert);
-  return out;
+  return grey_levels<std::uint8_t>(img, window, invert);
 }
 
 std::vector<std::uint16_t> grey16(const Image& img, std::pair<double, double> window, bool invert) {
-  check_window(window.first, window.second);
-  std::vector<std::uint16_t> out(img.pixels.size());
-  for (std::size_t i = 0; i < img.pixels.size(); ++i)
-    out[i] = grey_level<std::uint16_t>(img.pixels[i], window.first, window.second, invert);
-  return out;
+  return grey_levels<std::uint16_t>(img, window, invert);
 }
 
 void write_image(const Image& img, const std::string& path, const OutputOptions& opt) {
