@@ -49,7 +49,9 @@ add_library(fvr_core SHARED
   src/core/correlate.cpp
   src/core/colour.cpp
   src/core/percentile.cpp
-  src/core/renderer.cpp)
+  src/core/renderer.cpp
+  src/core/backprojection.cpp
+  src/core/reconstruction.cpp)
 target_include_directories(fvr_core PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                     PRIVATE src/core)

@@ -1,0 +1,51 @@
+// Projector: the linear projection operator of a list of views, and its exact adjoint.
+//
+// A maps the voxel values of a grid to the pixel values of every view (view 0's W x H pixels,
+// then view 1's, ...). Unlike Spectrum::project, which may lengthen a view's 2-D period where
+// the data's tails would fold onto the image, the settings and every view's period are fixed
+// before any data is seen (Settings::period), so A is linear and A^T (Backprojection) is its
+// exact adjoint. For tomography: the forward model of reconstruct() and the dot-product test.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "fvr/spectrum.h"
+#include "fvr/view.h"
+#include "fvr/volume.h"
+
+namespace fvr {
+
+class Projector {
+ public:
+  // Throws fvr::UsageError for an unusable grid or a view of size 0.
+  Projector(const VolumeGeometry& grid, std::vector<View> views,
+            const SpectrumOptions& options = {});
+  ~Projector();
+  Projector(Projector&&) noexcept;
+  Projector& operator=(Projector&&) noexcept;
+
+  std::size_t volume_size() const;  // voxels of the grid
+  std::size_t stack_size() const;   // pixels of all views
+  // Offset of view i's first pixel in a stack.
+  std::size_t offset(std::size_t view) const;
+
+  // stack = A volume. Throws fvr::Error for non-finite input.
+  void forward(const double* volume, double* stack) const;
+  void forward(const float* volume, float* stack) const;
+  // volume = A^T stack.
+  void adjoint(const double* stack, double* volume) const;
+  void adjoint(const float* stack, float* volume) const;
+
+  const VolumeGeometry& geometry() const;
+  const std::vector<View>& views() const;
+  const Settings& settings() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fvr

@@ -1,0 +1,50 @@
+// Reconstruction: a volume from its projections (paper section 3, the inverse of rendering).
+//
+// fourier: direct Fourier reconstruction. Each image's 2-D transform is a central slice of the
+//   volume's 3-D spectrum (projection-slice theorem); the slices are gridded onto the padded
+//   spectrum with the kernel, weighted by their sampling density (estimated by gridding the
+//   sample weights and interpolating them back, Pipe and Menon), inverse transformed once,
+//   cropped and deapodised. One pass, no iterations.
+// cg: least squares, min |A x - y|^2 + lambda |x|^2, by conjugate gradients on the normal
+//   equations (A^T A + lambda) x = A^T y, with A the Projector of the views and A^T its exact
+//   adjoint; `nonnegative` instead takes projected gradient steps (x >= 0 after each).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "fvr/image.h"
+#include "fvr/spectrum.h"
+#include "fvr/view.h"
+#include "fvr/volume.h"
+
+namespace fvr {
+
+enum class ReconstructionMethod { fourier, cg };
+std::string to_string(ReconstructionMethod m);  // "fourier", "cg"
+
+struct ReconstructionOptions {
+  ReconstructionMethod method = ReconstructionMethod::cg;
+  int iterations = 30;       // cg
+  double tikhonov = 0;       // cg: lambda >= 0
+  bool nonnegative = false;  // cg: projected steps
+  SpectrumOptions spectrum;  // kernel, precision, tolerance, threads, memory limit
+  // cg: called after each iteration with its number (1, 2, ...) and the relative residual
+  // |A x - y| / |y|.
+  std::function<void(int iteration, double residual)> progress;
+};
+
+struct ReconstructionReport {
+  std::vector<double> residuals;  // |A x - y| / |y| after each iteration (cg)
+  int iterations = 0;
+  Settings settings;
+};
+
+// Throws fvr::UsageError when the images and views disagree in number or size or the options
+// are out of range, fvr::Error for non-finite pixels or a grid too large for memory.
+Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
+                   const std::vector<Image>& images, const ReconstructionOptions& options = {},
+                   ReconstructionReport* report = nullptr);
+
+}  // namespace fvr
