@@ -51,6 +51,8 @@ add_library(fvr_core SHARED
   src/core/percentile.cpp
   src/core/renderer.cpp
   src/core/backprojection.cpp
+  src/core/projector.cpp
+  src/core/spread.cpp
   src/core/reconstruction.cpp)
 target_include_directories(fvr_core PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
@@ -59,7 +61,7 @@ set_target_properties(fvr_core PROPERTIES EXPORT_NAME core VERSION ${PROJECT_VER
                                           SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 add_library(fvr::core ALIAS fvr_core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
-set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp src/core/spread.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 
 if(FVR_BUILD_IO)

@@ -52,6 +52,17 @@ struct Fftw<float> {
                                    reinterpret_cast<fftwf_complex*>(out), embed_cplx, 1, 0,
                                    FFTW_ESTIMATE);
   }
+  static plan c2r_3d_inplace(const int n[3], const int embed_cplx[3], const int embed_real[3],
+                             std::complex<float>* in, float* out) {
+    return fftwf_plan_many_dft_c2r(3, n, 1, reinterpret_cast<fftwf_complex*>(in), embed_cplx, 1, 0,
+                                   out, embed_real, 1, 0, FFTW_ESTIMATE);
+  }
+  static plan r2c_2d(int n0, int n1, float* in, std::complex<float>* out) {
+    return fftwf_plan_dft_r2c_2d(n0, n1, in, reinterpret_cast<fftwf_complex*>(out), FFTW_ESTIMATE);
+  }
+  static void execute_r2c(plan p, float* in, std::complex<float>* out) {
+    fftwf_execute_dft_r2c(p, in, reinterpret_cast<fftwf_complex*>(out));
+  }
   static plan c2r_2d(int n0, int n1, std::complex<float>* in, float* out) {
     return fftwf_plan_dft_c2r_2d(n0, n1, reinterpret_cast<fftwf_complex*>(in), out, FFTW_ESTIMATE);
   }
@@ -85,6 +96,17 @@ struct Fftw<double> {
     return fftw_plan_many_dft_r2c(3, n, 1, in, embed_real, 1, 0,
                                   reinterpret_cast<fftw_complex*>(out), embed_cplx, 1, 0,
                                   FFTW_ESTIMATE);
+  }
+  static plan c2r_3d_inplace(const int n[3], const int embed_cplx[3], const int embed_real[3],
+                             std::complex<double>* in, double* out) {
+    return fftw_plan_many_dft_c2r(3, n, 1, reinterpret_cast<fftw_complex*>(in), embed_cplx, 1, 0,
+                                  out, embed_real, 1, 0, FFTW_ESTIMATE);
+  }
+  static plan r2c_2d(int n0, int n1, double* in, std::complex<double>* out) {
+    return fftw_plan_dft_r2c_2d(n0, n1, in, reinterpret_cast<fftw_complex*>(out), FFTW_ESTIMATE);
+  }
+  static void execute_r2c(plan p, double* in, std::complex<double>* out) {
+    fftw_execute_dft_r2c(p, in, reinterpret_cast<fftw_complex*>(out));
   }
   static plan c2r_2d(int n0, int n1, std::complex<double>* in, double* out) {
     return fftw_plan_dft_c2r_2d(n0, n1, reinterpret_cast<fftw_complex*>(in), out, FFTW_ESTIMATE);
@@ -149,6 +171,10 @@ class Plan {
   void execute_c2r(std::complex<T>* in, T* out, int threads) const {
     const FftwThreads t(threads);
     Fftw<T>::execute_c2r(p_, in, out);
+  }
+  void execute_r2c(T* in, std::complex<T>* out, int threads) const {
+    const FftwThreads t(threads);
+    Fftw<T>::execute_r2c(p_, in, out);
   }
   void execute_r2r(T* in, T* out, int threads) const {
     const FftwThreads t(threads);

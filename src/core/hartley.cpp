@@ -152,9 +152,9 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z) std::fill(G.at(0, 0, z), G.at(0, 0, z) + My * G.row, T(0));
   });
-  premultiply<T>(
-      vol, kernel, padded, G.centre, threads, [&](long y, long z) { return G.at(0, y, z); },
-      premultiply_on);
+  premultiply<T, float>(
+      vol, vol.data.data(), kernel, padded, G.centre, threads,
+      [&](long y, long z) { return G.at(0, y, z); }, premultiply_on);
 
   // Separable 3-D DHT, in place
   {

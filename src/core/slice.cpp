@@ -278,6 +278,23 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
   return img;
 }
 
+template <typename T, typename Out>
+void project_linear(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
+                    const View& view, double period_factor, int threads, std::size_t memory_limit,
+                    Out* pixels) {
+  const SliceGrid s = fourier_slice(G, geom, view, ProjectOptions{}, period_factor, memory_limit);
+  const auto work = G.workspaces.take();
+  work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
+                static_cast<std::size_t>(s.L2) * s.L1);
+  resample_slice(G, kernel, s, nullptr, threads, work->slice.data());
+  c2r_plan(G, s.L1, s.L2).execute_c2r(work->slice.data(), work->plane.data(), threads);
+  const T* plane = work->plane.data();
+  for (int b = 0; b < view.height; ++b)
+    for (int a = 0; a < view.width; ++a)
+      pixels[static_cast<std::size_t>(b) * view.width + a] =
+          static_cast<Out>(plane[static_cast<std::size_t>(b) * s.L1 + a]);
+}
+
 template <typename T>
 SliceSamples slice_samples(const SpectrumGrid<T>& G, const Kernel& kernel,
                            const VolumeGeometry& geom, const View& view,
@@ -308,6 +325,18 @@ std::complex<double> transform_at(const SpectrumGrid<T>& G, const Kernel& kernel
   return voxel_volume(geom) * std::polar(1.0, -kTwoPi * dot(eta, centre_world(geom, G.centre))) * v;
 }
 
+template void project_linear<float, float>(const SpectrumGrid<float>&, const Kernel&,
+                                           const VolumeGeometry&, const View&, double, int,
+                                           std::size_t, float*);
+template void project_linear<float, double>(const SpectrumGrid<float>&, const Kernel&,
+                                            const VolumeGeometry&, const View&, double, int,
+                                            std::size_t, double*);
+template void project_linear<double, float>(const SpectrumGrid<double>&, const Kernel&,
+                                            const VolumeGeometry&, const View&, double, int,
+                                            std::size_t, float*);
+template void project_linear<double, double>(const SpectrumGrid<double>&, const Kernel&,
+                                             const VolumeGeometry&, const View&, double, int,
+                                             std::size_t, double*);
 template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, const Kernel&,
                                                   const VolumeGeometry&, Vec3);
 template std::complex<double> transform_at<double>(const SpectrumGrid<double>&, const Kernel&,

@@ -95,7 +95,7 @@ std::int64_t fft_size(std::int64_t n) {
   }
 }
 
-namespace {
+namespace detail {
 
 long ghost_columns(int width) {
   return width / 2 + 2;
@@ -122,13 +122,13 @@ std::array<long, 3> padded_size_for(std::array<std::int64_t, 3> n, const Setting
   return m;
 }
 
-}  // namespace
+}  // namespace detail
 
 namespace detail {
 
-template <typename T>
-void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long, 3>& padded,
-                 const std::array<long, 3>& centre, int threads,
+template <typename T, typename S>
+void premultiply(const VolumeGeometry& vol, const S* data, const Kernel& kernel,
+                 const std::array<long, 3>& padded, const std::array<long, 3>& centre, int threads,
                  const std::function<T*(long y, long z)>& row, bool premultiply_on) {
   // 1 / spatial response per axis, on the true voxel positions relative to the centre voxel
   std::array<std::vector<double>, 3> inv;
@@ -144,39 +144,65 @@ void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long,
       for (long y = 0; y < vol.size[1]; ++y) {
         T* dst = row(y, z);
         const double wyz = inv[1][y] * inv[2][z];
-        const float* src = &vol.data[static_cast<std::size_t>((z * vol.size[1] + y) * vol.size[0])];
+        const S* src = data + static_cast<std::size_t>((z * vol.size[1] + y) * vol.size[0]);
         for (long x = 0; x < vol.size[0]; ++x) dst[x] = static_cast<T>(src[x] * wyz * inv[0][x]);
       }
   });
 }
 
-template void premultiply<float>(const Volume&, const Kernel&, const std::array<long, 3>&,
-                                 const std::array<long, 3>&, int,
-                                 const std::function<float*(long, long)>&, bool);
-template void premultiply<double>(const Volume&, const Kernel&, const std::array<long, 3>&,
-                                  const std::array<long, 3>&, int,
-                                  const std::function<double*(long, long)>&, bool);
-
-}  // namespace detail
-
-namespace {
+template void premultiply<float, float>(const VolumeGeometry&, const float*, const Kernel&,
+                                        const std::array<long, 3>&, const std::array<long, 3>&, int,
+                                        const std::function<float*(long, long)>&, bool);
+template void premultiply<float, double>(const VolumeGeometry&, const double*, const Kernel&,
+                                         const std::array<long, 3>&, const std::array<long, 3>&,
+                                         int, const std::function<float*(long, long)>&, bool);
+template void premultiply<double, float>(const VolumeGeometry&, const float*, const Kernel&,
+                                         const std::array<long, 3>&, const std::array<long, 3>&,
+                                         int, const std::function<double*(long, long)>&, bool);
+template void premultiply<double, double>(const VolumeGeometry&, const double*, const Kernel&,
+                                          const std::array<long, 3>&, const std::array<long, 3>&,
+                                          int, const std::function<double*(long, long)>&, bool);
 
 template <typename T>
-std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& kernel,
-                                            const Settings& settings, int threads,
-                                            const SpectrumOptions& opt) {
-  auto grid = std::make_unique<SpectrumGrid<T>>();
-  auto& G = *grid;
+void layout_grid(SpectrumGrid<T>& G, const std::array<std::int64_t, 3>& size,
+                 const Settings& settings) {
   for (int a = 0; a < 3; ++a) {
-    G.n[a] = static_cast<long>(vol.size[a]);
+    G.n[a] = static_cast<long>(size[a]);
     G.centre[a] = G.n[a] / 2;
   }
-  G.padded = padded_size_for(vol.size, settings);
+  G.padded = padded_size_for(size, settings);
   G.ghost = ghost_columns(settings.width);
   G.tail = tail_columns(settings.width);
   G.row = row_length(G.padded[0], settings.width);
+  G.data = HugeArray<std::complex<T>>(static_cast<std::size_t>(G.padded[2] * G.padded[1] * G.row));
+}
+
+template void layout_grid<float>(SpectrumGrid<float>&, const std::array<std::int64_t, 3>&,
+                                 const Settings&);
+template void layout_grid<double>(SpectrumGrid<double>&, const std::array<std::int64_t, 3>&,
+                                  const Settings&);
+
+std::array<std::vector<std::complex<double>>, 3> centre_ramps(const std::array<long, 3>& padded,
+                                                              const std::array<long, 3>& centre) {
+  constexpr double two_pi = 2 * std::numbers::pi;
+  std::array<std::vector<std::complex<double>>, 3> ramp;
+  for (int a = 0; a < 3; ++a) {
+    ramp[a].resize(padded[a]);
+    for (long m = 0; m < padded[a]; ++m)
+      ramp[a][m] =
+          std::polar(1.0, two_pi * static_cast<double>((m * centre[a]) % padded[a]) / padded[a]);
+  }
+  return ramp;
+}
+
+template <typename T, typename S>
+std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* data,
+                                            const Kernel& kernel, const Settings& settings,
+                                            int threads, const SpectrumOptions& opt) {
+  auto grid = std::make_unique<SpectrumGrid<T>>();
+  auto& G = *grid;
+  layout_grid(G, vol.size, settings);
   const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
-  G.data = detail::HugeArray<std::complex<T>>(static_cast<std::size_t>(Mz * My * G.row));
   const auto report = [&](const char* stage, double f) {
     if (opt.progress) opt.progress(stage, f);
   };
@@ -190,8 +216,8 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
         std::fill(row, row + G.row, std::complex<T>(0));
       }
   });
-  detail::premultiply<T>(
-      vol, kernel, G.padded, G.centre, threads,
+  premultiply<T, S>(
+      vol, data, kernel, G.padded, G.centre, threads,
       [&](long y, long z) { return reinterpret_cast<T*>(G.at(0, y, z)); }, opt.premultiply);
 
   // In-place 3-D real-to-complex transform
@@ -200,23 +226,16 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
     const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
     const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * G.row)};
     const int embed_cplx[3] = {n[0], n[1], static_cast<int>(G.row)};
-    const detail::Plan<T> plan("the 3-D transform", [&] {
-      return detail::Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx,
-                                             reinterpret_cast<T*>(G.at(0, 0, 0)), G.at(0, 0, 0));
+    const Plan<T> plan("the 3-D transform", [&] {
+      return Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx, reinterpret_cast<T*>(G.at(0, 0, 0)),
+                                     G.at(0, 0, 0));
     });
     plan.execute(threads);
   }
   report("transform", 0.9);
 
   // Phase-centre on voxel c: multiply by exp(+2 pi i m.c / M)
-  constexpr double two_pi = 2 * std::numbers::pi;
-  std::array<std::vector<std::complex<double>>, 3> ramp;
-  for (int a = 0; a < 3; ++a) {
-    ramp[a].resize(G.padded[a]);
-    for (long m = 0; m < G.padded[a]; ++m)
-      ramp[a][m] = std::polar(
-          1.0, two_pi * static_cast<double>((m * G.centre[a]) % G.padded[a]) / G.padded[a]);
-  }
+  const auto ramp = centre_ramps(G.padded, G.centre);
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
       for (long y = 0; y < My; ++y) {
@@ -244,7 +263,30 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const Volume& vol, const Kernel& ker
   return grid;
 }
 
-}  // namespace
+template <typename T, typename S>
+std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid(const VolumeGeometry& geom, const S* data,
+                                                     const Kernel& kernel, const Settings& settings,
+                                                     int threads, const SpectrumOptions& options) {
+  return build_grid<T, S>(geom, data, kernel, settings, threads, options);
+}
+
+template std::unique_ptr<SpectrumGrid<float>> build_spectrum_grid<float, float>(
+    const VolumeGeometry&, const float*, const Kernel&, const Settings&, int,
+    const SpectrumOptions&);
+template std::unique_ptr<SpectrumGrid<float>> build_spectrum_grid<float, double>(
+    const VolumeGeometry&, const double*, const Kernel&, const Settings&, int,
+    const SpectrumOptions&);
+template std::unique_ptr<SpectrumGrid<double>> build_spectrum_grid<double, float>(
+    const VolumeGeometry&, const float*, const Kernel&, const Settings&, int,
+    const SpectrumOptions&);
+template std::unique_ptr<SpectrumGrid<double>> build_spectrum_grid<double, double>(
+    const VolumeGeometry&, const double*, const Kernel&, const Settings&, int,
+    const SpectrumOptions&);
+
+}  // namespace detail
+
+using detail::padded_size_for;
+using detail::row_length;
 
 struct Spectrum::Impl {
   VolumeGeometry geometry;
@@ -306,9 +348,11 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                                   options.premultiply);
     if (options.progress) options.progress("transform", 1);
   } else if (single) {
-    impl_->grid = build_grid<float>(volume, kernel, settings, impl_->threads, options);
+    impl_->grid = detail::build_spectrum_grid<float, float>(volume, volume.data.data(), kernel,
+                                                            settings, impl_->threads, options);
   } else {
-    impl_->grid = build_grid<double>(volume, kernel, settings, impl_->threads, options);
+    impl_->grid = detail::build_spectrum_grid<double, float>(volume, volume.data.data(), kernel,
+                                                             settings, impl_->threads, options);
   }
   // The error the slice period is chosen for, view by view (none for explicit settings)
   const bool explicit_settings = options.kernel || options.kernel_width > 0 ||

@@ -18,6 +18,7 @@
 #include "fvr/image.h"
 #include "fvr/kernel.h"
 #include "fvr/memory.h"
+#include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 
@@ -175,12 +176,42 @@ struct HartleyGrid {
   mutable std::map<std::array<int, 2>, Plan<T>> dht_plans;
 };
 
-// Writes the volume divided by the kernel's spatial response into rows row(y, z) of a grid of
-// padded size (the caller zeroes the padding).
-template <typename T>
-void premultiply(const Volume& vol, const Kernel& kernel, const std::array<long, 3>& padded,
-                 const std::array<long, 3>& centre, int threads,
+// Writes the voxels `data` (of a volume of geometry `vol`, x fastest) divided by the kernel's
+// spatial response into rows row(y, z) of a grid of padded size (the caller zeroes the padding).
+template <typename T, typename S>
+void premultiply(const VolumeGeometry& vol, const S* data, const Kernel& kernel,
+                 const std::array<long, 3>& padded, const std::array<long, 3>& centre, int threads,
                  const std::function<T*(long y, long z)>& row, bool premultiply_on = true);
+
+// The layout of a spectrum grid (spectrum.cpp): Hermitian ghost columns either side of
+// [0, M_x/2], zero tail columns for the resampler's vector loads, the row, the padded size.
+long ghost_columns(int width);
+long tail_columns(int width);
+long row_length(long mx, int width);
+std::array<long, 3> padded_size_for(std::array<std::int64_t, 3> n, const Settings& s);
+
+// Sets a grid's sizes for a volume of `size` and allocates its (uninitialised) data.
+template <typename T>
+void layout_grid(SpectrumGrid<T>& grid, const std::array<std::int64_t, 3>& size,
+                 const Settings& settings);
+
+// The phase-centring ramps exp(2 pi i m c_a / M_a) per axis.
+std::array<std::vector<std::complex<double>>, 3> centre_ramps(const std::array<long, 3>& padded,
+                                                              const std::array<long, 3>& centre);
+
+// The spectrum grid of voxels `data` (a volume of geometry `geom`, x fastest): zero-padded,
+// premultiplied, transformed, phase-centred, ghost columns filled.
+template <typename T, typename S>
+std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid(const VolumeGeometry& geom, const S* data,
+                                                     const Kernel& kernel, const Settings& settings,
+                                                     int threads, const SpectrumOptions& options);
+
+// One view at a fixed period factor, no statistics, the crop written to `pixels` (W x H, row 0
+// at the top) in the pixels' own type: the linear map of Projector (slice.cpp).
+template <typename T, typename Out>
+void project_linear(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
+                    const View& view, double period_factor, int threads, std::size_t memory_limit,
+                    Out* pixels);
 
 // Builds the Hartley grid (hartley.cpp).
 template <typename T>

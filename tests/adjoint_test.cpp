@@ -1,0 +1,210 @@
+// The adjoint: <A x, y> = <x, A^T y> for the projector and its back-projection, over random
+// volumes (odd and anisotropic sizes, rotated frames), random views, image sizes, pixel
+// spacings and centres, every kernel, both precisions. Seeded and repeatable:
+// FVR_ADJOINT_SEED, FVR_ADJOINT_CASES.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "fvr/backprojection.h"
+#include "fvr/error.h"
+#include "fvr/projector.h"
+
+using namespace fvr;
+
+namespace {
+
+long env_or(const char* name, long fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::strtol(v, nullptr, 10) : fallback;
+}
+
+struct Rng {
+  std::mt19937_64 gen;
+  explicit Rng(unsigned long seed) : gen(seed) {}
+  double uniform(double a, double b) { return std::uniform_real_distribution<>(a, b)(gen); }
+  long integer(long a, long b) { return std::uniform_int_distribution<long>(a, b)(gen); }
+  bool chance(double p) { return uniform(0, 1) < p; }
+  Vec3 direction() {
+    std::normal_distribution<> n;
+    const Vec3 v{n(gen), n(gen), n(gen)};
+    return norm(v) > 1e-6 ? normalized(v) : Vec3{0, 1, 0};
+  }
+};
+
+Mat3 random_frame(Rng& r) {
+  Mat3 m;
+  if (r.chance(0.3)) return m;
+  const Vec3 a = r.direction();
+  Vec3 b = r.direction();
+  b = normalized(b - dot(a, b) * a);
+  Vec3 c = cross(a, b);
+  if (r.chance(0.3)) c = -c;
+  for (int i = 0; i < 3; ++i) {
+    m.m[i][0] = a[i];
+    m.m[i][1] = b[i];
+    m.m[i][2] = c[i];
+  }
+  return m;
+}
+
+View random_view(Rng& r, const VolumeGeometry& g) {
+  ViewRequest q;
+  q.direction = r.direction();
+  Vec3 up = r.direction();
+  while (norm(cross(up, q.direction)) < 0.1) up = r.direction();
+  q.up = up;
+  q.width = static_cast<int>(r.integer(1, 40));
+  q.height = static_cast<int>(r.integer(1, 40));
+  q.pixel_spacing = g.min_spacing() * r.uniform(0.5, 2.5);
+  if (r.chance(0.5))
+    q.center = g.center() + Vec3{r.uniform(-3, 3), r.uniform(-3, 3), r.uniform(-3, 3)};
+  return resolve_view(q, g);
+}
+
+struct Case {
+  VolumeGeometry grid;
+  std::vector<View> views;
+  SpectrumOptions options;
+  std::string text;
+};
+
+Case random_case(Rng& r) {
+  Case c;
+  for (int a = 0; a < 3; ++a) c.grid.size[a] = r.integer(3, 24);
+  for (int a = 0; a < 3; ++a) c.grid.spacing[a] = r.uniform(0.4, 2.0);
+  c.grid.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
+  c.grid.direction = random_frame(r);
+  const long n = r.integer(1, 4);
+  for (long i = 0; i < n; ++i) c.views.push_back(random_view(r, c.grid));
+  const int kernel = static_cast<int>(r.integer(0, 3));
+  if (kernel == 1) {
+    c.options.kernel = KernelType::trilinear;
+  } else if (kernel == 2) {
+    c.options.kernel = KernelType::hamming_sinc;
+    c.options.kernel_width = static_cast<int>(r.integer(2, 8));
+  } else if (kernel == 3) {
+    c.options.kernel = KernelType::kaiser_bessel;
+    c.options.kernel_width = static_cast<int>(r.integer(2, 8));
+  }
+  if (r.chance(0.3)) c.options.period = r.uniform(2, 3);
+  std::ostringstream s;
+  s << "grid " << c.grid.size[0] << "x" << c.grid.size[1] << "x" << c.grid.size[2] << " spacing "
+    << c.grid.spacing[0] << "," << c.grid.spacing[1] << "," << c.grid.spacing[2] << ", "
+    << c.views.size() << " views, kernel choice " << kernel << " width " << c.options.kernel_width;
+  c.text = s.str();
+  return c;
+}
+
+// <A x, y> and <x, A^T y> for random x >= 0 and y >= 0 (sums without cancellation: their
+// difference measures the transposition, not the rounding of a small difference of sums), and
+// for signed x and y relative to |A x| |y| (the bound of both by Cauchy-Schwarz).
+template <typename T>
+std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r) {
+  SpectrumOptions opt = c.options;
+  opt.precision = precision;
+  const Projector A(c.grid, c.views, opt);
+  std::vector<T> x(A.volume_size()), y(A.stack_size());
+  double worst[2] = {0, 0};
+  for (int signed_values = 0; signed_values < 2; ++signed_values) {
+    const double lo = signed_values ? -1 : 0;
+    for (auto& v : x) v = static_cast<T>(r.uniform(lo, 1));
+    for (auto& v : y) v = static_cast<T>(r.uniform(lo, 1));
+    std::vector<T> ax(A.stack_size()), aty(A.volume_size());
+    A.forward(x.data(), ax.data());
+    A.adjoint(y.data(), aty.data());
+    long double lhs = 0, rhs = 0, nax = 0, ny = 0;
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      lhs += static_cast<long double>(ax[i]) * y[i];
+      nax += static_cast<long double>(ax[i]) * ax[i];
+      ny += static_cast<long double>(y[i]) * y[i];
+    }
+    for (std::size_t i = 0; i < x.size(); ++i) rhs += static_cast<long double>(x[i]) * aty[i];
+    const double scale = signed_values ? std::sqrt(static_cast<double>(nax * ny))
+                                       : static_cast<double>(std::abs(lhs));
+    worst[signed_values] = scale > 0 ? static_cast<double>(std::abs(lhs - rhs)) / scale : 0;
+  }
+  return {worst[0], worst[1]};
+}
+
+}  // namespace
+
+TEST(Adjoint, DotProductTestOverRandomGeometry) {
+  const unsigned long seed = static_cast<unsigned long>(env_or("FVR_ADJOINT_SEED", 20261216));
+  const long cases = env_or("FVR_ADJOINT_CASES", 40);
+  Rng r(seed);
+  double worst_float = 0, worst_double = 0, worst_float_signed = 0, worst_double_signed = 0;
+  for (long i = 0; i < cases; ++i) {
+    const Case c = random_case(r);
+    SCOPED_TRACE("case " + std::to_string(i) + " (seed " + std::to_string(seed) + "): " + c.text);
+    const auto [ef, efs] = dot_errors<float>(c, Precision::single, r);
+    const auto [ed, eds] = dot_errors<double>(c, Precision::double_, r);
+    EXPECT_LE(ef, 1e-6);
+    EXPECT_LE(efs, 1e-6);
+    EXPECT_LE(ed, 1e-12);
+    EXPECT_LE(eds, 1e-12);
+    worst_float = std::max(worst_float, ef);
+    worst_double = std::max(worst_double, ed);
+    worst_float_signed = std::max(worst_float_signed, efs);
+    worst_double_signed = std::max(worst_double_signed, eds);
+  }
+  std::printf("dot-product test, %ld cases: float %.2e (signed %.2e), double %.2e (signed %.2e)\n",
+              cases, worst_float, worst_float_signed, worst_double, worst_double_signed);
+}
+
+// The projector's images are the spectrum's (at the same fixed period) and back-projection view
+// by view is the projector's adjoint of the whole stack.
+TEST(Adjoint, ProjectorMatchesSpectrumAndBackprojection) {
+  Rng r(7);
+  Volume vol({17, 12, 9}, {1.0, 1.3, 0.8}, {1, -2, 3});
+  for (auto& v : vol.data) v = static_cast<float>(r.uniform(0, 1));
+  std::vector<View> views;
+  for (int i = 0; i < 3; ++i) views.push_back(random_view(r, vol));
+  SpectrumOptions opt;
+  opt.precision = Precision::double_;
+  opt.period = 2;
+  const Spectrum s(vol, opt);
+  const Projector A(vol, views, opt);
+  std::vector<float> stack(A.stack_size());
+  A.forward(vol.data.data(), stack.data());
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const Image img = s.project(views[i]);
+    for (std::size_t p = 0; p < img.pixels.size(); ++p)
+      ASSERT_NEAR(stack[A.offset(i) + p], img.pixels[p], 1e-6) << "view " << i << " pixel " << p;
+  }
+  Backprojection bp(vol, opt);
+  std::vector<double> y(A.stack_size());
+  for (auto& v : y) v = r.uniform(-1, 1);
+  for (std::size_t i = 0; i < views.size(); ++i) bp.add(views[i], y.data() + A.offset(i));
+  EXPECT_EQ(bp.views_added(), views.size());
+  const std::vector<double> a = bp.finish_double();
+  std::vector<double> b(A.volume_size());
+  A.adjoint(y.data(), b.data());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-12 * (1 + std::abs(b[i])));
+  EXPECT_THROW(bp.finish(), Error);
+}
+
+TEST(Adjoint, BadInputIsRefused) {
+  VolumeGeometry g;
+  g.size = {8, 8, 8};
+  Backprojection bp(g);
+  View v = resolve_view(ViewRequest{}, g);
+  Image wrong(v.width + 1, v.height, v.pixel_spacing);
+  EXPECT_THROW(bp.add(v, wrong), UsageError);
+  Image nan(v.width, v.height, v.pixel_spacing);
+  nan.pixels[3] = NAN;
+  EXPECT_THROW(bp.add(v, nan), Error);
+  VolumeGeometry empty;
+  EXPECT_THROW(Backprojection{empty}, UsageError);
+  VolumeGeometry huge;
+  huge.size = {40000, 40000, 40000};
+  EXPECT_THROW(Backprojection{huge}, Error);
+  SpectrumOptions hartley;
+  hartley.transform = Transform::hartley;
+  EXPECT_THROW(Backprojection(g, hartley), UsageError);
+}
