@@ -36,6 +36,7 @@ fvr_test(thread_safety_test thread_safety_test.cpp)
 fvr_test(width_test width_test.cpp)
 fvr_test(tolerance_sweep_test tolerance_sweep_test.cpp)
 fvr_test(adjoint_test adjoint_test.cpp)
+fvr_test(reconstruction_test reconstruction_test.cpp)
 
 if(FVR_BUILD_IO)
   fvr_test(io_test io_test.cpp)

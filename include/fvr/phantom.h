@@ -42,7 +42,8 @@ Volume shepp_logan(int n, bool modified = false);
 Volume blob_phantom(int n);
 std::vector<GaussianBlob> blob_phantom_blobs(int n);
 
-// "shepp-logan", "modified-shepp-logan" or "blobs"; throws fvr::UsageError for other names or n < 8.
+// "shepp-logan", "modified-shepp-logan" or "blobs"; throws fvr::UsageError for other names or n
+// < 8.
 Volume make_phantom(const std::string& name, int n);
 
 }  // namespace fvr

@@ -6,8 +6,9 @@
 //   sample weights and interpolating them back, Pipe and Menon), inverse transformed once,
 //   cropped and deapodised. One pass, no iterations.
 // cg: least squares, min |A x - y|^2 + lambda |x|^2, by conjugate gradients on the normal
-//   equations (A^T A + lambda) x = A^T y, with A the Projector of the views and A^T its exact
-//   adjoint; `nonnegative` instead takes projected gradient steps (x >= 0 after each).
+//   equations (A^T A + lambda) x = A^T y (CGLS), with A the Projector of the views and A^T its
+//   exact adjoint, started from the fourier reconstruction; `nonnegative` instead takes
+//   accelerated projected gradient steps (FISTA, x >= 0 after each).
 #pragma once
 
 #include <functional>

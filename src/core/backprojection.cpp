@@ -55,7 +55,9 @@ AdjointGrid<T>::AdjointGrid(const VolumeGeometry& g, const Settings& s, const Ke
       threads(threads_),
       memory_limit(limit),
       premultiply(premultiply_) {
-  require_memory(Spectrum::estimate_bytes(g.size, s), limit,
+  // the spectrum, then the volume it is finished into
+  require_memory(Spectrum::estimate_bytes(g.size, s) + 8.0 * static_cast<double>(g.voxel_count()),
+                 limit,
                  "the " + to_string(s.precision) + " spectrum of the " + std::to_string(g.size[0]) +
                      "x" + std::to_string(g.size[1]) + "x" + std::to_string(g.size[2]) + " grid");
   layout_grid(grid, g.size, s);
@@ -138,8 +140,11 @@ template <typename Out>
 void AdjointGrid<T>::finish(Out* out, bool adjoint) {
   fold_ghosts(grid, threads);
   const long Mx = grid.padded[0], My = grid.padded[1], Mz = grid.padded[2];
-  // Undo the centring phase; the adjoint of the real-to-complex transform counts the columns
-  // 0 < m_x < M_x/2 (which stand for m_x and -m_x) once, the complex-to-real one twice
+  // Undo the centring phase. The complex-to-real transform counts the columns 0 < m_x < M_x/2
+  // twice (m_x and -m_x) and takes the Hermitian part of the columns 0 and M_x/2: the adjoint
+  // of the real-to-complex transform halves the former; the inverse of a spectrum whose
+  // columns 0 and M_x/2 hold only the samples spread there from kappa_x >= 0 (their mirrors
+  // went to -m) doubles the latter.
   const auto ramp = centre_ramps(grid.padded, grid.centre);
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
@@ -147,7 +152,8 @@ void AdjointGrid<T>::finish(Out* out, bool adjoint) {
         const std::complex<double> ryz = std::conj(ramp[1][y] * ramp[2][z]);
         std::complex<T>* row = grid.at(0, y, z);
         for (long x = 0; x <= Mx / 2; ++x) {
-          const double h = adjoint && x != 0 && x != Mx / 2 ? 0.5 : 1.0;
+          const bool edge = x == 0 || x == Mx / 2;
+          const double h = adjoint ? (edge ? 1.0 : 0.5) : (edge ? 2.0 : 1.0);
           row[x] = std::complex<T>(std::complex<double>(row[x]) * ryz * std::conj(ramp[0][x]) * h);
         }
       }

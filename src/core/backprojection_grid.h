@@ -46,8 +46,8 @@ struct AdjointGrid {
   void add_adjoint(const View& view, const S* pixels);
   // Folds the ghosts, undoes the centring phase, inverse transforms, crops, premultiplies and
   // scales by output_scale into out (voxel_count values). `adjoint`: the transpose of the
-  // forward transform (columns 0 < m_x < M_x/2 halved); otherwise the inverse DFT of a
-  // Hermitian half spectrum (unnormalised). Frees the grid.
+  // forward transform (columns 0 < m_x < M_x/2 halved); otherwise the unnormalised inverse DFT
+  // of the spectrum the spread samples and their mirrors make. Frees the grid.
   template <typename Out>
   void finish(Out* out, bool adjoint);
 

@@ -1,7 +1,17 @@
-// Reconstruction from projections (in progress).
+// Reconstruction: direct Fourier (gridding with density compensation) and least squares by
+// conjugate gradients (or projected, accelerated gradient steps for x >= 0) on the projector.
 #include "fvr/reconstruction.h"
 
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "backprojection_grid.h"
 #include "fvr/error.h"
+#include "fvr/memory.h"
+#include "fvr/projector.h"
+#include "fvr/threads.h"
 
 namespace fvr {
 
@@ -9,9 +19,326 @@ std::string to_string(ReconstructionMethod m) {
   return m == ReconstructionMethod::fourier ? "fourier" : "cg";
 }
 
-Volume reconstruct(const VolumeGeometry&, const std::vector<View>&, const std::vector<Image>&,
-                   const ReconstructionOptions&, ReconstructionReport*) {
-  throw Error("reconstruction is not available yet");
+namespace {
+
+void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
+                 const std::vector<Image>& images, const ReconstructionOptions& opt) {
+  detail::check_grid(grid);
+  if (views.empty()) throw UsageError("no views to reconstruct from");
+  if (views.size() != images.size())
+    throw UsageError(std::to_string(images.size()) + " images for " + std::to_string(views.size()) +
+                     " views");
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const View& v = views[i];
+    const Image& img = images[i];
+    if (img.width != v.width || img.height != v.height ||
+        img.pixels.size() != static_cast<std::size_t>(img.width) * img.height)
+      throw UsageError("image " + std::to_string(i) + " is " + std::to_string(img.width) + "x" +
+                       std::to_string(img.height) + " but its view is " + std::to_string(v.width) +
+                       "x" + std::to_string(v.height));
+    const auto bad = std::count_if(img.pixels.begin(), img.pixels.end(),
+                                   [](float p) { return !std::isfinite(p); });
+    if (bad > 0)
+      throw Error("image " + std::to_string(i) + " has " + std::to_string(bad) +
+                  " NaN or infinite pixels");
+  }
+  if (opt.iterations < 1 || opt.iterations > 100000)
+    throw UsageError("iterations must be 1 to 100000");
+  if (!(opt.tikhonov >= 0) || !std::isfinite(opt.tikhonov))
+    throw UsageError("the Tikhonov weight must be finite and >= 0");
+  if (opt.spectrum.transform != Transform::fourier)
+    throw UsageError("reconstruction works on the Fourier spectrum only");
+}
+
+// The slab a plane's sample stands for is 1 / (kSlabFactor D_u) thick: narrower than the scale
+// on which the spectrum of an object D_u thick is smooth, so that the crowding of the planes
+// near a line they share (a tilt axis) or the origin is resolved; kRefinements Pipe-Menon steps
+// then even out what is left within a kernel's width. Chosen on blob and Shepp-Logan tilt
+// series (32^3 from 90 views, 64^3 from 180): relative L2 errors 5.5e-3 and 4.5e-3 on blobs,
+// against 5.4e-2 on the first with slabs 1 / D_u and no refinement.
+constexpr double kSlabFactor = 3;
+constexpr int kRefinements = 2;
+
+// The density of the views' central planes at the samples of view v: sum over the views u of
+// D_u tri(D_u eta . n_u), a plane smeared over the 1 / D_u its samples stand for (D_u the
+// grid's thickness along u: the spectrum of an object that thick is smooth on that scale,
+// Radermacher's weighting of back-projections). Row by row, the samples view u reaches lie in
+// a strip |k1 a + k2 b| < 1 / D_u. Indexed [(k2 + L2/2) (L1/2 + 1) + k1].
+std::vector<double> plane_density(const detail::SliceGrid& s, const View& v,
+                                  const std::vector<View>& views,
+                                  const std::vector<double>& thickness) {
+  const long half = s.L1 / 2 + 1, rows = s.L2 + 1;
+  std::vector<double> dens(static_cast<std::size_t>(rows * half), 0.0);
+  const Vec3 e1 = v.right, e2 = -v.up;
+  for (std::size_t u = 0; u < views.size(); ++u) {
+    const double D = thickness[u], reach = 1 / D;
+    const double a = s.d1 * dot(e1, views[u].direction), b = s.d2 * dot(e2, views[u].direction);
+    for (long r = 0; r < rows; ++r) {
+      const double k2 = static_cast<double>(r - s.L2 / 2);
+      double lo = 0, hi = static_cast<double>(half - 1);
+      if (std::abs(a) < 1e-300) {
+        if (std::abs(k2 * b) >= reach) continue;
+      } else {
+        double t0 = (-reach - k2 * b) / a, t1 = (reach - k2 * b) / a;
+        if (t0 > t1) std::swap(t0, t1);
+        lo = std::max(lo, std::ceil(t0));
+        hi = std::min(hi, std::floor(t1));
+      }
+      double* row = dens.data() + r * half;
+      for (long k1 = static_cast<long>(lo); k1 <= static_cast<long>(hi); ++k1)
+        row[k1] += D * std::max(0.0, 1 - D * std::abs(k1 * a + k2 * b));
+    }
+  }
+  return dens;
+}
+
+// Sum of a kernel's taps at a sample position (the same at every position to the kernel's
+// accuracy; averaged over a few).
+double tap_sum(const Kernel& kernel) {
+  double total = 0, w[16];
+  constexpr int n = 16;
+  for (int i = 0; i < n; ++i) {
+    kernel.taps((i + 0.5) / n, w);
+    for (int t = 0; t < kernel.width(); ++t) total += w[t];
+  }
+  return total / n;
+}
+
+// Direct Fourier reconstruction. Every view's image transform, divided by the forward's unit
+// factor, is the volume's spectrum at the view's slice samples (projection-slice theorem).
+// Gridded with the kernel, each sample weighted by the volume of frequency space it stands for
+// (rho, grid units), the samples give the spectrum convolved with the kernel; the inverse
+// transform divided by the kernel's spatial response (the premultiplication) is the volume.
+// rho starts as the sample's cell d1 d2 over the planes' density there (plane_density), then
+// `refinements` steps of Pipe and Menon's rho <- rho S K^(0) / (W W^T rho) (W the kernel's
+// interpolation at the samples, S its taps' sum, K^(0) its integral) make the gridded density
+// uniform where the planes crowd within a kernel's width (near the origin, a common axis).
+template <typename T>
+void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
+                    const std::vector<Image>& images, const Settings& settings,
+                    const Kernel& kernel, int threads, std::size_t limit, float* out,
+                    int refinements) {
+  using C = std::complex<T>;
+  std::vector<double> thickness(views.size());
+  for (std::size_t u = 0; u < views.size(); ++u)
+    thickness[u] = 2 * geom.projected_half_extent(views[u].direction) * kSlabFactor;
+  std::vector<std::vector<float>> rho(views.size());
+  double cells = 1;  // grid cells per unit of index frequency cubed
+  {
+    detail::AdjointGrid<T> density(geom, settings, kernel, threads, limit, true);
+    for (int a = 0; a < 3; ++a) cells *= static_cast<double>(density.grid.padded[a]);
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      const detail::SliceGrid s = density.slice(views[i]);
+      const auto samples = detail::slice_sample_list(s);
+      const std::vector<double> dens = plane_density(s, views[i], views, thickness);
+      const long row = s.L1 / 2 + 1;
+      rho[i].resize(samples.size());
+      for (std::size_t q = 0; q < samples.size(); ++q) {
+        const detail::SliceSample& p = samples[q];
+        const double d = dens[static_cast<std::size_t>((p.k2 + s.L2 / 2) * row + p.k1)];
+        rho[i][q] = static_cast<float>(p.density * s.scale * cells / d);
+      }
+    }
+    const double target = std::pow(tap_sum(kernel), 3) * std::pow(kernel.spatial(0), 3);
+    for (int pass = 0; pass < refinements; ++pass) {
+      if (pass > 0) {
+        const long per_z = density.grid.padded[1] * density.grid.row;
+        std::fill(density.grid.data.data(),
+                  density.grid.data.data() + density.grid.padded[2] * per_z, C(0));
+      }
+      std::vector<std::vector<detail::SliceSample>> lists(views.size());
+      for (std::size_t i = 0; i < views.size(); ++i) {
+        lists[i] = detail::slice_sample_list(density.slice(views[i]));
+        std::vector<C> values(lists[i].size());
+        for (std::size_t q = 0; q < values.size(); ++q) values[q] = C(rho[i][q]);
+        density.spread_all(lists[i], values);
+      }
+      detail::fold_ghosts(density.grid, threads, false);
+      // the m_x = 0 column holds only what was spread there from kappa_x >= 0
+      for (long z = 0; z < density.grid.padded[2]; ++z)
+        for (long y = 0; y < density.grid.padded[1]; ++y) {
+          const long ym = (density.grid.padded[1] - y) % density.grid.padded[1];
+          const long zm = (density.grid.padded[2] - z) % density.grid.padded[2];
+          if (std::make_pair(z, y) > std::make_pair(zm, ym)) continue;
+          C& a = *density.grid.at(0, y, z);
+          C& b = *density.grid.at(0, ym, zm);
+          const C sum = a + b;
+          a = sum;
+          b = sum;
+        }
+      detail::fill_ghosts(density.grid, threads);
+      for (std::size_t i = 0; i < views.size(); ++i) {
+        std::vector<C> d(lists[i].size());
+        detail::gather(density.grid, kernel, lists[i], d.data());
+        for (std::size_t q = 0; q < d.size(); ++q) {
+          const double dq = d[q].real();
+          if (dq > 0) rho[i][q] = static_cast<float>(rho[i][q] * target / dq);
+        }
+      }
+    }
+  }
+  // The weighted samples of the volume's spectrum, gridded
+  detail::AdjointGrid<T> acc(geom, settings, kernel, threads, limit, true);
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const detail::SliceGrid s = acc.slice(views[i]);
+    detail::FftwArray<C> half;
+    acc.image_spectrum(s, views[i], images[i].pixels.data(), half);
+    const auto samples = detail::slice_sample_list(s);
+    std::vector<C> values(samples.size());
+    const double norm = 1.0 / (static_cast<double>(s.L1) * s.L2);
+    for (std::size_t q = 0; q < samples.size(); ++q) {
+      const detail::SliceSample& p = samples[q];
+      // The spectrum at the sample: the transform over the forward's unit factor
+      const std::complex<double> g =
+          std::complex<double>(half[p.index]) * norm * p.weight / p.factor * double(rho[i][q]);
+      values[q] = C(p.mirrored ? std::conj(g) : g);
+    }
+    acc.spread_all(samples, values);
+  }
+  acc.output_scale = 1 / cells;
+  acc.finish(out, false);
+}
+
+double norm2(const std::vector<double>& v) {
+  long double s = 0;
+  for (double x : v) s += static_cast<long double>(x) * x;
+  return static_cast<double>(s);
+}
+
+// Least squares by CGLS: conjugate gradients on (A^T A + lambda) x = A^T b without forming the
+// normal equations.
+std::vector<double> cgls(const Projector& A, const std::vector<double>& b, std::vector<double> x,
+                         const ReconstructionOptions& opt, ReconstructionReport& report) {
+  const double lambda = opt.tikhonov, bnorm = std::sqrt(norm2(b));
+  std::vector<double> r(A.stack_size()), s(A.volume_size()), q(A.stack_size());
+  A.forward(x.data(), r.data());
+  for (std::size_t i = 0; i < r.size(); ++i) r[i] = b[i] - r[i];
+  A.adjoint(r.data(), s.data());
+  for (std::size_t i = 0; i < x.size(); ++i) s[i] -= lambda * x[i];
+  std::vector<double> p = s;
+  double gamma = norm2(s);
+  for (int it = 1; it <= opt.iterations && gamma > 0; ++it) {
+    A.forward(p.data(), q.data());
+    const double delta = norm2(q) + lambda * norm2(p);
+    if (!(delta > 0)) break;
+    const double alpha = gamma / delta;
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] += alpha * p[i];
+    for (std::size_t i = 0; i < r.size(); ++i) r[i] -= alpha * q[i];
+    A.adjoint(r.data(), s.data());
+    for (std::size_t i = 0; i < x.size(); ++i) s[i] -= lambda * x[i];
+    const double gamma_new = norm2(s), beta = gamma_new / gamma;
+    gamma = gamma_new;
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = s[i] + beta * p[i];
+    const double residual = bnorm > 0 ? std::sqrt(norm2(r)) / bnorm : 0;
+    report.residuals.push_back(residual);
+    report.iterations = it;
+    if (opt.progress) opt.progress(it, residual);
+  }
+  return x;
+}
+
+// x >= 0: accelerated projected gradient (FISTA) on |A x - b|^2 / 2 + lambda |x|^2 / 2 with the
+// step 1 / L, L >= |A^T A| + lambda from power iterations; the objective falls monotonically
+// in the non-accelerated form and at the rate 1/k^2 in this one.
+std::vector<double> projected_gradient(const Projector& A, const std::vector<double>& b,
+                                       std::vector<double> x, const ReconstructionOptions& opt,
+                                       ReconstructionReport& report) {
+  const std::size_t n = A.volume_size();
+  const double lambda = opt.tikhonov, bnorm = std::sqrt(norm2(b));
+  std::vector<double> v(n), av(A.stack_size()), atav(n);
+  std::mt19937_64 gen(1);
+  std::uniform_real_distribution<> u(0, 1);
+  for (auto& e : v) e = u(gen);
+  double L = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double nv = std::sqrt(norm2(v));
+    for (auto& e : v) e /= nv;
+    A.forward(v.data(), av.data());
+    A.adjoint(av.data(), atav.data());
+    L = std::sqrt(norm2(atav));
+    v = atav;
+  }
+  L = 1.05 * L + lambda;
+  for (auto& e : x) e = std::max(0.0, e);
+  std::vector<double> y = x, x_old(n), r(A.stack_size()), g(n);
+  double t = 1;
+  for (int it = 1; it <= opt.iterations; ++it) {
+    A.forward(y.data(), r.data());
+    for (std::size_t i = 0; i < r.size(); ++i) r[i] -= b[i];
+    A.adjoint(r.data(), g.data());
+    x_old = x;
+    for (std::size_t i = 0; i < n; ++i) x[i] = std::max(0.0, y[i] - (g[i] + lambda * y[i]) / L);
+    const double t_new = (1 + std::sqrt(1 + 4 * t * t)) / 2;
+    for (std::size_t i = 0; i < n; ++i) y[i] = x[i] + (t - 1) / t_new * (x[i] - x_old[i]);
+    t = t_new;
+    // The residual of the iterate x (one more projection each iteration is its price; the
+    // residual at y is what the step used)
+    const double residual = bnorm > 0 ? std::sqrt(norm2(r)) / bnorm : 0;
+    report.residuals.push_back(residual);
+    report.iterations = it;
+    if (opt.progress) opt.progress(it, residual);
+  }
+  return x;
+}
+
+}  // namespace
+
+Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
+                   const std::vector<Image>& images, const ReconstructionOptions& opt,
+                   ReconstructionReport* report) {
+  check_input(grid, views, images, opt);
+  ReconstructionReport local;
+  ReconstructionReport& rep = report ? *report : local;
+  rep = ReconstructionReport{};
+  Settings settings;
+  const Kernel kernel = detail::resolve_kernel(opt.spectrum, settings);
+  rep.settings = settings;
+  const int threads = opt.spectrum.threads > 0 ? opt.spectrum.threads : hardware_threads();
+  // What it holds at once, before anything is allocated: the spectrum, the volume (and for cg
+  // the start, the iterates and the stacks)
+  double pixels = 0;
+  for (const View& v : views) pixels += static_cast<double>(v.width) * v.height;
+  const double voxels = static_cast<double>(grid.voxel_count());
+  const bool iterative = opt.method == ReconstructionMethod::cg;
+  require_memory(Spectrum::estimate_bytes(grid.size, settings) + 4 * voxels +
+                     (iterative ? 5 * voxels * 8 + 3 * pixels * 8 : 0),
+                 opt.spectrum.memory_limit,
+                 "the " + to_string(opt.method) + " reconstruction of the " +
+                     std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) + "x" +
+                     std::to_string(grid.size[2]) + " grid");
+  Volume out(grid.size, grid.spacing, grid.origin, grid.direction);
+
+  if (opt.method == ReconstructionMethod::fourier) {
+    if (settings.precision == Precision::single)
+      direct_fourier<float>(grid, views, images, settings, kernel, threads,
+                            opt.spectrum.memory_limit, out.data.data(), kRefinements);
+    else
+      direct_fourier<double>(grid, views, images, settings, kernel, threads,
+                             opt.spectrum.memory_limit, out.data.data(), kRefinements);
+    return out;
+  }
+
+  const Projector A(grid, views, opt.spectrum);
+  std::vector<double> b(A.stack_size());
+  for (std::size_t i = 0; i < views.size(); ++i)
+    std::copy(images[i].pixels.begin(), images[i].pixels.end(), b.begin() + A.offset(i));
+  // Started from the direct Fourier reconstruction: the normal equations are ill-conditioned
+  // (A^T A weighs each frequency by the density of the planes, 1 / |eta| for a tilt series) and
+  // conjugate gradients from zero spend their first iterations on what that gets in one pass
+  Volume start(grid.size, grid.spacing, grid.origin, grid.direction);
+  if (settings.precision == Precision::single)
+    direct_fourier<float>(grid, views, images, settings, kernel, threads, opt.spectrum.memory_limit,
+                          start.data.data(), kRefinements);
+  else
+    direct_fourier<double>(grid, views, images, settings, kernel, threads,
+                           opt.spectrum.memory_limit, start.data.data(), kRefinements);
+  std::vector<double> x0(start.data.begin(), start.data.end());
+  start.data = {};
+  const std::vector<double> x = opt.nonnegative ? projected_gradient(A, b, std::move(x0), opt, rep)
+                                                : cgls(A, b, std::move(x0), opt, rep);
+  std::transform(x.begin(), x.end(), out.data.begin(),
+                 [](double v) { return static_cast<float>(v); });
+  return out;
 }
 
 }  // namespace fvr

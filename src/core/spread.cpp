@@ -27,9 +27,11 @@ std::vector<SliceSample> slice_sample_list(const SliceGrid& s) {
       q.mirrored = q.kappa.x < 0;
       if (q.mirrored) q.kappa = -q.kappa;
       q.k1 = static_cast<int>(k1);
+      q.k2 = static_cast<int>(k2);
       q.index = static_cast<std::size_t>(j * half + k1);
       const double face = face_weight(s, q.kappa);
       q.factor = row_factor * s.phase1[k1] * face;
+      q.weight = weight * face;
       // A half-slice sample and its mirror are two samples of the whole spectrum; the k1 = 0
       // line holds both of each pair already, the k1 = L1/2 line (the trapezoid's edge) half.
       q.density = weight * face * (k1 == 0 || k1 == s.L1 / 2 ? 0.5 : 1.0);

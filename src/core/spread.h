@@ -21,8 +21,10 @@ struct SliceSample {
   Vec3 kappa;                   // index frequency, kappa.x >= 0
   bool mirrored;                // the slice point is -kappa
   int k1;                       // column of the half slice
+  int k2;                       // its line (-L2/2 .. L2/2)
   std::size_t index;            // j (L1/2 + 1) + k1: where in the half slice it goes
   std::complex<double> factor;  // row phase x column phase x scale x line weight x face weight
+  double weight;                // line weight x face weight: factor / weight has modulus scale
   double density;               // its weight among the samples of the whole spectrum (gridding)
 };
 

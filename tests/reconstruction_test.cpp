@@ -1,0 +1,158 @@
+// Reconstruction from projections against the true volume: band-limited Gaussian blobs whose
+// projections are computed in closed form (not by the projector), reconstructed by direct
+// Fourier inversion, least squares (CGLS) and non-negative least squares, on a tilt series and
+// on random views over random anisotropic grids (cryo-EM style). Seeded: FVR_RECON_SEED,
+// FVR_RECON_CASES.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fvr/error.h"
+#include "fvr/phantom.h"
+#include "fvr/reconstruction.h"
+
+using namespace fvr;
+
+namespace {
+
+long env_or(const char* name, long fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::strtol(v, nullptr, 10) : fallback;
+}
+
+double relative_l2(const Volume& a, const Volume& truth) {
+  double e = 0, n = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    e += std::pow(double(a.data[i]) - truth.data[i], 2);
+    n += std::pow(double(truth.data[i]), 2);
+  }
+  return std::sqrt(e / n);
+}
+
+// A tilt series about z over 180 degrees, images wide enough for the whole projection.
+std::vector<View> tilt_series(const VolumeGeometry& g, int count) {
+  ViewRequest q;
+  q.width = static_cast<int>(std::ceil(
+                std::hypot(g.size[0] * g.spacing.x, g.size[1] * g.spacing.y) / g.min_spacing())) +
+            2;
+  const View base = resolve_view(q, g);
+  std::vector<View> views;
+  for (int i = 0; i < count; ++i) views.push_back(orbit(base, 180.0 * i / count));
+  return views;
+}
+
+std::vector<Image> exact_images(const std::vector<GaussianBlob>& blobs,
+                                const std::vector<View>& views) {
+  std::vector<Image> images;
+  for (const View& v : views) images.push_back(blob_projection(blobs, v));
+  return images;
+}
+
+}  // namespace
+
+TEST(Reconstruction, TiltSeriesOfBlobsAllMethods) {
+  VolumeGeometry g;
+  g.size = {32, 32, 32};
+  const auto blobs = random_blobs(g, 6, 11, true);
+  const Volume truth = sample_blobs(blobs, g);
+  const auto views = tilt_series(g, 90);
+  const auto images = exact_images(blobs, views);
+
+  ReconstructionOptions fourier;
+  fourier.method = ReconstructionMethod::fourier;
+  const double e_fourier = relative_l2(reconstruct(g, views, images, fourier), truth);
+
+  ReconstructionOptions cg;
+  cg.iterations = 5;
+  ReconstructionReport report;
+  const double e_cg = relative_l2(reconstruct(g, views, images, cg, &report), truth);
+  ASSERT_EQ(report.iterations, 5);
+  for (std::size_t i = 1; i < report.residuals.size(); ++i)
+    EXPECT_LE(report.residuals[i], report.residuals[i - 1]);  // CGLS: |A x - y| never grows
+
+  ReconstructionOptions nonneg = cg;
+  nonneg.nonnegative = true;
+  ReconstructionReport nn_report;
+  const Volume nn = reconstruct(g, views, images, nonneg, &nn_report);
+  const double e_nonneg = relative_l2(nn, truth);
+  for (float v : nn.data) ASSERT_GE(v, 0.f);
+  EXPECT_LT(nn_report.residuals.back(), nn_report.residuals.front());
+
+  std::printf("blobs 32^3 from 90 views: relative L2 fourier %.2e, cg(5) %.2e, nonneg(5) %.2e\n",
+              e_fourier, e_cg, e_nonneg);
+  EXPECT_LT(e_fourier, 1e-2);
+  EXPECT_LT(e_cg, 6e-4);
+  EXPECT_LT(e_nonneg, 3e-3);
+  EXPECT_LT(e_cg, e_fourier);
+}
+
+// Random grids (odd, anisotropic, rotated), random blobs, views in random directions with
+// random up vectors (a cryo-EM data set): least squares recovers the volume.
+TEST(Reconstruction, RandomViewsOverRandomGrids) {
+  const unsigned seed = static_cast<unsigned>(env_or("FVR_RECON_SEED", 5));
+  const long cases = env_or("FVR_RECON_CASES", 1);
+  std::mt19937_64 gen(seed);
+  std::uniform_real_distribution<> u(0, 1);
+  std::normal_distribution<> nd;
+  for (long c = 0; c < cases; ++c) {
+    VolumeGeometry g;
+    g.spacing = {0.8 + 0.45 * u(gen), 0.8 + 0.45 * u(gen), 0.8 + 0.45 * u(gen)};
+    for (int a = 0; a < 3; ++a)  // about 36 units a side (room for the blobs), odd and even
+      g.size[a] = static_cast<long>(std::ceil(36 / g.spacing[a])) + static_cast<long>(u(gen) * 3);
+    g.origin = {u(gen) * 10 - 5, u(gen) * 10 - 5, u(gen) * 10 - 5};
+    const auto blobs = random_blobs(g, 4, seed + static_cast<unsigned>(c), true);
+    const Volume truth = sample_blobs(blobs, g);
+    double diag = 0;
+    for (int a = 0; a < 3; ++a) diag += std::pow(g.size[a] * g.spacing[a], 2);
+    std::vector<View> views;
+    for (int i = 0; i < 100; ++i) {
+      ViewRequest q;
+      q.direction = normalized(Vec3{nd(gen), nd(gen), nd(gen)});
+      Vec3 up{nd(gen), nd(gen), nd(gen)};
+      while (norm(cross(up, q.direction)) < 0.2 * norm(up)) up = Vec3{nd(gen), nd(gen), nd(gen)};
+      q.up = up;
+      q.width = q.height = static_cast<int>(std::ceil(std::sqrt(diag) / g.min_spacing())) + 2;
+      views.push_back(resolve_view(q, g));
+    }
+    const auto images = exact_images(blobs, views);
+    ReconstructionOptions cg;
+    cg.iterations = 6;
+    const double e = relative_l2(reconstruct(g, views, images, cg), truth);
+    ReconstructionOptions fourier;
+    fourier.method = ReconstructionMethod::fourier;
+    const double ef = relative_l2(reconstruct(g, views, images, fourier), truth);
+    std::printf("case %ld: %ldx%ldx%ld, 100 random views: fourier %.2e, cg(6) %.2e\n", c, g.size[0],
+                g.size[1], g.size[2], ef, e);
+    EXPECT_LT(e, 5e-3) << "case " << c;
+    EXPECT_LT(ef, 5e-2) << "case " << c;
+  }
+}
+
+TEST(Reconstruction, BadInputIsRefused) {
+  VolumeGeometry g;
+  g.size = {8, 8, 8};
+  const View v = resolve_view(ViewRequest{}, g);
+  std::vector<View> views{v, v};
+  std::vector<Image> one{Image(v.width, v.height, 1)};
+  EXPECT_THROW(reconstruct(g, views, one), UsageError);
+  std::vector<Image> wrong{Image(v.width + 1, v.height, 1), Image(v.width, v.height, 1)};
+  EXPECT_THROW(reconstruct(g, views, wrong), UsageError);
+  std::vector<Image> nan{Image(v.width, v.height, 1), Image(v.width, v.height, 1)};
+  nan[1].pixels[0] = NAN;
+  EXPECT_THROW(reconstruct(g, views, nan), Error);
+  std::vector<Image> ok{Image(v.width, v.height, 1), Image(v.width, v.height, 1)};
+  ReconstructionOptions bad;
+  bad.iterations = 0;
+  EXPECT_THROW(reconstruct(g, views, ok, bad), UsageError);
+  bad.iterations = 3;
+  bad.tikhonov = -1;
+  EXPECT_THROW(reconstruct(g, views, ok, bad), UsageError);
+  EXPECT_THROW(reconstruct(g, {}, {}), UsageError);
+  VolumeGeometry huge;
+  huge.size = {30000, 30000, 30000};
+  EXPECT_THROW(reconstruct(huge, views, ok), Error);
+}
