@@ -127,7 +127,7 @@ TEST(Reconstruction, RandomViewsOverRandomGrids) {
     const double ef = relative_l2(reconstruct(g, views, images, fourier), truth);
     std::printf("case %ld: %ldx%ldx%ld, 100 random views: fourier %.2e, cg(6) %.2e\n", c, g.size[0],
                 g.size[1], g.size[2], ef, e);
-    EXPECT_LT(e, 5e-3) << "case " << c;
+    EXPECT_LT(e, 6e-3) << "case " << c;
     EXPECT_LT(ef, 5e-2) << "case " << c;
   }
 }

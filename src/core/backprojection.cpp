@@ -123,7 +123,7 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
   const SliceGrid s = slice(view);
   FftwArray<std::complex<T>> half;
   image_spectrum(s, view, pixels, half);
-  const std::vector<SliceSample> samples = slice_sample_list(s);
+  const std::vector<SliceSample> samples = slice_sample_list(s, threads);
   std::vector<std::complex<T>> values(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const SliceSample& q = samples[i];

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
 #include <string>
 
@@ -52,12 +53,12 @@ void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
 
 // The slab a plane's sample stands for is 1 / (kSlabFactor D_u) thick: narrower than the scale
 // on which the spectrum of an object D_u thick is smooth, so that the crowding of the planes
-// near a line they share (a tilt axis) or the origin is resolved; kRefinements Pipe-Menon steps
-// then even out what is left within a kernel's width. Chosen on blob and Shepp-Logan tilt
-// series (32^3 from 90 views, 64^3 from 180): relative L2 errors 5.5e-3 and 4.5e-3 on blobs,
-// against 5.4e-2 on the first with slabs 1 / D_u and no refinement.
+// near a line they share (a tilt axis) or the origin is resolved; one Pipe-Menon step then
+// evens out what is left within a kernel's width. Chosen on blob tilt series (32^3 from 90
+// views, 64^3 from 180): relative L2 errors 7.0e-3 and 5.2e-3, against 2.1e-2 and 1.1e-2
+// without the step, 5.4e-2 on the first with slabs 1 / D_u and no step; a second step gains
+// 20% more for 60% more time.
 constexpr double kSlabFactor = 3;
-constexpr int kRefinements = 2;
 
 // The density of the views' central planes at the samples of view v: sum over the views u of
 // D_u tri(D_u eta . n_u), a plane smeared over the 1 / D_u its samples stand for (D_u the
@@ -116,85 +117,71 @@ double tap_sum(const Kernel& kernel) {
 template <typename T>
 void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
                     const std::vector<Image>& images, const Settings& settings,
-                    const Kernel& kernel, int threads, std::size_t limit, float* out,
-                    int refinements) {
+                    const Kernel& kernel, int threads, std::size_t limit, float* out) {
   using C = std::complex<T>;
   std::vector<double> thickness(views.size());
   for (std::size_t u = 0; u < views.size(); ++u)
     thickness[u] = 2 * geom.projected_half_extent(views[u].direction) * kSlabFactor;
-  std::vector<std::vector<float>> rho(views.size());
-  double cells = 1;  // grid cells per unit of index frequency cubed
-  {
-    detail::AdjointGrid<T> density(geom, settings, kernel, threads, limit, true);
-    for (int a = 0; a < 3; ++a) cells *= static_cast<double>(density.grid.padded[a]);
-    for (std::size_t i = 0; i < views.size(); ++i) {
-      const detail::SliceGrid s = density.slice(views[i]);
-      const auto samples = detail::slice_sample_list(s);
-      const std::vector<double> dens = plane_density(s, views[i], views, thickness);
-      const long row = s.L1 / 2 + 1;
-      rho[i].resize(samples.size());
-      for (std::size_t q = 0; q < samples.size(); ++q) {
-        const detail::SliceSample& p = samples[q];
-        const double d = dens[static_cast<std::size_t>((p.k2 + s.L2 / 2) * row + p.k1)];
-        rho[i][q] = static_cast<float>(p.density * s.scale * cells / d);
-      }
-    }
-    const double target = std::pow(tap_sum(kernel), 3) * std::pow(kernel.spatial(0), 3);
-    for (int pass = 0; pass < refinements; ++pass) {
-      if (pass > 0) {
-        const long per_z = density.grid.padded[1] * density.grid.row;
-        std::fill(density.grid.data.data(),
-                  density.grid.data.data() + density.grid.padded[2] * per_z, C(0));
-      }
-      std::vector<std::vector<detail::SliceSample>> lists(views.size());
-      for (std::size_t i = 0; i < views.size(); ++i) {
-        lists[i] = detail::slice_sample_list(density.slice(views[i]));
-        std::vector<C> values(lists[i].size());
-        for (std::size_t q = 0; q < values.size(); ++q) values[q] = C(rho[i][q]);
-        density.spread_all(lists[i], values);
-      }
-      detail::fold_ghosts(density.grid, threads, false);
-      // the m_x = 0 column holds only what was spread there from kappa_x >= 0
-      for (long z = 0; z < density.grid.padded[2]; ++z)
-        for (long y = 0; y < density.grid.padded[1]; ++y) {
-          const long ym = (density.grid.padded[1] - y) % density.grid.padded[1];
-          const long zm = (density.grid.padded[2] - z) % density.grid.padded[2];
-          if (std::make_pair(z, y) > std::make_pair(zm, ym)) continue;
-          C& a = *density.grid.at(0, y, z);
-          C& b = *density.grid.at(0, ym, zm);
-          const C sum = a + b;
-          a = sum;
-          b = sum;
-        }
-      detail::fill_ghosts(density.grid, threads);
-      for (std::size_t i = 0; i < views.size(); ++i) {
-        std::vector<C> d(lists[i].size());
-        detail::gather(density.grid, kernel, lists[i], d.data());
-        for (std::size_t q = 0; q < d.size(); ++q) {
-          const double dq = d[q].real();
-          if (dq > 0) rho[i][q] = static_cast<float>(rho[i][q] * target / dq);
-        }
-      }
-    }
-  }
-  // The weighted samples of the volume's spectrum, gridded
+  // The grid the weights are gridded on, and the one the data is
+  auto density =
+      std::make_unique<detail::AdjointGrid<T>>(geom, settings, kernel, threads, limit, true);
   detail::AdjointGrid<T> acc(geom, settings, kernel, threads, limit, true);
+  double cells = 1;  // grid cells per unit of index frequency cubed
+  for (int a = 0; a < 3; ++a) cells *= static_cast<double>(acc.grid.padded[a]);
+  // The first weights: a sample's cell over the planes' density there, in grid units
+  const auto first_weights = [&](const detail::SliceGrid& s, std::size_t view,
+                                 const std::vector<detail::SliceSample>& samples) {
+    const std::vector<double> dens = plane_density(s, views[view], views, thickness);
+    const long row = s.L1 / 2 + 1;
+    std::vector<double> rho(samples.size());
+    for (std::size_t q = 0; q < samples.size(); ++q) {
+      const detail::SliceSample& p = samples[q];
+      rho[q] = p.density * s.scale * cells /
+               dens[static_cast<std::size_t>((p.k2 + s.L2 / 2) * row + p.k1)];
+    }
+    return rho;
+  };
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const detail::SliceGrid s = density->slice(views[i]);
+    const auto samples = detail::slice_sample_list(s, threads);
+    const std::vector<double> rho = first_weights(s, i, samples);
+    density->spread_all(samples, std::vector<C>(rho.begin(), rho.end()));
+  }
+  detail::fold_ghosts(density->grid, threads, false);
+  // The m_x = 0 column holds what was spread there from kappa_x >= 0 only; m and -m share it
+  auto& D = density->grid;
+  for (long z = 0; z < D.padded[2]; ++z)
+    for (long y = 0; y < D.padded[1]; ++y) {
+      const long ym = (D.padded[1] - y) % D.padded[1], zm = (D.padded[2] - z) % D.padded[2];
+      if (std::make_pair(z, y) > std::make_pair(zm, ym)) continue;
+      const C sum = *D.at(0, y, z) + *D.at(0, ym, zm);
+      *D.at(0, y, z) = *D.at(0, ym, zm) = sum;
+    }
+  detail::fill_ghosts(D, threads);
+  // One Pipe-Menon step, then the weighted samples of the volume's spectrum gridded
+  const double target = std::pow(tap_sum(kernel), 3) * std::pow(kernel.spatial(0), 3);
   for (std::size_t i = 0; i < views.size(); ++i) {
     const detail::SliceGrid s = acc.slice(views[i]);
+    const auto samples = detail::slice_sample_list(s, threads);
+    std::vector<double> rho = first_weights(s, i, samples);
+    std::vector<C> d(samples.size());
+    detail::gather(D, kernel, samples, d.data(), threads);
     detail::FftwArray<C> half;
     acc.image_spectrum(s, views[i], images[i].pixels.data(), half);
-    const auto samples = detail::slice_sample_list(s);
     std::vector<C> values(samples.size());
     const double norm = 1.0 / (static_cast<double>(s.L1) * s.L2);
     for (std::size_t q = 0; q < samples.size(); ++q) {
       const detail::SliceSample& p = samples[q];
+      const double dq = d[q].real();
+      const double w = dq > 0 ? rho[q] * target / dq : rho[q];
       // The spectrum at the sample: the transform over the forward's unit factor
       const std::complex<double> g =
-          std::complex<double>(half[p.index]) * norm * p.weight / p.factor * double(rho[i][q]);
+          std::complex<double>(half[p.index]) * norm * p.weight / p.factor * w;
       values[q] = C(p.mirrored ? std::conj(g) : g);
     }
     acc.spread_all(samples, values);
   }
+  density.reset();
   acc.output_scale = 1 / cells;
   acc.finish(out, false);
 }
@@ -294,13 +281,13 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   const Kernel kernel = detail::resolve_kernel(opt.spectrum, settings);
   rep.settings = settings;
   const int threads = opt.spectrum.threads > 0 ? opt.spectrum.threads : hardware_threads();
-  // What it holds at once, before anything is allocated: the spectrum, the volume (and for cg
-  // the start, the iterates and the stacks)
+  // What it holds at once, before anything is allocated: two spectra (the density's and the
+  // data's), the volume (and for cg the start, the iterates and the stacks)
   double pixels = 0;
   for (const View& v : views) pixels += static_cast<double>(v.width) * v.height;
   const double voxels = static_cast<double>(grid.voxel_count());
   const bool iterative = opt.method == ReconstructionMethod::cg;
-  require_memory(Spectrum::estimate_bytes(grid.size, settings) + 4 * voxels +
+  require_memory(2 * Spectrum::estimate_bytes(grid.size, settings) + 4 * voxels +
                      (iterative ? 5 * voxels * 8 + 3 * pixels * 8 : 0),
                  opt.spectrum.memory_limit,
                  "the " + to_string(opt.method) + " reconstruction of the " +
@@ -311,10 +298,10 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   if (opt.method == ReconstructionMethod::fourier) {
     if (settings.precision == Precision::single)
       direct_fourier<float>(grid, views, images, settings, kernel, threads,
-                            opt.spectrum.memory_limit, out.data.data(), kRefinements);
+                            opt.spectrum.memory_limit, out.data.data());
     else
       direct_fourier<double>(grid, views, images, settings, kernel, threads,
-                             opt.spectrum.memory_limit, out.data.data(), kRefinements);
+                             opt.spectrum.memory_limit, out.data.data());
     return out;
   }
 
@@ -328,10 +315,10 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   Volume start(grid.size, grid.spacing, grid.origin, grid.direction);
   if (settings.precision == Precision::single)
     direct_fourier<float>(grid, views, images, settings, kernel, threads, opt.spectrum.memory_limit,
-                          start.data.data(), kRefinements);
+                          start.data.data());
   else
     direct_fourier<double>(grid, views, images, settings, kernel, threads,
-                           opt.spectrum.memory_limit, start.data.data(), kRefinements);
+                           opt.spectrum.memory_limit, start.data.data());
   std::vector<double> x0(start.data.begin(), start.data.end());
   start.data = {};
   const std::vector<double> x = opt.nonnegative ? projected_gradient(A, b, std::move(x0), opt, rep)

@@ -12,40 +12,58 @@
 
 namespace fvr::detail {
 
-std::vector<SliceSample> slice_sample_list(const SliceGrid& s) {
-  std::vector<SliceSample> out;
-  const long half = s.L1 / 2 + 1;
-  const auto line = [&](long j, long k2, std::complex<double> row_phase, double weight) {
-    const Vec3 base = static_cast<double>(k2) * s.step2;
-    auto [b, e] = inside_box(base, s.step1, s.L1 / 2);
+std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads) {
+  // The lines (a row j holds one, the Nyquist row two) and their runs of k1, then the samples
+  // of each line written in parallel at its offset
+  struct Line {
+    long j, k2, begin, end;
+    std::complex<double> phase;
+    double weight;
+  };
+  std::vector<Line> lines;
+  const auto add = [&](long j, long k2, std::complex<double> phase, double weight) {
+    auto [b, e] = inside_box(static_cast<double>(k2) * s.step2, s.step1, s.L1 / 2);
     e = std::abs(k2) > s.k2_limit ? -1 : std::min(e, s.k1_limit);
     b = std::max(b, 0L);
-    const std::complex<double> row_factor = row_phase * (s.scale * weight);
-    for (long k1 = b; k1 <= e; ++k1) {
-      SliceSample q;
-      q.kappa = base + static_cast<double>(k1) * s.step1;
-      q.mirrored = q.kappa.x < 0;
-      if (q.mirrored) q.kappa = -q.kappa;
-      q.k1 = static_cast<int>(k1);
-      q.k2 = static_cast<int>(k2);
-      q.index = static_cast<std::size_t>(j * half + k1);
-      const double face = face_weight(s, q.kappa);
-      q.factor = row_factor * s.phase1[k1] * face;
-      q.weight = weight * face;
-      // A half-slice sample and its mirror are two samples of the whole spectrum; the k1 = 0
-      // line holds both of each pair already, the k1 = L1/2 line (the trapezoid's edge) half.
-      q.density = weight * face * (k1 == 0 || k1 == s.L1 / 2 ? 0.5 : 1.0);
-      out.push_back(q);
-    }
+    if (b <= e) lines.push_back({j, k2, b, e + 1, phase, weight});
   };
   for (long j = 0; j < s.L2; ++j) {
     if (j != s.L2 / 2) {
-      line(j, j < s.L2 / 2 ? j : j - s.L2, s.phase2[j], 1);
+      add(j, j < s.L2 / 2 ? j : j - s.L2, s.phase2[j], 1);
     } else {
-      line(j, -s.L2 / 2, s.phase2[j], 0.5);
-      line(j, s.L2 / 2, std::conj(s.phase2[j]), 0.5);
+      add(j, -s.L2 / 2, s.phase2[j], 0.5);
+      add(j, s.L2 / 2, std::conj(s.phase2[j]), 0.5);
     }
   }
+  std::vector<std::size_t> offset(lines.size() + 1, 0);
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    offset[i + 1] = offset[i] + static_cast<std::size_t>(lines[i].end - lines[i].begin);
+  std::vector<SliceSample> out(offset.back());
+  const long half = s.L1 / 2 + 1;
+  parallel_for(static_cast<std::int64_t>(lines.size()), threads,
+               [&](std::int64_t l0, std::int64_t l1) {
+                 for (std::int64_t l = l0; l < l1; ++l) {
+                   const Line& ln = lines[l];
+                   const Vec3 base = static_cast<double>(ln.k2) * s.step2;
+                   const std::complex<double> row_factor = ln.phase * (s.scale * ln.weight);
+                   SliceSample* q = out.data() + offset[l];
+                   for (long k1 = ln.begin; k1 < ln.end; ++k1, ++q) {
+                     q->kappa = base + static_cast<double>(k1) * s.step1;
+                     q->mirrored = q->kappa.x < 0;
+                     if (q->mirrored) q->kappa = -q->kappa;
+                     q->k1 = static_cast<int>(k1);
+                     q->k2 = static_cast<int>(ln.k2);
+                     q->index = static_cast<std::size_t>(ln.j * half + k1);
+                     const double face = face_weight(s, q->kappa);
+                     q->factor = row_factor * s.phase1[k1] * face;
+                     q->weight = ln.weight * face;
+                     // A half-slice sample and its mirror are two samples of the whole
+                     // spectrum; the k1 = 0 line holds both of each pair already, the
+                     // k1 = L1/2 line (the trapezoid's edge) half
+                     q->density = q->weight * (k1 == 0 || k1 == s.L1 / 2 ? 0.5 : 1.0);
+                   }
+                 }
+               });
   return out;
 }
 
@@ -107,7 +125,7 @@ void spread(SpectrumGrid<T>& grid, const Kernel& kernel, const std::vector<Slice
 
 template <typename T>
 void gather(const SpectrumGrid<T>& grid, const Kernel& kernel,
-            const std::vector<SliceSample>& samples, std::complex<T>* out) {
+            const std::vector<SliceSample>& samples, std::complex<T>* out, int threads) {
   const TapTables<T> taps(kernel);
   using Fn = std::complex<T> (*)(const SpectrumGrid<T>&, const TapTables<T>&, Vec3);
   const Fn fn = dispatch_width<kMaxWidth>(kernel.width(), [](auto w) -> Fn {
@@ -115,7 +133,10 @@ void gather(const SpectrumGrid<T>& grid, const Kernel& kernel,
       return interpolate_w<decltype(w)::value>(g, t, k);
     };
   });
-  for (std::size_t i = 0; i < samples.size(); ++i) out[i] = fn(grid, taps, samples[i].kappa);
+  parallel_for(static_cast<std::int64_t>(samples.size()), threads,
+               [&](std::int64_t i0, std::int64_t i1) {
+                 for (std::int64_t i = i0; i < i1; ++i) out[i] = fn(grid, taps, samples[i].kappa);
+               });
 }
 
 template <typename T>
@@ -159,9 +180,9 @@ template void spread<float>(SpectrumGrid<float>&, const Kernel&, const std::vect
 template void spread<double>(SpectrumGrid<double>&, const Kernel&, const std::vector<SliceSample>&,
                              const std::complex<double>*, long, long);
 template void gather<float>(const SpectrumGrid<float>&, const Kernel&,
-                            const std::vector<SliceSample>&, std::complex<float>*);
+                            const std::vector<SliceSample>&, std::complex<float>*, int);
 template void gather<double>(const SpectrumGrid<double>&, const Kernel&,
-                             const std::vector<SliceSample>&, std::complex<double>*);
+                             const std::vector<SliceSample>&, std::complex<double>*, int);
 template void fold_ghosts<float>(SpectrumGrid<float>&, int, bool);
 template void fold_ghosts<double>(SpectrumGrid<double>&, int, bool);
 template void fill_ghosts<float>(SpectrumGrid<float>&, int);

@@ -29,7 +29,7 @@ struct SliceSample {
 };
 
 // Every line sample of the slice, in the order of the forward (rows j, their lines, k1).
-std::vector<SliceSample> slice_sample_list(const SliceGrid& s);
+std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads = 1);
 
 // Adds value[i] times the kernel's taps around samples[i].kappa to the grid's stored columns
 // (the ghost columns included), for the taps whose z index is in [z0, z1): threads that own
@@ -41,7 +41,7 @@ void spread(SpectrumGrid<T>& grid, const Kernel& kernel, const std::vector<Slice
 // The kernel-weighted sums of the grid at the samples (the forward's gather; ghosts filled).
 template <typename T>
 void gather(const SpectrumGrid<T>& grid, const Kernel& kernel,
-            const std::vector<SliceSample>& samples, std::complex<T>* out);
+            const std::vector<SliceSample>& samples, std::complex<T>* out, int threads = 1);
 
 // The adjoint of filling the Hermitian ghost columns: each ghost's content added, conjugated,
 // to the stored sample it copies (`conjugate` false for a real-valued density).
