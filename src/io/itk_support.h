@@ -14,6 +14,8 @@
 #include "itkGDCMImageIOFactory.h"
 #include "itkImageIOBase.h"
 #include "itkImageIOFactory.h"
+#include "itkMRCImageIO.h"
+#include "itkMRCImageIOFactory.h"
 #include "itkMetaImageIOFactory.h"
 #include "itkNiftiImageIOFactory.h"
 #include "itkNrrdImageIOFactory.h"
@@ -25,7 +27,12 @@
 namespace fvr::io {
 
 inline constexpr const char* kVolumeExtensions =
-    ".nrrd .nhdr .mha .mhd .nii .nii.gz .vtk, or a DICOM folder";
+    ".nrrd .nhdr .mha .mhd .nii .nii.gz .vtk .mrc .map .rec .mrcs .tif .tiff, or a DICOM folder";
+
+// MRC/CCP4 files by extension; ITK's MRCImageIO claims only .mrc and .rec (and files with the
+// "MAP " stamp), so fvr names it explicitly for the others.
+inline constexpr std::initializer_list<const char*> kMrcExtensions = {".mrc", ".map", ".rec",
+                                                                      ".mrcs"};
 
 // Registers a factory unless it is already there (ITK_USE_FILE builds register at start-up).
 template <typename Factory>
@@ -48,6 +55,7 @@ inline void ensure_itk_ready() {
     register_factory_once<itk::GDCMImageIOFactory>();
     register_factory_once<itk::PNGImageIOFactory>();
     register_factory_once<itk::TIFFImageIOFactory>();
+    register_factory_once<itk::MRCImageIOFactory>();
   });
 }
 
@@ -141,8 +149,15 @@ class CaptureCerr {
   std::streambuf* old_;
 };
 
+// The ImageIO of a file fvr names by extension (MRC/CCP4), else none: ITK's factories decide.
+inline itk::ImageIOBase::Pointer explicit_io(const std::string& path) {
+  if (has_extension(path, kMrcExtensions)) return itk::MRCImageIO::New().GetPointer();
+  return nullptr;
+}
+
 inline itk::ImageIOBase::Pointer create_reader_io(const std::string& path,
                                                   const char* supported = kVolumeExtensions) {
+  if (auto io = explicit_io(path)) return io;
   auto io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::IOFileModeEnum::ReadMode);
   if (!io) {
     throw Error(
@@ -161,6 +176,7 @@ inline std::string format_name(const itk::ImageIOBase& io) {
   if (cls == "GDCMImageIO") return "DICOM";
   if (cls == "PNGImageIO") return "PNG";
   if (cls == "TIFFImageIO") return "TIFF";
+  if (cls == "MRCImageIO") return "MRC";
   return cls.ends_with("ImageIO") ? cls.substr(0, cls.size() - 7) : cls;
 }
 

@@ -18,7 +18,6 @@
 #include <zlib.h>
 
 #include "fvr/error.h"
-#include "itk_support.h"
 #include "itkGDCMImageIO.h"
 #include "itkGDCMSeriesFileNames.h"
 #include "itkImage.h"
@@ -26,10 +25,14 @@
 #include "itkImageFileWriter.h"
 #include "itkImageIOFactory.h"
 #include "itkImageSeriesReader.h"
+#include "itkMRCHeaderObject.h"
+#include "itkMRCImageIO.h"
+#include "itkMetaDataObject.h"
 #include "itkMetaImageIO.h"
 #include "itkNiftiImageIO.h"
 #include "itkVTKImageIO.h"
 #include "itkVectorImage.h"
+#include "itk_support.h"
 
 namespace fvr::io {
 
@@ -108,6 +111,35 @@ VolumeInfo read_dicom_info(const std::string& dir, SeriesReader::Pointer* keep =
   return info;
 }
 
+// The MRC header ITK read (its metadata), or null.
+const itk::MRCHeaderObject* mrc_header(itk::ImageIOBase& io) {
+  itk::MRCHeaderObject::ConstPointer header;
+  if (!dynamic_cast<itk::MRCImageIO*>(&io) ||
+      !itk::ExposeMetaData(io.GetMetaDataDictionary(), itk::MRCImageIO::m_MetaDataHeaderName,
+                           header))
+    return nullptr;
+  return header.GetPointer();  // held by the dictionary as long as the IO lives
+}
+
+// MRC/CCP4: voxel size in angstroms = cell length / samples along the axis, computed in double
+// (ITK divides in float); axes stored in the order x, y, z only.
+void mrc_geometry(itk::ImageIOBase& io, const std::string& path, VolumeInfo& info) {
+  const itk::MRCHeaderObject* object = mrc_header(io);
+  if (!object) return;
+  const auto& h = object->GetHeader();
+  if (h.mapc != 1 || h.mapr != 2 || h.maps != 3) {
+    std::ostringstream s;
+    s << "cannot read '" << path << "': its axis order (MAPC, MAPR, MAPS) is (" << h.mapc << ", "
+      << h.mapr << ", " << h.maps << "); fvr reads MRC files stored in the order (1, 2, 3)";
+    throw Error(s.str());
+  }
+  const double cell[3] = {h.xlen, h.ylen, h.zlen};
+  const double samples[3] = {static_cast<double>(h.mx), static_cast<double>(h.my),
+                             static_cast<double>(h.mz)};
+  for (int a = 0; a < 3; ++a)
+    if (cell[a] != 0 && samples[a] > 0) info.spacing[a] = cell[a] / samples[a];
+}
+
 VolumeInfo read_file_info(const std::string& path, itk::ImageIOBase::Pointer* keep = nullptr) {
   auto io = create_reader_io(path);
   io->SetFileName(path);
@@ -116,6 +148,7 @@ VolumeInfo read_file_info(const std::string& path, itk::ImageIOBase::Pointer* ke
   info.path = path;
   info.format = format_name(*io);
   copy_geometry(*io, info);
+  mrc_geometry(*io, path, info);
   if (keep) *keep = io;
   return info;
 }
@@ -238,7 +271,9 @@ std::uintmax_t gzip_length(const std::string& path, std::uintmax_t expected) {
 void check_complete(itk::ImageIOBase& io, const std::string& path) {
   const auto needed = static_cast<std::uintmax_t>(io.GetImageSizeInBytes());
   const std::string ext = extension_of(path);
-  if (auto* vtk = dynamic_cast<itk::VTKImageIO*>(&io)) {
+  if (const itk::MRCHeaderObject* mrc = mrc_header(io)) {
+    require_bytes(path, path, mrc->GetHeaderSize() + mrc->GetExtendedHeaderSize() + needed);
+  } else if (auto* vtk = dynamic_cast<itk::VTKImageIO*>(&io)) {
     if (io.GetFileType() != itk::IOFileEnum::ASCII)
       require_bytes(path, path, vtk->GetHeaderSize() + needed);
   } else if (auto* meta = dynamic_cast<itk::MetaImageIO*>(&io)) {
@@ -336,14 +371,17 @@ Volume read_volume(const std::string& path, std::size_t max_bytes) {
       return to_volume(reader->GetOutput());
     }
     itk::ImageIOBase::Pointer io;
-    check_readable(read_file_info(path, &io), max_bytes);
+    const VolumeInfo info = read_file_info(path, &io);
+    check_readable(info, max_bytes);
     check_complete(*io, path);
     // Step 2: the voxels, converted to float by ITK (NIfTI scaling applied).
     auto reader = itk::ImageFileReader<FloatImage3>::New();
     reader->SetImageIO(io);
     reader->SetFileName(path);
     reader->Update();
-    return to_volume(reader->GetOutput());
+    Volume v = to_volume(reader->GetOutput());
+    v.spacing = info.spacing;  // the header's own (MRC: in double)
+    return v;
   } catch (const itk::ExceptionObject& e) {
     throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
   } catch (const std::bad_alloc&) {
@@ -367,14 +405,16 @@ std::vector<Volume> read_volume_channels(const std::string& path, std::size_t ma
                   "': 3-component (colour) DICOM series are not supported; convert the series "
                   "to a single file");
     itk::ImageIOBase::Pointer io;
-    read_file_info(path, &io);
+    const VolumeInfo header = read_file_info(path, &io);
     check_complete(*io, path);
     // Step 2: the voxels as interleaved float components (ITK converts RGB and vector pixels).
     auto reader = itk::ImageFileReader<VectorImage3>::New();
     reader->SetImageIO(io);
     reader->SetFileName(path);
     reader->Update();
-    return to_volumes(reader->GetOutput());
+    auto channels = to_volumes(reader->GetOutput());
+    for (auto& c : channels) c.spacing = header.spacing;
+    return channels;
   } catch (const itk::ExceptionObject& e) {
     throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
   } catch (const std::bad_alloc&) {
@@ -382,10 +422,61 @@ std::vector<Volume> read_volume_channels(const std::string& path, std::size_t ma
   }
 }
 
+namespace {
+
+bool is_identity(const Mat3& m) {
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c)
+      if (m.m[a][c] != (a == c ? 1.0 : 0.0)) return false;
+  return true;
+}
+
+constexpr std::initializer_list<const char*> kWritableVolumeExtensions = {
+    ".nrrd", ".nhdr", ".mha", ".mhd",  ".nii", ".nii.gz", ".vtk",
+    ".mrc",  ".map",  ".rec", ".mrcs", ".tif", ".tiff"};
+
+// MRC holds spacing and origin but no orientation; TIFF only the x and y spacing. What a format
+// cannot hold is refused rather than lost.
+void check_format_holds(const VolumeGeometry& v, const std::string& path) {
+  const bool mrc = has_extension(path, kMrcExtensions);
+  const bool tiff = has_extension(path, {".tif", ".tiff"});
+  if (!mrc && !tiff) return;
+  const std::string format = mrc ? "MRC" : "TIFF";
+  const std::string instead = "; write .nrrd, .mha or .nii to keep it";
+  if (!is_identity(v.direction))
+    throw UsageError("cannot write '" + path + "': " + format +
+                     " files hold no orientation, and the volume's direction is not the "
+                     "identity" +
+                     instead);
+  if (tiff && (v.origin.x != 0 || v.origin.y != 0 || v.origin.z != 0))
+    throw UsageError("cannot write '" + path +
+                     "': TIFF files hold no origin, and the volume's "
+                     "is not 0" +
+                     instead);
+  if (tiff && v.spacing.z != 1)
+    throw UsageError("cannot write '" + path +
+                     "': TIFF files hold no slice spacing, and the "
+                     "volume's z spacing is not 1" +
+                     instead + " (or .mrc)");
+}
+
+}  // namespace
+
+void check_volume_output(const VolumeGeometry& geometry, const std::string& path) {
+  check_not_an_input(path);
+  check_writable_extension(path, kWritableVolumeExtensions);
+  check_format_holds(geometry, path);
+  const fs::path dir = fs::path(path).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !fs::is_directory(dir, ec))
+    throw Error("cannot write '" + path + "': folder '" + dir.string() + "' does not exist");
+}
+
 void write_volume(const Volume& v, const std::string& path) {
   ensure_itk_ready();
   validate(v);
-  check_writable_extension(path, {".nrrd", ".nhdr", ".mha", ".mhd", ".nii", ".nii.gz", ".vtk"});
+  check_writable_extension(path, kWritableVolumeExtensions);
+  check_format_holds(v, path);
   // Step 1: an ITK image with the volume's geometry.
   auto image = FloatImage3::New();
   FloatImage3::SizeType size;
@@ -410,6 +501,7 @@ void write_volume(const Volume& v, const std::string& path) {
     try {
       auto writer = itk::ImageFileWriter<FloatImage3>::New();
       writer->SetFileName(tmp);
+      if (auto io = explicit_io(path)) writer->SetImageIO(io);
       writer->SetInput(image);
       writer->Update();
     } catch (const itk::ExceptionObject& e) {

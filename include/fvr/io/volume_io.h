@@ -24,8 +24,9 @@ struct VolumeInfo {
   int slice_count = 0;  // DICOM series only: files in the series
 };
 
-// Reads the header of a file, or of the first series in a DICOM folder. Throws fvr::Error
-// (missing file, unknown format, unreadable header) with a message naming the path.
+// Reads the header of a file, or of the first series in a DICOM folder. MRC/CCP4 files (.mrc
+// .map .rec .mrcs) give their voxel size (angstroms) as cell length / samples per axis. Throws
+// fvr::Error (missing file, unknown format, unreadable header) with a message naming the path.
 VolumeInfo read_volume_info(const std::string& path);
 
 // Reads a 3-D scalar volume of any pixel type, converted to float32. A folder is read as a
@@ -41,8 +42,17 @@ Volume read_volume(const std::string& path, std::size_t max_bytes);
 // counts, a 3-component DICOM series, and 3 volumes larger than `max_bytes` together.
 std::vector<Volume> read_volume_channels(const std::string& path, std::size_t max_bytes);
 
-// Writes a volume (float32) in the format its extension names. Used by tests and tools.
+// Writes a volume (float32) in the format its extension names (.nrrd .nhdr .mha .mhd .nii
+// .nii.gz .vtk .mrc .map .rec .mrcs .tif .tiff), atomically. MRC/CCP4 keeps the spacing (as
+// cell lengths) and origin but no orientation; multi-page TIFF keeps the x and y spacing only:
+// fvr::UsageError for a volume whose geometry the format cannot hold (a direction other than
+// the identity; for TIFF also an origin other than 0 or a z spacing other than 1).
 void write_volume(const Volume& v, const std::string& path);
+
+// Checks, before any work, that write_volume could write a volume of this geometry to `path`:
+// fvr::UsageError for an unsupported extension, a geometry the format cannot hold or a
+// protected input; fvr::Error for a missing folder.
+void check_volume_output(const VolumeGeometry& geometry, const std::string& path);
 
 // The files a volume is read from: the file itself and its detached data files (NRRD
 // "data file", MetaImage ElementDataFile, in their single, LIST and numbered forms; Analyze
