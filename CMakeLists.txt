@@ -64,13 +64,14 @@ target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 
 
 if(FVR_BUILD_IO)
   find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI ITKIOMeta
-               ITKIOVTK ITKIOGDCM ITKIOPNG ITKIOTIFF)
+               ITKIOVTK ITKIOGDCM ITKIOPNG ITKIOTIFF ITKIOMRC)
   include(${ITK_USE_FILE})
   find_package(CLI11 CONFIG QUIET)
 
   # File IO on ITK: volumes in, images out.
   add_library(fvr_io SHARED src/io/volume_io.cpp src/io/image_output.cpp src/io/png.cpp
-              src/io/filter_file.cpp src/io/source.cpp src/io/sink.cpp src/io/transfer_function.cpp)
+              src/io/filter_file.cpp src/io/source.cpp src/io/sink.cpp src/io/transfer_function.cpp
+              src/io/view_list.cpp src/io/stack.cpp)
   target_include_directories(fvr_io PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                   PRIVATE src/io)
@@ -108,7 +109,8 @@ if(FVR_BUILD_IO)
                      src/cli/progress.cpp src/cli/parse.cpp
                      src/cli/source.cpp src/cli/bench_command.cpp src/cli/filter_command.cpp
                      src/cli/find_command.cpp src/cli/json_line.cpp
-                     src/cli/view_command.cpp)
+                     src/cli/view_command.cpp src/cli/view_sets.cpp src/cli/tomography.cpp
+                     src/cli/reconstruct_command.cpp)
   target_include_directories(fvr PRIVATE src/cli tools)
   target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)
 

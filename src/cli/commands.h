@@ -42,5 +42,7 @@ void add_view_command(CLI::App& app);
 // Reads a filter written by fvr filter design (io::read_filter_file).
 std::pair<Kernel, double> read_kernel_file(const std::string& path);
 void add_find_command(CLI::App& app);
+void add_backproject_command(CLI::App& app);
+void add_reconstruct_command(CLI::App& app);
 
 }  // namespace fvr::cli

@@ -1,20 +1,29 @@
 // fvr render: the pipeline wired to its flags. A source (the volume, --hu, --background,
 // --nan-as, its colour channels), a renderer (Fourier or raysum, one spectrum per channel,
-// built once) and a sink (PNG, float image, orbit frames).
+// built once) and a sink (PNG, float image, orbit frames, a projection stack and its view list).
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <optional>
+#include <vector>
 
 #include "commands.h"
 #include "fvr/colour.h"
 #include "fvr/error.h"
 #include "fvr/io/sink.h"
 #include "fvr/io/source.h"
+#include "fvr/io/stack.h"
 #include "fvr/io/transfer_function.h"
+#include "fvr/io/view_list.h"
 #include "fvr/io/volume_io.h"
+#include "fvr/memory.h"
 #include "fvr/renderer.h"
 #include "fvr/spectrum.h"
 #include "parse.h"
+#include "view_sets.h"
 
 namespace fvr::cli {
 
@@ -46,7 +55,86 @@ struct RenderArgs {
   int threads = 0;
   bool quiet = false;
   std::string colormap, tf;  // colour: a scalar volume through a map or transfer function
+  // Stacks and view lists
+  bool output_given = false;
+  std::string stack, geometry, tilt_axis;
+  double arc = 360;
+  int random_views = 0;
+  std::uint64_t seed = 1;
+  std::vector<std::string> view_flags;  // the view flags given, by name
 };
+
+// The flags that choose views; with an existing --geometry file none may be given.
+constexpr const char* kViewFlags[] = {
+    "--view-dir",      "--up",     "--azimuth", "--elevation", "--roll", "--size",
+    "--pixel-spacing", "--center", "--orbit",   "--tilt-axis", "--arc",  "--random-views",
+    "--seed"};
+
+bool given(const RenderArgs& a, const std::string& flag) {
+  return std::find(a.view_flags.begin(), a.view_flags.end(), flag) != a.view_flags.end();
+}
+
+// Where the views come from: flags (an orbit, a tilt axis, random directions, one view) or an
+// existing geometry file. Checks the combinations and reads the file (protecting it).
+struct ViewSource {
+  std::optional<io::ViewList> list;  // read from --geometry
+  int count = 1;                     // views to render
+};
+
+ViewSource view_source(const RenderArgs& a) {
+  ViewSource src;
+  const bool exists = !a.geometry.empty() && std::filesystem::exists(a.geometry);
+  if (exists && !a.view_flags.empty())
+    throw UsageError("--geometry '" + a.geometry + "' exists and gives the views; leave out " +
+                     a.view_flags.front() + " (or name a new file to write the views to)");
+  if (exists) {
+    io::protect_inputs({a.geometry});
+    src.list = io::read_view_list(a.geometry);
+    src.count = static_cast<int>(src.list->views.size());
+    return src;
+  }
+  if (a.random_views != 0 || given(a, "--random-views")) {
+    if (a.random_views < 1 || a.random_views > kMaxOrbit)
+      throw UsageError("--random-views: must be 1 to " + std::to_string(kMaxOrbit) + " views");
+    for (const char* flag : {"--orbit", "--tilt-axis", "--arc", "--view-dir", "--up", "--azimuth",
+                             "--elevation", "--roll"})
+      if (given(a, flag))
+        throw UsageError(std::string("--random-views chooses the directions; leave out ") + flag);
+    src.count = a.random_views;
+  } else if (given(a, "--seed")) {
+    throw UsageError("--seed needs --random-views");
+  }
+  if (given(a, "--arc") && !a.orbit_given) throw UsageError("--arc needs --orbit N");
+  if (!std::isfinite(a.arc) || a.arc == 0 || std::abs(a.arc) > 3600)
+    throw UsageError("--arc: degrees, not 0, at most 3600 in size");
+  if (!a.tilt_axis.empty())
+    for (const char* flag : {"--up", "--elevation", "--roll"})
+      if (given(a, flag))
+        throw UsageError(std::string("--tilt-axis sets the up vector; leave out ") + flag);
+  if (a.orbit_given) src.count = a.orbit;
+  return src;
+}
+
+// The views of the flags or the file, against the volume's grid.
+std::vector<View> resolve(const RenderArgs& a, const ViewSource& src, const ViewRequest& request,
+                          const VolumeGeometry& grid) {
+  if (src.list) return io::resolve_views(*src.list, grid);
+  if (a.random_views > 0) return random_views(a.random_views, a.seed, request, grid);
+  const ViewRequest r =
+      a.tilt_axis.empty() ? request : tilt_request(request, parse_vec3(a.tilt_axis, "--tilt-axis"));
+  const View base = resolve_view(r, grid);
+  return a.orbit > 0 ? arc_views(base, a.orbit, a.arc) : std::vector{base};
+}
+
+// Refuses a view list output the user gave as an input, or one in a missing folder.
+void check_geometry_output(const std::string& path) {
+  io::check_not_an_input(path);
+  if (extension(path) != ".json")
+    throw UsageError("--geometry '" + path + "': a view list is a .json file");
+  const auto parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent))
+    throw Error("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
+}
 
 ViewRequest view_request(const RenderArgs& a) {
   ViewRequest r;
@@ -159,21 +247,41 @@ void run(const RenderArgs& a) {
   // Nothing the user gave may be overwritten: the volume's files and the option files
   if (!a.source.input.empty()) io::protect_inputs(io::volume_files(a.source.input));
   io::protect_inputs({a.kernel_file, a.tf});
+  const ViewSource view_src = view_source(a);
   io::OutputOptions out;
   out.invert = a.invert;
   out.bit_depth = a.bit_depth;
   if (a.window != "auto") out.window = parse_pair(a.window, "--window");
-  const io::ImageSink sink(a.output, out, a.orbit);  // a pattern's %d field, every path
+  // Images are written unless only a stack is asked for; several views need a frame pattern.
+  const bool write_images = a.output_given || a.stack.empty();
+  const int frames = a.orbit_given ? a.orbit : view_src.count > 1 ? view_src.count : 0;
+  std::optional<io::ImageSink> sink;
+  if (write_images) sink.emplace(a.output, out, frames);  // a pattern's %d field, every path
+  if (!a.stack.empty()) io::check_stack_output(a.stack);
+  const bool write_geometry = !a.geometry.empty() && !view_src.list;
+  if (write_geometry) check_geometry_output(a.geometry);
+  if (!a.stack.empty() && a.stack == a.geometry)
+    throw UsageError("--stack and --geometry name the same file");
   const ViewRequest request = view_request(a);
   RenderOptions options = render_options(a);
 
   // Source: the channel volumes, and the views
   const io::SourceOptions source_opts = source_options(a);
+  if (!a.stack.empty() && io::has_colour(source_opts))
+    throw UsageError("--stack holds scalar projections; a colour render has three channels");
   Progress progress(a.quiet);
   io::Source source = load_source(source_opts, progress);
   const bool colour = source.channels.size() == 3;
-  const View base = resolve_view(request, source.channels[0].geometry());
-  const std::vector<View> views = a.orbit > 0 ? orbit_views(base, a.orbit) : std::vector{base};
+  const std::vector<View> views = resolve(a, view_src, request, source.channels[0].geometry());
+  const View& base = views.front();
+  if (!a.stack.empty()) {
+    const double bytes = 3.0 * sizeof(float) * base.width * base.height * views.size();
+    if (bytes > static_cast<double>(available_memory()))
+      throw Error("--stack: " + std::to_string(views.size()) + " views of " +
+                  std::to_string(base.width) + "x" + std::to_string(base.height) + " need " +
+                  format_bytes(bytes) + ", only " +
+                  format_bytes(static_cast<double>(available_memory())) + " available");
+  }
 
   // Renderer: one spectrum per channel (each channel volume freed once its spectrum holds it)
   options.spectrum.progress = [&](const std::string& stage, double f) {
@@ -184,13 +292,20 @@ void run(const RenderArgs& a) {
 
   // Sink: each view as it is done
   RenderReport report;
+  std::vector<Image> stack;
   renderer.render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
-        sink.write(i, std::move(images));
+        if (!a.stack.empty()) {
+          io::check_finite(images[0]);
+          stack.push_back(images[0]);
+        }
+        if (sink) sink->write(i, std::move(images));
         if (views.size() > 1) progress.update("rendering views", (i + 1.0) / views.size());
       },
       &report);
+  if (!a.stack.empty()) io::write_stack(stack, a.stack);
+  if (write_geometry) io::write_view_list(views, a.geometry);
 
   // The summary
   if (!report.tolerance_met)
@@ -204,11 +319,14 @@ void run(const RenderArgs& a) {
              : renderer.describe();
   const std::string what = colour ? source.description + " (" + source.colour + "; " + method + ")"
                                   : source.description + " (" + method + ")";
-  const int frames = static_cast<int>(views.size());
+  const int rendered = static_cast<int>(views.size());
+  std::string targets = write_images ? a.output : "";
+  if (!a.stack.empty()) targets += (targets.empty() ? "stack " : ", stack ") + a.stack;
+  if (write_geometry) targets += ", views " + a.geometry;
   char line[1024];
   std::snprintf(line, sizeof line, "%d %sview%s %dx%d of %s in %.2f s (prepare %.2f s) -> %s%s",
-                frames, colour ? "colour " : "", frames > 1 ? "s" : "", base.width, base.height,
-                what.c_str(), progress.seconds(), prepared, a.output.c_str(),
+                rendered, colour ? "colour " : "", rendered > 1 ? "s" : "", base.width, base.height,
+                what.c_str(), progress.seconds(), prepared, targets.c_str(),
                 energy_note(renderer.spectrum() ? a.energy_threshold : 0, report).c_str());
   progress.summary(line);
 }
@@ -221,8 +339,10 @@ void add_render_command(CLI::App& app) {
   add_source_options(*cmd, args->source);
   cmd->add_option("-o,--output", args->output,
                   "Output image: .png (windowed) or float line integrals .nrrd .nhdr .mha .mhd "
-                  ".nii .nii.gz .tif; with --orbit a pattern like out_%03d.png")
-      ->capture_default_str();
+                  ".nii .nii.gz .tif; with several views a pattern like out_%03d.png (optional "
+                  "with --stack)")
+      ->capture_default_str()
+      ->each([args](const std::string&) { args->output_given = true; });
   cmd->add_option("--method", args->method, "fourier (default) or raysum (spatial reference)")
       ->check(CLI::IsMember({"fourier", "raysum"}));
   cmd->add_option("--kernel", args->kernel,
@@ -247,8 +367,22 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--pixel-spacing", args->pixel_spacing,
                   "Pixel size in world units (default: the smallest voxel spacing)");
   cmd->add_option("--center", args->center, "Image centre X,Y,Z (default: the volume centre)");
-  cmd->add_option("--orbit", args->orbit, "Render N views around the up axis")
+  cmd->add_option("--orbit", args->orbit, "Render N views around the up axis (or --tilt-axis)")
       ->each([args](const std::string&) { args->orbit_given = true; });
+  cmd->add_option("--arc", args->arc,
+                  "Degrees the --orbit views span, N steps of ARC/N from the first (default 360)");
+  cmd->add_option("--tilt-axis", args->tilt_axis,
+                  "Orbit about this axis X,Y,Z: up = the axis, views perpendicular to it, the "
+                  "first along --view-dir made perpendicular");
+  cmd->add_option("--random-views", args->random_views,
+                  "Render N views of directions uniform on the sphere, random up vectors");
+  cmd->add_option("--seed", args->seed, "Seed of --random-views (default 1)");
+  cmd->add_option("--stack", args->stack,
+                  "Write every view as one float stack W x H x V: .nrrd .nhdr .mha .mhd .nii "
+                  ".nii.gz .mrc .mrcs .map .rec .tif .tiff");
+  cmd->add_option("--geometry", args->geometry,
+                  "View list JSON: an existing file gives the views (no view flags then); "
+                  "otherwise the views rendered are written to it");
   cmd->add_option("--filter", args->filter,
                   "Frequency-domain filter: lowpass:F, highpass:F, bandpass:F1,F2, "
                   "highboost:GAIN[,F] (cycles per world unit, Gaussian roll-off)");
@@ -270,7 +404,11 @@ void add_render_command(CLI::App& app) {
                   "Colour: map the scalar volume through a JSON transfer function "
                   "{\"points\": [[value, r, g, b], ...]}")
       ->excludes(colour_map);
-  cmd->callback([args] { run(*args); });
+  cmd->callback([args, cmd] {
+    for (const char* flag : kViewFlags)
+      if (cmd->count(flag) > 0) args->view_flags.push_back(flag);
+    run(*args);
+  });
 }
 
 }  // namespace fvr::cli

@@ -23,7 +23,8 @@ io::SourceProgress progress_of(Progress& progress) {
 
 void add_source_options(CLI::App& cmd, SourceArgs& a) {
   cmd.add_option("input", a.input,
-                 "Volume file (.nrrd .nhdr .mha .mhd .nii .nii.gz .vtk) or DICOM folder");
+                 "Volume file (.nrrd .nhdr .mha .mhd .nii .nii.gz .vtk .mrc .map .rec .mrcs .tif "
+                 ".tiff) or DICOM folder");
   cmd.add_option("--phantom", a.phantom,
                  "Built-in phantom when no input: shepp-logan, modified-shepp-logan or blobs")
       ->capture_default_str();

@@ -1,0 +1,187 @@
+#include "tomography.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "commands.h"
+#include "fvr/error.h"
+#include "fvr/io/stack.h"
+#include "fvr/io/view_list.h"
+#include "fvr/io/volume_io.h"
+#include "fvr/memory.h"
+#include "parse.h"
+
+namespace fvr::cli {
+
+namespace {
+
+constexpr std::int64_t kMaxSide = 100000;
+
+// --grid NX,NY,NZ --spacing S[,S,S] [--origin X,Y,Z], or --like VOLUME.
+VolumeGeometry grid_from_flags(const TomographyArgs& a) {
+  VolumeGeometry g;
+  if (!a.like.empty()) {
+    const io::VolumeInfo info = io::read_volume_info(a.like);
+    g.size = info.size;
+    g.spacing = info.spacing;
+    g.origin = info.origin;
+    g.direction = info.direction;
+    return g;
+  }
+  const Vec3 n = parse_vec3(a.grid, "--grid");
+  for (int i = 0; i < 3; ++i) {
+    if (n[i] != std::floor(n[i]) || n[i] < 1 || n[i] > kMaxSide)
+      throw UsageError("--grid: expected three whole numbers 1 to 100000, got '" + a.grid + "'");
+    g.size[i] = static_cast<std::int64_t>(n[i]);
+  }
+  if (a.spacing.find(',') == std::string::npos) {
+    const double s = parse_number(a.spacing, "--spacing");
+    g.spacing = {s, s, s};
+  } else {
+    g.spacing = parse_vec3(a.spacing, "--spacing");
+  }
+  for (int i = 0; i < 3; ++i)
+    if (!(g.spacing[i] > 0)) throw UsageError("--spacing: must be positive");
+  if (!a.origin.empty()) g.origin = parse_vec3(a.origin, "--origin");
+  return g;
+}
+
+// A cube of max(W, H) voxels of the pixel spacing about the views' mean centre.
+VolumeGeometry default_grid(const io::ViewList& list) {
+  VolumeGeometry g;
+  const std::int64_t n = std::max(list.width, list.height);
+  g.size = {n, n, n};
+  g.spacing = {list.pixel_spacing, list.pixel_spacing, list.pixel_spacing};
+  Vec3 sum{0, 0, 0};
+  for (const ViewRequest& r : list.views) {
+    if (!r.center) return g;
+    sum = sum + *r.center;
+  }
+  const Vec3 c = (1.0 / static_cast<double>(list.views.size())) * sum;
+  const double half = (static_cast<double>(n) - 1) / 2 * list.pixel_spacing;
+  g.origin = c - Vec3{half, half, half};
+  return g;
+}
+
+void check_grid_memory(const VolumeGeometry& g) {
+  const double bytes = static_cast<double>(g.size[0]) * static_cast<double>(g.size[1]) *
+                       static_cast<double>(g.size[2]) * sizeof(float);
+  if (bytes > static_cast<double>(available_memory())) {
+    std::ostringstream s;
+    s << "the grid " << g.size[0] << " x " << g.size[1] << " x " << g.size[2] << " needs "
+      << format_bytes(bytes) << " for the volume alone, only "
+      << format_bytes(static_cast<double>(available_memory())) << " available";
+    throw Error(s.str());
+  }
+}
+
+bool same_spacing(double a, double b) {
+  return std::abs(a - b) <= 1e-6 * std::max(a, b);
+}
+
+}  // namespace
+
+void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
+  cmd.add_option("stack", a.stack,
+                 "Projection stack W x H x V (.nrrd .nhdr .mha .mhd .nii .nii.gz .mrc .mrcs "
+                 ".map .rec .tif .tiff)")
+      ->required();
+  cmd.add_option("--geometry", a.geometry, "View list JSON of the stack's views")->required();
+  cmd.add_option("-o,--output", a.output,
+                 "Output volume: .nrrd .nhdr .mha .mhd .nii .nii.gz .vtk .mrc .map .rec .tif")
+      ->required();
+  auto* like = cmd.add_option("--like", a.like, "Output grid: that of this volume file");
+  auto* grid = cmd.add_option("--grid", a.grid, "Output grid size NX,NY,NZ (with --spacing)");
+  like->excludes(grid);
+  cmd.add_option("--spacing", a.spacing, "Voxel spacing S or SX,SY,SZ for --grid")->needs(grid);
+  cmd.add_option("--origin", a.origin, "World position X,Y,Z of voxel 0 for --grid (default 0)")
+      ->needs(grid);
+  cmd.add_option("--kernel", a.kernel,
+                 "nearest, trilinear, hamming-sinc, pocs or kaiser-bessel (default)");
+  cmd.add_option("--kernel-width", a.kernel_width, "Kernel width in spectrum samples");
+  cmd.add_option("--kernel-file", a.kernel_file,
+                 "A filter made by fvr filter design (FILTER.json)");
+  cmd.add_option("--pad", a.pad, "Zero-padding (oversampling) factor, default 2");
+  cmd.add_option("--tolerance", a.tolerance,
+                 "Pick kernel, width, padding and precision to meet this relative error");
+  cmd.add_option("--precision", a.precision, "float or double")
+      ->check(CLI::IsMember({"float", "double"}));
+  cmd.add_option("--threads", a.threads, "Threads (default: all cores)");
+  cmd.add_flag("-q,--quiet", a.quiet, "No progress or summary on stderr");
+}
+
+SpectrumOptions tomography_spectrum_options(const TomographyArgs& a) {
+  SpectrumOptions o;
+  if (!a.kernel.empty()) o.kernel = parse_kernel_type(a.kernel);
+  if (a.kernel_width < 0) throw UsageError("--kernel-width: must be positive");
+  o.kernel_width = a.kernel_width;
+  if (a.pad != 0 && !(a.pad >= 1)) throw UsageError("--pad: the padding factor must be at least 1");
+  o.oversampling = a.pad;
+  if (!(a.tolerance >= 0) || !std::isfinite(a.tolerance))
+    throw UsageError("--tolerance: must be a positive number");
+  check_kernel_choice(a.tolerance, a.kernel);
+  o.tolerance = a.tolerance;
+  if (a.precision == "float") o.precision = Precision::single;
+  if (a.precision == "double") o.precision = Precision::double_;
+  check_threads(a.threads);
+  o.threads = a.threads;
+  if (!a.kernel_file.empty()) {
+    if (!a.kernel.empty() || a.tolerance > 0 || a.kernel_width > 0)
+      throw UsageError(
+          "--kernel-file gives the kernel; leave out --kernel, --kernel-width, --tolerance");
+    auto [kernel, sigma] = read_kernel_file(a.kernel_file);
+    o.custom_kernel = kernel;
+    if (a.pad == 0) o.oversampling = sigma;
+  }
+  choose_settings(o);  // reject bad combinations before any work
+  return o;
+}
+
+TomographyInput load_tomography(const TomographyArgs& a, bool grid_required, Progress& progress) {
+  // Step 1: inputs protected; the grid and the output checked before anything is read.
+  io::protect_inputs(io::volume_files(a.stack));
+  io::protect_inputs({a.geometry, a.kernel_file});
+  if (!a.like.empty()) io::protect_inputs(io::volume_files(a.like));
+  if (grid_required && a.like.empty() && a.grid.empty())
+    throw UsageError("give the output grid: --like VOLUME or --grid NX,NY,NZ --spacing S");
+  if (!a.grid.empty() && a.spacing.empty()) throw UsageError("--grid needs --spacing S[,S,S]");
+  const bool flags_grid = !a.like.empty() || !a.grid.empty();
+  TomographyInput in;
+  if (flags_grid) in.grid = grid_from_flags(a);
+
+  // Step 2: the view list, and the stack's header against it.
+  progress.update("reading views", 0);
+  const io::ViewList list = io::read_view_list(a.geometry);
+  if (!flags_grid) in.grid = default_grid(list);
+  io::check_volume_output(in.grid, a.output);
+  check_grid_memory(in.grid);
+  const io::StackInfo info = io::read_stack_info(a.stack);
+  if (info.width != list.width || info.height != list.height) {
+    std::ostringstream s;
+    s << "the stack '" << a.stack << "' holds images of " << info.width << "x" << info.height
+      << ", but '" << a.geometry << "' gives views of " << list.width << "x" << list.height;
+    throw Error(s.str());
+  }
+  if (info.views != static_cast<int>(list.views.size()))
+    throw Error("the stack '" + a.stack + "' holds " + std::to_string(info.views) +
+                " views, but '" + a.geometry + "' lists " + std::to_string(list.views.size()));
+  if (!same_spacing(info.pixel_spacing, list.pixel_spacing)) {
+    std::ostringstream s;
+    s.precision(9);
+    s << "the stack '" << a.stack << "' has pixel spacing " << info.pixel_spacing << ", but '"
+      << a.geometry << "' gives " << list.pixel_spacing;
+    throw Error(s.str());
+  }
+
+  // Step 3: the pixels (finite, or refused), with the view list's pixel spacing.
+  progress.update("reading stack", 0);
+  in.images = io::read_stack(a.stack, available_memory());
+  for (Image& img : in.images) img.pixel_spacing = list.pixel_spacing;
+  in.views = io::resolve_views(list, in.grid);
+  in.description = std::to_string(in.views.size()) + " views of " + std::to_string(list.width) +
+                   "x" + std::to_string(list.height) + " (" + a.stack + ")";
+  return in;
+}
+
+}  // namespace fvr::cli
