@@ -1,0 +1,329 @@
+// fvr render's stacks and view lists (--stack, --geometry, --tilt-axis, --arc, --random-views)
+// and the input checks of fvr reconstruct, through the binary.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_support.h"
+#include "fvr/image.h"
+#include "fvr/io/image_output.h"
+#include "fvr/io/stack.h"
+#include "fvr/io/view_list.h"
+#include "fvr/io/volume_io.h"
+#include "fvr/view.h"
+#include "fvr/volume.h"
+
+namespace fs = std::filesystem;
+using fvr::Image;
+using fvr::Vec3;
+using fvr::View;
+
+namespace {
+
+using Result = fvr::testing::CommandResult;
+
+constexpr std::size_t kGiB = std::size_t{1} << 30;
+const std::string kVolume = "--phantom blobs --size-3d 32 -q";
+
+#define EXPECT_MESSAGE(result, text) \
+  EXPECT_NE((result).output.find(text), std::string::npos) << (result).output
+
+std::string text_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// max |a - b| / max |b| over two images of one size.
+double relative_difference(const Image& a, const Image& b) {
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  if (a.pixels.size() != b.pixels.size()) return 1;
+  double diff = 0, top = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    diff = std::max(diff, std::abs(double(a.pixels[i]) - b.pixels[i]));
+    top = std::max(top, std::abs(double(b.pixels[i])));
+  }
+  return diff / top;
+}
+
+std::string vec(Vec3 v) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g", v.x, v.y, v.z);
+  return buf;
+}
+
+// The view flags that render exactly this view.
+std::string view_flags(const View& v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, " --size %dx%d --pixel-spacing %.17g", v.width, v.height,
+                v.pixel_spacing);
+  return "--view-dir " + vec(v.direction) + " --up " + vec(v.up) + " --center " + vec(v.center) +
+         buf;
+}
+
+std::vector<View> views_of(const std::string& path) {
+  fvr::VolumeGeometry unused;
+  unused.size = {1, 1, 1};
+  return fvr::io::resolve_views(fvr::io::read_view_list(path), unused);
+}
+
+class StackCli : public fvr::testing::CliTest {
+ protected:
+  Result render(const std::string& args) const { return run("render " + kVolume + " " + args); }
+  bool exists(const std::string& name) const { return fs::exists(path(name)); }
+};
+
+TEST_F(StackCli, OrbitStackAndItsGeometryRenderTheSamePixelsAgain) {
+  const Result first =
+      render("--orbit 8 --azimuth 7 --stack " + path("s.nrrd") + " --geometry " + path("v.json"));
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_FALSE(exists("fvr.png"));  // -o is optional with --stack
+  const std::string geometry = text_of(path("v.json"));
+  const Result again = render("--geometry " + path("v.json") + " --stack " + path("t.mrcs"));
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_EQ(text_of(path("v.json")), geometry);  // read, never written over
+  const auto s = fvr::io::read_stack(path("s.nrrd"), kGiB);
+  const auto t = fvr::io::read_stack(path("t.mrcs"), kGiB);
+  ASSERT_EQ(s.size(), 8u);
+  ASSERT_EQ(t.size(), 8u);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    EXPECT_LT(relative_difference(t[i], s[i]), 1e-6) << "view " << i;
+}
+
+TEST_F(StackCli, EachStackViewIsTheSingleViewRenderOfItsFlags) {
+  ASSERT_EQ(
+      render("--orbit 4 --azimuth 10 --stack " + path("s.nrrd") + " --geometry " + path("v.json"))
+          .status,
+      0);
+  const auto stack = fvr::io::read_stack(path("s.nrrd"), kGiB);
+  const auto views = views_of(path("v.json"));
+  ASSERT_EQ(stack.size(), 4u);
+  ASSERT_EQ(views.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    // The orbit's view i is the base view turned by 90 i degrees: --azimuth 10 + 90 i.
+    const std::string one = path("az" + std::to_string(i) + ".nrrd");
+    const Result r = render("--azimuth " + std::to_string(10 + 90 * i) + " -o " + one);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_LT(relative_difference(fvr::io::read_image(one), stack[i]), 1e-5) << "view " << i;
+    // And the same view from its geometry entry's flags.
+    const std::string flagged = path("flags" + std::to_string(i) + ".nrrd");
+    ASSERT_EQ(render(view_flags(views[i]) + " -o " + flagged).status, 0);
+    EXPECT_LT(relative_difference(fvr::io::read_image(flagged), stack[i]), 1e-5) << "view " << i;
+  }
+}
+
+TEST_F(StackCli, TiltAxisViewsArePerpendicularToTheAxisAndEvenlyTurned) {
+  const Result r = render("--tilt-axis 1,1,0 --orbit 6 --stack " + path("t.tif") + " --geometry " +
+                          path("t.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto views = views_of(path("t.json"));
+  ASSERT_EQ(views.size(), 6u);
+  const Vec3 axis{1 / std::sqrt(2.0), 1 / std::sqrt(2.0), 0};
+  // The first view: the default direction (0, 1, 0) made perpendicular to the axis.
+  const Vec3 first{-1 / std::sqrt(2.0), 1 / std::sqrt(2.0), 0};
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(views[0].direction[a], first[a], 1e-12);
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    EXPECT_NEAR(fvr::dot(views[i].direction, axis), 0, 1e-12) << "view " << i;
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(views[i].up[a], axis[a], 1e-12) << "view " << i;
+    EXPECT_NEAR(fvr::dot(views[i].direction, views[0].direction), std::cos(M_PI / 3 * i), 1e-12);
+  }
+  EXPECT_EQ(fvr::io::read_stack(path("t.tif"), kGiB).size(), 6u);
+}
+
+TEST_F(StackCli, ArcSpreadsTheOrbitOverItsDegrees) {
+  ASSERT_EQ(render("--orbit 4 --arc 180 --stack " + path("a.mha") + " --geometry " + path("a.json"))
+                .status,
+            0);
+  const auto views = views_of(path("a.json"));
+  ASSERT_EQ(views.size(), 4u);
+  for (std::size_t i = 0; i < views.size(); ++i)
+    EXPECT_NEAR(fvr::dot(views[i].direction, views[0].direction), std::cos(M_PI / 4 * i), 1e-12);
+}
+
+TEST_F(StackCli, RandomViewsAreUnitOrthogonalRepeatableAndRenderAsTheirFlags) {
+  ASSERT_EQ(render("--random-views 5 --seed 3 --stack " + path("r.nrrd") + " --geometry " +
+                   path("r.json"))
+                .status,
+            0);
+  ASSERT_EQ(render("--random-views 5 --seed 3 --geometry " + path("same.json") + " --stack " +
+                   path("same.nrrd"))
+                .status,
+            0);
+  ASSERT_EQ(render("--random-views 5 --seed 4 --geometry " + path("other.json") + " --stack " +
+                   path("other.nrrd"))
+                .status,
+            0);
+  EXPECT_EQ(text_of(path("r.json")), text_of(path("same.json")));
+  EXPECT_NE(text_of(path("r.json")), text_of(path("other.json")));
+  const auto views = views_of(path("r.json"));
+  const auto stack = fvr::io::read_stack(path("r.nrrd"), kGiB);
+  ASSERT_EQ(views.size(), 5u);
+  ASSERT_EQ(stack.size(), 5u);
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    EXPECT_NEAR(fvr::norm(views[i].direction), 1, 1e-12);
+    EXPECT_NEAR(fvr::dot(views[i].direction, views[i].up), 0, 1e-12);
+    EXPECT_EQ(views[i].width, views[0].width);
+    const std::string one = path("one" + std::to_string(i) + ".nrrd");
+    ASSERT_EQ(render(view_flags(views[i]) + " -o " + one).status, 0);
+    EXPECT_LT(relative_difference(fvr::io::read_image(one), stack[i]), 1e-5) << "view " << i;
+  }
+}
+
+TEST_F(StackCli, ContradictingFlagsAreUsageErrorsAndWriteNothing) {
+  ASSERT_EQ(render("--orbit 3 --geometry " + path("v.json") + " -o " + path("f%d.nrrd")).status, 0);
+  const std::string geometry = text_of(path("v.json"));
+  const std::string s = " --stack " + path("s.nrrd");
+  const std::pair<std::string, std::string> cases[] = {
+      {"--geometry " + path("v.json") + " --size 16x16" + s, "leave out --size"},
+      {"--geometry " + path("v.json") + " --orbit 3" + s, "leave out --orbit"},
+      {"--random-views 3 --orbit 3" + s, "leave out --orbit"},
+      {"--random-views 0" + s, "--random-views: must be 1"},
+      {"--seed 3" + s, "--seed needs --random-views"},
+      {"--arc 180" + s, "--arc needs --orbit"},
+      {"--orbit 2 --arc 0" + s, "--arc"},
+      {"--tilt-axis 0,0,0" + s, "zero vector"},
+      {"--tilt-axis 1,0,0 --up 0,1,0" + s, "leave out --up"},
+      {"--stack " + path("s.png"), "unsupported extension"},
+      {"--colormap hot" + s, "colour"},
+      {"--orbit 2 --geometry " + path("new.txt") + s, "a view list is a .json file"},
+      {"--geometry " + path("v.json") + " -o " + path("one.nrrd") + s, "frame-number field"},
+      {"--orbit 2 --stack " + path("v.json"), "unsupported extension"},
+  };
+  for (const auto& [args, message] : cases) {
+    const Result r = render(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_MESSAGE(r, message);
+    EXPECT_FALSE(exists("s.nrrd")) << args;
+    EXPECT_FALSE(exists("new.txt")) << args;
+  }
+  EXPECT_EQ(text_of(path("v.json")), geometry);
+}
+
+TEST_F(StackCli, AStackNeverOverwritesTheInputVolume) {
+  fvr::Volume v({8, 8, 8}, {1, 1, 1});
+  v.at(4, 4, 4) = 1;
+  fvr::io::write_volume(v, path("vol.nrrd"));
+  const std::string before = text_of(path("vol.nrrd"));
+  const Result r = run("render " + path("vol.nrrd") + " -q --stack " + path("vol.nrrd"));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_MESSAGE(r, "refusing to write");
+  EXPECT_EQ(text_of(path("vol.nrrd")), before);
+}
+
+TEST_F(StackCli, ABadViewListIsARuntimeErrorNamingTheView) {
+  std::ofstream(path("bad.json"))
+      << R"({"pixel_spacing": 1, "size": [8, 8], "views": [)"
+         R"({"view_dir": [0, 1, 0], "up": [0, 0, 1]}, {"view_dir": [0, 0, 1], "up": [0, 0, 3]}]})";
+  const Result r = render("--geometry " + path("bad.json") + " --stack " + path("s.nrrd"));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_MESSAGE(r, "view 1: the up vector is parallel");
+  EXPECT_FALSE(exists("s.nrrd"));
+}
+
+TEST_F(StackCli, InfoPrintsTheVoxelSizeOfAnMrcMap) {
+  fvr::Volume v({6, 5, 4}, {1.06, 1.06, 2.12}, {10, 20, 30});
+  fvr::io::write_volume(v, path("map.map"));
+  const Result r = run("info " + path("map.map"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_MESSAGE(r, "MRC");
+  EXPECT_MESSAGE(r, "spacing      1.06 1.06 2.12");
+  EXPECT_MESSAGE(r, "origin       10 20 30");
+}
+
+// ---------------------------------------------------------------------------------------------
+// fvr reconstruct refuses bad input before any work: exit 1 (runtime) or 2 (usage), no output.
+
+class TomographyInputCli : public fvr::testing::CliTest {
+ protected:
+  void SetUp() override {
+    CliTest::SetUp();
+    ASSERT_EQ(run("render " + kVolume + " --orbit 4 --stack " + path("s.nrrd") + " --geometry " +
+                  path("v.json"))
+                  .status,
+              0);
+  }
+  Result reconstruct(const std::string& args) const {
+    return run("reconstruct -q " + args + " -o " + path("out.nrrd"));
+  }
+  bool output_written() const { return fs::exists(path("out.nrrd")); }
+};
+
+TEST_F(TomographyInputCli, StackAndGeometryThatDisagreeAreRefused) {
+  // A stack of another size, one of another view count, one with NaN pixels.
+  std::vector<Image> small(4, Image(5, 5, 1));
+  fvr::io::write_stack(small, path("small.nrrd"));
+  const auto views = fvr::io::read_stack(path("s.nrrd"), kGiB);
+  fvr::io::write_stack({views[0], views[1], views[2]}, path("three.nrrd"));
+  fvr::Volume nan({views[0].width, views[0].height, 4}, {1, 1, 1});
+  nan.data[3] = std::numeric_limits<float>::quiet_NaN();
+  fvr::io::write_volume(nan, path("nan.nrrd"));
+  Image wide = views[0];
+  wide.pixel_spacing = 2;
+  fvr::io::write_stack({wide, wide, wide, wide}, path("wide.nrrd"));
+  const std::string g = " --geometry " + path("v.json") + " --grid 8,8,8 --spacing 1";
+  const std::pair<std::string, std::string> cases[] = {
+      {path("small.nrrd") + g, "holds images of 5x5"},
+      {path("three.nrrd") + g, "holds 3 views"},
+      {path("nan.nrrd") + g, "1 NaN or infinite pixels"},
+      {path("wide.nrrd") + g, "pixel spacing 2"},
+      {path("s.nrrd") + " --geometry " + path("v.json") +
+           " --grid 100000,100000,100000 --spacing 1",
+       "needs"},
+      {path("missing.nrrd") + g, "missing.nrrd"},
+  };
+  for (const auto& [args, message] : cases) {
+    const Result r = reconstruct(args);
+    EXPECT_EQ(r.status, 1) << args << "\n" << r.output;
+    EXPECT_MESSAGE(r, message);
+    EXPECT_FALSE(output_written()) << args;
+  }
+}
+
+TEST_F(TomographyInputCli, DegenerateViewsAreRefused) {
+  std::ofstream(path("bad.json"))
+      << R"({"pixel_spacing": 1, "size": [32, 32], "views": [)"
+         R"({"view_dir": [0, 1, 0], "up": [0, 0, 1]}, {"view_dir": [0, 0, 0], "up": [0, 0, 1]},)"
+         R"({"view_dir": [1, 0, 0], "up": [0, 0, 1]}, {"view_dir": [1, 1, 0], "up": [0, 0, 1]}]})";
+  const Result r = reconstruct(path("s.nrrd") + " --geometry " + path("bad.json"));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_MESSAGE(r, "view 1: the view direction is the zero vector");
+  EXPECT_FALSE(output_written());
+}
+
+TEST_F(TomographyInputCli, BadFlagsAreUsageErrors) {
+  const std::string in = path("s.nrrd") + " --geometry " + path("v.json");
+  const std::pair<std::string, std::string> cases[] = {
+      {in + " --method fourier --iterations 5", "--method fourier is one pass"},
+      {in + " --iterations 0", "--iterations"},
+      {in + " --tikhonov -1", "--tikhonov"},
+      {in + " --grid 8,8,8", "--grid needs --spacing"},
+      {in + " --grid 8,8 --spacing 1", "--grid"},
+      {in + " --grid 8,8,8 --spacing 0", "--spacing"},
+      {in + " --like " + path("s.nrrd") + " --grid 8,8,8 --spacing 1", "excludes"},
+      {in + " --kernel trilinear --tolerance 1e-4", "--tolerance"},
+      {in + " --threads -1", "--threads"},
+  };
+  for (const auto& [args, message] : cases) {
+    const Result r = reconstruct(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_MESSAGE(r, message);
+    EXPECT_FALSE(output_written()) << args;
+  }
+  // The output may not be an input, nor of a format that cannot be written.
+  const Result self = run("reconstruct -q " + in + " -o " + path("s.nrrd"));
+  EXPECT_EQ(self.status, 2) << self.output;
+  EXPECT_MESSAGE(self, "refusing to write");
+  const Result png = run("reconstruct -q " + in + " -o " + path("out.png"));
+  EXPECT_EQ(png.status, 2) << png.output;
+  EXPECT_MESSAGE(png, "unsupported file extension");
+}
+
+}  // namespace
