@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   fvr::cli::add_filter_command(app);
   fvr::cli::add_view_command(app);
   fvr::cli::add_find_command(app);
+  fvr::cli::add_backproject_command(app);
   fvr::cli::add_reconstruct_command(app);
   try {
     app.parse(argc, argv);
