@@ -190,6 +190,7 @@ TEST_F(StackCli, ContradictingFlagsAreUsageErrorsAndWriteNothing) {
       {"--arc 180" + s, "--arc needs --orbit"},
       {"--orbit 2 --arc 0" + s, "--arc"},
       {"--tilt-axis 0,0,0" + s, "zero vector"},
+      {"--tilt-axis 1,2" + s, "expected three numbers"},
       {"--tilt-axis 1,0,0 --up 0,1,0" + s, "leave out --up"},
       {"--stack " + path("s.png"), "unsupported extension"},
       {"--colormap hot" + s, "colour"},

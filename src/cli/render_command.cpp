@@ -107,10 +107,12 @@ ViewSource view_source(const RenderArgs& a) {
   if (given(a, "--arc") && !a.orbit_given) throw UsageError("--arc needs --orbit N");
   if (!std::isfinite(a.arc) || a.arc == 0 || std::abs(a.arc) > 3600)
     throw UsageError("--arc: degrees, not 0, at most 3600 in size");
-  if (!a.tilt_axis.empty())
+  if (!a.tilt_axis.empty()) {
     for (const char* flag : {"--up", "--elevation", "--roll"})
       if (given(a, flag))
         throw UsageError(std::string("--tilt-axis sets the up vector; leave out ") + flag);
+    tilt_request({}, parse_vec3(a.tilt_axis, "--tilt-axis"));  // a bad axis before any work
+  }
   if (a.orbit_given) src.count = a.orbit;
   return src;
 }
