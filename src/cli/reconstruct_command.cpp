@@ -110,7 +110,8 @@ void add_reconstruct_command(CLI::App& app) {
       ->each([args](const std::string&) { args->iterations_given = true; });
   cmd->add_option("--tikhonov", args->tikhonov, "cg: regularisation lambda >= 0 (default 0)")
       ->each([args](const std::string&) { args->tikhonov_given = true; });
-  cmd->add_flag("--nonneg", args->nonneg, "cg: keep the volume >= 0 (projected steps)");
+  cmd->add_flag("--nonneg", args->nonneg,
+                "cg: keep the volume >= 0 (projected gradient steps, FISTA)");
   cmd->add_flag("--json", args->json,
                 "One JSON line per iteration {\"iteration\": i, \"residual\": r} and a summary "
                 "line on stdout");
