@@ -197,6 +197,7 @@ TEST_F(StackCli, ContradictingFlagsAreUsageErrorsAndWriteNothing) {
       {"--orbit 2 --geometry " + path("new.txt") + s, "a view list is a .json file"},
       {"--geometry " + path("v.json") + " -o " + path("one.nrrd") + s, "frame-number field"},
       {"--orbit 2 --stack " + path("v.json"), "unsupported extension"},
+      {"-o " + path("s.nrrd") + s, "--stack names the same file as -o"},
   };
   for (const auto& [args, message] : cases) {
     const Result r = render(args);

@@ -262,8 +262,9 @@ void run(const RenderArgs& a) {
   if (!a.stack.empty()) io::check_stack_output(a.stack);
   const bool write_geometry = !a.geometry.empty() && !view_src.list;
   if (write_geometry) check_geometry_output(a.geometry);
-  if (!a.stack.empty() && a.stack == a.geometry)
-    throw UsageError("--stack and --geometry name the same file");
+  if (!a.stack.empty() && (a.stack == a.geometry || (write_images && a.stack == a.output)))
+    throw UsageError("--stack names the same file as " +
+                     std::string(a.stack == a.geometry ? "--geometry" : "-o"));
   const ViewRequest request = view_request(a);
   RenderOptions options = render_options(a);
 
