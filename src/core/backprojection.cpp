@@ -108,12 +108,14 @@ void AdjointGrid<T>::image_spectrum(const SliceGrid& s, const View& view, const 
 
 template <typename T>
 void AdjointGrid<T>::spread_all(const std::vector<SliceSample>& samples,
-                                const std::vector<std::complex<T>>& values) {
+                                const std::vector<std::complex<T>>& values, SpectrumGrid<T>* second,
+                                const std::vector<T>* density) {
   const long Mz = grid.padded[2];
   const int chunks = std::max(1, std::min<int>(threads, static_cast<int>(Mz)));
   parallel_for(chunks, threads, [&](std::int64_t c0, std::int64_t c1) {
     for (std::int64_t c = c0; c < c1; ++c)
-      spread(grid, kernel, samples, values.data(), Mz * c / chunks, Mz * (c + 1) / chunks);
+      spread(grid, kernel, samples, values.data(), Mz * c / chunks, Mz * (c + 1) / chunks, second,
+             density ? density->data() : nullptr);
   });
 }
 
@@ -137,8 +139,8 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
 
 template <typename T>
 template <typename Out>
-void AdjointGrid<T>::finish(Out* out, bool adjoint) {
-  fold_ghosts(grid, threads);
+void AdjointGrid<T>::finish(Out* out, bool adjoint, bool fold) {
+  if (fold) fold_ghosts(grid, threads);
   const long Mx = grid.padded[0], My = grid.padded[1], Mz = grid.padded[2];
   // Undo the centring phase. The complex-to-real transform counts the columns 0 < m_x < M_x/2
   // twice (m_x and -m_x) and takes the Hermitian part of the columns 0 and M_x/2: the adjoint
@@ -199,8 +201,8 @@ void AdjointGrid<T>::finish(Out* out, bool adjoint) {
                                                       FftwArray<std::complex<T>>&);                \
   template void AdjointGrid<T>::image_spectrum<double>(                                            \
       const SliceGrid&, const View&, const double*, FftwArray<std::complex<T>>&);                  \
-  template void AdjointGrid<T>::finish<float>(float*, bool);                                       \
-  template void AdjointGrid<T>::finish<double>(double*, bool);
+  template void AdjointGrid<T>::finish<float>(float*, bool, bool);                                 \
+  template void AdjointGrid<T>::finish<double>(double*, bool, bool);
 FVR_ADJOINT_GRID(float)
 FVR_ADJOINT_GRID(double)
 #undef FVR_ADJOINT_GRID

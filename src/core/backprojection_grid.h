@@ -38,18 +38,21 @@ struct AdjointGrid {
   template <typename S>
   void image_spectrum(const SliceGrid& s, const View& view, const S* pixels,
                       FftwArray<std::complex<T>>& half);
-  // Spreads values at the samples, all threads (each its slab of z).
+  // Spreads values at the samples, all threads (each its slab of z); with `second`, the
+  // densities onto it with the same taps.
   void spread_all(const std::vector<SliceSample>& samples,
-                  const std::vector<std::complex<T>>& values);
+                  const std::vector<std::complex<T>>& values, SpectrumGrid<T>* second = nullptr,
+                  const std::vector<T>* density = nullptr);
   // Adds the adjoint of one view's projection of `pixels`.
   template <typename S>
   void add_adjoint(const View& view, const S* pixels);
   // Folds the ghosts, undoes the centring phase, inverse transforms, crops, premultiplies and
   // scales by output_scale into out (voxel_count values). `adjoint`: the transpose of the
   // forward transform (columns 0 < m_x < M_x/2 halved); otherwise the unnormalised inverse DFT
-  // of the spectrum the spread samples and their mirrors make. Frees the grid.
+  // of the spectrum the spread samples and their mirrors make. `fold`: the ghosts are still to
+  // be folded. Frees the grid.
   template <typename Out>
-  void finish(Out* out, bool adjoint);
+  void finish(Out* out, bool adjoint, bool fold = true);
 
   VolumeGeometry geom;
   Settings settings;

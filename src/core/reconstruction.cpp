@@ -59,6 +59,7 @@ void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
 // without the step, 5.4e-2 on the first with slabs 1 / D_u and no step; a second step gains
 // 20% more for 60% more time.
 constexpr double kSlabFactor = 3;
+constexpr int kFourierWidth = 3;
 
 // The density of the views' central planes at the samples of view v: sum over the views u of
 // D_u tri(D_u eta . n_u), a plane smeared over the 1 / D_u its samples stand for (D_u the
@@ -279,7 +280,19 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   rep = ReconstructionReport{};
   Settings settings;
   const Kernel kernel = detail::resolve_kernel(opt.spectrum, settings);
-  rep.settings = settings;
+  // The direct Fourier pass: unless a kernel or tolerance was asked for, Kaiser-Bessel of
+  // width 3 (the density of the planes, not the kernel, limits its error: 3.9e-3 against
+  // 5.2e-3 with width 5 on 64^3 blobs from 180 views, and 125 / 27 times the taps)
+  Settings fourier_settings = settings;
+  Kernel fourier_kernel = kernel;
+  const SpectrumOptions& so = opt.spectrum;
+  if (!so.kernel && so.kernel_width == 0 && so.tolerance == 0 && !so.custom_kernel) {
+    SpectrumOptions narrow = so;
+    narrow.kernel = KernelType::kaiser_bessel;
+    narrow.kernel_width = kFourierWidth;
+    fourier_kernel = detail::resolve_kernel(narrow, fourier_settings);
+  }
+  rep.settings = opt.method == ReconstructionMethod::fourier ? fourier_settings : settings;
   const int threads = opt.spectrum.threads > 0 ? opt.spectrum.threads : hardware_threads();
   // What it holds at once, before anything is allocated: two spectra (the density's and the
   // data's), the volume (and for cg the start, the iterates and the stacks)
@@ -297,10 +310,10 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
 
   if (opt.method == ReconstructionMethod::fourier) {
     if (settings.precision == Precision::single)
-      direct_fourier<float>(grid, views, images, settings, kernel, threads,
+      direct_fourier<float>(grid, views, images, fourier_settings, fourier_kernel, threads,
                             opt.spectrum.memory_limit, out.data.data());
     else
-      direct_fourier<double>(grid, views, images, settings, kernel, threads,
+      direct_fourier<double>(grid, views, images, fourier_settings, fourier_kernel, threads,
                              opt.spectrum.memory_limit, out.data.data());
     return out;
   }
@@ -314,10 +327,10 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   // conjugate gradients from zero spend their first iterations on what that gets in one pass
   Volume start(grid.size, grid.spacing, grid.origin, grid.direction);
   if (settings.precision == Precision::single)
-    direct_fourier<float>(grid, views, images, settings, kernel, threads, opt.spectrum.memory_limit,
-                          start.data.data());
+    direct_fourier<float>(grid, views, images, fourier_settings, fourier_kernel, threads,
+                          opt.spectrum.memory_limit, start.data.data());
   else
-    direct_fourier<double>(grid, views, images, settings, kernel, threads,
+    direct_fourier<double>(grid, views, images, fourier_settings, fourier_kernel, threads,
                            opt.spectrum.memory_limit, start.data.data());
   std::vector<double> x0(start.data.begin(), start.data.end());
   start.data = {};

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "fvr/threads.h"
 #include "gather.h"
@@ -70,13 +71,26 @@ std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads) {
 namespace {
 
 template <typename T>
-using SpreadFn = void (*)(SpectrumGrid<T>&, const TapTables<T>&, const SliceSample*,
-                          const std::complex<T>*, std::size_t, long, long);
+using SpreadFn = void (*)(SpectrumGrid<T>&, SpectrumGrid<T>*, const TapTables<T>&,
+                          const SliceSample*, const std::complex<T>*, const T*, std::size_t, long,
+                          long);
 
+template <typename V>
+[[gnu::always_inline]] inline void store(void* p, V v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
+// Each tap row of W x samples is one vector of 2 WP reals (interleaved re, im; the lanes past
+// W weigh 0 and add 0 to columns of the same row, inside its ghost and tail columns): the row's
+// weights times the value, times the row's y and z weights, added in place. With `second`,
+// the real `density[i]` is spread onto it with the same weights.
 template <int W, typename T>
-void spread_w(SpectrumGrid<T>& G, const TapTables<T>& taps, const SliceSample* samples,
-              const std::complex<T>* values, std::size_t count, long z0, long z1) {
+FVR_TARGET_CLONES void spread_w(SpectrumGrid<T>& G, SpectrumGrid<T>* second,
+                                const TapTables<T>& taps, const SliceSample* samples,
+                                const std::complex<T>* values, const T* density, std::size_t count,
+                                long z0, long z1) {
   constexpr int WP = padded_width(W);
+  using Row = simd<T, 2 * WP>;
   const long My = G.padded[1], Mz = G.padded[2];
   for (std::size_t i = 0; i < count; ++i) {
     const Vec3 kappa = samples[i].kappa;
@@ -88,20 +102,27 @@ void spread_w(SpectrumGrid<T>& G, const TapTables<T>& taps, const SliceSample* s
     for (int t = 0; t < W; ++t) any |= iz[t] >= z0 && iz[t] < z1;
     if (!any) continue;
     long mx, my;
-    const auto wx = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], mx);
+    const Row wxx = tap_weights<W, 2 * WP>(taps.x.data(), taps.degree, kappa.x * G.padded[0], mx);
     const auto wy = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.y * My, my);
     long iy[W];
     wrapped<W>(my < 0 ? my + My : my, My, iy);
-    const std::complex<T> v = values[i];
+    // (re, im) repeated, and (density, 0), across the row
+    T pair[2 * WP], dens[2 * WP] = {};
+    for (int l = 0; l < WP; ++l) {
+      pair[2 * l] = values[i].real();
+      pair[2 * l + 1] = values[i].imag();
+      if (second) dens[2 * l] = density[i];
+    }
+    const Row v = load<Row>(pair) * wxx, r = load<Row>(dens) * wxx;
     for (int tz = 0; tz < W; ++tz) {
       if (iz[tz] < z0 || iz[tz] >= z1) continue;
       for (int ty = 0; ty < W; ++ty) {
         const T w = wz[tz] * wy[ty];
-        const T re = w * v.real(), im = w * v.imag();
         T* p = reinterpret_cast<T*>(G.at(mx, iy[ty], iz[tz]));
-        for (int tx = 0; tx < W; ++tx) {
-          p[2 * tx] += wx[tx] * re;
-          p[2 * tx + 1] += wx[tx] * im;
+        store(p, load<Row>(p) + w * v);
+        if (second) {
+          T* q = reinterpret_cast<T*>(second->at(mx, iy[ty], iz[tz]));
+          store(q, load<Row>(q) + w * r);
         }
       }
     }
@@ -118,25 +139,35 @@ SpreadFn<T> spread_function(int width) {
 
 template <typename T>
 void spread(SpectrumGrid<T>& grid, const Kernel& kernel, const std::vector<SliceSample>& samples,
-            const std::complex<T>* values, long z0, long z1) {
+            const std::complex<T>* values, long z0, long z1, SpectrumGrid<T>* second,
+            const T* density) {
   const TapTables<T> taps(kernel);
-  spread_function<T>(kernel.width())(grid, taps, samples.data(), values, samples.size(), z0, z1);
+  spread_function<T>(kernel.width())(grid, second, taps, samples.data(), values, density,
+                                     samples.size(), z0, z1);
 }
+
+namespace {
+
+template <int W, typename T>
+FVR_TARGET_CLONES void gather_w(const SpectrumGrid<T>& G, const TapTables<T>& taps,
+                                const SliceSample* samples, std::complex<T>* out,
+                                std::int64_t begin, std::int64_t end) {
+  for (std::int64_t i = begin; i < end; ++i) out[i] = interpolate_w<W>(G, taps, samples[i].kappa);
+}
+
+}  // namespace
 
 template <typename T>
 void gather(const SpectrumGrid<T>& grid, const Kernel& kernel,
             const std::vector<SliceSample>& samples, std::complex<T>* out, int threads) {
   const TapTables<T> taps(kernel);
-  using Fn = std::complex<T> (*)(const SpectrumGrid<T>&, const TapTables<T>&, Vec3);
-  const Fn fn = dispatch_width<kMaxWidth>(kernel.width(), [](auto w) -> Fn {
-    return [](const SpectrumGrid<T>& g, const TapTables<T>& t, Vec3 k) {
-      return interpolate_w<decltype(w)::value>(g, t, k);
-    };
-  });
-  parallel_for(static_cast<std::int64_t>(samples.size()), threads,
-               [&](std::int64_t i0, std::int64_t i1) {
-                 for (std::int64_t i = i0; i < i1; ++i) out[i] = fn(grid, taps, samples[i].kappa);
-               });
+  using Fn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceSample*,
+                      std::complex<T>*, std::int64_t, std::int64_t);
+  const Fn fn =
+      dispatch_width<kMaxWidth>(kernel.width(), [](auto w) -> Fn { return &gather_w<w.value, T>; });
+  parallel_for(
+      static_cast<std::int64_t>(samples.size()), threads,
+      [&](std::int64_t i0, std::int64_t i1) { fn(grid, taps, samples.data(), out, i0, i1); });
 }
 
 template <typename T>
@@ -176,9 +207,11 @@ void fill_ghosts(SpectrumGrid<T>& G, int threads) {
 }
 
 template void spread<float>(SpectrumGrid<float>&, const Kernel&, const std::vector<SliceSample>&,
-                            const std::complex<float>*, long, long);
+                            const std::complex<float>*, long, long, SpectrumGrid<float>*,
+                            const float*);
 template void spread<double>(SpectrumGrid<double>&, const Kernel&, const std::vector<SliceSample>&,
-                             const std::complex<double>*, long, long);
+                             const std::complex<double>*, long, long, SpectrumGrid<double>*,
+                             const double*);
 template void gather<float>(const SpectrumGrid<float>&, const Kernel&,
                             const std::vector<SliceSample>&, std::complex<float>*, int);
 template void gather<double>(const SpectrumGrid<double>&, const Kernel&,

@@ -33,10 +33,12 @@ std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads = 1);
 
 // Adds value[i] times the kernel's taps around samples[i].kappa to the grid's stored columns
 // (the ghost columns included), for the taps whose z index is in [z0, z1): threads that own
-// disjoint slabs of z spread the same samples without locks.
+// disjoint slabs of z spread the same samples without locks. With `second`, density[i] is
+// spread onto it with the same taps in the same pass.
 template <typename T>
 void spread(SpectrumGrid<T>& grid, const Kernel& kernel, const std::vector<SliceSample>& samples,
-            const std::complex<T>* values, long z0, long z1);
+            const std::complex<T>* values, long z0, long z1, SpectrumGrid<T>* second = nullptr,
+            const T* density = nullptr);
 
 // The kernel-weighted sums of the grid at the samples (the forward's gather; ghosts filled).
 template <typename T>
