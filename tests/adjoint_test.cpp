@@ -14,44 +14,12 @@
 #include "fvr/backprojection.h"
 #include "fvr/error.h"
 #include "fvr/projector.h"
+#include "random_geometry.h"
 
 using namespace fvr;
+using namespace fvr::test_support;
 
 namespace {
-
-long env_or(const char* name, long fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::strtol(v, nullptr, 10) : fallback;
-}
-
-struct Rng {
-  std::mt19937_64 gen;
-  explicit Rng(unsigned long seed) : gen(seed) {}
-  double uniform(double a, double b) { return std::uniform_real_distribution<>(a, b)(gen); }
-  long integer(long a, long b) { return std::uniform_int_distribution<long>(a, b)(gen); }
-  bool chance(double p) { return uniform(0, 1) < p; }
-  Vec3 direction() {
-    std::normal_distribution<> n;
-    const Vec3 v{n(gen), n(gen), n(gen)};
-    return norm(v) > 1e-6 ? normalized(v) : Vec3{0, 1, 0};
-  }
-};
-
-Mat3 random_frame(Rng& r) {
-  Mat3 m;
-  if (r.chance(0.3)) return m;
-  const Vec3 a = r.direction();
-  Vec3 b = r.direction();
-  b = normalized(b - dot(a, b) * a);
-  Vec3 c = cross(a, b);
-  if (r.chance(0.3)) c = -c;
-  for (int i = 0; i < 3; ++i) {
-    m.m[i][0] = a[i];
-    m.m[i][1] = b[i];
-    m.m[i][2] = c[i];
-  }
-  return m;
-}
 
 View random_view(Rng& r, const VolumeGeometry& g) {
   ViewRequest q;

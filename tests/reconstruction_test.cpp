@@ -14,15 +14,12 @@
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/reconstruction.h"
+#include "random_geometry.h"
 
 using namespace fvr;
+using namespace fvr::test_support;
 
 namespace {
-
-long env_or(const char* name, long fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::strtol(v, nullptr, 10) : fallback;
-}
 
 double relative_l2(const Volume& a, const Volume& truth) {
   double e = 0, n = 0;

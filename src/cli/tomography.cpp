@@ -1,4 +1,5 @@
 #include "tomography.h"
+#include "spectrum_flags.h"
 
 #include <cmath>
 #include <cstdio>
@@ -112,28 +113,8 @@ void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
 }
 
 SpectrumOptions tomography_spectrum_options(const TomographyArgs& a) {
-  SpectrumOptions o;
-  if (!a.kernel.empty()) o.kernel = parse_kernel_type(a.kernel);
-  if (a.kernel_width < 0) throw UsageError("--kernel-width: must be positive");
-  o.kernel_width = a.kernel_width;
-  if (a.pad != 0 && !(a.pad >= 1)) throw UsageError("--pad: the padding factor must be at least 1");
-  o.oversampling = a.pad;
-  if (!(a.tolerance >= 0) || !std::isfinite(a.tolerance))
-    throw UsageError("--tolerance: must be a positive number");
-  check_kernel_choice(a.tolerance, a.kernel);
-  o.tolerance = a.tolerance;
-  if (a.precision == "float") o.precision = Precision::single;
-  if (a.precision == "double") o.precision = Precision::double_;
+  SpectrumOptions o = spectrum_flags(a);
   check_threads(a.threads);
-  o.threads = a.threads;
-  if (!a.kernel_file.empty()) {
-    if (!a.kernel.empty() || a.tolerance > 0 || a.kernel_width > 0)
-      throw UsageError(
-          "--kernel-file gives the kernel; leave out --kernel, --kernel-width, --tolerance");
-    auto [kernel, sigma] = read_kernel_file(a.kernel_file);
-    o.custom_kernel = kernel;
-    if (a.pad == 0) o.oversampling = sigma;
-  }
   choose_settings(o);  // reject bad combinations before any work
   return o;
 }

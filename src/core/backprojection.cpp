@@ -36,16 +36,6 @@ void check_grid(const VolumeGeometry& g) {
     throw UsageError("the grid's direction matrix is singular");
 }
 
-Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings) {
-  settings = choose_settings(options);
-  if (options.custom_kernel) {
-    settings.kernel = options.custom_kernel->type();
-    settings.width = options.custom_kernel->width();
-    return *options.custom_kernel;
-  }
-  return Kernel(settings.kernel, settings.width, settings.oversampling);
-}
-
 template <typename T>
 AdjointGrid<T>::AdjointGrid(const VolumeGeometry& g, const Settings& s, const Kernel& k,
                             int threads_, std::size_t limit, bool premultiply_)

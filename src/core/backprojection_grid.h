@@ -23,9 +23,6 @@ namespace fvr::detail {
 // Throws fvr::UsageError unless a grid geometry is usable (sizes, spacing, direction).
 void check_grid(const VolumeGeometry& grid);
 
-// The settings and kernel of spectrum options, as Spectrum resolves them.
-Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings);
-
 template <typename T>
 struct AdjointGrid {
   // Checks the memory (throwing before allocating), lays out and zeroes the half spectrum.

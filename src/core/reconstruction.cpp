@@ -307,14 +307,16 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
                      std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) + "x" +
                      std::to_string(grid.size[2]) + " grid");
   Volume out(grid.size, grid.spacing, grid.origin, grid.direction);
-
-  if (opt.method == ReconstructionMethod::fourier) {
-    if (settings.precision == Precision::single)
+  const auto fourier_into = [&](float* volume) {
+    if (fourier_settings.precision == Precision::single)
       direct_fourier<float>(grid, views, images, fourier_settings, fourier_kernel, threads,
-                            opt.spectrum.memory_limit, out.data.data());
+                            opt.spectrum.memory_limit, volume);
     else
       direct_fourier<double>(grid, views, images, fourier_settings, fourier_kernel, threads,
-                             opt.spectrum.memory_limit, out.data.data());
+                             opt.spectrum.memory_limit, volume);
+  };
+  if (opt.method == ReconstructionMethod::fourier) {
+    fourier_into(out.data.data());
     return out;
   }
 
@@ -325,15 +327,8 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   // Started from the direct Fourier reconstruction: the normal equations are ill-conditioned
   // (A^T A weighs each frequency by the density of the planes, 1 / |eta| for a tilt series) and
   // conjugate gradients from zero spend their first iterations on what that gets in one pass
-  Volume start(grid.size, grid.spacing, grid.origin, grid.direction);
-  if (settings.precision == Precision::single)
-    direct_fourier<float>(grid, views, images, fourier_settings, fourier_kernel, threads,
-                          opt.spectrum.memory_limit, start.data.data());
-  else
-    direct_fourier<double>(grid, views, images, fourier_settings, fourier_kernel, threads,
-                           opt.spectrum.memory_limit, start.data.data());
-  std::vector<double> x0(start.data.begin(), start.data.end());
-  start.data = {};
+  fourier_into(out.data.data());
+  std::vector<double> x0(out.data.begin(), out.data.end());
   const std::vector<double> x = opt.nonnegative ? projected_gradient(A, b, std::move(x0), opt, rep)
                                                 : cgls(A, b, std::move(x0), opt, rep);
   std::transform(x.begin(), x.end(), out.data.begin(),

@@ -195,6 +195,36 @@ std::array<std::vector<std::complex<double>>, 3> centre_ramps(const std::array<l
   return ramp;
 }
 
+template <typename T>
+void fill_ghosts(SpectrumGrid<T>& G, int threads) {
+  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
+  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z)
+      for (long y = 0; y < My; ++y) {
+        const long ym = (My - y) % My, zm = (Mz - z) % Mz;
+        const std::complex<T>* mirror = G.at(0, ym, zm);
+        std::complex<T>* row = G.at(0, y, z);
+        for (long x = 1; x <= G.ghost; ++x) {
+          row[-x] = std::conj(mirror[x]);
+          row[Mx / 2 + x] = std::conj(mirror[Mx / 2 - x]);
+        }
+      }
+  });
+}
+
+template void fill_ghosts<float>(SpectrumGrid<float>&, int);
+template void fill_ghosts<double>(SpectrumGrid<double>&, int);
+
+Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings) {
+  settings = choose_settings(options);
+  if (options.custom_kernel) {
+    settings.kernel = options.custom_kernel->type();
+    settings.width = options.custom_kernel->width();
+    return *options.custom_kernel;
+  }
+  return Kernel(settings.kernel, settings.width, settings.oversampling);
+}
+
 template <typename T, typename S>
 std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* data,
                                             const Kernel& kernel, const Settings& settings,
@@ -247,18 +277,7 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
   });
 
   // Hermitian ghost columns: G(m) = conj G(-m), periodic in every axis
-  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
-    for (long z = z0; z < z1; ++z)
-      for (long y = 0; y < My; ++y) {
-        const long ym = (My - y) % My, zm = (Mz - z) % Mz;
-        const std::complex<T>* mirror = G.at(0, ym, zm);
-        std::complex<T>* row = G.at(0, y, z);
-        for (long x = 1; x <= G.ghost; ++x) {
-          row[-x] = std::conj(mirror[x]);
-          row[Mx / 2 + x] = std::conj(mirror[Mx / 2 - x]);
-        }
-      }
-  });
+  fill_ghosts(G, threads);
   report("transform", 1);
   return grid;
 }
@@ -318,14 +337,8 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
   if (const auto bad = count_nonfinite(volume); bad > 0)
     throw Error("the volume has " + std::to_string(bad) +
                 " NaN or infinite voxels; replace them before rendering");
-  Settings settings = choose_settings(options);
-  if (options.custom_kernel) {
-    settings.kernel = options.custom_kernel->type();
-    settings.width = options.custom_kernel->width();
-  }
-  const Kernel kernel = options.custom_kernel
-                            ? *options.custom_kernel
-                            : Kernel(settings.kernel, settings.width, settings.oversampling);
+  Settings settings;
+  const Kernel kernel = detail::resolve_kernel(options, settings);
   require_memory(estimate_bytes(volume.size, settings), options.memory_limit,
                  "the " + to_string(settings.precision) + " spectrum");
 

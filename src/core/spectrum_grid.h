@@ -195,6 +195,13 @@ template <typename T>
 void layout_grid(SpectrumGrid<T>& grid, const std::array<std::int64_t, 3>& size,
                  const Settings& settings);
 
+// The settings and kernel of spectrum options (Spectrum, Backprojection, Projector).
+Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings);
+
+// Fills the Hermitian ghost columns from the stored samples: G(m) = conj G(-m).
+template <typename T>
+void fill_ghosts(SpectrumGrid<T>& grid, int threads);
+
 // The phase-centring ramps exp(2 pi i m c_a / M_a) per axis.
 std::array<std::vector<std::complex<double>>, 3> centre_ramps(const std::array<long, 3>& padded,
                                                               const std::array<long, 3>& centre);

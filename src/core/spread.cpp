@@ -189,23 +189,6 @@ void fold_ghosts(SpectrumGrid<T>& G, int threads, bool conjugate) {
   });
 }
 
-template <typename T>
-void fill_ghosts(SpectrumGrid<T>& G, int threads) {
-  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
-  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
-    for (long z = z0; z < z1; ++z)
-      for (long y = 0; y < My; ++y) {
-        const long ym = (My - y) % My, zm = (Mz - z) % Mz;
-        const std::complex<T>* mirror = G.at(0, ym, zm);
-        std::complex<T>* row = G.at(0, y, z);
-        for (long x = 1; x <= G.ghost; ++x) {
-          row[-x] = std::conj(mirror[x]);
-          row[Mx / 2 + x] = std::conj(mirror[Mx / 2 - x]);
-        }
-      }
-  });
-}
-
 template void spread<float>(SpectrumGrid<float>&, const Kernel&, const std::vector<SliceSample>&,
                             const std::complex<float>*, long, long, SpectrumGrid<float>*,
                             const float*);
@@ -218,7 +201,5 @@ template void gather<double>(const SpectrumGrid<double>&, const Kernel&,
                              const std::vector<SliceSample>&, std::complex<double>*, int);
 template void fold_ghosts<float>(SpectrumGrid<float>&, int, bool);
 template void fold_ghosts<double>(SpectrumGrid<double>&, int, bool);
-template void fill_ghosts<float>(SpectrumGrid<float>&, int);
-template void fill_ghosts<double>(SpectrumGrid<double>&, int);
 
 }  // namespace fvr::detail

@@ -49,8 +49,5 @@ void gather(const SpectrumGrid<T>& grid, const Kernel& kernel,
 // to the stored sample it copies (`conjugate` false for a real-valued density).
 template <typename T>
 void fold_ghosts(SpectrumGrid<T>& grid, int threads, bool conjugate = true);
-// Fills the ghost columns from the stored samples (as the spectrum does).
-template <typename T>
-void fill_ghosts(SpectrumGrid<T>& grid, int threads);
 
 }  // namespace fvr::detail

@@ -1,0 +1,53 @@
+// Seeded random geometry for the property tests: the environment knobs, a generator with the
+// draws the tests share, random orthonormal frames (reflected half of the time).
+#pragma once
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "fvr/geometry.h"
+
+namespace fvr::test_support {
+
+inline long env_or(const char* name, long fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::strtol(v, nullptr, 10) : fallback;
+}
+
+struct Rng {
+  std::mt19937_64 gen;
+  explicit Rng(unsigned long seed) : gen(seed) {}
+  double uniform(double a, double b) { return std::uniform_real_distribution<>(a, b)(gen); }
+  long integer(long a, long b) { return std::uniform_int_distribution<long>(a, b)(gen); }
+  bool chance(double p) { return uniform(0, 1) < p; }
+  // Skewed towards small values: most cases stay cheap, some reach the top of the range.
+  long small(long lo, long hi) {
+    const double u = uniform(0, 1);
+    return lo + static_cast<long>(std::floor((hi - lo + 1) * u * u * u));
+  }
+  Vec3 direction() {
+    std::normal_distribution<> n;
+    Vec3 v{n(gen), n(gen), n(gen)};
+    return norm(v) > 1e-6 ? normalized(v) : Vec3{0, 1, 0};
+  }
+};
+
+// A random orthonormal frame, reflected half of the time.
+inline Mat3 random_frame(Rng& r) {
+  Mat3 m;
+  if (r.chance(0.25)) return m;
+  const Vec3 a = r.direction();
+  Vec3 b = r.direction();
+  b = normalized(b - dot(a, b) * a);
+  Vec3 c = cross(a, b);
+  if (r.chance(0.5)) c = -c;
+  for (int i = 0; i < 3; ++i) {
+    m.m[i][0] = a[i];
+    m.m[i][1] = b[i];
+    m.m[i][2] = c[i];
+  }
+  return m;
+}
+
+}  // namespace fvr::test_support
