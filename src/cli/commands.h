@@ -44,5 +44,6 @@ std::pair<Kernel, double> read_kernel_file(const std::string& path);
 void add_find_command(CLI::App& app);
 void add_backproject_command(CLI::App& app);
 void add_reconstruct_command(CLI::App& app);
+void add_phantom_command(CLI::App& app);
 
 }  // namespace fvr::cli

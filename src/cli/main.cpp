@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   fvr::cli::add_find_command(app);
   fvr::cli::add_backproject_command(app);
   fvr::cli::add_reconstruct_command(app);
+  fvr::cli::add_phantom_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
