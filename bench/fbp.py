@@ -15,12 +15,13 @@ import argparse
 import json
 import math
 import multiprocessing
+import os
 import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, __import__("os").path.dirname(__file__))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mha  # noqa: E402
 
 
