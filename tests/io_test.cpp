@@ -15,9 +15,10 @@
 #include "fvr/error.h"
 #include "fvr/geometry.h"
 #include "fvr/image.h"
-#include "fvr/volume.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/volume_io.h"
+#include "fvr/volume.h"
+#include "temp_dir.h"
 
 #ifndef FVR_SHARED_DATA
 #define FVR_SHARED_DATA "../shared/data"
@@ -34,30 +35,7 @@ using fvr::io::OutputOptions;
 
 constexpr std::size_t kGiB = std::size_t{1} << 30;
 
-// A fresh folder under the system temp folder, removed with everything in it.
-class TempDir {
- public:
-  TempDir() {
-    std::string t = (fs::temp_directory_path() / "fvr-io-test-XXXXXX").string();
-    if (!mkdtemp(t.data())) throw std::runtime_error("mkdtemp failed");
-    path_ = t;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-  std::vector<std::string> entries() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(path_)) names.push_back(e.path().filename());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
- private:
-  fs::path path_;
-};
+using fvr::test_support::TempDir;
 
 // The message of the fvr::Error that f throws ("" and a failure if it throws none).
 template <typename F>

@@ -22,6 +22,7 @@
 #include "fvr/io/volume_io.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
+#include "temp_dir.h"
 
 namespace {
 
@@ -33,26 +34,7 @@ using fvr::Volume;
 
 constexpr std::size_t kGiB = std::size_t{1} << 30;
 
-class TempDir {
- public:
-  TempDir() {
-    std::string t = (fs::temp_directory_path() / "fvr-tomo-io-XXXXXX").string();
-    if (!mkdtemp(t.data())) throw std::runtime_error("mkdtemp failed");
-    path_ = t;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::size_t count() const {
-    return static_cast<std::size_t>(
-        std::distance(fs::directory_iterator(path_), fs::directory_iterator()));
-  }
-
- private:
-  fs::path path_;
-};
+using fvr::test_support::TempDir;
 
 template <typename E = fvr::Error, typename F>
 std::string error_of(F&& f) {
