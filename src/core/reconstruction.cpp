@@ -13,6 +13,7 @@
 #include "fvr/memory.h"
 #include "fvr/projector.h"
 #include "fvr/threads.h"
+#include "slice_geometry.h"
 
 namespace fvr {
 
@@ -60,6 +61,12 @@ void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
 // 20% more for 60% more time.
 constexpr double kSlabFactor = 3;
 constexpr int kFourierWidth = 3;
+// Its images' period over the padding: their samples 1 / 0.75 grid cells apart along the
+// planes. Relative L2 errors at padding 2, periods 2 / 1.5 / 1: blobs 32^3 from 90 views
+// 3.8e-3 / 6.6e-3 / (not measured); Shepp-Logan 256^3 from 360 views 0.0508 / 0.0523 / 0.130,
+// the last in 15.2 / 11.8 s (the samples 1.8 times fewer). Padding 1.5 (period 1.5) took 8.9 s
+// but doubled the blobs' error (1.3e-2): width 3 aliases there.
+constexpr double kFourierPeriodRatio = 0.75;
 
 // The density of the views' central planes at the samples of view v: sum over the views u of
 // D_u tri(D_u eta . n_u), a plane smeared over the 1 / D_u its samples stand for (D_u the
@@ -68,29 +75,31 @@ constexpr int kFourierWidth = 3;
 // a strip |k1 a + k2 b| < 1 / D_u. Indexed [(k2 + L2/2) (L1/2 + 1) + k1].
 std::vector<double> plane_density(const detail::SliceGrid& s, const View& v,
                                   const std::vector<View>& views,
-                                  const std::vector<double>& thickness) {
+                                  const std::vector<double>& thickness, int threads) {
   const long half = s.L1 / 2 + 1, rows = s.L2 + 1;
   std::vector<double> dens(static_cast<std::size_t>(rows * half), 0.0);
   const Vec3 e1 = v.right, e2 = -v.up;
-  for (std::size_t u = 0; u < views.size(); ++u) {
-    const double D = thickness[u], reach = 1 / D;
-    const double a = s.d1 * dot(e1, views[u].direction), b = s.d2 * dot(e2, views[u].direction);
-    for (long r = 0; r < rows; ++r) {
-      const double k2 = static_cast<double>(r - s.L2 / 2);
-      double lo = 0, hi = static_cast<double>(half - 1);
-      if (std::abs(a) < 1e-300) {
-        if (std::abs(k2 * b) >= reach) continue;
-      } else {
-        double t0 = (-reach - k2 * b) / a, t1 = (reach - k2 * b) / a;
-        if (t0 > t1) std::swap(t0, t1);
-        lo = std::max(lo, std::ceil(t0));
-        hi = std::min(hi, std::floor(t1));
+  parallel_for(rows, threads, [&](std::int64_t r0, std::int64_t r1) {
+    for (std::size_t u = 0; u < views.size(); ++u) {
+      const double D = thickness[u], reach = 1 / D;
+      const double a = s.d1 * dot(e1, views[u].direction), b = s.d2 * dot(e2, views[u].direction);
+      for (long r = r0; r < r1; ++r) {
+        const double k2 = static_cast<double>(r - s.L2 / 2);
+        double lo = 0, hi = static_cast<double>(half - 1);
+        if (std::abs(a) < 1e-300) {
+          if (std::abs(k2 * b) >= reach) continue;
+        } else {
+          double t0 = (-reach - k2 * b) / a, t1 = (reach - k2 * b) / a;
+          if (t0 > t1) std::swap(t0, t1);
+          lo = std::max(lo, std::ceil(t0));
+          hi = std::min(hi, std::floor(t1));
+        }
+        double* row = dens.data() + r * half;
+        for (long k1 = static_cast<long>(lo); k1 <= static_cast<long>(hi); ++k1)
+          row[k1] += D * std::max(0.0, 1 - D * std::abs(k1 * a + k2 * b));
       }
-      double* row = dens.data() + r * half;
-      for (long k1 = static_cast<long>(lo); k1 <= static_cast<long>(hi); ++k1)
-        row[k1] += D * std::max(0.0, 1 - D * std::abs(k1 * a + k2 * b));
     }
-  }
+  });
   return dens;
 }
 
@@ -132,7 +141,7 @@ void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
   // The first weights: a sample's cell over the planes' density there, in grid units
   const auto first_weights = [&](const detail::SliceGrid& s, std::size_t view,
                                  const std::vector<detail::SliceSample>& samples) {
-    const std::vector<double> dens = plane_density(s, views[view], views, thickness);
+    const std::vector<double> dens = plane_density(s, views[view], views, thickness, threads);
     const long row = s.L1 / 2 + 1;
     std::vector<double> rho(samples.size());
     for (std::size_t q = 0; q < samples.size(); ++q) {
@@ -142,11 +151,15 @@ void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
     }
     return rho;
   };
+  // Each view's first weights, kept for the second pass (float: they are weights to a few
+  // digits, and the slab the planes smear over is chosen no finer)
+  std::vector<std::vector<float>> first(views.size());
   for (std::size_t i = 0; i < views.size(); ++i) {
     const detail::SliceGrid s = density->slice(views[i]);
     const auto samples = detail::slice_sample_list(s, threads);
     const std::vector<double> rho = first_weights(s, i, samples);
     density->spread_all(samples, std::vector<C>(rho.begin(), rho.end()));
+    first[i].assign(rho.begin(), rho.end());
   }
   detail::fold_ghosts(density->grid, threads, false);
   // The m_x = 0 column holds what was spread there from kappa_x >= 0 only; m and -m share it
@@ -164,7 +177,7 @@ void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
   for (std::size_t i = 0; i < views.size(); ++i) {
     const detail::SliceGrid s = acc.slice(views[i]);
     const auto samples = detail::slice_sample_list(s, threads);
-    std::vector<double> rho = first_weights(s, i, samples);
+    const std::vector<float> rho = std::move(first[i]);
     std::vector<C> d(samples.size());
     detail::gather(D, kernel, samples, d.data(), threads);
     detail::FftwArray<C> half;
@@ -292,15 +305,24 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
     narrow.kernel_width = kFourierWidth;
     fourier_kernel = detail::resolve_kernel(narrow, fourier_settings);
   }
+  // The images' period for direct gridding: their samples a little sparser than the grid's
+  // cells along the planes (no fold to keep off the images here: they are data, not renders)
+  if (so.period == 0) fourier_settings.period = kFourierPeriodRatio * fourier_settings.oversampling;
   rep.settings = opt.method == ReconstructionMethod::fourier ? fourier_settings : settings;
   const int threads = opt.spectrum.threads > 0 ? opt.spectrum.threads : hardware_threads();
   // What it holds at once, before anything is allocated: two spectra (the density's and the
-  // data's), the volume (and for cg the start, the iterates and the stacks)
-  double pixels = 0;
-  for (const View& v : views) pixels += static_cast<double>(v.width) * v.height;
+  // data's), the views' first weights, the volume (and for cg the start, the iterates and the
+  // stacks)
+  double pixels = 0, first_weights = 0;
+  for (const View& v : views) {
+    pixels += static_cast<double>(v.width) * v.height;
+    const auto L =
+        detail::slice_period(detail::slice_period_needed(grid, v, fourier_settings.period));
+    first_weights += (L[0] / 2 + 1.0) * L[1] * sizeof(float);
+  }
   const double voxels = static_cast<double>(grid.voxel_count());
   const bool iterative = opt.method == ReconstructionMethod::cg;
-  require_memory(2 * Spectrum::estimate_bytes(grid.size, settings) + 4 * voxels +
+  require_memory(2 * Spectrum::estimate_bytes(grid.size, settings) + 4 * voxels + first_weights +
                      (iterative ? 5 * voxels * 8 + 3 * pixels * 8 : 0),
                  opt.spectrum.memory_limit,
                  "the " + to_string(opt.method) + " reconstruction of the " +
