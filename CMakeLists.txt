@@ -150,6 +150,46 @@ if(FVR_BUILD_IO)
   target_compile_definitions(accuracy_table PRIVATE FVR_HAVE_IO=1)
 endif()
 
+# The Python module (import fvr): pybind11 and numpy from the system, the interpreter Debian's
+# by default (-DPython3_EXECUTABLE=... to choose another).
+option(FVR_BUILD_PYTHON "Build the Python module (pybind11, numpy)" ON)
+set(FVR_PYTHON_READY OFF)
+if(FVR_BUILD_PYTHON AND NOT FVR_BUILD_IO)
+  message(STATUS "Python module skipped: it needs FVR_BUILD_IO")
+elseif(FVR_BUILD_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the module")
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  if(Python3_FOUND AND Python3_NumPy_FOUND)
+    find_package(pybind11 2.6 CONFIG QUIET)
+  endif()
+  if(NOT (Python3_FOUND AND Python3_NumPy_FOUND AND pybind11_FOUND))
+    message(STATUS "Python module skipped: needs Python3 (interpreter, development files, NumPy) "
+                   "and pybind11 (Debian: python3-dev python3-numpy pybind11-dev)")
+  else()
+    set(FVR_PYTHON_READY ON)
+    pybind11_add_module(fvr_python NO_EXTRAS python/module.cpp python/views.cpp python/spectrum.cpp
+                        python/tomography.cpp python/io.cpp)
+    target_link_libraries(fvr_python PRIVATE fvr_io fvr_core)
+    set(FVR_PYTHON_BUILD_DIR "${CMAKE_BINARY_DIR}/python")
+    set_target_properties(fvr_python PROPERTIES OUTPUT_NAME _fvr
+                          LIBRARY_OUTPUT_DIRECTORY "${FVR_PYTHON_BUILD_DIR}/fvr")
+    configure_file(python/fvr/__init__.py "${FVR_PYTHON_BUILD_DIR}/fvr/__init__.py" COPYONLY)
+    # Debian's layout: <prefix>/<libdir>/python3/dist-packages/fvr, finding libfvr_* in <libdir>.
+    set(FVR_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE STRING
+        "Where cmake --install puts the fvr package, relative to the prefix")
+    file(RELATIVE_PATH fvr_python_rpath "/${FVR_PYTHON_INSTALL_DIR}/fvr" "/${CMAKE_INSTALL_LIBDIR}")
+    set_target_properties(fvr_python PROPERTIES INSTALL_RPATH "$ORIGIN/${fvr_python_rpath}")
+    if(FVR_INSTALL)
+      install(TARGETS fvr_python LIBRARY DESTINATION "${FVR_PYTHON_INSTALL_DIR}/fvr")
+      install(FILES python/fvr/__init__.py DESTINATION "${FVR_PYTHON_INSTALL_DIR}/fvr")
+    endif()
+    message(STATUS "Python module: ${Python3_EXECUTABLE} (NumPy ${Python3_NumPy_VERSION}, "
+                   "pybind11 ${pybind11_VERSION})")
+  endif()
+endif()
+
 if(FVR_INSTALL)
   include(CMakePackageConfigHelpers)
   set(fvr_targets fvr_core)

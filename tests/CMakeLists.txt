@@ -92,3 +92,15 @@ if(FVR_BUILD_IO)
   target_link_libraries(phantom_cli_test PRIVATE fvr_io)
   add_dependencies(phantom_cli_test fvr)
 endif()
+
+# The Python module's tests (pytest), one test per file, against the command line.
+if(FVR_PYTHON_READY)
+  file(GLOB fvr_python_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/python/test_*.py)
+  foreach(file ${fvr_python_tests})
+    get_filename_component(name ${file} NAME_WE)
+    add_test(NAME Python.${name}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${file})
+    set_tests_properties(Python.${name} PROPERTIES TIMEOUT 300 ENVIRONMENT
+                         "PYTHONPATH=${FVR_PYTHON_BUILD_DIR};PYTHONDONTWRITEBYTECODE=1;FVR_CLI=$<TARGET_FILE:fvr>")
+  endforeach()
+endif()

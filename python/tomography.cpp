@@ -1,0 +1,260 @@
+// Tomography from Python: fvr.Projector (A and its exact adjoint), fvr.backproject and
+// fvr.reconstruct, numpy stacks (V, H, W) and volumes [z, y, x] in and out.
+#include <cmath>
+#include <cstring>
+#include <memory>
+
+#include "common.h"
+#include "fvr/backprojection.h"
+#include "fvr/error.h"
+#include "fvr/projector.h"
+#include "fvr/reconstruction.h"
+
+namespace fvr::python {
+
+namespace {
+
+constexpr int kMaxIterations = 10000;
+
+py::array_t<float> volume_array(Volume&& v) {
+  const auto n = v.size;
+  return owning_array(std::move(v.data), {n[2], n[1], n[0]});
+}
+
+// Checks a (V, H, W) stack against the views: same count and size.
+Dtype check_stack(const py::array& images, const std::vector<View>& views) {
+  const Dtype dtype = check_array(images, 3, "images");
+  const auto [w, h] = common_size(views);
+  if (images.shape(0) != static_cast<py::ssize_t>(views.size()) || images.shape(1) != h ||
+      images.shape(2) != w)
+    throw UsageError("images: shape (" + std::to_string(images.shape(0)) + ", " +
+                     std::to_string(images.shape(1)) + ", " + std::to_string(images.shape(2)) +
+                     ") but the views give (" + std::to_string(views.size()) + ", " +
+                     std::to_string(h) + ", " + std::to_string(w) + ")");
+  check_finite(images, "images");
+  return dtype;
+}
+
+// The stack's images as fvr::Image (float32, the views' pixel spacing).
+std::vector<Image> images_from(const void* data, Dtype dtype, const std::vector<View>& views) {
+  std::vector<Image> images;
+  std::size_t offset = 0;
+  for (const View& v : views) {
+    Image img(v.width, v.height, v.pixel_spacing);
+    const std::size_t n = img.pixels.size();
+    if (dtype == Dtype::float32) {
+      std::memcpy(img.pixels.data(), static_cast<const float*>(data) + offset, n * sizeof(float));
+    } else {
+      const double* p = static_cast<const double*>(data) + offset;
+      for (std::size_t i = 0; i < n; ++i) img.pixels[i] = static_cast<float>(p[i]);
+    }
+    offset += n;
+    images.push_back(std::move(img));
+  }
+  return images;
+}
+
+#define FVR_SPECTRUM_ARGS                                                                    \
+  py::arg("tolerance") = 0.0, py::arg("kernel") = py::none(), py::arg("kernel_width") = 0,   \
+  py::arg("oversampling") = 0.0, py::arg("precision") = py::none(), py::arg("period") = 0.0, \
+  py::arg("threads") = 0
+#define FVR_GRID_ARGS                                                                          \
+  py::arg("like") = py::none(), py::arg("grid") = py::none(), py::arg("spacing") = py::none(), \
+  py::arg("origin") = py::none(), py::arg("direction") = py::none()
+
+// The projector as Python holds it: the operator and the shapes of its two sides.
+struct PyProjector {
+  std::unique_ptr<Projector> A;
+  int width = 0, height = 0;
+};
+
+template <typename T>
+py::array_t<T> apply(const PyProjector& p, const py::array& in, bool adjoint) {
+  const auto& g = p.A->geometry();
+  const std::size_t out_n = adjoint ? p.A->volume_size() : p.A->stack_size();
+  std::vector<T> out(out_n);
+  const T* src = static_cast<const T*>(in.data());
+  {
+    py::gil_scoped_release release;
+    if (adjoint)
+      p.A->adjoint(src, out.data());
+    else
+      p.A->forward(src, out.data());
+  }
+  if (adjoint) return owning_array(std::move(out), {g.size[2], g.size[1], g.size[0]});
+  return owning_array(std::move(out),
+                      {static_cast<py::ssize_t>(p.A->views().size()), p.height, p.width});
+}
+
+py::array apply_checked(const PyProjector& p, const py::array& in, bool adjoint) {
+  const auto& g = p.A->geometry();
+  const std::string what = adjoint ? "stack" : "volume";
+  const Dtype dtype = check_array(in, 3, what);
+  const std::vector<py::ssize_t> want =
+      adjoint ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(p.A->views().size()), p.height,
+                                         p.width}
+              : std::vector<py::ssize_t>{g.size[2], g.size[1], g.size[0]};
+  for (int i = 0; i < 3; ++i)
+    if (in.shape(i) != want[i])
+      throw UsageError(what + ": shape (" + std::to_string(in.shape(0)) + ", " +
+                       std::to_string(in.shape(1)) + ", " + std::to_string(in.shape(2)) +
+                       "), expected (" + std::to_string(want[0]) + ", " + std::to_string(want[1]) +
+                       ", " + std::to_string(want[2]) + ")");
+  check_finite(in, what);
+  if (dtype == Dtype::float32) return apply<float>(p, in, adjoint);
+  return apply<double>(p, in, adjoint);
+}
+
+}  // namespace
+
+void add_tomography(py::module_& m) {
+  py::class_<PyProjector>(m, "Projector",
+                          R"(The linear projection A of a list of views, and its exact adjoint.
+
+Projector(views, like=None | grid=(nx, ny, nz), spacing=, origin=, direction=, tolerance=0,
+          kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0)
+
+forward(x): x a [z, y, x] volume, float32 or float64 -> the (V, H, W) stack A x of that dtype.
+adjoint(y): y a (V, H, W) stack -> the [z, y, x] volume A^T y, so that <A x, y> = <x, A^T y>
+under the plain Euclidean inner products. Every view's period is fixed in advance (unlike
+Spectrum.project), so A is linear.)")
+      .def(py::init([](const py::object& views, const py::object& like, const py::object& grid,
+                       const py::object& spacing, const py::object& origin,
+                       const py::object& direction, double tolerance, const py::object& kernel,
+                       int kernel_width, double oversampling, const py::object& precision,
+                       double period, int threads) {
+             const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
+             std::vector<View> list = views_from(views, &g);
+             const auto [w, h] = common_size(list);
+             const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width,
+                                                        oversampling, precision, period, threads);
+             PyProjector p;
+             p.width = w;
+             p.height = h;
+             py::gil_scoped_release release;
+             p.A = std::make_unique<Projector>(g, std::move(list), o);
+             return p;
+           }),
+           py::arg("views"), py::kw_only(), FVR_GRID_ARGS, FVR_SPECTRUM_ARGS)
+      .def(
+          "forward",
+          [](const PyProjector& p, const py::array& x) { return apply_checked(p, x, false); },
+          py::arg("volume"), "A x: the (V, H, W) stack of a [z, y, x] volume.")
+      .def(
+          "adjoint",
+          [](const PyProjector& p, const py::array& y) { return apply_checked(p, y, true); },
+          py::arg("stack"), "A^T y: the [z, y, x] volume of a (V, H, W) stack.")
+      .def_property_readonly("volume_shape",
+                             [](const PyProjector& p) {
+                               const auto& n = p.A->geometry().size;
+                               return py::make_tuple(n[2], n[1], n[0]);
+                             })
+      .def_property_readonly("stack_shape",
+                             [](const PyProjector& p) {
+                               return py::make_tuple(p.A->views().size(), p.height, p.width);
+                             })
+      .def_property_readonly("views", [](const PyProjector& p) { return p.A->views(); })
+      .def_property_readonly("geometry",
+                             [](const PyProjector& p) { return geometry_dict(p.A->geometry()); });
+
+  m.def(
+      "backproject",
+      [](const py::array& images, const py::object& views, const py::object& like,
+         const py::object& grid, const py::object& spacing, const py::object& origin,
+         const py::object& direction, double tolerance, const py::object& kernel, int kernel_width,
+         double oversampling, const py::object& precision, double period, int threads) {
+        const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
+        const std::vector<View> list = views_from(views, &g);
+        const Dtype dtype = check_stack(images, list);
+        const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width, oversampling,
+                                                   precision, period, threads);
+        const void* data = images.data();
+        Volume volume;
+        {
+          py::gil_scoped_release release;
+          Backprojection plan(g, o);
+          std::size_t offset = 0;
+          for (const View& v : list) {
+            const std::size_t n = static_cast<std::size_t>(v.width) * v.height;
+            if (dtype == Dtype::float64) {
+              plan.add(v, static_cast<const double*>(data) + offset);
+            } else {
+              Image img(v.width, v.height, v.pixel_spacing);
+              std::memcpy(img.pixels.data(), static_cast<const float*>(data) + offset,
+                          n * sizeof(float));
+              plan.add(v, img);
+            }
+            offset += n;
+          }
+          volume = plan.finish();
+        }
+        return volume_array(std::move(volume));
+      },
+      py::arg("images"), py::arg("views"), py::kw_only(), FVR_GRID_ARGS, FVR_SPECTRUM_ARGS,
+      R"(The exact adjoint of the projection applied to a stack: A^T images.
+
+images: (V, H, W) float32 or float64, row 0 the top row; views: a list of fvr.View (or view
+dicts, or a views.json dict) of size (W, H). The grid: like= (a Spectrum or a geometry dict)
+or grid=(nx, ny, nz) with spacing=(x, y, z), origin=, direction=. Returns the [z, y, x] float32
+volume, as fvr backproject writes it.)");
+
+  m.def(
+      "reconstruct",
+      [](const py::array& images, const py::object& views, const py::object& like,
+         const py::object& grid, const py::object& spacing, const py::object& origin,
+         const py::object& direction, const std::string& method, const py::object& iterations,
+         const py::object& tikhonov, bool nonneg, bool report, double tolerance,
+         const py::object& kernel, int kernel_width, double oversampling,
+         const py::object& precision, double period, int threads) -> py::object {
+        const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
+        const std::vector<View> list = views_from(views, &g);
+        const Dtype dtype = check_stack(images, list);
+        ReconstructionOptions o;
+        if (method == "fourier") {
+          o.method = ReconstructionMethod::fourier;
+          if (!iterations.is_none() || !tikhonov.is_none() || nonneg)
+            throw UsageError(
+                "method 'fourier' is one pass; iterations, tikhonov and nonneg are for 'cg'");
+        } else if (method != "cg") {
+          throw UsageError("method: 'fourier' or 'cg', not '" + method + "'");
+        }
+        if (!iterations.is_none()) o.iterations = iterations.cast<int>();
+        if (o.iterations < 1 || o.iterations > kMaxIterations)
+          throw UsageError("iterations: must be 1 to " + std::to_string(kMaxIterations));
+        if (!tikhonov.is_none()) o.tikhonov = tikhonov.cast<double>();
+        if (!(o.tikhonov >= 0) || !std::isfinite(o.tikhonov))
+          throw UsageError("tikhonov: must be a finite number >= 0");
+        o.nonnegative = nonneg;
+        o.spectrum = spectrum_options(tolerance, kernel, kernel_width, oversampling, precision,
+                                      period, threads);
+        const void* data = images.data();
+        Volume volume;
+        ReconstructionReport r;
+        {
+          py::gil_scoped_release release;
+          const std::vector<Image> imgs = images_from(data, dtype, list);
+          volume = fvr::reconstruct(g, list, imgs, o, &r);
+        }
+        py::array_t<float> out = volume_array(std::move(volume));
+        if (!report) return out;
+        py::dict d;
+        d["method"] = method;
+        d["iterations"] = r.iterations;
+        d["residuals"] = r.residuals;
+        d["kernel"] = to_string(r.settings.kernel);
+        d["width"] = r.settings.width;
+        d["oversampling"] = r.settings.oversampling;
+        d["precision"] = to_string(r.settings.precision);
+        return py::make_tuple(out, d);
+      },
+      py::arg("images"), py::arg("views"), py::kw_only(), FVR_GRID_ARGS, py::arg("method") = "cg",
+      py::arg("iterations") = py::none(), py::arg("tikhonov") = py::none(),
+      py::arg("nonneg") = false, py::arg("report") = false, FVR_SPECTRUM_ARGS,
+      R"(A volume from its projections: method 'fourier' (direct Fourier inversion, one pass) or
+'cg' (least squares by CGLS started from it, iterations=30, tikhonov=0, nonneg=False: FISTA
+steps keeping x >= 0). images, views and the grid as for backproject. Returns the [z, y, x]
+float32 volume, or (volume, report) with report=True: a dict of the method, iterations,
+residuals |A x - y| / |y| after each iteration, and the settings.)");
+}
+
+}  // namespace fvr::python

@@ -1,0 +1,51 @@
+"""Threads from Python: the threads= argument, and one Spectrum shared by Python threads (the
+GIL released while each renders)."""
+
+import threading
+
+import numpy as np
+
+import fvr
+from conftest import Blobs, rel_max
+
+
+def make_volume():
+    return Blobs((32, 30, 28), (1.0, 1.1, 0.9), (0, 0, 0), count=3, seed=11).volume()
+
+
+def test_threads_argument():
+    vol = make_volume()
+    one = fvr.Spectrum(vol, threads=1)
+    two = fvr.Spectrum(vol, threads=2)
+    assert one.threads == 1 and two.threads == 2
+    for kwargs in (dict(), dict(view_dir=(1, 1, -0.3)), dict(azimuth=70, elevation=-25)):
+        a = one.project(**kwargs)
+        b = two.project(**kwargs)
+        assert rel_max(a, b) <= 1e-6
+
+
+def test_python_threads_share_a_spectrum():
+    s = fvr.Spectrum(make_volume(), threads=1)
+    views = [s.view(azimuth=a, elevation=15, size=(48, 40)) for a in range(0, 360, 30)]
+    serial = [s.project(v) for v in views]
+    results = {}
+    errors = []
+
+    def render(k):
+        try:
+            for rep in range(2):
+                for i in range(k, len(views), 2):
+                    results[(i, rep)] = s.project(views[i])
+        except Exception as e:  # reported below: a thread's failure must fail the test
+            errors.append(e)
+
+    threads = [threading.Thread(target=render, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    assert len(results) == 2 * len(views)
+    for (i, _), image in results.items():
+        assert np.array_equal(image, serial[i])
+
