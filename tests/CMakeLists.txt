@@ -103,4 +103,8 @@ if(FVR_PYTHON_READY)
     set_tests_properties(Python.${name} PROPERTIES TIMEOUT 300 ENVIRONMENT
                          "PYTHONPATH=${FVR_PYTHON_BUILD_DIR};PYTHONDONTWRITEBYTECODE=1;FVR_CLI=$<TARGET_FILE:fvr>")
   endforeach()
+  if(FVR_INSTALL)
+    add_test(NAME Python.install COMMAND bash ${CMAKE_SOURCE_DIR}/tests/python/check_install.sh
+                                         ${CMAKE_BINARY_DIR} ${Python3_EXECUTABLE})
+  endif()
 endif()
