@@ -83,3 +83,27 @@ def test_output_owns_its_buffer():
     assert image.base is not None  # the C++ image, not a copy of it
     del s
     assert np.isfinite(image).all() and image.max() > 0
+
+
+def test_rotated_volume_equals_cli(tmp_path, cli):
+    # a direction matrix other than the identity (a rotation about z and x), written to the
+    # file and given to the Spectrum: the same world geometry both ways
+    cz, sz, cx, sx = np.cos(0.4), np.sin(0.4), np.cos(-0.3), np.sin(-0.3)
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    direction = rz @ rx
+    vol = Blobs((30, 26, 22), SPACING, (0, 0, 0), count=2, seed=3).volume()
+    path = tmp_path / "rotated.nrrd"
+    fvr.write_volume(str(path), vol, spacing=SPACING, origin=ORIGIN, direction=direction)
+    read, g = fvr.read_volume(str(path))
+    assert np.array_equal(read, vol)
+    assert np.allclose(g["direction"], direction, atol=1e-6)
+    s = fvr.Spectrum(vol, spacing=SPACING, origin=ORIGIN, direction=direction.flatten())
+    views = [s.view(size=(32, 30)), s.view(view_dir=(0.3, -1, 0.5), size=(32, 30))]
+    geometry = tmp_path / "views.json"
+    fvr.write_views(views, str(geometry))
+    stack_path = tmp_path / "stack.nrrd"
+    cli("render", path, "--geometry", geometry, "--stack", stack_path, "--tolerance", "1e-4",
+        "-q")
+    cli_stack, _ = fvr.read_volume(str(stack_path))
+    assert rel_max(s.project_many(views), cli_stack) <= 1e-6

@@ -2,6 +2,7 @@
 GIL released while each renders)."""
 
 import threading
+import time
 
 import numpy as np
 
@@ -49,3 +50,28 @@ def test_python_threads_share_a_spectrum():
     for (i, _), image in results.items():
         assert np.array_equal(image, serial[i])
 
+
+
+def test_gil_released_while_rendering():
+    # While one thread is inside one long C++ call, Python code runs on another. With the GIL
+    # held, the main thread would stop for the whole call and run only in the switch interval
+    # after it: no timestamp of the main thread in the middle half of the call.
+    s = fvr.Spectrum(make_volume(), threads=1)
+    views = [s.view(azimuth=a, elevation=20, size=(256, 256)) for a in range(0, 360, 10)]
+    window = {}
+
+    def render():
+        window["start"] = time.perf_counter()
+        s.project_many(views)
+        window["end"] = time.perf_counter()
+
+    worker = threading.Thread(target=render)
+    stamps = []
+    worker.start()
+    while worker.is_alive():
+        stamps.append(time.perf_counter())
+    worker.join()
+    start, end = window["start"], window["end"]
+    quarter = (end - start) / 4
+    assert end - start > 0.01  # longer than two switch intervals (5 ms)
+    assert sum(start + quarter < t < end - quarter for t in stamps) > 100
