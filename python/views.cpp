@@ -28,6 +28,14 @@ std::pair<int, int> size_from(const py::object& size, const std::string& what) {
   return {static_cast<int>(s[0]), static_cast<int>(s[1])};
 }
 
+double number_from(const py::handle& value, const std::string& what) {
+  try {
+    return value.cast<double>();
+  } catch (const py::cast_error&) {
+    throw UsageError(what + ": expected a number");
+  }
+}
+
 // A request from the keyword arguments of Spectrum.view/project and of a view entry.
 ViewRequest request_from(const py::object& view_dir, const py::object& up, const py::object& size,
                          const py::object& pixel_spacing, const py::object& center, double azimuth,
@@ -37,7 +45,7 @@ ViewRequest request_from(const py::object& view_dir, const py::object& up, const
   if (!up.is_none()) r.up = vec3_from(up, "up");
   if (!size.is_none()) std::tie(r.width, r.height) = size_from(size, "size");
   if (!pixel_spacing.is_none()) {
-    r.pixel_spacing = pixel_spacing.cast<double>();
+    r.pixel_spacing = number_from(pixel_spacing, "pixel_spacing");
     if (!(r.pixel_spacing > 0) || !std::isfinite(r.pixel_spacing))
       throw UsageError("pixel_spacing: must be positive and finite");
   }
@@ -81,7 +89,7 @@ View view_entry(const py::handle& entry, const VolumeGeometry* grid, std::size_t
   auto get = [&](const char* k) {
     return d.contains(k) ? py::object(d[k]) : py::object(py::none());
   };
-  auto angle = [&](const char* k) { return d.contains(k) ? d[k].cast<double>() : 0.0; };
+  auto angle = [&](const char* k) { return d.contains(k) ? number_from(d[k], k) : 0.0; };
   return resolve(request_from(get("view_dir"), get("up"), get("size"), get("pixel_spacing"),
                               get("center"), angle("azimuth"), angle("elevation"), angle("roll")),
                  grid, what);

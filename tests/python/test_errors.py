@@ -59,6 +59,8 @@ def test_bad_spectrum_arguments(kwargs, words):
     dict(pixel_spacing=0),
     dict(pixel_spacing=-1),
     dict(azimuth=np.inf),
+    dict(pixel_spacing="1"),
+    dict(center=(0, 0)),
 ])
 def test_bad_views(spectrum, kwargs):
     with pytest.raises(ValueError):
@@ -68,6 +70,8 @@ def test_bad_views(spectrum, kwargs):
 def test_bad_view_lists(spectrum):
     with pytest.raises(ValueError, match="unknown key"):
         spectrum.project_many([{"view_dir": (1, 0, 0), "colour": 1}])
+    with pytest.raises(ValueError, match="azimuth"):
+        spectrum.project_many([{"azimuth": "north"}])
     with pytest.raises(ValueError, match="fvr.View or a dict"):
         spectrum.project_many([3])
     with pytest.raises(ValueError, match="no views"):
