@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The layers the build promises: the core (src/core, include/fvr/*.h) includes only the standard
 # library, POSIX system headers, FFTW and its own headers; io (src/io, include/fvr/io) only the
-# core, itself and its file libraries; the server never the command line. Prints each offending
-# line and exits 1.
+# core, itself and its file libraries; the server never the command line; the Python module only
+# the public headers (include/fvr), pybind11, the standard library and its own. Prints each
+# offending line and exits 1.
 set -uo pipefail
 root=${1:-$(dirname "$0")/..}
 cd "$root"
@@ -36,5 +37,15 @@ done
 for f in src/server/*.{h,cpp}; do
   grep -HnE '^#include.*(CLI/|"(commands|parse|progress)\.h")' "$f" &&
     fail "$f includes the command line"
+done
+for f in python/*.{h,cpp}; do
+  while IFS= read -r line; do
+    inc=$(sed -E 's/^#include[[:space:]]*[<"]([^>"]+)[>"].*/\1/' <<< "$line")
+    case "$line" in
+      *'<'*) [[ $inc =~ ^[a-z_0-9]+$ || $inc =~ ^pybind11/[a-z_0-9]+\.h$ ]] || fail "$f: $line" ;;
+      *) [[ ($inc == fvr/* && $inc != *..* && -f include/$inc) ||
+            ($inc != */* && -f python/$inc) ]] || fail "$f: $line" ;;
+    esac
+  done < <(grep -E '^#include' "$f")
 done
 exit $status

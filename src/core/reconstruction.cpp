@@ -61,12 +61,10 @@ void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
 // 20% more for 60% more time.
 constexpr double kSlabFactor = 3;
 constexpr int kFourierWidth = 3;
-// Its images' period over the padding: their samples 1 / 0.75 grid cells apart along the
-// planes. Relative L2 errors at padding 2, periods 2 / 1.5 / 1: blobs 32^3 from 90 views
-// 3.8e-3 / 6.6e-3 / (not measured); Shepp-Logan 256^3 from 360 views 0.0508 / 0.0523 / 0.130,
-// the last in 15.2 / 11.8 s (the samples 1.8 times fewer). Padding 1.5 (period 1.5) took 8.9 s
-// but doubled the blobs' error (1.3e-2): width 3 aliases there.
-constexpr double kFourierPeriodRatio = 0.75;
+// The images keep the settings' period (2 by default): at 1.5 the 256^3 Shepp-Logan case from
+// 360 views took 11.8 s instead of 15.2 s (error 0.0523 against 0.0508) but the blobs' error
+// doubled (32^3 from 90 views 6.6e-3 against 3.8e-3; 128^3 from 180 views 7.7e-3 against 3.5e-3,
+// above filtered back-projection's 4.5e-3); padding 1.5 was faster still and worse again.
 
 // The density of the views' central planes at the samples of view v: sum over the views u of
 // D_u tri(D_u eta . n_u), a plane smeared over the 1 / D_u its samples stand for (D_u the
@@ -305,9 +303,6 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
     narrow.kernel_width = kFourierWidth;
     fourier_kernel = detail::resolve_kernel(narrow, fourier_settings);
   }
-  // The images' period for direct gridding: their samples a little sparser than the grid's
-  // cells along the planes (no fold to keep off the images here: they are data, not renders)
-  if (so.period == 0) fourier_settings.period = kFourierPeriodRatio * fourier_settings.oversampling;
   rep.settings = opt.method == ReconstructionMethod::fourier ? fourier_settings : settings;
   const int threads = opt.spectrum.threads > 0 ? opt.spectrum.threads : hardware_threads();
   // What it holds at once, before anything is allocated: two spectra (the density's and the
