@@ -10,7 +10,7 @@ jobs=$(nproc)
 echo "== release build and tests"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$jobs"
-ctest --test-dir build --output-on-failure -j 1
+ctest --test-dir build --output-on-failure -j "$jobs"
 
 echo "== the installed package: the examples built against it in a fresh folder"
 stage=$(mktemp -d)
@@ -34,4 +34,4 @@ cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DFVR_SANITIZE=ON
   -DFVR_BUILD_IO=OFF -DCMAKE_CXX_FLAGS="-O1"
 cmake --build build-sanitize -j "$jobs"
 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-  ctest --test-dir build-sanitize --output-on-failure -j 1
+  ctest --test-dir build-sanitize --output-on-failure -j "$jobs"

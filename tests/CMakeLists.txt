@@ -2,6 +2,9 @@ find_package(GTest REQUIRED)
 
 set(FVR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared real volumes")
 
+# The viewer's server tests time out idle sessions and pace frames: never beside another test.
+set(FVR_SERIAL_TESTS server_test)
+
 function(fvr_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE fvr_core GTest::gtest GTest::gtest_main)
@@ -9,7 +12,12 @@ function(fvr_test name)
   target_compile_definitions(${name} PRIVATE FVR_SHARED_DATA="${FVR_SHARED_DATA}"
                                              FVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              FVR_BINARY="$<TARGET_FILE_DIR:${name}>/../fvr")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # ctest runs two at a time (scripts/test.sh); tests that wait on wall-clock time run alone
+  set(serial FALSE)
+  if(name IN_LIST FVR_SERIAL_TESTS)
+    set(serial TRUE)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL ${serial})
 endfunction()
 
 include(GoogleTest)
