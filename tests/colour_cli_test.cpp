@@ -193,13 +193,14 @@ TEST_F(ColourCli, ColormapHotOnTheBlobPhantom) {
     EXPECT_LE(e, 1e-2) << "channel " << k;
     RecordProperty("raysum_vs_fourier_" + std::to_string(k), number(e));
   }
-  // An orbit numbers its colour frames like grey ones.
+  // An orbit numbers its colour frames like grey ones, all of the size that holds the cube in
+  // every frame: turned by 120 degrees it spans 32 (cos 60 + sin 60) = 43.7 voxels.
   ASSERT_EQ(
       run("render --phantom blobs --size-3d 32 --colormap bone --orbit 3 -o " + path("o_%02d.png"))
           .status,
       0);
   for (int i = 0; i < 3; ++i)
-    EXPECT_EQ(io::read_colour_image(path("o_0" + std::to_string(i) + ".png"))[0].width, 32);
+    EXPECT_EQ(io::read_colour_image(path("o_0" + std::to_string(i) + ".png"))[0].width, 44);
   EXPECT_FALSE(fs::exists(path("o_03.png")));
 }
 

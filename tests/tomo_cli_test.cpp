@@ -209,6 +209,35 @@ TEST_F(StackCli, ContradictingFlagsAreUsageErrorsAndWriteNothing) {
   EXPECT_EQ(text_of(path("v.json")), geometry);
 }
 
+TEST_F(StackCli, OrbitViewsOfAnElongatedVolumeAllHoldItsWholeProjection) {
+  // 8 x 24 x 8 voxels, long in y: the first view (along +y) sees 8 voxels across, the second
+  // (turned 90 degrees about z) 24; one size for the stack must hold the second uncropped
+  fvr::Volume v({8, 24, 8}, {1, 1, 1});
+  for (long z = 2; z < 6; ++z)
+    for (long y = 1; y < 23; ++y)
+      for (long x = 2; x < 6; ++x) v.at(x, y, z) = 1;
+  fvr::io::write_volume(v, path("long.nrrd"));
+  const Result r = run("render " + path("long.nrrd") + " -q --orbit 4 --stack " + path("s.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto stack = fvr::io::read_stack(path("s.nrrd"), kGiB);
+  ASSERT_EQ(stack.size(), 4u);
+  EXPECT_GE(stack[0].width, 24);
+  for (int i = 0; i < 4; ++i) {
+    const std::string one = path("one" + std::to_string(i) + ".nrrd");
+    ASSERT_EQ(
+        run("render " + path("long.nrrd") + " -q --azimuth " + std::to_string(90 * i) + " --size " +
+            std::to_string(stack[i].width) + "x" + std::to_string(stack[i].height) + " -o " + one)
+            .status,
+        0);
+    EXPECT_LT(relative_difference(fvr::io::read_image(one), stack[i]), 1e-5) << "view " << i;
+    // The image holds all of the projection: its integral is the voxels' (22 * 4 * 4)
+    double sum = 0;
+    for (float p : stack[i].pixels) sum += p;
+    EXPECT_NEAR(sum * stack[i].pixel_spacing * stack[i].pixel_spacing, 22 * 4 * 4, 0.02 * 352)
+        << "view " << i;
+  }
+}
+
 TEST_F(StackCli, AStackNeverOverwritesTheInputVolume) {
   fvr::Volume v({8, 8, 8}, {1, 1, 1});
   v.at(4, 4, 4) = 1;

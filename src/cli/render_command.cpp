@@ -125,8 +125,8 @@ std::vector<View> resolve(const RenderArgs& a, const ViewSource& src, const View
   if (a.random_views > 0) return random_views(a.random_views, a.seed, request, grid);
   const ViewRequest r =
       a.tilt_axis.empty() ? request : tilt_request(request, parse_vec3(a.tilt_axis, "--tilt-axis"));
-  const View base = resolve_view(r, grid);
-  return a.orbit > 0 ? arc_views(base, a.orbit, a.arc) : std::vector{base};
+  return a.orbit > 0 ? fitted_arc_views(r, grid, a.orbit, a.arc)
+                     : std::vector{resolve_view(r, grid)};
 }
 
 // Refuses a view list output the user gave as an input, or one in a missing folder.

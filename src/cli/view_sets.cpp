@@ -48,6 +48,30 @@ std::vector<View> arc_views(const View& base, int count, double arc_degrees) {
   return views;
 }
 
+std::vector<View> fitted_arc_views(const ViewRequest& request, const VolumeGeometry& volume,
+                                   int count, double arc_degrees) {
+  std::vector<View> views = arc_views(resolve_view(request, volume), count, arc_degrees);
+  if (request.width > 0 && request.height > 0) return views;
+  // One image size for all that holds the projected volume in every view (the first view's
+  // size would crop the others of a volume that is not a cube about the axis)
+  int width = 0, height = 0;
+  for (const View& v : views) {
+    ViewRequest r = request;
+    r.azimuth = r.elevation = r.roll = 0;
+    r.direction = v.direction;
+    r.up = v.up;
+    r.center = v.center;
+    const View fitted = resolve_view(r, volume);
+    width = std::max(width, fitted.width);
+    height = std::max(height, fitted.height);
+  }
+  for (View& v : views) {
+    if (request.width <= 0) v.width = width;
+    if (request.height <= 0) v.height = height;
+  }
+  return views;
+}
+
 std::vector<View> random_views(int count, std::uint64_t seed, const ViewRequest& request,
                                const VolumeGeometry& volume) {
   // Step 1: directions on the sphere, up vectors on each one's circle.

@@ -20,6 +20,11 @@ ViewRequest tilt_request(ViewRequest request, Vec3 axis);
 // count - 1 (arc 360: the orbit of fvr::orbit_views).
 std::vector<View> arc_views(const View& base, int count, double arc_degrees);
 
+// The arc views of the request's view, all of one image size that holds the projected volume
+// in each of them (unless the request gives the size).
+std::vector<View> fitted_arc_views(const ViewRequest& request, const VolumeGeometry& volume,
+                                   int count, double arc_degrees);
+
 // `count` views with directions uniform on the sphere and up vectors uniform on the circle
 // perpendicular to each (a fixed pseudo-random sequence of `seed`), every view centred and
 // sized by `request` (its direction, up and angles ignored) against `volume`; without a
