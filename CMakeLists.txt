@@ -178,17 +178,42 @@ elseif(FVR_BUILD_PYTHON)
     set_target_properties(fvr_python PROPERTIES OUTPUT_NAME _fvr
                           LIBRARY_OUTPUT_DIRECTORY "${FVR_PYTHON_BUILD_DIR}/fvr")
     configure_file(python/fvr/__init__.py "${FVR_PYTHON_BUILD_DIR}/fvr/__init__.py" COPYONLY)
-    # Debian's layout: <prefix>/<libdir>/python3/dist-packages/fvr, finding libfvr_* in <libdir>.
-    set(FVR_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages" CACHE STRING
-        "Where cmake --install puts the fvr package, relative to the prefix")
-    file(RELATIVE_PATH fvr_python_rpath "/${FVR_PYTHON_INSTALL_DIR}/fvr" "/${CMAKE_INSTALL_LIBDIR}")
+    # Where the interpreter looks for packages under the prefix (Debian's site.py):
+    # <prefix>/lib/python3/dist-packages for /usr, <prefix>/lib/python3.<minor>/dist-packages
+    # otherwise (/usr/local). An empty FVR_PYTHON_INSTALL_DIR chooses it from the prefix.
+    string(CONCAT fvr_python_help "Where cmake --install puts the fvr package, relative to the "
+                  "prefix (empty: the interpreter's site directory for the prefix)")
+    get_property(fvr_python_old_help CACHE FVR_PYTHON_INSTALL_DIR PROPERTY HELPSTRING)
+    if(fvr_python_old_help STREQUAL "Where cmake --install puts the fvr package, relative to the prefix"
+       AND FVR_PYTHON_INSTALL_DIR STREQUAL "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages")
+      # the earlier default, which no interpreter searched: choose again
+      set_property(CACHE FVR_PYTHON_INSTALL_DIR PROPERTY VALUE "")
+      set_property(CACHE FVR_PYTHON_INSTALL_DIR PROPERTY HELPSTRING "${fvr_python_help}")
+    endif()
+    set(FVR_PYTHON_INSTALL_DIR "" CACHE STRING "${fvr_python_help}")
+    if(FVR_PYTHON_INSTALL_DIR)
+      set(fvr_python_install_dir "${FVR_PYTHON_INSTALL_DIR}")
+    elseif(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+      set(fvr_python_install_dir "lib/python3/dist-packages")
+    else()
+      set(fvr_python_install_dir
+          "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages")
+    endif()
+    # The module finds the installed libfvr_* in <libdir> relative to itself.
+    if(IS_ABSOLUTE "${fvr_python_install_dir}")
+      file(RELATIVE_PATH fvr_python_rpath "${fvr_python_install_dir}/fvr"
+           "${CMAKE_INSTALL_FULL_LIBDIR}")
+    else()
+      file(RELATIVE_PATH fvr_python_rpath "/${fvr_python_install_dir}/fvr"
+           "/${CMAKE_INSTALL_LIBDIR}")
+    endif()
     set_target_properties(fvr_python PROPERTIES INSTALL_RPATH "$ORIGIN/${fvr_python_rpath}")
     if(FVR_INSTALL)
-      install(TARGETS fvr_python LIBRARY DESTINATION "${FVR_PYTHON_INSTALL_DIR}/fvr")
-      install(FILES python/fvr/__init__.py DESTINATION "${FVR_PYTHON_INSTALL_DIR}/fvr")
+      install(TARGETS fvr_python LIBRARY DESTINATION "${fvr_python_install_dir}/fvr")
+      install(FILES python/fvr/__init__.py DESTINATION "${fvr_python_install_dir}/fvr")
     endif()
     message(STATUS "Python module: ${Python3_EXECUTABLE} (NumPy ${Python3_NumPy_VERSION}, "
-                   "pybind11 ${pybind11_VERSION})")
+                   "pybind11 ${pybind11_VERSION}), installed to <prefix>/${fvr_python_install_dir}")
   endif()
 endif()
 

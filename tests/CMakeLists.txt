@@ -95,16 +95,24 @@ endif()
 
 # The Python module's tests (pytest), one test per file, against the command line.
 if(FVR_PYTHON_READY)
-  file(GLOB fvr_python_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/python/test_*.py)
-  foreach(file ${fvr_python_tests})
-    get_filename_component(name ${file} NAME_WE)
-    add_test(NAME Python.${name}
-             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${file})
-    set_tests_properties(Python.${name} PROPERTIES TIMEOUT 300 ENVIRONMENT
-                         "PYTHONPATH=${FVR_PYTHON_BUILD_DIR};PYTHONDONTWRITEBYTECODE=1;FVR_CLI=$<TARGET_FILE:fvr>")
-  endforeach()
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest" RESULT_VARIABLE fvr_no_pytest
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(fvr_no_pytest)
+    message(STATUS "Python tests skipped: ${Python3_EXECUTABLE} cannot import pytest "
+                   "(Debian: python3-pytest)")
+  else()
+    file(GLOB fvr_python_tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/python/test_*.py)
+    foreach(file ${fvr_python_tests})
+      get_filename_component(name ${file} NAME_WE)
+      add_test(NAME Python.${name}
+               COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${file})
+      set_tests_properties(Python.${name} PROPERTIES TIMEOUT 300 ENVIRONMENT
+                           "PYTHONPATH=${FVR_PYTHON_BUILD_DIR};PYTHONDONTWRITEBYTECODE=1;FVR_CLI=$<TARGET_FILE:fvr>")
+    endforeach()
+  endif()
   if(FVR_INSTALL)
-    add_test(NAME Python.install COMMAND bash ${CMAKE_SOURCE_DIR}/tests/python/check_install.sh
-                                         ${CMAKE_BINARY_DIR} ${Python3_EXECUTABLE})
+    add_test(NAME Python.install
+             COMMAND bash ${CMAKE_SOURCE_DIR}/tests/python/check_install.sh ${CMAKE_BINARY_DIR}
+                     ${Python3_EXECUTABLE} ${CMAKE_INSTALL_PREFIX} ${fvr_python_install_dir})
   endif()
 endif()
