@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "fvr/error.h"
 #include "fvr/image.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
@@ -54,6 +55,22 @@ py::dict geometry_dict(const VolumeGeometry& g);
 // origin= (and direction=).
 VolumeGeometry grid_from(const py::object& like, const py::object& grid, const py::object& spacing,
                          const py::object& origin, const py::object& direction);
+
+// `value` cast to T; fvr::UsageError "<what>: expected <expected>" when it is of another type
+// (pybind11's cast_error would reach Python as a RuntimeError).
+template <typename T>
+T cast_arg(const py::handle& value, const std::string& what, const std::string& expected) {
+  try {
+    return value.cast<T>();
+  } catch (const py::cast_error&) {
+    throw UsageError(what + ": expected " + expected + ", got " +
+                     py::str(py::type::of(value).attr("__name__")).cast<std::string>());
+  }
+}
+
+// fvr::UsageError naming `what` when a view's vectors, pixel spacing or size are not finite
+// and usable (an fvr.View orbited by NaN degrees); the view otherwise.
+const View& check_view(const View& view, const std::string& what);
 
 // The numerical keyword arguments every plan takes, as spectrum options, checked.
 SpectrumOptions spectrum_options(double tolerance, const py::object& kernel, int kernel_width,

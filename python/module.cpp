@@ -30,6 +30,8 @@ std::int64_t count_nonfinite(const T* p, std::size_t n) {
 }  // namespace
 
 Dtype check_array(const py::array& a, int ndim, const std::string& what) {
+  if (py::isinstance(a, py::module_::import("numpy.ma").attr("MaskedArray")))
+    throw UsageError(what + ": a masked array (its mask would be ignored); pass a.filled(value)");
   Dtype dtype;
   if (a.dtype().is(py::dtype::of<float>()))
     dtype = Dtype::float32;
@@ -146,7 +148,7 @@ SpectrumOptions spectrum_options(double tolerance, const py::object& kernel, int
   if (!kernel.is_none()) {
     if (tolerance > 0)
       throw UsageError("tolerance chooses the kernel; give tolerance or kernel, not both");
-    o.kernel = parse_kernel_type(kernel.cast<std::string>());
+    o.kernel = parse_kernel_type(cast_arg<std::string>(kernel, "kernel", "a kernel name"));
   }
   o.tolerance = tolerance;
   if (kernel_width < 0) throw UsageError("kernel_width: must be positive");
@@ -155,7 +157,7 @@ SpectrumOptions spectrum_options(double tolerance, const py::object& kernel, int
     throw UsageError("oversampling: the padding factor must be at least 1");
   o.oversampling = oversampling;
   if (!precision.is_none()) {
-    const auto p = precision.cast<std::string>();
+    const auto p = cast_arg<std::string>(precision, "precision", "'float' or 'double'");
     if (p == "float" || p == "float32")
       o.precision = Precision::single;
     else if (p == "double" || p == "float64")

@@ -6,6 +6,7 @@
 
 #include "common.h"
 #include "fvr/error.h"
+#include "fvr/memory.h"
 #include "fvr/phantom.h"
 
 namespace fvr::python {
@@ -43,18 +44,44 @@ py::dict settings_dict(const Settings& s) {
   return d;
 }
 
+// Whether a positional argument of project/view is a view direction: a sequence or array of
+// numbers (of any length, so that a wrong length is reported as the direction's).
+bool is_direction(const py::object& value) {
+  if (value.is_none() || py::isinstance<View>(value) || py::isinstance<py::dict>(value) ||
+      py::isinstance<py::str>(value) ||
+      !(py::isinstance<py::sequence>(value) || py::isinstance<py::array>(value)))
+    return false;
+  try {
+    value.cast<std::vector<double>>();
+    return true;
+  } catch (const py::cast_error&) {
+    return false;
+  }
+}
+
+// project(view) and project(view_dir, up, ...): `view` is an fvr.View, a view dict, a
+// views.json dict of one view, or (a sequence of numbers) the view direction.
 View view_of(const Spectrum& s, const py::object& view, const py::object& view_dir,
              const py::object& up, const py::object& size, const py::object& pixel_spacing,
              const py::object& center, double azimuth, double elevation, double roll) {
-  if (!view.is_none()) {
+  py::object direction = view_dir;
+  if (is_direction(view)) {
+    if (!view_dir.is_none())
+      throw UsageError("project: the view direction given twice (positional and view_dir=)");
+    direction = view;
+  } else if (!view.is_none()) {
     if (!view_dir.is_none() || !up.is_none() || !size.is_none() || !pixel_spacing.is_none() ||
         !center.is_none() || azimuth != 0 || elevation != 0 || roll != 0)
       throw UsageError("project: give a view or its keyword arguments, not both");
-    if (py::isinstance<View>(view)) return view.cast<View>();
-    return views_from(view, &s.geometry()).at(0);
+    if (py::isinstance<View>(view)) return check_view(view.cast<View>(), "view");
+    std::vector<View> list = views_from(view, &s.geometry());
+    if (list.size() != 1)
+      throw UsageError("project renders one view (got " + std::to_string(list.size()) +
+                       "); use project_many");
+    return list[0];
   }
   return resolve_view(
-      view_request(view_dir, up, size, pixel_spacing, center, azimuth, elevation, roll),
+      view_request(direction, up, size, pixel_spacing, center, azimuth, elevation, roll),
       s.geometry());
 }
 
@@ -127,7 +154,7 @@ instead to choose them yourself). threads: 0 for all cores.)")
             return view_of(s, py::none(), view_dir, up, size, pixel_spacing, center, azimuth,
                            elevation, roll);
           },
-          py::kw_only(), py::arg("view_dir") = py::none(), py::arg("up") = py::none(),
+          py::arg("view_dir") = py::none(), py::arg("up") = py::none(), py::kw_only(),
           py::arg("size") = py::none(), py::arg("pixel_spacing") = py::none(),
           py::arg("center") = py::none(), py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
           py::arg("roll") = 0.0,
@@ -136,8 +163,8 @@ instead to choose them yourself). threads: 0 for all cores.)")
           "smallest voxel spacing as pixel spacing).")
       .def(
           "project",
-          [](const Spectrum& s, const py::object& view, const py::object& view_dir,
-             const py::object& up, const py::object& size, const py::object& pixel_spacing,
+          [](const Spectrum& s, const py::object& view, const py::object& up,
+             const py::object& view_dir, const py::object& size, const py::object& pixel_spacing,
              const py::object& center, double azimuth, double elevation, double roll) {
             const View v = view_of(s, view, view_dir, up, size, pixel_spacing, center, azimuth,
                                    elevation, roll);
@@ -148,19 +175,23 @@ instead to choose them yourself). threads: 0 for all cores.)")
             }
             return image_array(std::move(image));
           },
-          py::arg("view") = py::none(), py::kw_only(), py::arg("view_dir") = py::none(),
-          py::arg("up") = py::none(), py::arg("size") = py::none(),
+          py::arg("view") = py::none(), py::arg("up") = py::none(), py::kw_only(),
+          py::arg("view_dir") = py::none(), py::arg("size") = py::none(),
           py::arg("pixel_spacing") = py::none(), py::arg("center") = py::none(),
           py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("roll") = 0.0,
-          "Renders one view (an fvr.View, a view dict, or the keyword arguments of view()) as "
-          "an (H, W) float32 array of line integrals, row 0 the top row. Thread-safe; the GIL "
-          "is released while it renders.")
+          "Renders one view as an (H, W) float32 array of line integrals, row 0 the top row: "
+          "project(view) with an fvr.View or a view dict, or project(view_dir, up, size=..., "
+          "...) with the arguments of view(). Thread-safe; the GIL is released while it "
+          "renders.")
       .def(
           "project_many",
           [](const Spectrum& s, const py::object& views) {
             const std::vector<View> list = views_from(views, &s.geometry());
             const auto [w, h] = common_size(list);
             const std::size_t per_view = static_cast<std::size_t>(w) * h;
+            require_memory(4.0 * static_cast<double>(per_view) * (list.size() + 1.0), 0,
+                           "project_many: the (" + std::to_string(list.size()) + ", " +
+                               std::to_string(h) + ", " + std::to_string(w) + ") stack");
             std::vector<float> stack(per_view * list.size());
             {
               py::gil_scoped_release release;
@@ -178,6 +209,7 @@ instead to choose them yourself). threads: 0 for all cores.)")
           "_time_project",
           [](const Spectrum& s, const View& view, int repeats) {
             if (repeats < 1) throw UsageError("repeats: at least 1");
+            check_view(view, "view");
             std::vector<double> seconds;
             py::gil_scoped_release release;
             for (int i = 0; i < repeats; ++i) {
@@ -211,6 +243,8 @@ instead to choose them yourself). threads: 0 for all cores.)")
   m.def(
       "phantom",
       [](const std::string& name, int n) {
+        if (n >= 8)
+          require_memory(4.0 * n * n * n, 0, "phantom: a " + std::to_string(n) + "^3 volume");
         Volume v;
         {
           py::gil_scoped_release release;

@@ -7,6 +7,7 @@
 #include "common.h"
 #include "fvr/backprojection.h"
 #include "fvr/error.h"
+#include "fvr/memory.h"
 #include "fvr/projector.h"
 #include "fvr/reconstruction.h"
 
@@ -72,6 +73,8 @@ template <typename T>
 py::array_t<T> apply(const PyProjector& p, const py::array& in, bool adjoint) {
   const auto& g = p.A->geometry();
   const std::size_t out_n = adjoint ? p.A->volume_size() : p.A->stack_size();
+  require_memory(static_cast<double>(sizeof(T)) * static_cast<double>(out_n), 0,
+                 adjoint ? "Projector.adjoint: the volume" : "Projector.forward: the stack");
   std::vector<T> out(out_n);
   const T* src = static_cast<const T*>(in.data());
   {
@@ -133,6 +136,11 @@ Spectrum.project), so A is linear.)")
              p.height = h;
              py::gil_scoped_release release;
              p.A = std::make_unique<Projector>(g, std::move(list), o);
+             // What any forward or adjoint needs: the spectrum, and a float32 volume and stack.
+             require_memory(Spectrum::estimate_bytes(g.size, p.A->settings()) +
+                                4.0 * static_cast<double>(p.A->volume_size()) +
+                                4.0 * static_cast<double>(p.A->stack_size()),
+                            0, "Projector: its spectrum, volume and stack");
              return p;
            }),
            py::arg("views"), py::kw_only(), FVR_GRID_ARGS, FVR_SPECTRUM_ARGS)
@@ -218,10 +226,17 @@ volume, as fvr backproject writes it.)");
         } else if (method != "cg") {
           throw UsageError("method: 'fourier' or 'cg', not '" + method + "'");
         }
-        if (!iterations.is_none()) o.iterations = iterations.cast<int>();
+        const std::string iteration_range = "1 to " + std::to_string(kMaxIterations);
+        if (!iterations.is_none()) {
+          const auto n =
+              cast_arg<long long>(iterations, "iterations", "a whole number " + iteration_range);
+          if (n < 1 || n > kMaxIterations)
+            throw UsageError("iterations: must be " + iteration_range);
+          o.iterations = static_cast<int>(n);
+        }
         if (o.iterations < 1 || o.iterations > kMaxIterations)
-          throw UsageError("iterations: must be 1 to " + std::to_string(kMaxIterations));
-        if (!tikhonov.is_none()) o.tikhonov = tikhonov.cast<double>();
+          throw UsageError("iterations: must be " + iteration_range);
+        if (!tikhonov.is_none()) o.tikhonov = cast_arg<double>(tikhonov, "tikhonov", "a number");
         if (!(o.tikhonov >= 0) || !std::isfinite(o.tikhonov))
           throw UsageError("tikhonov: must be a finite number >= 0");
         o.nonnegative = nonneg;

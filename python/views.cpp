@@ -76,7 +76,7 @@ View resolve(const ViewRequest& r, const VolumeGeometry* grid, const std::string
 // pixel_spacing, azimuth, elevation, roll.
 View view_entry(const py::handle& entry, const VolumeGeometry* grid, std::size_t index) {
   const std::string what = "view " + std::to_string(index);
-  if (py::isinstance<View>(entry)) return entry.cast<View>();
+  if (py::isinstance<View>(entry)) return check_view(entry.cast<View>(), what);
   if (!py::isinstance<py::dict>(entry))
     throw UsageError(what + ": expected an fvr.View or a dict, got " +
                      py::str(py::type::of(entry).attr("__name__")).cast<std::string>());
@@ -133,8 +133,21 @@ const VolumeGeometry* grid_of(const py::object& like, VolumeGeometry& storage) {
 
 }  // namespace
 
+const View& check_view(const View& v, const std::string& what) {
+  const auto finite = [](Vec3 a) {
+    return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
+  };
+  if (!finite(v.direction) || !finite(v.up) || !finite(v.right) || !finite(v.center))
+    throw UsageError(what + ": a view vector is NaN or infinite");
+  if (!(v.pixel_spacing > 0) || !std::isfinite(v.pixel_spacing))
+    throw UsageError(what + ": the pixel spacing must be positive and finite");
+  if (v.width < 1 || v.height < 1 || v.width > 100000 || v.height > 100000)
+    throw UsageError(what + ": width and height must be 1 to 100000");
+  return v;
+}
+
 std::vector<View> views_from(const py::object& views, const VolumeGeometry* grid) {
-  if (py::isinstance<View>(views)) return {views.cast<View>()};
+  if (py::isinstance<View>(views)) return {check_view(views.cast<View>(), "view")};
   if (py::isinstance<py::dict>(views)) {
     const auto d = views.cast<py::dict>();
     if (!d.contains("views")) return {view_entry(views, grid, 0)};  // one view entry
@@ -185,8 +198,13 @@ void add_views(py::module_& m) {
       .def_property_readonly("size",
                              [](const View& v) { return py::make_tuple(v.width, v.height); })
       .def_property_readonly("pixel_spacing", [](const View& v) { return v.pixel_spacing; })
-      .def("orbit", &orbit, py::arg("degrees"),
-           "This view turned by `degrees` about its up vector (an orbit step).")
+      .def(
+          "orbit",
+          [](const View& v, double degrees) {
+            if (!std::isfinite(degrees)) throw UsageError("orbit: degrees must be finite");
+            return orbit(check_view(v, "orbit"), degrees);
+          },
+          py::arg("degrees"), "This view turned by `degrees` about its up vector (an orbit step).")
       .def(
           "to_dict",
           [](const View& v) {

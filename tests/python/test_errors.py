@@ -122,3 +122,88 @@ def test_bad_tomography_input(spectrum):
         A.forward(np.zeros((12, 12, 11)))
     with pytest.raises(ValueError, match="C-contiguous"):
         A.adjoint(np.zeros((2, 6, 16))[:, :, ::2])
+
+
+@pytest.mark.parametrize("degrees", [np.nan, np.inf, -np.inf])
+def test_orbit_not_finite(spectrum, degrees):
+    with pytest.raises(ValueError, match="orbit: degrees must be finite"):
+        spectrum.view().orbit(degrees)
+
+
+def test_views_checked_where_accepted(spectrum):
+    good = spectrum.view(size=(8, 8))
+    with pytest.raises(ValueError, match="view_dir: not finite"):
+        fvr.View(view_dir=(np.nan, 1, 0), center=(0, 0, 0), size=(8, 8), pixel_spacing=1)
+    with pytest.raises(ValueError, match="center: not finite"):
+        spectrum.project({"center": (0, np.inf, 0)})
+    with pytest.raises(ValueError, match="pixel_spacing"):
+        spectrum.project_many([good, {"pixel_spacing": np.nan}])
+    views = [good, spectrum.view(azimuth=90, size=(8, 8))]
+    with pytest.raises(ValueError, match="not finite"):
+        fvr.backproject(np.zeros((2, 8, 8), np.float32), [views[0], {"up": (0, np.nan, 1)}],
+                        like=spectrum)
+    with pytest.raises(ValueError, match="not finite"):
+        fvr.Projector([{"view_dir": (np.inf, 0, 0)}], like=spectrum)
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda s, i, v: fvr.Spectrum(good_volume(), tolerance=0, kernel=3), "kernel: expected"),
+    (lambda s, i, v: fvr.Spectrum(good_volume(), tolerance=0, precision=3), "precision: expected"),
+    (lambda s, i, v: fvr.backproject(i, v, like=s, kernel=3), "kernel: expected"),
+    (lambda s, i, v: fvr.backproject(i, v, like=s, precision=3), "precision: expected"),
+    (lambda s, i, v: fvr.reconstruct(i, v, like=s, iterations="3"), "iterations: expected"),
+    (lambda s, i, v: fvr.reconstruct(i, v, like=s, iterations=3.5), "iterations: expected"),
+    (lambda s, i, v: fvr.reconstruct(i, v, like=s, iterations=10**12), "iterations: must be"),
+    (lambda s, i, v: fvr.reconstruct(i, v, like=s, iterations=10**30), "iterations: expected"),
+    (lambda s, i, v: fvr.reconstruct(i, v, like=s, tikhonov="a"), "tikhonov: expected"),
+    (lambda s, i, v: fvr.reconstruct(i, v, like=s, precision=3), "precision: expected"),
+    (lambda s, i, v: fvr.Projector(v, like=s, kernel=3), "kernel: expected"),
+    (lambda s, i, v: fvr.Projector(v, like=s, precision=1.5), "precision: expected"),
+])
+def test_wrong_typed_keywords(spectrum, call, words):
+    views = [spectrum.view(size=(8, 6)), spectrum.view(azimuth=90, size=(8, 6))]
+    with pytest.raises(ValueError, match=words):
+        call(spectrum, np.zeros((2, 6, 8), np.float32), views)
+
+
+def huge_views(count):
+    # count views of 100000 x 100000 pixels: 40 GB each, more than a terabyte for 30
+    v = fvr.View(view_dir=(1, 0, 0), center=(0, 0, 0), size=(100000, 100000), pixel_spacing=1)
+    return [v] * count
+
+
+def test_memory_checked_before_allocating(spectrum):
+    with pytest.raises(RuntimeError, match="project_many: the .* stack needs"):
+        spectrum.project_many(huge_views(30))
+    with pytest.raises(RuntimeError, match="Projector.*needs"):
+        fvr.Projector(huge_views(30), like=spectrum)
+    small = fvr.View(view_dir=(1, 0, 0), center=(0, 0, 0), size=(4, 4), pixel_spacing=1)
+    with pytest.raises(RuntimeError, match="Projector.*needs"):
+        fvr.Projector([small], grid=(100000,) * 3)
+    with pytest.raises(RuntimeError, match="phantom: a 100000\\^3 volume needs"):
+        fvr.phantom("blobs", 100000)
+
+
+def test_one_view_for_project(spectrum):
+    with pytest.raises(ValueError, match="project renders one view .got 2.; use project_many"):
+        spectrum.project([spectrum.view(), spectrum.view(azimuth=90)])
+    two = {"pixel_spacing": 1, "size": [8, 8],
+           "views": [{"view_dir": [1, 0, 0], "up": [0, 0, 1]},
+                     {"view_dir": [0, 1, 0], "up": [0, 0, 1]}]}
+    with pytest.raises(ValueError, match="use project_many"):
+        spectrum.project(two)
+    with pytest.raises(ValueError, match="given twice"):
+        spectrum.project((1, 0, 0), view_dir=(1, 0, 0))
+    with pytest.raises(ValueError, match="view_dir: expected three numbers"):
+        spectrum.project((1, 0))
+    with pytest.raises(ValueError, match="not both"):
+        spectrum.project(spectrum.view(), (0, 0, 1))
+
+
+def test_masked_arrays_rejected(spectrum):
+    vol = np.ma.masked_array(good_volume(), mask=good_volume() > 0)
+    with pytest.raises(ValueError, match="masked array"):
+        fvr.Spectrum(vol)
+    views = [spectrum.view(size=(8, 6))]
+    with pytest.raises(ValueError, match="masked array"):
+        fvr.backproject(np.ma.masked_array(np.zeros((1, 6, 8), np.float32)), views, like=spectrum)
