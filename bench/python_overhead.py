@@ -1,10 +1,14 @@
 #!/usr/bin/env python3
 """The overhead of a Python call over the C++ call: Spectrum.project of one 512 x 512 view of
-the 256^3 blob phantom, the median of N calls from Python against the median of N calls timed
-in C++ (Spectrum._time_project) on the same spectrum and view, in alternating rounds.
+the 256^3 blob phantom, the median of the calls from Python against the median of the calls
+timed in C++ (Spectrum._time_project) on the same spectrum and view, in alternating rounds of N
+calls on each side.
 
-    PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py [--n 256] [--size 256]
-        [--threads 0] [--rounds 5] [-o bench/results/python-overhead-vm.txt]
+    PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py [--size 256] [--image 512]
+        [--n 60] [--rounds 5] [--threads 0] [-o bench/results/python-overhead-vm.txt]
+
+--size is the phantom's side, --image the image's side, --n the calls per round on each side
+(Python and C++), --rounds the alternating rounds.
 """
 
 import argparse

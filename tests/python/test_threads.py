@@ -1,6 +1,8 @@
 """Threads from Python: the threads= argument, and one Spectrum shared by Python threads (the
 GIL released while each renders)."""
 
+import math
+import sys
 import threading
 import time
 
@@ -51,13 +53,19 @@ def test_python_threads_share_a_spectrum():
         assert np.array_equal(image, serial[i])
 
 
-
 def test_gil_released_while_rendering():
     # While one thread is inside one long C++ call, Python code runs on another. With the GIL
     # held, the main thread would stop for the whole call and run only in the switch interval
-    # after it: no timestamp of the main thread in the middle half of the call.
+    # after it: no timestamp of the main thread in the middle half of the call. The call is
+    # made at least 0.2 s long (40 switch intervals) by repeating views, measured first, so that
+    # a loaded machine or a fast one changes the margin, never the verdict.
+    sys.setswitchinterval(0.005)
     s = fvr.Spectrum(make_volume(), threads=1)
     views = [s.view(azimuth=a, elevation=20, size=(256, 256)) for a in range(0, 360, 10)]
+    t0 = time.perf_counter()
+    s.project_many(views[:4])
+    per_view = (time.perf_counter() - t0) / 4
+    views = views * max(1, math.ceil(0.2 / (per_view * len(views))))
     window = {}
 
     def render():
@@ -73,5 +81,5 @@ def test_gil_released_while_rendering():
     worker.join()
     start, end = window["start"], window["end"]
     quarter = (end - start) / 4
-    assert end - start > 0.01  # longer than two switch intervals (5 ms)
+    assert end - start > 8 * sys.getswitchinterval()
     assert sum(start + quarter < t < end - quarter for t in stamps) > 100
