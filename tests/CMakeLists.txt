@@ -116,6 +116,10 @@ if(FVR_PYTHON_READY)
                COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${file})
       set_tests_properties(Python.${name} PROPERTIES TIMEOUT 300 ENVIRONMENT
                            "PYTHONPATH=${FVR_PYTHON_BUILD_DIR};PYTHONDONTWRITEBYTECODE=1;FVR_CLI=$<TARGET_FILE:fvr>")
+      if(name STREQUAL "test_threads")
+        # Its GIL test counts the main thread's turns during a call: alone, not beside a test
+        set_tests_properties(Python.${name} PROPERTIES RUN_SERIAL TRUE)
+      endif()
     endforeach()
   endif()
   if(FVR_INSTALL)
