@@ -1,6 +1,8 @@
 // The command line: results, exit codes and messages for good and bad input.
 #include <gtest/gtest.h>
+
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
@@ -304,8 +306,17 @@ TEST_F(Cli, BenchPrintsJson) {
   EXPECT_EQ(r.status, 0) << r.output;
   for (const char* key :
        {"\"prepare_s\"", "\"fourier_ms_median\"", "\"raysum_ms_median\"", "\"ratio\"",
-        "\"peak_rss_mb\"", "\"threads\"", "\"volume\"", "\"image\": \"48x48\"", "\"kernel\""})
+        "\"peak_rss_mb\"", "\"threads\"", "\"volume\"", "\"image\": \"48x48\"", "\"kernel\"",
+        "\"fft2d_ms_median\"", "\"fft2d_ratio\""})
     EXPECT_MESSAGE(r, key);
+  // The yardstick: a view (a slice resampled at twice the density, a 2-D transform of at least
+  // 64 x 64, the crop) costs more than FFTW's 48 x 48 inverse alone, and the ratio is the two
+  const auto line = r.output.substr(r.output.find('{'));
+  const auto j = nlohmann::json::parse(line.substr(0, line.find('\n')));
+  const double fft = j.at("fft2d_ms_median"), view = j.at("fourier_ms_median");
+  EXPECT_GT(fft, 0);
+  EXPECT_GT(view, fft);
+  EXPECT_NEAR(j.at("fft2d_ratio").get<double>(), view / fft, 0.01 * view / fft + 0.01);
   EXPECT_EQ(run("bench --phantom blobs --size-3d 32 --views 0").status, 2);
 }
 

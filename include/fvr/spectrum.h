@@ -77,6 +77,12 @@ Settings choose_settings(const SpectrumOptions& options);
 // Smallest size >= n of the form 2^a 3^b 5^c that is even.
 std::int64_t fft_size(std::int64_t n);
 
+// The yardstick of a view's cost: FFTW's complex-to-real transform of a width x height image
+// (a view's last step, planned as a view plans it) in this precision on `threads` threads (0:
+// all), the median of `repeats` runs after one to warm up, in milliseconds. Throws
+// fvr::UsageError for a size or count below 1 and fvr::Error when the arrays do not fit.
+double inverse_fft_2d_ms(int width, int height, Precision precision, int threads, int repeats);
+
 class Spectrum {
  public:
   // Throws fvr::Error for an unusable volume (see validate()), NaN or infinite voxels (naming

@@ -169,6 +169,9 @@ void run(const BenchArgs& a) {
     }
     h = stats(hms);
   }
+  // The yardstick in the same run: FFTW's inverse 2-D transform of the image's size alone
+  const double fft2d_ms =
+      inverse_fft_2d_ms(width, height, spectrum.settings().precision, threads, a.views);
   // The spatial baseline on the first views
   std::vector<double> raysum_ms;
   for (int i = 0; i < std::min<int>(a.raysum_views, static_cast<int>(views.size())); ++i) {
@@ -201,6 +204,8 @@ void run(const BenchArgs& a) {
                                       {"raysum_ms_p10", rounded(r.p10, 3)},
                                       {"raysum_ms_p90", rounded(r.p90, 3)},
                                       {"ratio", rounded(ratio, 2)},
+                                      {"fft2d_ms_median", rounded(fft2d_ms, 4)},
+                                      {"fft2d_ratio", rounded(f.median / fft2d_ms, 2)},
                                       {"views_per_s", rounded(1e3 / f.median, 1)},
                                       {"batch_views_per_s", rounded(batch_views_per_s, 1)},
                                       {"peak_rss_mb", rounded(peak_mb, 1)},
@@ -222,6 +227,8 @@ void run(const BenchArgs& a) {
   std::printf("prepare      %.3f s\n", prepare_s);
   std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
               f.median, f.p10, f.p90, a.views, 1e3 / f.median);
+  std::printf("fft 2-D      median %.3f ms (FFTW's %s inverse alone): a view takes %.1fx that\n",
+              fft2d_ms, image.c_str(), f.median / fft2d_ms);
   if (a.hartley)
     std::printf(
         "hartley      median %.3f ms  p10 %.3f  p90 %.3f  prepare %.3f s  spectrum %.0f MiB\n",

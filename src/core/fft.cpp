@@ -1,9 +1,14 @@
 // FFTW's process-wide setup: a thread-safe planner and its parallel loops on fvr's pool.
 #include "fft.h"
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <mutex>
+#include <vector>
 
+#include "fvr/memory.h"
+#include "fvr/spectrum.h"
 #include "fvr/threads.h"
 
 namespace fvr::detail {
@@ -68,3 +73,42 @@ FftwThreads::~FftwThreads() {
 }
 
 }  // namespace fvr::detail
+
+namespace fvr {
+
+namespace {
+
+template <typename T>
+double time_c2r(int width, int height, int threads, int repeats) {
+  const std::size_t half = (static_cast<std::size_t>(width) / 2 + 1) * height;
+  detail::FftwArray<std::complex<T>> in(half);
+  detail::FftwArray<T> out(static_cast<std::size_t>(width) * height);
+  std::fill(in.data(), in.data() + half, std::complex<T>(0));  // zeros stay zeros: no denormals
+  const detail::Plan<T> plan("the 2-D transform", [&] {
+    return detail::Fftw<T>::c2r_2d(height, width, in.data(), out.data());
+  });
+  plan.execute_c2r(in.data(), out.data(), threads);
+  std::vector<double> ms;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    plan.execute_c2r(in.data(), out.data(), threads);
+    ms.push_back(1e3 *
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
+  return ms[ms.size() / 2];
+}
+
+}  // namespace
+
+double inverse_fft_2d_ms(int width, int height, Precision precision, int threads, int repeats) {
+  if (width < 1 || height < 1) throw UsageError("the 2-D transform's size must be at least 1x1");
+  if (repeats < 1) throw UsageError("the 2-D transform needs at least one run to time");
+  const double bytes = precision == Precision::single ? 4.0 : 8.0;
+  require_memory(bytes * (2.0 * (width / 2 + 1) * height + static_cast<double>(width) * height), 0,
+                 "the " + std::to_string(width) + "x" + std::to_string(height) + " 2-D transform");
+  return precision == Precision::single ? time_c2r<float>(width, height, threads, repeats)
+                                        : time_c2r<double>(width, height, threads, repeats);
+}
+
+}  // namespace fvr
