@@ -211,8 +211,8 @@ volume, as fvr backproject writes it.)");
       [](const py::array& images, const py::object& views, const py::object& like,
          const py::object& grid, const py::object& spacing, const py::object& origin,
          const py::object& direction, const std::string& method, const py::object& iterations,
-         const py::object& tikhonov, bool nonneg, bool report, double tolerance,
-         const py::object& kernel, int kernel_width, double oversampling,
+         const py::object& tikhonov, bool nonneg, const std::string& gridding, bool report,
+         double tolerance, const py::object& kernel, int kernel_width, double oversampling,
          const py::object& precision, double period, int threads) -> py::object {
         const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
         const std::vector<View> list = views_from(views, &g);
@@ -240,6 +240,7 @@ volume, as fvr backproject writes it.)");
         if (!(o.tikhonov >= 0) || !std::isfinite(o.tikhonov))
           throw UsageError("tikhonov: must be a finite number >= 0");
         o.nonnegative = nonneg;
+        o.gridding = parse_fourier_gridding(gridding);
         o.spectrum = spectrum_options(tolerance, kernel, kernel_width, oversampling, precision,
                                       period, threads);
         const void* data = images.data();
@@ -260,16 +261,20 @@ volume, as fvr backproject writes it.)");
         d["width"] = r.settings.width;
         d["oversampling"] = r.settings.oversampling;
         d["precision"] = to_string(r.settings.precision);
+        d["tilt_axis"] = r.tilt_axis < 0 ? py::object(py::none()) : py::int_(r.tilt_axis);
         return py::make_tuple(out, d);
       },
       py::arg("images"), py::arg("views"), py::kw_only(), FVR_GRID_ARGS, py::arg("method") = "cg",
       py::arg("iterations") = py::none(), py::arg("tikhonov") = py::none(),
-      py::arg("nonneg") = false, py::arg("report") = false, FVR_SPECTRUM_ARGS,
+      py::arg("nonneg") = false, py::arg("gridding") = "auto", py::arg("report") = false,
+      FVR_SPECTRUM_ARGS,
       R"(A volume from its projections: method 'fourier' (direct Fourier inversion, one pass) or
 'cg' (least squares by CGLS started from it, iterations=30, tikhonov=0, nonneg=False: FISTA
-steps keeping x >= 0). images, views and the grid as for backproject. Returns the [z, y, x]
-float32 volume, or (volume, report) with report=True: a dict of the method, iterations,
-residuals |A x - y| / |y| after each iteration, and the settings.)");
+steps keeping x >= 0). gridding='auto' reconstructs a tilt series about a grid axis whose rows
+lie on the voxel planes plane by plane in 2-D, anything else in 3-D; '3d' always in 3-D. images,
+views and the grid as for backproject. Returns the [z, y, x] float32 volume, or (volume, report)
+with report=True: a dict of the method, iterations, residuals |A x - y| / |y| after each
+iteration, the settings, and tilt_axis (0, 1, 2 for x, y, z: plane by plane; None: 3-D).)");
 }
 
 }  // namespace fvr::python

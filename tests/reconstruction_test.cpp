@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -61,7 +62,16 @@ TEST(Reconstruction, TiltSeriesOfBlobsAllMethods) {
 
   ReconstructionOptions fourier;
   fourier.method = ReconstructionMethod::fourier;
-  const double e_fourier = relative_l2(reconstruct(g, views, images, fourier), truth);
+  ReconstructionReport fourier_report;
+  const double e_fourier =
+      relative_l2(reconstruct(g, views, images, fourier, &fourier_report), truth);
+  EXPECT_EQ(fourier_report.tilt_axis, 2);  // plane by plane
+  // The same through the 3-D spectrum
+  ReconstructionOptions volume = fourier;
+  volume.gridding = FourierGridding::volume;
+  ReconstructionReport volume_report;
+  const double e_volume = relative_l2(reconstruct(g, views, images, volume, &volume_report), truth);
+  EXPECT_EQ(volume_report.tilt_axis, -1);
 
   ReconstructionOptions cg;
   cg.iterations = 5;
@@ -79,9 +89,12 @@ TEST(Reconstruction, TiltSeriesOfBlobsAllMethods) {
   for (float v : nn.data) ASSERT_GE(v, 0.f);
   EXPECT_LT(nn_report.residuals.back(), nn_report.residuals.front());
 
-  std::printf("blobs 32^3 from 90 views: relative L2 fourier %.2e, cg(5) %.2e, nonneg(5) %.2e\n",
-              e_fourier, e_cg, e_nonneg);
-  EXPECT_LT(e_fourier, 1e-2);
+  std::printf(
+      "blobs 32^3 from 90 views: relative L2 fourier %.2e (3-D gridding %.2e), cg(5) %.2e, "
+      "nonneg(5) %.2e\n",
+      e_fourier, e_volume, e_cg, e_nonneg);
+  EXPECT_LT(e_fourier, 3e-3);
+  EXPECT_LT(e_volume, 1e-2);
   EXPECT_LT(e_cg, 6e-4);
   EXPECT_LT(e_nonneg, 3e-3);
   EXPECT_LT(e_cg, e_fourier);
@@ -127,6 +140,102 @@ TEST(Reconstruction, RandomViewsOverRandomGrids) {
     EXPECT_LT(e, 6e-3) << "case " << c;
     EXPECT_LT(ef, 5e-2) << "case " << c;
   }
+}
+
+// Tilt series about a random axis of random grids (rotated or reflected, anisotropic, odd and
+// even sizes): random arcs, view counts, up vectors along the axis or against it, image
+// centres off the volume's in the plane and by whole voxels along the axis, images taller
+// than the volume. They go plane by plane, and as close to the truth as the 3-D gridding.
+TEST(Reconstruction, RandomTiltSeriesGoPlaneByPlane) {
+  const unsigned seed = static_cast<unsigned>(env_or("FVR_RECON_SEED", 5));
+  const long cases = 2 * env_or("FVR_RECON_CASES", 1);
+  Rng r(seed + 1000);
+  for (long c = 0; c < cases; ++c) {
+    VolumeGeometry g;
+    g.spacing = {r.uniform(0.8, 1.25), r.uniform(0.8, 1.25), r.uniform(0.8, 1.25)};
+    for (int a = 0; a < 3; ++a)
+      g.size[a] = static_cast<long>(std::ceil(34 / g.spacing[a])) + r.integer(0, 2);
+    g.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
+    g.direction = random_frame(r);
+    const int j = static_cast<int>(r.integer(0, 2));
+    const Vec3 axis = g.direction.column(j), e = g.direction.column((j + 1) % 3),
+               f = cross(axis, e);
+    const auto blobs = random_blobs(g, 4, seed + 7 * static_cast<unsigned>(c), true);
+    const Volume truth = sample_blobs(blobs, g);
+    const double ps = g.spacing[j];
+    double diag = 0;
+    for (int a = 0; a < 3; ++a)
+      if (a != j) diag += std::pow(g.size[a] * g.spacing[a], 2);
+    const long extra = r.integer(0, 3), shift = r.integer(-extra, extra);
+    const Vec3 centre = g.center() + r.uniform(-2, 2) * e + r.uniform(-2, 2) * f +
+                        static_cast<double>(shift) * ps * axis;
+    const int count = static_cast<int>(r.integer(60, 120));
+    const double start = r.uniform(0, 360);
+    std::vector<View> views;
+    for (int i = 0; i < count; ++i) {
+      const double t = (start + 180.0 * i / count) * std::numbers::pi / 180;
+      ViewRequest q;
+      q.direction = std::cos(t) * e + std::sin(t) * f;
+      q.up = r.chance(0.5) ? axis : -axis;
+      q.center = centre;
+      q.pixel_spacing = ps;
+      q.width = static_cast<int>(std::ceil((std::sqrt(diag) + 6) / ps)) + 2;
+      q.height = static_cast<int>(g.size[j] + 2 * extra);
+      views.push_back(resolve_view(q, g));
+    }
+    const auto images = exact_images(blobs, views);
+    ReconstructionOptions fourier;
+    fourier.method = ReconstructionMethod::fourier;
+    fourier.spectrum.precision = r.chance(0.5) ? Precision::single : Precision::double_;
+    ReconstructionReport planes, spectrum;
+    const double ep = relative_l2(reconstruct(g, views, images, fourier, &planes), truth);
+    fourier.gridding = FourierGridding::volume;
+    const double ev = relative_l2(reconstruct(g, views, images, fourier, &spectrum), truth);
+    std::printf("case %ld: %ldx%ldx%ld about axis %d, %d views (%s): fourier %.2e, 3-D %.2e\n", c,
+                g.size[0], g.size[1], g.size[2], j, count,
+                to_string(*fourier.spectrum.precision).c_str(), ep, ev);
+    EXPECT_EQ(planes.tilt_axis, j) << "case " << c;
+    EXPECT_EQ(spectrum.tilt_axis, -1) << "case " << c;
+    EXPECT_LT(ep, 5e-3) << "case " << c;
+    EXPECT_LT(ep, 1.2 * ev) << "case " << c;
+  }
+}
+
+// Views that do not separate (a view off the plane, a pixel spacing other than the voxels', rows
+// between the voxel planes) go through the 3-D spectrum.
+TEST(Reconstruction, TiltSeriesThatDoNotSeparateGoThroughTheSpectrum) {
+  VolumeGeometry g;
+  g.size = {30, 29, 28};
+  const auto blobs = random_blobs(g, 3, 4, true);
+  const Volume truth = sample_blobs(blobs, g);
+  const auto check = [&](std::vector<View> views, int axis, const char* what) {
+    ReconstructionOptions fourier;
+    fourier.method = ReconstructionMethod::fourier;
+    ReconstructionReport report;
+    const double e =
+        relative_l2(reconstruct(g, views, exact_images(blobs, views), fourier, &report), truth);
+    EXPECT_EQ(report.tilt_axis, axis) << what;
+    EXPECT_LT(e, 5e-2) << what;
+  };
+  const auto series = [&](double tilt, double ps, double row_offset) {
+    ViewRequest q;
+    q.width = 44;
+    q.height = 28;
+    q.pixel_spacing = ps;
+    q.center = g.center() + Vec3{0, 0, row_offset};
+    const View base = resolve_view(q, g);
+    std::vector<View> views;
+    for (int i = 0; i < 40; ++i) views.push_back(orbit(base, 180.0 * i / 40));
+    views[7].direction = normalized(views[7].direction + Vec3{0, 0, tilt});
+    views[7].up =
+        normalized(views[7].up - dot(views[7].up, views[7].direction) * views[7].direction);
+    views[7].right = cross(views[7].direction, views[7].up);
+    return views;
+  };
+  check(series(0, 1, 0), 2, "the plain series");
+  check(series(1e-3, 1, 0), -1, "one view 1e-3 off the plane");
+  check(series(0, 1.01, 0), -1, "pixels 1 % larger than the voxels");
+  check(series(0, 1, 0.5), -1, "rows half a voxel off the planes");
 }
 
 TEST(Reconstruction, BadInputIsRefused) {

@@ -95,4 +95,32 @@ TEST_F(ReconstructCli, DirectFourierReconstructionInOnePass) {
   EXPECT_LT(error, 0.15);
 }
 
+// A tilt series about z with rows on the voxel planes goes plane by plane (the --json summary
+// and the message say so), --gridding 3d through the spectrum; both near the truth.
+TEST_F(ReconstructCli, TiltSeriesGoPlaneByPlaneUnlessAsked) {
+  const Result render = run("render -q " + path("truth.nrrd") +
+                            " --tilt-axis 0,0,1 --orbit 90 --arc 180 --size 48x32 --stack " +
+                            path("t.nrrd") + " --geometry " + path("t.json"));
+  ASSERT_EQ(render.status, 0) << render.output;
+  const auto fourier = [&](const std::string& extra) {
+    return run("reconstruct " + path("t.nrrd") + " --geometry " + path("t.json") + " --like " +
+               path("truth.nrrd") + " -o " + path("rec.nrrd") + " --method fourier --json " +
+               extra);
+  };
+  const Result planes = fourier("");
+  ASSERT_EQ(planes.status, 0) << planes.output;
+  EXPECT_EQ(nlohmann::json::parse(planes.out)["gridding"], "planes about z") << planes.out;
+  EXPECT_NE(planes.err.find("planes about z"), std::string::npos) << planes.err;
+  const double e_planes = relative_l2(result(), truth_);
+  const Result volume = fourier("--gridding 3d");
+  ASSERT_EQ(volume.status, 0) << volume.output;
+  EXPECT_EQ(nlohmann::json::parse(volume.out)["gridding"], "3-D") << volume.out;
+  const double e_volume = relative_l2(result(), truth_);
+  std::printf("tilt series, fourier: relative L2 error %.3g plane by plane, %.3g in 3-D\n",
+              e_planes, e_volume);
+  EXPECT_LT(e_planes, 5e-3);
+  EXPECT_LT(e_volume, 1e-2);
+  EXPECT_EQ(fourier("--gridding 2d").status, 2);
+}
+
 }  // namespace

@@ -4,7 +4,9 @@
 //   volume's 3-D spectrum (projection-slice theorem); the slices are gridded onto the padded
 //   spectrum with the kernel, weighted by their sampling density (estimated by gridding the
 //   sample weights and interpolating them back, Pipe and Menon), inverse transformed once,
-//   cropped and deapodised. One pass, no iterations.
+//   cropped and deapodised. One pass, no iterations. A tilt series about a grid axis whose
+//   images' rows lie on the grid's planes across it separates: each plane is reconstructed
+//   from its own rows by the same gridding in 2-D (FourierGridding).
 // cg: least squares, min |A x - y|^2 + lambda |x|^2, by conjugate gradients on the normal
 //   equations (A^T A + lambda) x = A^T y (CGLS), with A the Projector of the views and A^T its
 //   exact adjoint, started from the fourier reconstruction; `nonnegative` instead takes
@@ -25,12 +27,23 @@ namespace fvr {
 enum class ReconstructionMethod { fourier, cg };
 std::string to_string(ReconstructionMethod m);  // "fourier", "cg"
 
+// How the fourier pass grids the images. automatic: plane by plane in 2-D when every view turns
+// about one axis of the grid (view directions perpendicular to it, the images' up along it),
+// with the pixel spacing equal to the voxel spacing along it and the rows' centres on voxel
+// centres (then row b of every image is the projection of one plane only, and no kernel is
+// needed along the axis); otherwise, and always with `volume`, in the 3-D spectrum.
+enum class FourierGridding { automatic, volume };
+std::string to_string(FourierGridding g);  // "auto", "3d"
+// Inverse of to_string; throws fvr::UsageError for another name.
+FourierGridding parse_fourier_gridding(const std::string& name);
+
 struct ReconstructionOptions {
   ReconstructionMethod method = ReconstructionMethod::cg;
   int iterations = 30;       // cg
   double tikhonov = 0;       // cg: lambda >= 0
   bool nonnegative = false;  // cg: projected steps
   SpectrumOptions spectrum;  // kernel, precision, tolerance, threads, memory limit
+  FourierGridding gridding = FourierGridding::automatic;  // fourier (and cg's start)
   // cg: called after each iteration with its number (1, 2, ...) and the relative residual
   // |A x - y| / |y|.
   std::function<void(int iteration, double residual)> progress;
@@ -40,6 +53,8 @@ struct ReconstructionReport {
   std::vector<double> residuals;  // |A x - y| / |y| after each iteration (cg)
   int iterations = 0;
   Settings settings;
+  // The fourier pass: the grid axis it went plane by plane about, or -1 (the 3-D spectrum)
+  int tilt_axis = -1;
 };
 
 // Throws fvr::UsageError when the images and views disagree in number or size or the options

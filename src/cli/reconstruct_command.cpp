@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <string>
 
 #include "commands.h"
 #include "fvr/error.h"
@@ -25,6 +26,7 @@ struct ReconstructArgs {
   double tikhonov = 0;
   bool tikhonov_given = false;
   bool nonneg = false;
+  std::string gridding = "auto";
   bool json = false;
 };
 
@@ -43,8 +45,15 @@ ReconstructionOptions reconstruction_options(const ReconstructArgs& a) {
   o.iterations = a.iterations;
   o.tikhonov = a.tikhonov;
   o.nonnegative = a.nonneg;
+  o.gridding = parse_fourier_gridding(a.gridding);
   o.spectrum = tomography_spectrum_options(a.tomo);
   return o;
+}
+
+// How the fourier pass gridded: "planes about z" (slice by slice in 2-D) or "3-D"
+std::string gridding_name(const ReconstructionReport& r) {
+  if (r.tilt_axis < 0) return "3-D";
+  return std::string("planes about ") + "xyz"[r.tilt_axis];
 }
 
 void run(const ReconstructArgs& a) {
@@ -72,6 +81,7 @@ void run(const ReconstructArgs& a) {
   if (a.json) {
     nlohmann::ordered_json summary = {{"method", to_string(options.method)},
                                       {"iterations", report.iterations},
+                                      {"gridding", gridding_name(report)},
                                       {"views", in.views.size()},
                                       {"grid", {in.grid.size[0], in.grid.size[1], in.grid.size[2]}},
                                       {"seconds", rounded(progress.seconds(), 3)},
@@ -82,8 +92,8 @@ void run(const ReconstructArgs& a) {
   const Settings& s = report.settings;
   char line[1024];
   std::snprintf(line, sizeof line,
-                "reconstructed %s onto %lldx%lldx%lld by %s%s (%s w=%d, pad %.2g, %s) in %.2f s "
-                "-> %s",
+                "reconstructed %s onto %lldx%lldx%lld by %s%s (%s w=%d, pad %.2g, %s, %s) in "
+                "%.2f s -> %s",
                 in.description.c_str(), static_cast<long long>(in.grid.size[0]),
                 static_cast<long long>(in.grid.size[1]), static_cast<long long>(in.grid.size[2]),
                 to_string(options.method).c_str(),
@@ -93,7 +103,8 @@ void run(const ReconstructArgs& a) {
                           .c_str()
                     : "",
                 to_string(s.kernel).c_str(), s.width, s.oversampling,
-                to_string(s.precision).c_str(), progress.seconds(), a.tomo.output.c_str());
+                to_string(s.precision).c_str(), gridding_name(report).c_str(), progress.seconds(),
+                a.tomo.output.c_str());
   progress.summary(line);
 }
 
@@ -112,6 +123,11 @@ void add_reconstruct_command(CLI::App& app) {
       ->each([args](const std::string&) { args->tikhonov_given = true; });
   cmd->add_flag("--nonneg", args->nonneg,
                 "cg: keep the volume >= 0 (projected gradient steps, FISTA)");
+  cmd->add_option("--gridding", args->gridding,
+                  "fourier (and cg's start): auto (plane by plane in 2-D when every view turns "
+                  "about one grid axis and the images' rows lie on its planes, else 3-D; "
+                  "default) or 3d")
+      ->check(CLI::IsMember({"auto", "3d"}));
   cmd->add_flag("--json", args->json,
                 "One JSON line per iteration {\"iteration\": i, \"residual\": r} and a summary "
                 "line on stdout");

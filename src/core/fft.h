@@ -57,6 +57,13 @@ struct Fftw<float> {
     return fftwf_plan_many_dft_c2r(3, n, 1, reinterpret_cast<fftwf_complex*>(in), embed_cplx, 1, 0,
                                    out, embed_real, 1, 0, FFTW_ESTIMATE);
   }
+  static plan r2c_1d(int n, float* in, std::complex<float>* out) {
+    return fftwf_plan_dft_r2c_1d(n, in, reinterpret_cast<fftwf_complex*>(out), FFTW_ESTIMATE);
+  }
+  static plan c2c_2d_backward(int n0, int n1, std::complex<float>* data) {
+    auto* d = reinterpret_cast<fftwf_complex*>(data);
+    return fftwf_plan_dft_2d(n0, n1, d, d, FFTW_BACKWARD, FFTW_ESTIMATE);
+  }
   static plan r2c_2d(int n0, int n1, float* in, std::complex<float>* out) {
     return fftwf_plan_dft_r2c_2d(n0, n1, in, reinterpret_cast<fftwf_complex*>(out), FFTW_ESTIMATE);
   }
@@ -101,6 +108,13 @@ struct Fftw<double> {
                              std::complex<double>* in, double* out) {
     return fftw_plan_many_dft_c2r(3, n, 1, reinterpret_cast<fftw_complex*>(in), embed_cplx, 1, 0,
                                   out, embed_real, 1, 0, FFTW_ESTIMATE);
+  }
+  static plan r2c_1d(int n, double* in, std::complex<double>* out) {
+    return fftw_plan_dft_r2c_1d(n, in, reinterpret_cast<fftw_complex*>(out), FFTW_ESTIMATE);
+  }
+  static plan c2c_2d_backward(int n0, int n1, std::complex<double>* data) {
+    auto* d = reinterpret_cast<fftw_complex*>(data);
+    return fftw_plan_dft_2d(n0, n1, d, d, FFTW_BACKWARD, FFTW_ESTIMATE);
   }
   static plan r2c_2d(int n0, int n1, double* in, std::complex<double>* out) {
     return fftw_plan_dft_r2c_2d(n0, n1, in, reinterpret_cast<fftw_complex*>(out), FFTW_ESTIMATE);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -14,11 +15,22 @@
 #include "fvr/projector.h"
 #include "fvr/threads.h"
 #include "slice_geometry.h"
+#include "tilt_series.h"
 
 namespace fvr {
 
 std::string to_string(ReconstructionMethod m) {
   return m == ReconstructionMethod::fourier ? "fourier" : "cg";
+}
+
+std::string to_string(FourierGridding g) {
+  return g == FourierGridding::automatic ? "auto" : "3d";
+}
+
+FourierGridding parse_fourier_gridding(const std::string& name) {
+  if (name == "auto") return FourierGridding::automatic;
+  if (name == "3d") return FourierGridding::volume;
+  throw UsageError("unknown gridding '" + name + "' (auto or 3d)");
 }
 
 namespace {
@@ -61,6 +73,9 @@ void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
 // 20% more for 60% more time.
 constexpr double kSlabFactor = 3;
 constexpr int kFourierWidth = 3;
+// Pipe-Menon steps of the plane-by-plane path (its weights are computed once for all planes,
+// so more steps cost nothing that counts)
+constexpr int kPlaneRefinements = 5;
 // The images keep the settings' period (2 by default): at 1.5 the 256^3 Shepp-Logan case from
 // 360 views took 11.8 s instead of 15.2 s (error 0.0523 against 0.0508) but the blobs' error
 // doubled (32^3 from 90 views 6.6e-3 against 3.8e-3; 128^3 from 180 views 7.7e-3 against 3.5e-3,
@@ -305,9 +320,14 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   }
   rep.settings = opt.method == ReconstructionMethod::fourier ? fourier_settings : settings;
   const int threads = opt.spectrum.threads > 0 ? opt.spectrum.threads : hardware_threads();
-  // What it holds at once, before anything is allocated: two spectra (the density's and the
-  // data's), the views' first weights, the volume (and for cg the start, the iterates and the
-  // stacks)
+  // The plane-by-plane path where the views separate
+  std::optional<detail::TiltAxis> tilt;
+  if (opt.gridding == FourierGridding::automatic) tilt = detail::find_tilt_axis(grid, views);
+  rep.tilt_axis = tilt ? tilt->axis : -1;
+  // What it holds at once, before anything is allocated: the fourier pass's grids (two 3-D
+  // spectra, the density's and the data's, and the views' first weights; or the planes'
+  // samples and grids), then for cg the projector's spectrum and its adjoint's, the iterates
+  // and the stacks; and the volume
   double pixels = 0, first_weights = 0;
   for (const View& v : views) {
     pixels += static_cast<double>(v.width) * v.height;
@@ -317,15 +337,28 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   }
   const double voxels = static_cast<double>(grid.voxel_count());
   const bool iterative = opt.method == ReconstructionMethod::cg;
-  require_memory(2 * Spectrum::estimate_bytes(grid.size, settings) + 4 * voxels + first_weights +
-                     (iterative ? 5 * voxels * 8 + 3 * pixels * 8 : 0),
-                 opt.spectrum.memory_limit,
+  const double fourier_bytes =
+      tilt ? detail::tilt_series_bytes(grid, views, *tilt, fourier_settings, threads)
+           : 2 * Spectrum::estimate_bytes(grid.size, fourier_settings) + first_weights;
+  const double cg_bytes = iterative ? 2 * Spectrum::estimate_bytes(grid.size, settings) +
+                                          5 * voxels * 8 + 3 * pixels * 8
+                                    : 0;
+  require_memory(std::max(fourier_bytes, cg_bytes) + 4 * voxels, opt.spectrum.memory_limit,
                  "the " + to_string(opt.method) + " reconstruction of the " +
                      std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) + "x" +
                      std::to_string(grid.size[2]) + " grid");
   Volume out(grid.size, grid.spacing, grid.origin, grid.direction);
   const auto fourier_into = [&](float* volume) {
-    if (fourier_settings.precision == Precision::single)
+    if (tilt) {
+      if (fourier_settings.precision == Precision::single)
+        detail::tilt_series_fourier<float>(grid, views, images, *tilt, fourier_settings,
+                                           fourier_kernel, kSlabFactor, kPlaneRefinements, threads,
+                                           volume);
+      else
+        detail::tilt_series_fourier<double>(grid, views, images, *tilt, fourier_settings,
+                                            fourier_kernel, kSlabFactor, kPlaneRefinements, threads,
+                                            volume);
+    } else if (fourier_settings.precision == Precision::single)
       direct_fourier<float>(grid, views, images, fourier_settings, fourier_kernel, threads,
                             opt.spectrum.memory_limit, volume);
     else
@@ -337,14 +370,15 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
     return out;
   }
 
+  // Started from the direct Fourier reconstruction: the normal equations are ill-conditioned
+  // (A^T A weighs each frequency by the density of the planes, 1 / |eta| for a tilt series) and
+  // conjugate gradients from zero spend their first iterations on what that gets in one pass.
+  // Its grids are freed before the projector's spectrum is made.
+  fourier_into(out.data.data());
   const Projector A(grid, views, opt.spectrum);
   std::vector<double> b(A.stack_size());
   for (std::size_t i = 0; i < views.size(); ++i)
     std::copy(images[i].pixels.begin(), images[i].pixels.end(), b.begin() + A.offset(i));
-  // Started from the direct Fourier reconstruction: the normal equations are ill-conditioned
-  // (A^T A weighs each frequency by the density of the planes, 1 / |eta| for a tilt series) and
-  // conjugate gradients from zero spend their first iterations on what that gets in one pass
-  fourier_into(out.data.data());
   std::vector<double> x0(out.data.begin(), out.data.end());
   const std::vector<double> x = opt.nonnegative ? projected_gradient(A, b, std::move(x0), opt, rep)
                                                 : cgls(A, b, std::move(x0), opt, rep);

@@ -66,3 +66,24 @@ def test_reconstruct_blobs():
     assert all(b <= a * (1 + 1e-9) for a, b in zip(report["residuals"], report["residuals"][1:]))
     assert rel_l2(cg, truth) <= 0.02
     assert rel_l2(cg, truth) < rel_l2(fourier, truth)
+
+
+def test_reconstruct_tilt_series_plane_by_plane():
+    grid, spacing = (24, 24, 24), (1.0, 1.0, 1.0)
+    blobs = Blobs(grid, spacing, (0, 0, 0), count=3, seed=6)
+    truth = blobs.volume()
+    s = fvr.Spectrum(truth, spacing=spacing, tolerance=1e-5)
+    views = [s.view(azimuth=180 * i / 60, size=(36, 24)) for i in range(60)]
+    images = np.stack([blobs.projection(v) for v in views]).astype(np.float32)
+    planes, report = fvr.reconstruct(images, views, like=s, method="fourier", report=True)
+    assert report["tilt_axis"] == 2
+    volume, report = fvr.reconstruct(images, views, like=s, method="fourier", gridding="3d",
+                                     report=True)
+    assert report["tilt_axis"] is None
+    assert rel_l2(planes, truth) <= 5e-3
+    assert rel_l2(volume, truth) <= 1e-2
+    try:
+        fvr.reconstruct(images, views, like=s, method="fourier", gridding="2d")
+        raise AssertionError("gridding='2d' accepted")
+    except ValueError as e:
+        assert "gridding" in str(e)

@@ -1,0 +1,46 @@
+// Direct Fourier reconstruction of a tilt series, slice by slice. When every view turns about
+// one axis of the grid (each view direction perpendicular to it, each image's up along it)
+// and the images' rows fall on the grid's planes across that axis (pixel spacing equal to the
+// voxel spacing there, row centres on voxel centres), row b of every image is the projection
+// of one plane of the volume only: the 3-D problem separates into one 2-D problem per plane,
+// the same for every plane but for the data. The 2-D gridding needs no kernel along the axis
+// (no interpolation there, no deapodisation), its density weights are computed once for all
+// planes, and each plane's grid fits in cache. Internal.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "fvr/image.h"
+#include "fvr/kernel.h"
+#include "fvr/spectrum.h"
+#include "fvr/view.h"
+#include "fvr/volume.h"
+
+namespace fvr::detail {
+
+struct TiltAxis {
+  int axis = 2;               // the grid axis every view turns about
+  std::vector<double> row0;   // per view: the grid index along the axis of image row 0
+  std::vector<int> row_step;  // per view: the index step per row down (+1 or -1)
+};
+
+// The axis the views share, if the geometry separates as above (to 1e-9 in the directions,
+// 1e-6 of a voxel in the rows' positions); nothing otherwise.
+std::optional<TiltAxis> find_tilt_axis(const VolumeGeometry& grid, const std::vector<View>& views);
+
+// What the slice-by-slice reconstruction holds at once on `threads` threads (bytes).
+double tilt_series_bytes(const VolumeGeometry& grid, const std::vector<View>& views,
+                         const TiltAxis& tilt, const Settings& settings, int threads);
+
+// Reconstructs into `out` (the grid's voxels, x fastest): per plane the images' rows
+// transformed, gridded with the kernel at density-compensated weights (the planes' density of
+// reconstruction.cpp, then `refinements` Pipe-Menon steps), inverse transformed, cropped and
+// deapodised. T: the precision of the transforms and grids.
+template <typename T>
+void tilt_series_fourier(const VolumeGeometry& grid, const std::vector<View>& views,
+                         const std::vector<Image>& images, const TiltAxis& tilt,
+                         const Settings& settings, const Kernel& kernel, double slab_factor,
+                         int refinements, int threads, float* out);
+
+}  // namespace fvr::detail
