@@ -69,9 +69,10 @@ Case random_case(Rng& r) {
   return c;
 }
 
-// <A x, y> and <x, A^T y> for random x >= 0 and y >= 0 (sums without cancellation: their
-// difference measures the transposition, not the rounding of a small difference of sums), and
-// for signed x and y relative to |A x| |y| (the bound of both by Cauchy-Schwarz).
+// <A x, y> and <x, A^T y> for random x >= 0 and y >= 0, relative to sum |(A x)_i y_i| (the
+// scale of the sum's own rounding: |<A x, y>| itself when A x >= 0, and no smaller than that
+// where a view sees only the volume's ringing tails, whose signs cancel in the sum), and for
+// signed x and y relative to |A x| |y| (the bound of both by Cauchy-Schwarz).
 template <typename T>
 std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r) {
   SpectrumOptions opt = c.options;
@@ -86,15 +87,16 @@ std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r)
     std::vector<T> ax(A.stack_size()), aty(A.volume_size());
     A.forward(x.data(), ax.data());
     A.adjoint(y.data(), aty.data());
-    long double lhs = 0, rhs = 0, nax = 0, ny = 0;
+    long double lhs = 0, rhs = 0, nax = 0, ny = 0, abs_sum = 0;
     for (std::size_t i = 0; i < y.size(); ++i) {
       lhs += static_cast<long double>(ax[i]) * y[i];
+      abs_sum += std::abs(static_cast<long double>(ax[i]) * y[i]);
       nax += static_cast<long double>(ax[i]) * ax[i];
       ny += static_cast<long double>(y[i]) * y[i];
     }
     for (std::size_t i = 0; i < x.size(); ++i) rhs += static_cast<long double>(x[i]) * aty[i];
     const double scale = signed_values ? std::sqrt(static_cast<double>(nax * ny))
-                                       : static_cast<double>(std::abs(lhs));
+                                       : static_cast<double>(abs_sum);
     worst[signed_values] = scale > 0 ? static_cast<double>(std::abs(lhs - rhs)) / scale : 0;
   }
   return {worst[0], worst[1]};
