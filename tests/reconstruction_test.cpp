@@ -201,6 +201,57 @@ TEST(Reconstruction, RandomTiltSeriesGoPlaneByPlane) {
   }
 }
 
+// The planes are independent: images whose rows on even planes are zero (images shorter than
+// the volume along the axis, of different widths) reconstruct to zero there, to rounding, with
+// kernels of odd and even width (an even width puts the k = 0 sample between taps: its mirror
+// must still be exact, or half of each plane's pair leaks into the other); planes no image
+// reaches are exactly zero.
+TEST(Reconstruction, TiltSeriesPlanesAreIndependent) {
+  VolumeGeometry g;
+  g.size = {20, 18, 16};
+  Rng r(11);
+  ViewRequest q;
+  q.height = 12;  // planes 2 .. 13
+  std::vector<View> views;
+  for (int i = 0; i < 30; ++i) {
+    q.width = static_cast<int>(r.integer(28, 34));
+    views.push_back(orbit(resolve_view(q, g), 180.0 * i / 30));
+  }
+  std::vector<Image> images;
+  for (const View& v : views) {
+    Image img(v.width, v.height, v.pixel_spacing);
+    for (int b = 0; b < v.height; ++b)  // row b is plane 13 - b
+      for (int a = 0; a < v.width; ++a)
+        img.pixels[static_cast<std::size_t>(b) * v.width + a] =
+            (13 - b) % 2 ? static_cast<float>(r.uniform(0, 1)) : 0.f;
+    images.push_back(img);
+  }
+  for (int width : {3, 4}) {
+    ReconstructionOptions fourier;
+    fourier.method = ReconstructionMethod::fourier;
+    fourier.spectrum.kernel = KernelType::kaiser_bessel;
+    fourier.spectrum.kernel_width = width;
+    ReconstructionReport report;
+    const Volume v = reconstruct(g, views, images, fourier, &report);
+    ASSERT_EQ(report.tilt_axis, 2);
+    double odd = 0, even = 0, outside = 0;
+    for (long z = 0; z < 16; ++z)
+      for (long y = 0; y < 18; ++y)
+        for (long x = 0; x < 20; ++x) {
+          const double a = std::abs(v.at(x, y, z));
+          if (z < 2 || z > 13)
+            outside = std::max(outside, a);
+          else
+            (z % 2 ? odd : even) = std::max(z % 2 ? odd : even, a);
+        }
+    std::printf("kernel width %d: odd planes up to %.3g, even planes %.3g, unreached %.3g\n", width,
+                odd, even, outside);
+    EXPECT_GT(odd, 0.01);
+    EXPECT_LE(even, 1e-6 * odd) << "width " << width;
+    EXPECT_EQ(outside, 0.0) << "width " << width;
+  }
+}
+
 // Views that do not separate (a view off the plane, a pixel spacing other than the voxels', rows
 // between the voxel planes) go through the 3-D spectrum.
 TEST(Reconstruction, TiltSeriesThatDoNotSeparateGoThroughTheSpectrum) {
@@ -234,6 +285,7 @@ TEST(Reconstruction, TiltSeriesThatDoNotSeparateGoThroughTheSpectrum) {
   };
   check(series(0, 1, 0), 2, "the plain series");
   check(series(1e-3, 1, 0), -1, "one view 1e-3 off the plane");
+  check(series(1e-7, 1, 0), 2, "one view 1e-7 off (direction cosines to 7 digits)");
   check(series(0, 1.01, 0), -1, "pixels 1 % larger than the voxels");
   check(series(0, 1, 0.5), -1, "rows half a voxel off the planes");
 }
@@ -261,4 +313,22 @@ TEST(Reconstruction, BadInputIsRefused) {
   VolumeGeometry huge;
   huge.size = {30000, 30000, 30000};
   EXPECT_THROW(reconstruct(huge, views, ok), Error);
+  // Both fourier paths check their memory before allocating
+  VolumeGeometry big;
+  big.size = {96, 96, 96};
+  const auto series = tilt_series(big, 8);
+  std::vector<Image> blank;
+  for (const View& s : series) blank.emplace_back(s.width, s.height, s.pixel_spacing);
+  for (auto gridding : {FourierGridding::automatic, FourierGridding::volume}) {
+    ReconstructionOptions small;
+    small.method = ReconstructionMethod::fourier;
+    small.gridding = gridding;
+    small.spectrum.memory_limit = std::size_t{1} << 20;
+    try {
+      reconstruct(big, series, blank, small);
+      ADD_FAILURE() << "1 MiB was enough";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("MiB"), std::string::npos) << e.what();
+    }
+  }
 }

@@ -30,6 +30,11 @@ namespace fvr::detail {
 
 namespace {
 
+// The geometry separates when a row stays within this many voxels of its plane (and row 0
+// lies this near a voxel plane): below the gridding's own error by orders, above the rounding
+// of direction cosines read from files (6 to 7 digits).
+constexpr double kMaxDrift = 1e-4;
+
 // The plane across the tilt axis: its two grid axes and their padded transform.
 struct PlaneGrid {
   int j1 = 0, j2 = 1;
@@ -67,10 +72,22 @@ struct LineGeometry {
   double shift = 0;  // r.(x_c - p0)
 };
 
+// The row's period: as the 3-D slice's along its right vector (slice_geometry.h), with the
+// largest side of the plane (the axis's extent does not reach the rows).
+int row_period(const VolumeGeometry& g, const PlaneGrid& p, const View& v, double factor) {
+  const double ps = v.pixel_spacing;
+  const double side = std::max(p.n1 * p.h1, p.n2 * p.h2);
+  const double c = dot(v.right, g.center() - v.pixel_center(0, 0)) / ps;
+  const double h = g.projected_half_extent(v.right) / ps;
+  const double need = period_needed(c - h, c + h, v.width, factor * side / ps,
+                                    std::max(2.0, (factor - 1) * side / ps));
+  return slice_period({need, 1.0})[0];
+}
+
 LineGeometry line_geometry(const VolumeGeometry& g, const PlaneGrid& p, const View& v,
                            const Settings& settings) {
   LineGeometry l;
-  l.L = slice_period(slice_period_needed(g, v, settings.period))[0];
+  l.L = row_period(g, p, v, settings.period);
   l.d1 = 1.0 / (l.L * v.pixel_spacing);
   l.a1 = l.d1 * dot(v.right, p.g1) * p.h1;
   l.a2 = l.d1 * dot(v.right, p.g2) * p.h2;
@@ -83,45 +100,52 @@ LineGeometry line_geometry(const VolumeGeometry& g, const PlaneGrid& p, const Vi
   return l;
 }
 
-// The gridding samples of all views, half lines and their mirrors, with their taps: sample e
-// of view v (begin[v] <= e < begin[v + 1]) is frequency k[e] of the view's row transform,
-// mirrored or not; its taps along each plane axis are at idx*[e W + t] with weights w*[e W + t].
+// The gridding samples of all views, the half lines k = 0 .. kmax: sample e of view v
+// (begin[v] <= e < begin[v + 1]) is frequency k[e] of the view's row transform; its taps along
+// each plane axis are at idx*[e W + t] with weights w*[e W + t], and its mirror's (at -eta,
+// conj F_c) at the reflected indices mid*[e W + t] = (P - idx) mod P with the same weights, so
+// that the grid is Hermitian to the last bit and each plane's inverse exactly real. The sample
+// at k = 0 is its own mirror: half of it goes each way.
 template <typename T>
 struct Samples {
   int W = 0;
   std::vector<std::size_t> begin;
-  std::vector<std::int32_t> k, idx1, idx2;
-  std::vector<std::uint8_t> mirrored;
+  std::vector<std::int32_t> k, idx1, idx2, mid1, mid2;
   std::vector<T> w1, w2;
   std::vector<double> rho;             // grid cells (index-frequency area x P1 P2)
   std::vector<std::complex<T>> coeff;  // rho (world units) x ps x the centring phase
 };
 
 template <typename T>
-Samples<T> make_samples(const PlaneGrid& p, const std::vector<View>& views,
-                        const std::vector<LineGeometry>& lines, const Kernel& kernel) {
+Samples<T> make_samples(const PlaneGrid& p, const std::vector<LineGeometry>& lines,
+                        const Kernel& kernel) {
   Samples<T> s;
   s.W = kernel.width();
   const int W = s.W;
+  std::size_t count = 0;
+  for (const LineGeometry& l : lines) count += static_cast<std::size_t>(l.kmax + 1);
+  s.k.reserve(count);
+  for (auto* v : {&s.idx1, &s.idx2, &s.mid1, &s.mid2}) v->reserve(count * W);
+  s.w1.reserve(count * W);
+  s.w2.reserve(count * W);
   double w[16];
-  const auto add_taps = [&](double u, long P, std::vector<std::int32_t>& idx, std::vector<T>& wt) {
+  const auto add_taps = [&](double u, long P, std::vector<std::int32_t>& idx,
+                            std::vector<std::int32_t>& mid, std::vector<T>& wt) {
     const long m0 = kernel.taps(u, w);
     for (int t = 0; t < W; ++t) {
-      idx.push_back(static_cast<std::int32_t>(((m0 + t) % P + P) % P));
+      const long m = ((m0 + t) % P + P) % P;
+      idx.push_back(static_cast<std::int32_t>(m));
+      mid.push_back(static_cast<std::int32_t>((P - m) % P));
       wt.push_back(static_cast<T>(w[t]));
     }
   };
   s.begin.push_back(0);
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    const LineGeometry& l = lines[v];
-    for (long k = 0; k <= l.kmax; ++k)
-      for (int m = 0; m < (k == 0 ? 1 : 2); ++m) {
-        const double sign = m == 0 ? 1 : -1;
-        s.k.push_back(static_cast<std::int32_t>(k));
-        s.mirrored.push_back(static_cast<std::uint8_t>(m));
-        add_taps(sign * k * l.a1 * p.P1, p.P1, s.idx1, s.w1);
-        add_taps(sign * k * l.a2 * p.P2, p.P2, s.idx2, s.w2);
-      }
+  for (const LineGeometry& l : lines) {
+    for (long k = 0; k <= l.kmax; ++k) {
+      s.k.push_back(static_cast<std::int32_t>(k));
+      add_taps(k * l.a1 * p.P1, p.P1, s.idx1, s.mid1, s.w1);
+      add_taps(k * l.a2 * p.P2, p.P2, s.idx2, s.mid2, s.w2);
+    }
     s.begin.push_back(s.k.size());
   }
   return s;
@@ -148,7 +172,7 @@ void density_weights(const VolumeGeometry& g, const PlaneGrid& p, const std::vec
         double dens = 0;
         for (std::size_t u = 0; u < V; ++u)
           dens += D[u] * std::max(0.0, 1 - D[u] * std::abs(dot(eta, views[u].direction)));
-        // the trapezoid rule's half at the row transform's Nyquist frequency (both signs)
+        // the trapezoid rule's half at the row transform's Nyquist frequency (it and its mirror)
         const double trapezoid = 2 * s.k[e] == l.L ? 0.5 : 1.0;
         s.rho[e] = l.d1 * trapezoid / dens * cells;
       }
@@ -164,12 +188,18 @@ void density_weights(const VolumeGeometry& g, const PlaneGrid& p, const std::vec
   std::vector<double> grid(static_cast<std::size_t>(p.P1 * p.P2));
   for (int step = 0; step < refinements; ++step) {
     std::fill(grid.begin(), grid.end(), 0.0);
-    for (std::size_t e = 0; e < s.k.size(); ++e)
+    for (std::size_t e = 0; e < s.k.size(); ++e) {
+      const double half = s.k[e] == 0 ? 0.5 : 1.0;
       for (int t2 = 0; t2 < W; ++t2) {
         double* row = grid.data() + static_cast<std::size_t>(s.idx2[e * W + t2]) * p.P1;
-        const double r = s.rho[e] * s.w2[e * W + t2];
-        for (int t1 = 0; t1 < W; ++t1) row[s.idx1[e * W + t1]] += r * s.w1[e * W + t1];
+        double* mirror = grid.data() + static_cast<std::size_t>(s.mid2[e * W + t2]) * p.P1;
+        const double r = half * s.rho[e] * s.w2[e * W + t2];
+        for (int t1 = 0; t1 < W; ++t1) {
+          row[s.idx1[e * W + t1]] += r * s.w1[e * W + t1];
+          mirror[s.mid1[e * W + t1]] += r * s.w1[e * W + t1];
+        }
       }
+    }
     parallel_for(
         static_cast<std::int64_t>(s.k.size()), threads, [&](std::int64_t e0, std::int64_t e1) {
           for (std::int64_t e = e0; e < e1; ++e) {
@@ -195,22 +225,31 @@ void density_weights(const VolumeGeometry& g, const PlaneGrid& p, const std::vec
   }
 }
 
-// The samples of two planes' rows (spectra fa, fb per view) spread onto one complex grid.
+// The samples of two planes' rows (spectra fa, fb per view) and their mirrors spread onto one
+// complex grid: the first plane's spectrum a as its Hermitian part, the second's b as i times
+// its Hermitian part (the mirror of a + i b is conj(a) + i conj(b)).
 template <typename T, int W>
 void spread_pair(const Samples<T>& s, std::size_t v, const std::complex<T>* fa,
                  const std::complex<T>* fb, long P1, std::complex<T>* grid) {
   const std::complex<T> i(0, 1);
   for (std::size_t e = s.begin[v]; e < s.begin[v + 1]; ++e) {
+    const T half = s.k[e] == 0 ? T(0.5) : T(1);
     const std::complex<T> a = s.coeff[e] * fa[s.k[e]], b = s.coeff[e] * fb[s.k[e]];
-    const std::complex<T> val = s.mirrored[e] ? std::conj(a) + i * std::conj(b) : a + i * b;
+    const std::complex<T> val = half * (a + i * b), mval = half * (std::conj(a) + i * std::conj(b));
     const std::int32_t* i1 = &s.idx1[e * W];
     const std::int32_t* i2 = &s.idx2[e * W];
+    const std::int32_t* m1 = &s.mid1[e * W];
+    const std::int32_t* m2 = &s.mid2[e * W];
     const T* w1 = &s.w1[e * W];
     const T* w2 = &s.w2[e * W];
     for (int t2 = 0; t2 < W; ++t2) {
       std::complex<T>* row = grid + static_cast<std::size_t>(i2[t2]) * P1;
-      const std::complex<T> vr = val * w2[t2];
-      for (int t1 = 0; t1 < W; ++t1) row[i1[t1]] += vr * w1[t1];
+      std::complex<T>* mirror = grid + static_cast<std::size_t>(m2[t2]) * P1;
+      const std::complex<T> vr = val * w2[t2], mr = mval * w2[t2];
+      for (int t1 = 0; t1 < W; ++t1) {
+        row[i1[t1]] += vr * w1[t1];
+        mirror[m1[t1]] += mr * w1[t1];
+      }
     }
   }
 }
@@ -222,22 +261,32 @@ std::optional<TiltAxis> find_tilt_axis(const VolumeGeometry& g, const std::vecto
   const Mat3& M = g.direction;
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b)
-      if (std::abs(dot(M.column(a), M.column(b)) - (a == b ? 1.0 : 0.0)) > 1e-9)
+      if (!(std::abs(dot(M.column(a), M.column(b)) - (a == b ? 1.0 : 0.0)) <= 1e-9))
         return std::nullopt;
+  double diagonal = 0;  // the longest ray through the volume
+  for (int a = 0; a < 3; ++a) diagonal += std::pow(g.size[a] * g.spacing[a], 2);
+  diagonal = std::sqrt(diagonal);
   for (int j = 0; j < 3; ++j) {
     const Vec3 axis = M.column(j);
+    const double h = g.spacing[j];
     TiltAxis t;
     t.axis = j;
     bool ok = true;
     for (const View& v : views) {
-      const double up = dot(v.up, axis);
-      if (std::abs(dot(v.direction, axis)) > 1e-9 || std::abs(std::abs(up) - 1) > 1e-9 ||
-          std::abs(v.pixel_spacing - g.spacing[j]) > 1e-9 * g.spacing[j]) {
-        ok = false;
-        break;
-      }
+      const double up = dot(v.up, axis), ps = v.pixel_spacing;
+      // An orthonormal frame, right = direction x up
+      const bool frame = norm(cross(v.direction, v.up) - v.right) <= 1e-9 &&
+                         std::abs(norm(v.up) - 1) <= 1e-9 &&
+                         std::abs(dot(v.direction, v.up)) <= 1e-9;
+      // How far, in voxels along the axis, a row strays from one plane: along a ray through
+      // the volume, along the row across the image, and the rows' spacing against the
+      // voxels' over the image's height
+      const double drift = (std::abs(dot(v.direction, axis)) * diagonal +
+                            std::abs(dot(v.right, axis)) * v.width * ps +
+                            std::abs(ps * std::abs(up) - h) * v.height) /
+                           h;
       const double r0 = g.index(v.pixel_center(0, 0))[j];
-      if (!(std::abs(r0 - std::round(r0)) <= 1e-6)) {
+      if (!frame || !(drift <= kMaxDrift) || !(std::abs(r0 - std::round(r0)) <= kMaxDrift)) {
         ok = false;
         break;
       }
@@ -255,15 +304,15 @@ double tilt_series_bytes(const VolumeGeometry& g, const std::vector<View>& views
   const double C = settings.precision == Precision::single ? 8 : 16;
   double samples = 0, longest = 0;
   for (const View& v : views) {
-    const double L = slice_period(slice_period_needed(g, v, settings.period))[0];
-    samples += L + 1;
-    longest = std::max(longest, L);
+    const LineGeometry l = line_geometry(g, p, v, settings);
+    samples += static_cast<double>(l.kmax + 1);
+    longest = std::max(longest, static_cast<double>(l.L));
   }
   const double W = settings.width;
-  // per sample: its frequency, flag, taps and weights, density and coefficient; per thread: a
-  // grid and two rows; the density's grid
-  return samples * (5 + 4 * W * (4 + C / 2) + 8 + C) +
-         threads * (static_cast<double>(p.P1) * p.P2 * C + 2 * longest * (C + C / 2)) +
+  // per sample: its frequency, four index and two weight lists, density and coefficient; per
+  // thread: a plane's grid, two rows and their transforms; the density's grid
+  return samples * (4 + 16 * W + W * C + 8 + C) +
+         threads * (static_cast<double>(p.P1) * p.P2 * C + longest * (C + C / 2 + 2)) +
          8.0 * p.P1 * p.P2;
 }
 
@@ -276,7 +325,7 @@ void tilt_series_fourier(const VolumeGeometry& g, const std::vector<View>& views
   const PlaneGrid p = plane_grid(g, tilt, settings);
   std::vector<LineGeometry> lines;
   for (const View& v : views) lines.push_back(line_geometry(g, p, v, settings));
-  Samples<T> s = make_samples<T>(p, views, lines, kernel);
+  Samples<T> s = make_samples<T>(p, lines, kernel);
   density_weights(g, p, views, lines, kernel, slab_factor, refinements, threads, s);
 
   // Plans: one row transform per period, the plane's complex inverse (run on arrays of each

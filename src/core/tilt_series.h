@@ -25,8 +25,9 @@ struct TiltAxis {
   std::vector<int> row_step;  // per view: the index step per row down (+1 or -1)
 };
 
-// The axis the views share, if the geometry separates as above (to 1e-9 in the directions,
-// 1e-6 of a voxel in the rows' positions); nothing otherwise.
+// The axis the views share, if the geometry separates as above: every row within 1e-4 of a
+// voxel of its plane along the rays through the volume and across the image, row 0 that near
+// a voxel plane, the views' frames orthonormal; nothing otherwise (also for NaN).
 std::optional<TiltAxis> find_tilt_axis(const VolumeGeometry& grid, const std::vector<View>& views);
 
 // What the slice-by-slice reconstruction holds at once on `threads` threads (bytes).
