@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "frame_writer.h"
 #include "fvr/colour.h"
 #include "fvr/error.h"
 #include "fvr/io/sink.h"
@@ -31,6 +32,8 @@ namespace fvr::cli {
 namespace {
 
 constexpr int kMaxOrbit = 100000;
+// Rendered frames waiting for the writer at most (a few images of memory)
+constexpr std::size_t kFramesInFlight = 4;
 
 struct RenderArgs {
   SourceArgs source;
@@ -274,9 +277,12 @@ void run(const RenderArgs& a) {
   const Renderer renderer(std::move(source.channels), options);
   const double prepared = progress.seconds();
 
-  // Sink: each view as it is done
+  // Sink: each view as it is done; several views are written on a thread of their own while
+  // the next ones render (a frame's file takes longer to write than its view to render)
   RenderReport report;
   std::vector<Image> stack;
+  std::optional<FrameWriter> writer;
+  if (sink && views.size() > 1) writer.emplace(*sink, kFramesInFlight);
   renderer.render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
@@ -284,10 +290,14 @@ void run(const RenderArgs& a) {
           io::check_finite(images[0]);
           stack.push_back(images[0]);
         }
-        if (sink) sink->write(i, std::move(images));
+        if (writer)
+          writer->push(i, std::move(images));
+        else if (sink)
+          sink->write(i, std::move(images));
         if (views.size() > 1) progress.update("rendering views", (i + 1.0) / views.size());
       },
       &report);
+  if (writer) writer->finish();
   if (!a.stack.empty()) io::write_stack(stack, a.stack);
   if (write_geometry) io::write_view_list(views, a.geometry);
 
