@@ -71,11 +71,16 @@ template <int W, typename T, int WP = padded_width(W)>
 }
 
 // Adds line k2 of the slice plane, as Hartley values P(k) = Re X(k) - Im X(k), times `weight`,
-// to row `out` of the transform (index j). The lines k1 = -L1/2 and +L1/2 share one bin, each
-// weighted one half (the trapezoid rule on the edge of the integration square).
+// to row `out` of the transform. The lines k1 = -L1/2 and +L1/2 share one bin, each weighted
+// one half (the trapezoid rule on the edge of the integration square). With `mirror`, each
+// sample's reflection -k, whose transform is conj X(k) (the volume is real; the same two
+// gathers at kappa and -kappa give both), is added to row `mirror` as Re X + Im X: line -k2
+// at half the gathers. `half_line`: k1 >= 0 only, the reflections k1 > 0 (the line k2 = 0,
+// its own mirror).
 template <int W, typename T>
 void add_hartley_line(const HartleyGrid<T>& G, const TapTables<T>& taps, const SliceGrid& s, long j,
-                      long k2, std::complex<double> row_phase, double weight, T* out) {
+                      long k2, std::complex<double> row_phase, double weight, T* out, T* mirror,
+                      bool half_line) {
   if (std::abs(k2) > s.k2_limit) return;
   const Vec3 base = static_cast<double>(k2) * s.step2;
   const long n1 = s.L1 / 2;
@@ -91,6 +96,8 @@ void add_hartley_line(const HartleyGrid<T>& G, const TapTables<T>& taps, const S
       f *= s.taper1[a] * s.taper2[j] * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2));
     const std::complex<double> X = F * f;
     out[k1 >= 0 ? k1 : k1 + s.L1] += static_cast<T>(X.real() - X.imag());
+    if (mirror && !(half_line && k1 == 0))
+      mirror[k1 > 0 ? s.L1 - k1 : -k1] += static_cast<T>(X.real() + X.imag());
   };
   // Non-negative and negative k1 inside the Nyquist box, each run's ends checked
   const auto run = [&](long first, long last, long sign) {
@@ -100,24 +107,30 @@ void add_hartley_line(const HartleyGrid<T>& G, const TapTables<T>& taps, const S
     for (long k = first; k <= last; ++k) sample(sign * k);
   };
   const auto [p0, p1] = inside_box(base, s.step1, n1);
-  const auto [m0, m1] = inside_box(base, -s.step1, n1);
   run(std::max(p0, 0L), std::min(p1, s.k1_limit), 1);
+  if (half_line) return;
+  const auto [m0, m1] = inside_box(base, -s.step1, n1);
   run(std::max(m0, 1L), std::min(m1, s.k1_limit), -1);
 }
 
-// Row j of the full slice plane. The image's Nyquist row stands for the lines k2 = -L2/2 and
-// +L2/2, each weighted one half.
+// Rows j and L2 - j (0 <= j <= L2/2) of the full slice plane `plane`: line k2 = j and its
+// reflection -j from the same gathers. The image's Nyquist row stands for the lines k2 = -L2/2
+// and +L2/2, each weighted one half (the second the reflection of the first).
 template <int W, typename T>
 FVR_TARGET_CLONES void hartley_row(const HartleyGrid<T>& G, const TapTables<T>& taps,
-                                   const SliceGrid& s, long j, T* out) {
-  std::fill(out, out + s.L1, T(0));
-  const long n2 = s.L2 / 2;
-  if (j != n2) {
-    add_hartley_line<W>(G, taps, s, j, j < n2 ? j : j - s.L2, s.phase2[j], 1, out);
-    return;
+                                   const SliceGrid& s, long j, T* plane) {
+  const long n2 = s.L2 / 2, L1 = s.L1;
+  T* out = plane + j * L1;
+  std::fill(out, out + L1, T(0));
+  if (j == 0) {
+    add_hartley_line<W>(G, taps, s, 0, 0, s.phase2[0], 1, out, out, true);
+  } else if (j == n2) {
+    add_hartley_line<W>(G, taps, s, j, n2, std::conj(s.phase2[j]), 0.5, out, out, false);
+  } else {
+    T* mirror = plane + (s.L2 - j) * L1;
+    std::fill(mirror, mirror + L1, T(0));
+    add_hartley_line<W>(G, taps, s, j, j, s.phase2[j], 1, out, mirror, false);
   }
-  add_hartley_line<W>(G, taps, s, j, -n2, s.phase2[j], 0.5, out);
-  add_hartley_line<W>(G, taps, s, j, n2, std::conj(s.phase2[j]), 0.5, out);
 }
 
 template <typename T>
@@ -268,23 +281,25 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   // Resample the full slice plane as Hartley values
   std::vector<T> slice(static_cast<std::size_t>(s.L2) * s.L1), plane(slice.size());
   const auto row = hartley_row_function<T>(kernel.width());
-  parallel_for(s.L2, threads, [&](std::int64_t j0, std::int64_t j1) {
-    for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice.data() + j * s.L1);
+  parallel_for(s.L2 / 2 + 1, threads, [&](std::int64_t j0, std::int64_t j1) {
+    for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice.data());
   });
 
   const double boundary = stats ? boundary_ratio(slice.data(), s.L1, s.L2) : 0;
   const double f0 = std::abs(static_cast<double>(slice[0])) / (s.d1 * s.d2);
 
   // True 2-D cas transform from FFTW's separable one: reflect, then transform
-  for (long j = 0; j <= s.L2 / 2; ++j)
-    for (long i = 0; i <= s.L1 / 2; ++i) {
-      const long is[2] = {i, reflect(i, s.L1)}, js[2] = {j, reflect(j, s.L2)};
-      double P[4], Q[4];
-      for (int q = 0; q < 4; ++q) P[q] = slice[js[q >> 1] * s.L1 + is[q & 1]];
-      for (int q = 0; q < 4; ++q) Q[q] = 0.5 * (P[q] + P[q ^ 1] + P[q ^ 2] - P[q ^ 3]);
-      for (int q = 0; q < 4; ++q) plane[js[q >> 1] * s.L1 + is[q & 1]] = static_cast<T>(Q[q]);
-    }
-  dht_plan(G, s.L1, s.L2).execute_r2r(plane.data(), slice.data(), 1);
+  parallel_for(s.L2 / 2 + 1, threads, [&](std::int64_t j0, std::int64_t j1) {
+    for (long j = j0; j < j1; ++j)
+      for (long i = 0; i <= s.L1 / 2; ++i) {
+        const long is[2] = {i, reflect(i, s.L1)}, js[2] = {j, reflect(j, s.L2)};
+        double P[4], Q[4];
+        for (int q = 0; q < 4; ++q) P[q] = slice[js[q >> 1] * s.L1 + is[q & 1]];
+        for (int q = 0; q < 4; ++q) Q[q] = 0.5 * (P[q] + P[q ^ 1] + P[q ^ 2] - P[q ^ 3]);
+        for (int q = 0; q < 4; ++q) plane[js[q >> 1] * s.L1 + is[q & 1]] = static_cast<T>(Q[q]);
+      }
+  });
+  dht_plan(G, s.L1, s.L2).execute_r2r(plane.data(), slice.data(), threads);
 
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)
