@@ -114,7 +114,8 @@ if(FVR_BUILD_IO)
                      src/cli/find_command.cpp src/cli/json_line.cpp
                      src/cli/view_command.cpp src/cli/view_sets.cpp src/cli/tomography.cpp
                      src/cli/backproject_command.cpp src/cli/reconstruct_command.cpp
-                     src/cli/phantom_command.cpp src/cli/frame_writer.cpp)
+                     src/cli/phantom_command.cpp src/cli/frame_writer.cpp
+                     src/cli/wisdom_cache.cpp)
   target_include_directories(fvr PRIVATE src/cli tools)
   target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)
 

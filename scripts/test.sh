@@ -23,6 +23,9 @@ cmake --build "$stage/examples" -j "$jobs"
 (cd "$stage" && "$stage/examples/render_views" > /dev/null && test -s view_3.png)
 "$stage/prefix/bin/fvr" info > /dev/null
 
+# Whatever FFTW wisdom this machine's user has cached stays out of the tests' plans
+export FVR_CACHE_DIR="$stage/fftw-cache"
+
 echo "== the viewer in a real browser (Debian's Chromium driven by Playwright)"
 if ! command -v chromium > /dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends chromium

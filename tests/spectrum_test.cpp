@@ -79,6 +79,44 @@ TEST(Spectrum, MatchesDirectDft) {
   }
 }
 
+// A spectrum whose 3-D transform was planned by measurement (FFTW_MEASURE overwrites its
+// arrays while planning: the plan is made before the grid is filled) agrees with the direct
+// DFT as the estimated one does; its wisdom exports and imports back; text that is not wisdom
+// is refused.
+TEST(Spectrum, MeasuredPlansAndWisdom) {
+  const Volume vol =
+      random_volume({9, 12, 7}, {0.7, 1.0, 1.3}, {3, -2, 1}, cases::rotation({1, -1, 2}, 33), 43);
+  SpectrumOptions opt;
+  opt.kernel = KernelType::kaiser_bessel;
+  opt.kernel_width = 7;
+  opt.precision = Precision::double_;
+  opt.oversampling = 2.0;
+  opt.measure_plans = true;
+  const FftwPlanCounts before = fftw_plan_counts();
+  const Spectrum sp(vol, opt);
+  const FftwPlanCounts after = fftw_plan_counts();
+  EXPECT_EQ(after.measured + after.from_wisdom, before.measured + before.from_wisdom + 1);
+  std::mt19937 rng(10);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  double worst = 0;
+  for (int i = 0; i < 100; ++i) {
+    const Vec3 kappa{u(rng), u(rng), u(rng)};
+    const Vec3 eta = vol.direction * Vec3{kappa.x / vol.spacing.x, kappa.y / vol.spacing.y,
+                                          kappa.z / vol.spacing.z};
+    const auto [truth, scale] = direct_transform(vol, eta);
+    worst = std::max(worst, std::abs(sp.transform(eta) - truth) / scale);
+  }
+  EXPECT_LT(worst, 1e-6);
+  const FftwWisdom w = export_fftw_wisdom();
+  EXPECT_EQ(w.double_precision.rfind("(fftw-", 0), 0u) << w.double_precision.substr(0, 40);
+  EXPECT_TRUE(import_fftw_wisdom(w));
+  EXPECT_TRUE(import_fftw_wisdom({}));
+  EXPECT_FALSE(import_fftw_wisdom({"(fftw-3 no wisdom here", ""}));
+  // The same size again plans from the wisdom, without measuring
+  const Spectrum again(vol, opt);
+  EXPECT_EQ(fftw_plan_counts().from_wisdom, after.from_wisdom + 1);
+}
+
 TEST(Spectrum, ZeroOutsideNyquistBox) {
   const Volume vol = random_volume({8, 8, 8}, {1, 2, 1}, {}, Mat3{}, 1);
   const Spectrum sp(vol);

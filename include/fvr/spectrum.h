@@ -67,9 +67,29 @@ struct SpectrumOptions {
   bool premultiply = true;
   int threads = 0;               // 0: all hardware threads
   std::size_t memory_limit = 0;  // bytes; 0: the memory available now
+  // The 3-D transform's FFTW plan: from the wisdom FFTW holds for the size (import_fftw_wisdom)
+  // if there is any, else estimated (milliseconds); with `measure_plans`, measured where no
+  // wisdom is held (FFTW_MEASURE: seconds, a quarter of a minute at 256^3, once per size and
+  // precision; the transform up to three times faster) and the wisdom kept for export.
+  bool measure_plans = false;
   // Called with a stage name ("premultiply", "transform") and the fraction done.
   std::function<void(const std::string& stage, double fraction)> progress;
 };
+
+// FFTW's wisdom, the plans it has measured, as its own text (one per precision): what a
+// caller keeps between runs (fvr's command line in its cache folder). Import returns false
+// when a text is not wisdom (nothing of it imported); export gives all wisdom held now.
+struct FftwWisdom {
+  std::string single_precision, double_precision;
+};
+bool import_fftw_wisdom(const FftwWisdom& wisdom);
+FftwWisdom export_fftw_wisdom();
+// How the 3-D transforms of this process were planned so far: counts of plans made from
+// wisdom, measured, and estimated.
+struct FftwPlanCounts {
+  int from_wisdom = 0, measured = 0, estimated = 0;
+};
+FftwPlanCounts fftw_plan_counts();
 
 // Resolves options to settings (the accuracy table lives in accuracy.cpp).
 Settings choose_settings(const SpectrumOptions& options);

@@ -35,6 +35,7 @@ struct BenchArgs {
   double pad = 0;
   double tolerance = 0;
   std::string precision;
+  std::string plan = "estimate";
   int threads = 0;
   unsigned seed = 1993;
   int level = 0;
@@ -109,6 +110,7 @@ void run(const BenchArgs& a) {
   if (a.precision == "float") opt.precision = Precision::single;
   if (a.precision == "double") opt.precision = Precision::double_;
   opt.threads = a.threads;
+  opt.measure_plans = a.plan == "measure";
   choose_settings(opt);
   int width = 0, height = 0;
   if (!a.size.empty()) std::tie(width, height) = parse_size(a.size, "--size");
@@ -128,9 +130,15 @@ void run(const BenchArgs& a) {
   if (!a.filter.empty()) project.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
 
   // Preprocessing
+  const FftwPlanCounts plans_before = fftw_plan_counts();
   auto t0 = std::chrono::steady_clock::now();
   const Spectrum spectrum(vol, opt);
   const double prepare_s = ms_since(t0) / 1e3;
+  const FftwPlanCounts plans_after = fftw_plan_counts();
+  // How the 3-D transform was planned: from the cache's wisdom, measured now, or estimated
+  const std::string fftw_plan = plans_after.from_wisdom > plans_before.from_wisdom ? "wisdom"
+                                : plans_after.measured > plans_before.measured     ? "measured"
+                                                                                   : "estimated";
 
   // Fourier views, one at a time with all threads (first view warms the plan cache)
   spectrum.project(views[0], project);
@@ -196,6 +204,7 @@ void run(const BenchArgs& a) {
                                       {"cpu", cpu_model()},
                                       {"views", a.views},
                                       {"prepare_s", rounded(prepare_s, 4)},
+                                      {"fftw_plan", fftw_plan},
                                       {"fourier_ms_median", rounded(f.median, 4)},
                                       {"fourier_ms_p10", rounded(f.p10, 4)},
                                       {"fourier_ms_p90", rounded(f.p90, 4)},
@@ -224,7 +233,7 @@ void run(const BenchArgs& a) {
   std::printf("kernel       %s (padded %lldx%lldx%lld)\n", kernel.c_str(),
               static_cast<long long>(p[0]), static_cast<long long>(p[1]),
               static_cast<long long>(p[2]));
-  std::printf("prepare      %.3f s\n", prepare_s);
+  std::printf("prepare      %.3f s (3-D transform plan: %s)\n", prepare_s, fftw_plan.c_str());
   std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
               f.median, f.p10, f.p90, a.views, 1e3 / f.median);
   std::printf("fft 2-D      median %.3f ms (FFTW's %s inverse alone): a view takes %.1fx that\n",
@@ -261,6 +270,9 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--precision", args->precision, "float or double")
       ->check(CLI::IsMember({"float", "double"}));
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
+  cmd->add_option("--plan", args->plan,
+                  "estimate (default) or measure the 3-D transform's FFTW plan (as render)")
+      ->check(CLI::IsMember({"estimate", "measure"}));
   cmd->add_option("--seed", args->seed, "Seed of the random directions")->capture_default_str();
   cmd->add_option("--level", args->level, "Progressive refinement level of the timed views");
   cmd->add_option("--filter", args->filter, "Frequency-domain filter of the timed views");

@@ -3,9 +3,9 @@
 #include <memory>
 
 #include "commands.h"
+#include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
-#include "fvr/io/volume_io.h"
 
 namespace fvr::cli {
 

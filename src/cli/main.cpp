@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "fvr/error.h"
+#include "wisdom_cache.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"fvr: Fourier volume rendering (Malzbender 1993): fast, exact X-ray projections"};
@@ -22,7 +23,9 @@ int main(int argc, char** argv) {
   fvr::cli::add_reconstruct_command(app);
   fvr::cli::add_phantom_command(app);
   try {
+    fvr::cli::load_wisdom();
     app.parse(argc, argv);
+    fvr::cli::save_wisdom();
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

@@ -44,6 +44,7 @@ struct RenderArgs {
   double pad = 0;
   double tolerance = 0;
   std::string precision;
+  std::string plan = "estimate";
   std::string transform = "fourier";
   std::string kernel_file;
   std::string view_dir, up, center, size;
@@ -174,6 +175,7 @@ RenderOptions render_options(const RenderArgs& a) {
   RenderOptions r;
   r.method = a.method == "raysum" ? RenderMethod::raysum : RenderMethod::fourier;
   r.spectrum = spectrum_options(a);
+  r.spectrum.measure_plans = a.plan == "measure";
   r.threads = a.threads;
   if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
   if ((a.level > 0 || !a.filter.empty()) && a.method == "raysum")
@@ -389,6 +391,11 @@ void add_render_command(CLI::App& app) {
   cmd->add_flag("--invert", args->invert, "PNG: dense = white (the radiograph look)");
   cmd->add_option("--bit-depth", args->bit_depth, "PNG bit depth, 8 or 16")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
+  cmd->add_option("--plan", args->plan,
+                  "estimate (default) or measure: FFTW plans the 3-D transform by measuring "
+                  "where its cache has no plan for the size (seconds to minutes, once), then "
+                  "keeps it for later runs (docs/performance.md)")
+      ->check(CLI::IsMember({"estimate", "measure"}));
   cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary on stderr");
   auto* colour_map = cmd->add_option(
       "--colormap", args->colormap,

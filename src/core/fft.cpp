@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "fvr/memory.h"
@@ -64,6 +66,17 @@ std::uint64_t fftw_parallel_loops() {
   return parallel_loops.load(std::memory_order_relaxed);
 }
 
+namespace {
+std::atomic<int> plans_from_wisdom{0}, plans_measured{0}, plans_estimated{0};
+}  // namespace
+
+void count_plan(PlanSource source) {
+  (source == PlanSource::wisdom     ? plans_from_wisdom
+   : source == PlanSource::measured ? plans_measured
+                                    : plans_estimated)
+      .fetch_add(1, std::memory_order_relaxed);
+}
+
 FftwThreads::FftwThreads(int threads) : saved_(execute_threads) {
   execute_threads = threads;
 }
@@ -100,6 +113,41 @@ double time_c2r(int width, int height, int threads, int repeats) {
 }
 
 }  // namespace
+
+namespace {
+
+template <typename T>
+bool import_one(const std::string& text) {
+  return text.empty() || detail::Fftw<T>::import_wisdom(text.c_str()) != 0;
+}
+
+template <typename T>
+std::string export_one() {
+  char* text = detail::Fftw<T>::export_wisdom();
+  if (!text) return {};
+  std::string out(text);
+  std::free(text);  // FFTW's export allocates with malloc
+  return out;
+}
+
+}  // namespace
+
+bool import_fftw_wisdom(const FftwWisdom& wisdom) {
+  detail::fftw_setup();
+  const bool single = import_one<float>(wisdom.single_precision);
+  const bool twice = import_one<double>(wisdom.double_precision);
+  return single && twice;
+}
+
+FftwWisdom export_fftw_wisdom() {
+  detail::fftw_setup();
+  return {export_one<float>(), export_one<double>()};
+}
+
+FftwPlanCounts fftw_plan_counts() {
+  return {detail::plans_from_wisdom.load(), detail::plans_measured.load(),
+          detail::plans_estimated.load()};
+}
 
 double inverse_fft_2d_ms(int width, int height, Precision precision, int threads, int repeats) {
   if (width < 1 || height < 1) throw UsageError("the 2-D transform's size must be at least 1x1");

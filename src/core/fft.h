@@ -47,11 +47,12 @@ struct Fftw<float> {
   static void* malloc(std::size_t n) { return fftwf_malloc(n); }
   static void free(void* p) { fftwf_free(p); }
   static plan r2c_3d_inplace(const int n[3], const int embed_real[3], const int embed_cplx[3],
-                             float* in, std::complex<float>* out) {
+                             float* in, std::complex<float>* out, unsigned flags = FFTW_ESTIMATE) {
     return fftwf_plan_many_dft_r2c(3, n, 1, in, embed_real, 1, 0,
-                                   reinterpret_cast<fftwf_complex*>(out), embed_cplx, 1, 0,
-                                   FFTW_ESTIMATE);
+                                   reinterpret_cast<fftwf_complex*>(out), embed_cplx, 1, 0, flags);
   }
+  static int import_wisdom(const char* text) { return fftwf_import_wisdom_from_string(text); }
+  static char* export_wisdom() { return fftwf_export_wisdom_to_string(); }
   static plan c2r_3d_inplace(const int n[3], const int embed_cplx[3], const int embed_real[3],
                              std::complex<float>* in, float* out) {
     return fftwf_plan_many_dft_c2r(3, n, 1, reinterpret_cast<fftwf_complex*>(in), embed_cplx, 1, 0,
@@ -99,11 +100,13 @@ struct Fftw<double> {
   static void* malloc(std::size_t n) { return fftw_malloc(n); }
   static void free(void* p) { fftw_free(p); }
   static plan r2c_3d_inplace(const int n[3], const int embed_real[3], const int embed_cplx[3],
-                             double* in, std::complex<double>* out) {
+                             double* in, std::complex<double>* out,
+                             unsigned flags = FFTW_ESTIMATE) {
     return fftw_plan_many_dft_r2c(3, n, 1, in, embed_real, 1, 0,
-                                  reinterpret_cast<fftw_complex*>(out), embed_cplx, 1, 0,
-                                  FFTW_ESTIMATE);
+                                  reinterpret_cast<fftw_complex*>(out), embed_cplx, 1, 0, flags);
   }
+  static int import_wisdom(const char* text) { return fftw_import_wisdom_from_string(text); }
+  static char* export_wisdom() { return fftw_export_wisdom_to_string(); }
   static plan c2r_3d_inplace(const int n[3], const int embed_cplx[3], const int embed_real[3],
                              std::complex<double>* in, double* out) {
     return fftw_plan_many_dft_c2r(3, n, 1, reinterpret_cast<fftw_complex*>(in), embed_cplx, 1, 0,
@@ -143,6 +146,23 @@ struct Fftw<double> {
   }
   static void destroy(plan p) { fftw_destroy_plan(p); }
 };
+
+// How the plans of plan_measured were made (fftw_plan_counts).
+enum class PlanSource { wisdom, measured, estimated };
+void count_plan(PlanSource source);
+
+// A plan made from the wisdom FFTW holds for the problem if any (FFTW_WISDOM_ONLY), else by
+// measurement when `measure` (FFTW_MEASURE: it overwrites the arrays, so plan before filling
+// them) or estimated. `planner(flags)` returns the raw plan.
+template <typename T, typename Planner>
+typename Fftw<T>::plan plan_measured(bool measure, Planner&& planner) {
+  if (auto p = planner(FFTW_WISDOM_ONLY | FFTW_MEASURE)) {
+    count_plan(PlanSource::wisdom);
+    return p;
+  }
+  count_plan(measure ? PlanSource::measured : PlanSource::estimated);
+  return planner(measure ? FFTW_MEASURE : FFTW_ESTIMATE);
+}
 
 // An FFTW plan, owned: made by a planner call (after fftw_setup), destroyed with the object,
 // move-only. FFTW's planner is thread-safe after fftw_setup and its execute calls are too, so

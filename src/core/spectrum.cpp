@@ -237,6 +237,19 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
     if (opt.progress) opt.progress(stage, f);
   };
 
+  // The in-place 3-D real-to-complex transform's plan, before the grid is filled (a measured
+  // plan overwrites its arrays)
+  const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
+  const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * G.row)};
+  const int embed_cplx[3] = {n[0], n[1], static_cast<int>(G.row)};
+  if (opt.measure_plans) report("planning", 0);
+  const Plan<T> plan("the 3-D transform", [&] {
+    return plan_measured<T>(opt.measure_plans, [&](unsigned flags) {
+      return Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx, reinterpret_cast<T*>(G.at(0, 0, 0)),
+                                     G.at(0, 0, 0), flags);
+    });
+  });
+
   // Premultiply into the zero-padded grid (rows start at complex index 0, ghosts zero)
   report("premultiply", 0);
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
@@ -252,16 +265,7 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
 
   // In-place 3-D real-to-complex transform
   report("transform", 0.1);
-  {
-    const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
-    const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * G.row)};
-    const int embed_cplx[3] = {n[0], n[1], static_cast<int>(G.row)};
-    const Plan<T> plan("the 3-D transform", [&] {
-      return Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx, reinterpret_cast<T*>(G.at(0, 0, 0)),
-                                     G.at(0, 0, 0));
-    });
-    plan.execute(threads);
-  }
+  plan.execute(threads);
   report("transform", 0.9);
 
   // Phase-centre on voxel c: multiply by exp(+2 pi i m.c / M)
