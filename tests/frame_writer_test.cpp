@@ -38,6 +38,18 @@ TEST(FrameWriter, WritesEveryFrameWhileTheCallerGoesOn) {
   }
 }
 
+// A render that fails after some views: the writer, destroyed on the way out, still writes the
+// frames rendered before the failure.
+TEST(FrameWriter, FramesQueuedBeforeAnErrorElsewhereAreWritten) {
+  const test_support::TempDir dir;
+  const io::ImageSink sink(dir.file("f_%02d.nrrd"), {}, 6);
+  {
+    cli::FrameWriter writer(sink, 6);
+    for (int i = 0; i < 6; ++i) writer.push(i, frame(i));
+  }
+  for (int i = 0; i < 6; ++i) EXPECT_TRUE(std::filesystem::exists(sink.path(i))) << i;
+}
+
 TEST(FrameWriter, AFailedWriteStopsTheFramesAndIsReported) {
   const test_support::TempDir dir;
   const io::ImageSink sink(dir.file("f_%02d.nrrd"), {}, 10);

@@ -1,7 +1,7 @@
 // The FFTW wisdom cache through the binary: `--plan measure` keeps what it measured, a later
-// run plans from it, the images are the same to rounding; a corrupt cache is ignored with a
-// warning and replaced, concurrent writers leave valid files, an unwritable cache only warns,
-// and runs that measure nothing never write.
+// run plans from it, the images are the same to rounding; a corrupt cache is ignored, then
+// replaced with a warning, concurrent writers take turns and keep each other's plans, an
+// unwritable cache only warns, and runs that measure nothing never write.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -69,24 +69,24 @@ TEST_F(WisdomCli, ACorruptCacheIsIgnoredAndReplaced) {
   fs::create_directories(cache());
   std::ofstream(cache() + "/fftwf.wisdom") << "(fftw-3 not wisdom at all";
   std::string err;
-  EXPECT_EQ(bench_plan(36, "", &err), "estimated");
-  EXPECT_NE(err.find("not FFTW wisdom"), std::string::npos) << err;
-  EXPECT_EQ(bench_plan(36, "--plan measure"), "measured");
+  EXPECT_EQ(bench_plan(36, "", &err), "estimated");  // ignored, quietly
+  EXPECT_EQ(err.find("wisdom"), std::string::npos) << err;
+  EXPECT_EQ(bench_plan(36, "--plan measure", &err), "measured");
+  EXPECT_NE(err.find("replacing"), std::string::npos) << err;
   EXPECT_EQ(bench_plan(36, "", &err), "wisdom");
-  EXPECT_EQ(err.find("not FFTW wisdom"), std::string::npos) << err;
+  EXPECT_EQ(err.find("wisdom"), std::string::npos) << err;
 }
 
-TEST_F(WisdomCli, ConcurrentWritersLeaveValidFiles) {
+TEST_F(WisdomCli, ConcurrentWritersKeepEachOthersPlans) {
   const std::string run_one = "FVR_CACHE_DIR=" + cache() + " " + FVR_BINARY +
                               " bench --phantom blobs --views 2 --raysum-views 1 --plan measure";
   const Result r = run_program("sh", "-c '(" + run_one + " --size-3d 36 > /dev/null & " + run_one +
                                          " --size-3d 40 > /dev/null & wait)'");
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_FALSE(leftovers());
-  std::string err;
-  const std::string p36 = bench_plan(36, "", &err), p40 = bench_plan(40, "", &err);
-  EXPECT_EQ(err.find("not FFTW wisdom"), std::string::npos) << err;
-  EXPECT_TRUE(p36 == "wisdom" || p40 == "wisdom") << p36 << " " << p40;
+  // The writers took turns: each merged the other's plans
+  EXPECT_EQ(bench_plan(36), "wisdom");
+  EXPECT_EQ(bench_plan(40), "wisdom");
 }
 
 TEST_F(WisdomCli, AnUnwritableCacheOnlyWarns) {

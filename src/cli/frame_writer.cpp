@@ -7,7 +7,9 @@ FrameWriter::FrameWriter(const io::ImageSink& sink, std::size_t depth)
 
 FrameWriter::~FrameWriter() {
   {
-    std::lock_guard lock(mutex_);
+    // The frames rendered before a failure elsewhere are still written (each whole)
+    std::unique_lock lock(mutex_);
+    changed_.wait(lock, [&] { return (queue_.empty() && !writing_) || error_; });
     stop_ = true;
     queue_.clear();
   }
@@ -41,6 +43,7 @@ void FrameWriter::run() {
     auto frame = std::move(queue_.front());
     queue_.pop_front();
     writing_ = true;
+    changed_.notify_all();  // a slot is free
     lock.unlock();
     std::exception_ptr failed;
     try {

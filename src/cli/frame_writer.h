@@ -20,7 +20,7 @@ class FrameWriter {
  public:
   // At most `depth` frames wait at once (the renderer blocks beyond that).
   FrameWriter(const io::ImageSink& sink, std::size_t depth);
-  // Stops the thread; frames still waiting are dropped (the render failed).
+  // Writes the frames still waiting (unless a write failed), then stops the thread.
   ~FrameWriter();
   FrameWriter(const FrameWriter&) = delete;
   FrameWriter& operator=(const FrameWriter&) = delete;

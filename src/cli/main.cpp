@@ -24,8 +24,8 @@ int main(int argc, char** argv) {
   fvr::cli::add_phantom_command(app);
   try {
     fvr::cli::load_wisdom();
+    const fvr::cli::SaveWisdomOnExit save;
     app.parse(argc, argv);
-    fvr::cli::save_wisdom();
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

@@ -32,8 +32,9 @@ namespace fvr::cli {
 namespace {
 
 constexpr int kMaxOrbit = 100000;
-// Rendered frames waiting for the writer at most (a few images of memory)
+// Rendered frames waiting for the writer at most, and the memory they may hold together
 constexpr std::size_t kFramesInFlight = 4;
+constexpr double kFrameQueueBytes = 256.0 * (1 << 20);
 
 struct RenderArgs {
   SourceArgs source;
@@ -284,7 +285,12 @@ void run(const RenderArgs& a) {
   RenderReport report;
   std::vector<Image> stack;
   std::optional<FrameWriter> writer;
-  if (sink && views.size() > 1) writer.emplace(*sink, kFramesInFlight);
+  if (sink && views.size() > 1) {
+    const double frame = 4.0 * (colour ? 3 : 1) * base.width * base.height;
+    writer.emplace(*sink,
+                   static_cast<std::size_t>(std::clamp(kFrameQueueBytes / frame, 1.0,
+                                                       static_cast<double>(kFramesInFlight))));
+  }
   renderer.render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {

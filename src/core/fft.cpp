@@ -70,6 +70,11 @@ namespace {
 std::atomic<int> plans_from_wisdom{0}, plans_measured{0}, plans_estimated{0};
 }  // namespace
 
+std::mutex& fftw_planner_mutex() {
+  static std::mutex m;
+  return m;
+}
+
 void count_plan(PlanSource source) {
   (source == PlanSource::wisdom     ? plans_from_wisdom
    : source == PlanSource::measured ? plans_measured
@@ -134,6 +139,7 @@ std::string export_one() {
 
 bool import_fftw_wisdom(const FftwWisdom& wisdom) {
   detail::fftw_setup();
+  const std::lock_guard lock(detail::fftw_planner_mutex());
   const bool single = import_one<float>(wisdom.single_precision);
   const bool twice = import_one<double>(wisdom.double_precision);
   return single && twice;
@@ -141,6 +147,7 @@ bool import_fftw_wisdom(const FftwWisdom& wisdom) {
 
 FftwWisdom export_fftw_wisdom() {
   detail::fftw_setup();
+  const std::lock_guard lock(detail::fftw_planner_mutex());
   return {export_one<float>(), export_one<double>()};
 }
 

@@ -9,6 +9,7 @@
 #include <complex>
 #include <cstdint>
 #include <cstdlib>
+#include <mutex>
 #include <new>
 #include <string>
 #include <utility>
@@ -21,6 +22,10 @@ namespace fvr::detail {
 // thread pool (FFTW starts no threads of its own), every plan made for hardware_threads()
 // threads. Plan calls it before planning.
 void fftw_setup();
+
+// Held around every FFTW planner call, plan destruction and wisdom import or export: FFTW's own
+// planner lock (fftw_make_planner_thread_safe) does not cover the wisdom functions.
+std::mutex& fftw_planner_mutex();
 
 // Parallel loops FFTW has handed to fvr's pool so far (a diagnostic).
 std::uint64_t fftw_parallel_loops();
@@ -178,7 +183,10 @@ class Plan {
   template <typename Planner>
   Plan(const char* what, Planner&& planner) {
     fftw_setup();
-    p_ = std::forward<Planner>(planner)();
+    {
+      const std::lock_guard lock(fftw_planner_mutex());
+      p_ = std::forward<Planner>(planner)();
+    }
     if (!p_) throw Error(std::string("FFTW could not plan ") + what);
   }
   ~Plan() { reset(); }
@@ -221,7 +229,10 @@ class Plan {
 
  private:
   void reset() {
-    if (p_) Fftw<T>::destroy(p_);
+    if (p_) {
+      const std::lock_guard lock(fftw_planner_mutex());
+      Fftw<T>::destroy(p_);
+    }
     p_ = nullptr;
   }
   Raw p_ = nullptr;

@@ -243,6 +243,7 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
   const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * G.row)};
   const int embed_cplx[3] = {n[0], n[1], static_cast<int>(G.row)};
   if (opt.measure_plans) report("planning", 0);
+  const FftwThreads planning_threads(threads);  // measured as it will run
   const Plan<T> plan("the 3-D transform", [&] {
     return plan_measured<T>(opt.measure_plans, [&](unsigned flags) {
       return Fftw<T>::r2c_3d_inplace(n, embed_real, embed_cplx, reinterpret_cast<T*>(G.at(0, 0, 0)),
