@@ -19,6 +19,10 @@ accuracy() {  # worst blob/noise/real error of kernel $1 width $2 padding $3 fro
                                     printf "%.1e", m; exit }' docs/accuracy.md
 }
 
+# What was measured by hand below the marker stays as it is
+marker='<!-- measured by hand, kept by bench/report.sh -->'
+kept=$(awk -v m="$marker" 'f || $0 == m { f = 1; print }' docs/performance.md 2> /dev/null || true)
+
 dat=$(mktemp)
 {
   echo "# Performance"
@@ -26,7 +30,8 @@ dat=$(mktemp)
   echo "Measured by \`bash bench/run.sh\` (its raw output is in \`bench/results/\`) on"
   echo "**$cpu, $threads threads**. Each row is one \`fvr bench\` run: blob phantom N³, a 2N × 2N"
   echo "image at one voxel per pixel, random view directions; per-view times are medians (p10–p90)"
-  echo "and the raysum (the spatial reference: trilinear, half-voxel steps, same threads) is"
+  echo "and the raysum (the spatial reference: trilinear, half-voxel steps, same threads) and"
+  echo "FFTW's inverse 2-D transform of the image's size alone (the yardstick of a view) are"
   echo "measured in the same run. Peak memory is the whole process."
   echo
   echo "The issue's reference command and its result on this machine:"
@@ -38,14 +43,15 @@ dat=$(mktemp)
   echo
   echo "## Per-view time against N (default settings: Kaiser–Bessel m = 5, padding 1.5, float)"
   echo
-  echo "| N | image | prepare s | fourier ms (p10–p90) | raysum ms | ratio | views/s | peak MiB | spectrum MiB |"
-  echo "|---|---|---|---|---|---|---|---|---|"
+  echo "| N | image | prepare s | fourier ms (p10–p90) | raysum ms | ratio | 2-D FFT ms | view / 2-D FFT | views/s | peak MiB | spectrum MiB |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|"
   while read -r line; do
     n=$(field volume "$line" | sed -E 's/.* ([0-9]+)\^3.*/\1/')
-    printf "| %s | %s | %.2f | %.2f (%.2f–%.2f) | %.0f | %.0f× | %.0f | %.0f | %.0f |\n" "$n" \
+    printf "| %s | %s | %.2f | %.2f (%.2f–%.2f) | %.0f | %.0f× | %.2f | %.1f× | %.0f | %.0f | %.0f |\n" "$n" \
       "$(field image "$line")" "$(field prepare_s "$line")" "$(field fourier_ms_median "$line")" \
       "$(field fourier_ms_p10 "$line")" "$(field fourier_ms_p90 "$line")" \
-      "$(field raysum_ms_median "$line")" "$(field ratio "$line")" "$(field views_per_s "$line")" \
+      "$(field raysum_ms_median "$line")" "$(field ratio "$line")" \
+      "$(field fft2d_ms_median "$line")" "$(field fft2d_ratio "$line")" "$(field views_per_s "$line")" \
       "$(field peak_rss_mb "$line")" "$(field spectrum_mb "$line")"
     echo "$n $(field fourier_ms_median "$line") $(field raysum_ms_median "$line")" >> "$dat"
   done < "$scaling"
@@ -111,6 +117,10 @@ Profiled with `perf record` on `fvr bench`; each step below removed a measured c
   views at once, one per thread, measured slower (the threads then compete for cache), so the
   batch path renders views one after another, each with all threads.
 TEXT
+  if [ -n "$kept" ]; then
+    echo
+    printf '%s\n' "$kept"
+  fi
 } > docs/performance.md.tmp
 
 # The plot: measured times and the operation-count models, log-log
