@@ -95,8 +95,8 @@ std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r)
       ny += static_cast<long double>(y[i]) * y[i];
     }
     for (std::size_t i = 0; i < x.size(); ++i) rhs += static_cast<long double>(x[i]) * aty[i];
-    const double scale = signed_values ? std::sqrt(static_cast<double>(nax * ny))
-                                       : static_cast<double>(abs_sum);
+    const double scale =
+        signed_values ? std::sqrt(static_cast<double>(nax * ny)) : static_cast<double>(abs_sum);
     worst[signed_values] = scale > 0 ? static_cast<double>(std::abs(lhs - rhs)) / scale : 0;
   }
   return {worst[0], worst[1]};
