@@ -15,6 +15,7 @@
 #include "fvr/projector.h"
 #include "fvr/threads.h"
 #include "slice_geometry.h"
+#include "taps.h"
 #include "tilt_series.h"
 
 namespace fvr {
@@ -116,18 +117,6 @@ std::vector<double> plane_density(const detail::SliceGrid& s, const View& v,
   return dens;
 }
 
-// Sum of a kernel's taps at a sample position (the same at every position to the kernel's
-// accuracy; averaged over a few).
-double tap_sum(const Kernel& kernel) {
-  double total = 0, w[16];
-  constexpr int n = 16;
-  for (int i = 0; i < n; ++i) {
-    kernel.taps((i + 0.5) / n, w);
-    for (int t = 0; t < kernel.width(); ++t) total += w[t];
-  }
-  return total / n;
-}
-
 // Direct Fourier reconstruction. Every view's image transform, divided by the forward's unit
 // factor, is the volume's spectrum at the view's slice samples (projection-slice theorem).
 // Gridded with the kernel, each sample weighted by the volume of frequency space it stands for
@@ -186,7 +175,7 @@ void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
     }
   detail::fill_ghosts(D, threads);
   // One Pipe-Menon step, then the weighted samples of the volume's spectrum gridded
-  const double target = std::pow(tap_sum(kernel), 3) * std::pow(kernel.spatial(0), 3);
+  const double target = std::pow(detail::tap_sum(kernel), 3) * std::pow(kernel.spatial(0), 3);
   for (std::size_t i = 0; i < views.size(); ++i) {
     const detail::SliceGrid s = acc.slice(views[i]);
     const auto samples = detail::slice_sample_list(s, threads);
@@ -331,6 +320,7 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   double pixels = 0, first_weights = 0;
   for (const View& v : views) {
     pixels += static_cast<double>(v.width) * v.height;
+    if (tilt) continue;
     const auto L =
         detail::slice_period(detail::slice_period_needed(grid, v, fourier_settings.period));
     first_weights += (L[0] / 2 + 1.0) * L[1] * sizeof(float);

@@ -68,21 +68,23 @@ inline std::string format_count(double n) {
   return b;
 }
 
+// Period (pixels, as a double) of a view's image axis e (size pixels) for a volume whose
+// largest side is `side` (see period_needed).
+inline double axis_period_needed(const VolumeGeometry& geom, const View& view, Vec3 e, int size,
+                                 double factor, double side) {
+  const double ps = view.pixel_spacing;
+  const double c = dot(e, geom.center() - view.pixel_center(0, 0)) / ps;
+  const double h = geom.projected_half_extent(e) / ps;
+  return period_needed(c - h, c + h, size, factor * side / ps,
+                       std::max(2.0, (factor - 1) * side / ps));
+}
+
 // Periods {L1, L2} of a view's slice along right and down, as doubles (see period_needed).
 inline std::array<double, 2> slice_period_needed(const VolumeGeometry& geom, const View& view,
                                                  double factor) {
-  const double ps = view.pixel_spacing;
-  const Vec3 e1 = view.right, e2 = -view.up;
-  const Vec3 origin_pixel = view.pixel_center(0, 0);
-  const Vec3 box_centre = geom.center();
   const double side = largest_side(geom);
-  const auto axis = [&](Vec3 e, int size) {
-    const double c = dot(e, box_centre - origin_pixel) / ps;
-    const double h = geom.projected_half_extent(e) / ps;
-    return period_needed(c - h, c + h, size, factor * side / ps,
-                         std::max(2.0, (factor - 1) * side / ps));
-  };
-  return {axis(e1, view.width), axis(e2, view.height)};
+  return {axis_period_needed(geom, view, view.right, view.width, factor, side),
+          axis_period_needed(geom, view, -view.up, view.height, factor, side)};
 }
 
 // The FFT sizes of those periods; throws fvr::Error when they are beyond any memory.

@@ -61,6 +61,18 @@ template <int W>
   }
 }
 
+// Sum of a kernel's taps at a sample position (the same at every position to the kernel's
+// accuracy; averaged over a few).
+inline double tap_sum(const Kernel& kernel) {
+  double total = 0, w[16];
+  constexpr int n = 16;
+  for (int i = 0; i < n; ++i) {
+    kernel.taps((i + 0.5) / n, w);
+    for (int t = 0; t < kernel.width(); ++t) total += w[t];
+  }
+  return total / n;
+}
+
 // Largest sum of |tap weights| of a kernel over the sample positions (its L1 norm per axis).
 inline double kernel_l1(const Kernel& kernel) {
   double worst = 0, w[16];

@@ -24,6 +24,7 @@
 #include "fvr/threads.h"
 #include "slice_geometry.h"
 #include "spectrum_grid.h"
+#include "taps.h"
 #include "width_dispatch.h"
 
 namespace fvr::detail {
@@ -72,16 +73,11 @@ struct LineGeometry {
   double shift = 0;  // r.(x_c - p0)
 };
 
-// The row's period: as the 3-D slice's along its right vector (slice_geometry.h), with the
-// largest side of the plane (the axis's extent does not reach the rows).
+// The row's period: the 3-D slice's along its right vector, with the largest side of the plane
+// (the axis's extent does not reach the rows).
 int row_period(const VolumeGeometry& g, const PlaneGrid& p, const View& v, double factor) {
-  const double ps = v.pixel_spacing;
   const double side = std::max(p.n1 * p.h1, p.n2 * p.h2);
-  const double c = dot(v.right, g.center() - v.pixel_center(0, 0)) / ps;
-  const double h = g.projected_half_extent(v.right) / ps;
-  const double need = period_needed(c - h, c + h, v.width, factor * side / ps,
-                                    std::max(2.0, (factor - 1) * side / ps));
-  return slice_period({need, 1.0})[0];
+  return slice_period({axis_period_needed(g, v, v.right, v.width, factor, side), 1.0})[0];
 }
 
 LineGeometry line_geometry(const VolumeGeometry& g, const PlaneGrid& p, const View& v,
@@ -179,12 +175,7 @@ void density_weights(const VolumeGeometry& g, const PlaneGrid& p, const std::vec
     }
   });
   const int W = s.W;
-  double tap_sum = 0, w[16];
-  for (int i = 0; i < 16; ++i) {
-    kernel.taps((i + 0.5) / 16, w);
-    for (int t = 0; t < W; ++t) tap_sum += w[t] / 16;
-  }
-  const double target = std::pow(tap_sum * kernel.spatial(0), 2);
+  const double target = std::pow(tap_sum(kernel) * kernel.spatial(0), 2);
   std::vector<double> grid(static_cast<std::size_t>(p.P1 * p.P2));
   for (int step = 0; step < refinements; ++step) {
     std::fill(grid.begin(), grid.end(), 0.0);
