@@ -44,6 +44,7 @@ add_library(fvr_core SHARED
   src/core/memory.cpp
   src/core/accuracy.cpp
   src/core/filter.cpp
+  src/core/lighting.cpp
   src/core/hartley.cpp
   src/core/filter_design.cpp
   src/core/correlate.cpp

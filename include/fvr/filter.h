@@ -5,6 +5,8 @@
 #include <cstddef>
 #include <string>
 
+#include "fvr/lighting.h"
+
 namespace fvr {
 
 // A radial filter H(rho) of the projection's spectrum, rho = |eta|. Every roll-off is the
@@ -50,6 +52,8 @@ struct ProjectOptions {
   // Bytes this projection may allocate (its slice and tables); 0: the spectrum's memory limit.
   // A server bounds what one request may take with it.
   std::size_t memory_limit = 0;
+  // Depth cueing and shading (Fourier spectra only; not with energy thresholding).
+  Lighting lighting;
 };
 
 // What a projection did, for energy thresholding.

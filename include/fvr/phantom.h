@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "fvr/image.h"
+#include "fvr/lighting.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 
@@ -25,6 +26,12 @@ double blob_line_integral(const std::vector<GaussianBlob>& blobs, Vec3 p, Vec3 d
 
 // The exact projection of the blobs for every pixel of a view.
 Image blob_projection(const std::vector<GaussianBlob>& blobs, const View& view);
+
+// The exact lit projection of the blobs (fvr::Lighting on a volume of geometry `grid`, which
+// sets D and h): per pixel the closed-form integral of w(t) (A f - (1 - A) h l . grad f) along
+// its ray, from the Gaussians' moments along the ray up to the second.
+Image blob_lit_projection(const std::vector<GaussianBlob>& blobs, const View& view,
+                          const Lighting& lighting, const VolumeGeometry& grid);
 
 // `count` band-limited blobs for a grid (CONVENTIONS: every standard deviation >= 2.2 voxel
 // spacings, every centre >= 6 standard deviations inside the box of voxel centres), random but

@@ -57,6 +57,58 @@ template <int W, typename T, int WP = padded_width(W)>
   return sum_pairs(acc);
 }
 
+// The same sum and its derivative along a direction whose index-frequency components, times
+// the grid sizes, are `delta`: sum_a delta_a d/du_a of the kernel-weighted sum, from the same
+// rows (the tap weights' derivatives on the same taps).
+template <int W, typename T, int WP = padded_width(W)>
+[[gnu::always_inline]] inline std::complex<T> interpolate_dw(const SpectrumGrid<T>& G,
+                                                             const TapTables<T>& taps, Vec3 kappa,
+                                                             Vec3 delta, std::complex<T>& deriv) {
+  using Acc = simd<T, 2 * WP>;
+  using Row = simd<T, WP>;
+  const int degree = taps.degree, dd = taps.ddegree;
+  long mx, my, mz;
+  const double ux = kappa.x * G.padded[0], uy = kappa.y * G.padded[1], uz = kappa.z * G.padded[2];
+  const auto wxx = tap_weights<W, 2 * WP>(taps.x.data(), degree, ux, mx);
+  const Acc exx = static_cast<T>(delta.x) * tap_weights<W, 2 * WP>(taps.dx.data(), dd, ux, mx);
+  const Row wy = tap_weights<W, WP>(taps.yz.data(), degree, uy, my);
+  const Row ey = static_cast<T>(delta.y) * tap_weights<W, WP>(taps.dyz.data(), dd, uy, my);
+  const Row wz = tap_weights<W, WP>(taps.yz.data(), degree, uz, mz);
+  const Row ez = static_cast<T>(delta.z) * tap_weights<W, WP>(taps.dyz.data(), dd, uz, mz);
+  Acc acc = {}, dacc = {};
+  const std::complex<T>* base = G.data.data() + G.ghost + mx;
+  const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
+  my = my < 0 ? my + My : my;
+  mz = mz < 0 ? mz + Mz : mz;
+  if (my + W <= My && mz + W <= Mz) {
+    const std::complex<T>* pz = base + mz * plane + my * row;
+    for (int tz = 0; tz < W; ++tz, pz += plane) {
+      const std::complex<T>* p = pz;
+      Acc r = load<Acc>(p);
+      Acc inner = wy[0] * r, dinner = ey[0] * r;
+      for (int ty = 1; ty < W; ++ty) {
+        r = load<Acc>(p += row);
+        inner += wy[ty] * r;
+        dinner += ey[ty] * r;
+      }
+      acc += wz[tz] * inner;
+      dacc += wz[tz] * dinner + ez[tz] * inner;
+    }
+  } else {
+    long iy[W], iz[W];
+    wrapped<W>(my, My, iy);
+    wrapped<W>(mz, Mz, iz);
+    for (int tz = 0; tz < W; ++tz)
+      for (int ty = 0; ty < W; ++ty) {
+        const Acc r = load<Acc>(base + iz[tz] * plane + iy[ty] * row);
+        acc += (wz[tz] * wy[ty]) * r;
+        dacc += (wz[tz] * ey[ty] + ez[tz] * wy[ty]) * r;
+      }
+  }
+  deriv = sum_pairs(acc * exx + dacc * wxx);
+  return sum_pairs(acc * wxx);
+}
+
 // Asks for the rows a later sample will gather (the access pattern, W x W short rows jumping
 // between planes, is one the hardware prefetchers do not follow).
 template <int W, typename T>

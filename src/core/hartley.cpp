@@ -273,6 +273,8 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   check_request(view, options);
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is available on the Fourier path only");
+  if (options.lighting.active())
+    throw UsageError("depth cueing and shading are available on the Fourier path only");
   const SliceGrid s =
       view_slice(geom, G.centre, view, options, period_factor, memory_limit,
                  [](const std::array<int, 2>& L) { return 2.0 * L[0] * L[1] * sizeof(T); });

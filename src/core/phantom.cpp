@@ -84,6 +84,42 @@ Image blob_projection(const std::vector<GaussianBlob>& blobs, const View& view) 
   return img;
 }
 
+Image blob_lit_projection(const std::vector<GaussianBlob>& blobs, const View& view,
+                          const Lighting& lighting, const VolumeGeometry& grid) {
+  // Along x = p + s d, r = p - mu: f = I0-normalised Gaussian in s of mean s0 = -d'Qr / d'Qd and
+  // variance 1 / d'Qd; the integrand is (1 - k t_p - k s)(alpha + beta s) f with t_p = (p - c).d,
+  // alpha = A + (1 - A) h l'Qr, beta = (1 - A) h l'Qd (grad f = -Q (x - mu) f).
+  const Vec3 d = view.direction;
+  const double x = grid.spacing.x * static_cast<double>(grid.size[0] - 1);
+  const double y = grid.spacing.y * static_cast<double>(grid.size[1] - 1);
+  const double z = grid.spacing.z * static_cast<double>(grid.size[2] - 1);
+  const double half_diagonal = 0.5 * std::sqrt(x * x + y * y + z * z);
+  const double k = half_diagonal > 0 ? lighting.depth_cue / half_diagonal : 0;
+  const bool shaded = lighting.shaded();
+  const double A = shaded ? lighting.ambient : 1;
+  const double hb = shaded ? (1 - A) * grid.min_spacing() : 0;
+  const Vec3 l = shaded ? normalized(lighting.light) : Vec3{};
+  Image img(view.width, view.height, view.pixel_spacing);
+  for (int b = 0; b < view.height; ++b)
+    for (int a = 0; a < view.width; ++a) {
+      const Vec3 p = view.pixel_center(a, b);
+      const double tp = dot(p - view.center, d);
+      double sum = 0;
+      for (const auto& blob : blobs) {
+        const Mat3 q = inverse(blob.covariance);
+        const Vec3 r = p - blob.mean, qr = q * r, qd = q * d;
+        const double dqd = dot(d, qd), dqr = dot(d, qr);
+        const double i0 = blob.amplitude * std::sqrt(2 * std::numbers::pi / dqd) *
+                          std::exp(-0.5 * (dot(r, qr) - dqr * dqr / dqd));
+        const double s0 = -dqr / dqd, s2 = s0 * s0 + 1 / dqd;
+        const double alpha = A + hb * dot(l, qr), beta = hb * dot(l, qd), w0 = 1 - k * tp;
+        sum += i0 * (w0 * alpha + (w0 * beta - k * alpha) * s0 - k * beta * s2);
+      }
+      img.at(a, b) = static_cast<float>(sum);
+    }
+  return img;
+}
+
 std::vector<GaussianBlob> random_blobs(const VolumeGeometry& g, int count, unsigned seed,
                                        bool anisotropic) {
   std::mt19937 rng(seed);

@@ -40,8 +40,9 @@ struct EnergySkip {
 // One run of row k2 of the slice: samples [k1a, k1b), those outside the Nyquist box zero, each
 // multiplied by `weight` and written to out[k1] (or added to it). `j` is the row's index in
 // the transform, `row_phase` its centring phase. With `Energy`, the samples in skipped bricks
-// are zero and counted in `energy`; without it the sample loop has no test for them.
-template <int W, typename T, bool Energy>
+// are zero and counted in `energy`; without it the sample loop has no test for them. With
+// `Cue`, each sample's derivative along the view is gathered too (depth cueing).
+template <int W, typename T, bool Energy, bool Cue>
 FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>& taps,
                                     const SliceGrid& s, EnergySkip* energy, long j, long k2,
                                     std::complex<double> row_phase, double weight, bool add,
@@ -91,8 +92,17 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
         continue;
       }
     }
-    std::complex<T> v = interpolate_w<W>(G, taps, kappa);
-    if (mirrored) v = std::conj(v);
+    std::complex<T> v, dv = 0;
+    if constexpr (Cue)
+      v = interpolate_dw<W>(G, taps, kappa, s.light.delta, dv);
+    else
+      v = interpolate_w<W>(G, taps, kappa);
+    if (mirrored) {
+      // Phi(-kappa) = conj Phi(kappa) for a real volume, so its derivative flips sign too
+      v = std::conj(v);
+      dv = -std::conj(dv);
+    }
+    if (s.light.active) v = s.light.combine(v, dv, k1, k2);
     std::complex<T> f = multiply(row_factor, std::complex<T>(s.phase1[k1]));
     if (any_face) f *= static_cast<T>(face_weight(s, kappa));
     if (s.weighted) {
@@ -133,13 +143,14 @@ void transform_row(RowFn<T> row, const SpectrumGrid<T>& G, const TapTables<T>& t
   row(G, taps, s, energy, j, n, std::conj(s.phase2[j]), 0.5, true, k1a, k1b, out);
 }
 
-// The row resampler compiled for the kernel's width (dispatched once per view), with or
-// without energy thresholding.
+// The row resampler compiled for the kernel's width (dispatched once per view), with energy
+// thresholding, with the derivatives of depth cueing (never both: check_request), or plain.
 template <typename T>
-RowFn<T> row_function(int width, bool energy) {
-  return dispatch_width<kMaxWidth>(width, [energy](auto w) -> RowFn<T> {
-    return energy ? &resample_row<decltype(w)::value, T, true>
-                  : &resample_row<decltype(w)::value, T, false>;
+RowFn<T> row_function(int width, bool energy, bool cue) {
+  return dispatch_width<kMaxWidth>(width, [energy, cue](auto w) -> RowFn<T> {
+    constexpr int W = decltype(w)::value;
+    return energy ? &resample_row<W, T, true, false>
+                  : (cue ? &resample_row<W, T, false, true> : &resample_row<W, T, false, false>);
   });
 }
 
@@ -149,7 +160,7 @@ template <typename T>
 void resample_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const SliceGrid& s,
                     EnergySkip* energy, int threads, std::complex<T>* slice) {
   const TapTables<T> taps(kernel);
-  const RowFn<T> row = row_function<T>(kernel.width(), energy != nullptr);
+  const RowFn<T> row = row_function<T>(kernel.width(), energy != nullptr, s.light.cued);
   const long half = s.L1 / 2 + 1;
   // Tiles of the slice map to compact patches of the spectrum, which stay in cache while the
   // tile's samples, whose kernel footprints overlap, are gathered.
@@ -170,12 +181,14 @@ template <typename T>
 SliceGrid fourier_slice(const SpectrumGrid<T>& G, const VolumeGeometry& geom, const View& view,
                         const ProjectOptions& options, double period_factor,
                         std::size_t memory_limit) {
-  return view_slice(geom, G.centre, view, options, period_factor, memory_limit,
-                    [](const std::array<int, 2>& L) {
-                      const double half_bytes = (L[0] / 2 + 1.0) * L[1] * sizeof(std::complex<T>);
-                      const double plane_bytes = static_cast<double>(L[0]) * L[1] * sizeof(T);
-                      return half_bytes + plane_bytes;
-                    });
+  SliceGrid s = view_slice(
+      geom, G.centre, view, options, period_factor, memory_limit, [](const std::array<int, 2>& L) {
+        const double half_bytes = (L[0] / 2 + 1.0) * L[1] * sizeof(std::complex<T>);
+        const double plane_bytes = static_cast<double>(L[0]) * L[1] * sizeof(T);
+        return half_bytes + plane_bytes;
+      });
+  s.light = slice_lighting(options.lighting, geom, G.centre, G.padded, view, s.d1, s.d2);
+  return s;
 }
 
 // Largest |sample| on the boundary of the sampled region of a slice (the last sample of every

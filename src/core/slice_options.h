@@ -12,6 +12,7 @@
 #include "fvr/filter.h"
 #include "fvr/view.h"
 #include "slice_geometry.h"
+#include "slice_lighting.h"
 
 namespace fvr::detail {
 
@@ -32,6 +33,9 @@ inline void check_request(const View& view, const ProjectOptions& opt) {
   if (opt.level < 0 || opt.level > 8) throw UsageError("level must be between 0 and 8");
   if (!(opt.energy_threshold >= 0 && opt.energy_threshold < 1))
     throw UsageError("energy threshold must be in [0, 1)");
+  check_lighting(opt.lighting);
+  if (opt.lighting.active() && opt.energy_threshold > 0)
+    throw UsageError("depth cueing and shading do not combine with energy thresholding");
 }
 
 // Bytes of a view's tables besides the slice itself: phases, tapers, statistics, the image.

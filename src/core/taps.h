@@ -19,22 +19,32 @@ constexpr int padded_width(int w) {
 
 // The kernel's tap polynomials in the working precision T, by power, taps padded to whole
 // vectors; `x` holds every tap twice (interleaved re, im) to weight complex samples directly.
+// `dyz` and `dx` are the same for the weights' derivatives d/du (degree `ddegree`), for the
+// gathers of a spectrum's derivative (depth cueing).
 template <typename T>
 struct TapTables {
-  int degree = 0;
-  std::vector<T> yz, x;
+  int degree = 0, ddegree = 0;
+  std::vector<T> yz, x, dyz, dx;
   TapTables(const Kernel& kernel) {
     const auto& poly = kernel.polynomials(std::is_same_v<T, float>);
     const int w = kernel.width(), wp = padded_width(w);
     degree = poly.degree;
-    yz.assign(static_cast<std::size_t>(degree + 1) * wp, T(0));
-    x.assign(2 * yz.size(), T(0));
-    for (int p = 0; p <= degree; ++p)
-      for (int t = 0; t < w; ++t) {
-        const T c = static_cast<T>(poly.by_power[p * w + t]);
-        yz[p * wp + t] = c;
-        x[2 * (p * wp + t)] = x[2 * (p * wp + t) + 1] = c;
-      }
+    ddegree = std::max(0, degree - 1);
+    const auto fill = [&](std::vector<T>& by_power, std::vector<T>& twice, int deg, auto coef) {
+      by_power.assign(static_cast<std::size_t>(deg + 1) * wp, T(0));
+      twice.assign(2 * by_power.size(), T(0));
+      for (int p = 0; p <= deg; ++p)
+        for (int t = 0; t < w; ++t) {
+          const T c = static_cast<T>(coef(p, t));
+          by_power[p * wp + t] = c;
+          twice[2 * (p * wp + t)] = twice[2 * (p * wp + t) + 1] = c;
+        }
+    };
+    fill(yz, x, degree, [&](int p, int t) { return poly.by_power[p * w + t]; });
+    // The weights are polynomials in s = 2 (u - m0 - (W/2 - 1)) - 1: d/du = 2 d/ds
+    fill(dyz, dx, ddegree, [&](int p, int t) {
+      return p < degree ? 2.0 * (p + 1) * poly.by_power[(p + 1) * w + t] : 0.0;
+    });
   }
 };
 

@@ -14,13 +14,17 @@
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "slice_geometry.h"
+#include "slice_lighting.h"
 #include "slice_options.h"
 #include "spectrum_grid.h"
 
 namespace fvr::detail {
 
-// The slice of one view: its geometry and the weights of its options.
-struct SliceGrid : SliceGeometry, SliceWeights {};
+// The slice of one view: its geometry, the weights of its options and its lighting (set by the
+// Fourier path, which knows the grid's size).
+struct SliceGrid : SliceGeometry, SliceWeights {
+  SliceLighting light;
+};
 
 // Checks the request, then what its slice costs (`slice_bytes(L)`: the path's buffers for a
 // period L) against the memory limit, and only then builds the slice grid.
