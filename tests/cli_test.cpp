@@ -300,6 +300,60 @@ TEST_F(Cli, FilterAndLevel) {
   EXPECT_MESSAGE(r, "--method fourier");
 }
 
+TEST_F(Cli, DepthCueAndShade) {
+  // The lit blob phantom written to NRRD equals its closed-form lit projection.
+  const Result r =
+      run("render --phantom blobs --size-3d 40 --view-dir 1,2,0.5 --depth-cue 0.9 --shade "
+          "1,0.5,-1,0.2 -o " +
+          path("lit.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_MESSAGE(r, "depth cue 0.9, shade light (1, 0.5, -1) ambient 0.2");
+  const Image img = io::read_image(path("lit.nrrd"));
+  const Volume v = blob_phantom(40);
+  ViewRequest req;
+  req.direction = {1, 2, 0.5};
+  const View view = resolve_view(req, v.geometry());
+  Lighting light = Lighting::parse_shade("1,0.5,-1,0.2");
+  light.depth_cue = 0.9;
+  const Image truth = blob_lit_projection(blob_phantom_blobs(40), view, light, v.geometry());
+  ASSERT_EQ(img.pixels.size(), truth.pixels.size());
+  double err = 0, peak = 0;
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+    err = std::max(err, std::abs(double(img.pixels[i]) - truth.pixels[i]));
+    peak = std::max(peak, std::abs(double(truth.pixels[i])));
+  }
+  EXPECT_LE(err / peak, 1e-3);
+
+  // Bad values: usage errors, nothing written
+  const std::string base = "render --phantom blobs --size-3d 24 -o " + path("bad.png");
+  for (const auto& [flags, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--depth-cue 1.5", "between 0 and 1"},
+           {"--depth-cue x", "--depth-cue"},
+           {"--depth-cue exp:0.1", "exponential"},
+           {"--shade 1,0", "3 or 4 numbers"},
+           {"--shade 0,0,0", "zero"},
+           {"--shade 1,0,0,2", "ambient"},
+           {"--shade 1,0,0 --method raysum", "--method fourier"},
+           {"--depth-cue 0.5 --transform hartley", "--transform fourier"},
+           {"--depth-cue 0.5 --energy-threshold 0.01", "--energy-threshold"}}) {
+    const Result b = run(base + " " + flags);
+    EXPECT_EQ(b.status, 2) << flags << ": " << b.output;
+    EXPECT_MESSAGE(b, message);
+    EXPECT_FALSE(fs::exists(path("bad.png"))) << flags;
+  }
+
+  // The bench times the lit views beside the plain ones
+  const Result bench =
+      run("bench --phantom blobs --size-3d 32 --views 3 --raysum-views 1 --size 48x48 --json "
+          "--depth-cue 1 --shade 0,0,1");
+  ASSERT_EQ(bench.status, 0) << bench.output;
+  const auto line = bench.output.substr(bench.output.find('{'));
+  const auto j = nlohmann::json::parse(line.substr(0, line.find('\n')));
+  EXPECT_GT(j.at("lit_ms_median").get<double>(), 0);
+  EXPECT_NEAR(j.at("lit_ratio").get<double>(),
+              j.at("lit_ms_median").get<double>() / j.at("fourier_ms_median").get<double>(), 0.01);
+}
+
 TEST_F(Cli, BenchPrintsJson) {
   const Result r =
       run("bench --phantom blobs --size-3d 32 --views 3 --raysum-views 1 --size 48x48 --json");

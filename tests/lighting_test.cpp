@@ -215,6 +215,6 @@ TEST(Lighting, BadRequestsAreUsageErrors) {
   EXPECT_THROW(Lighting::parse_shade("1,x,0"), UsageError);
   EXPECT_THROW(Lighting::parse_shade("1,0,0,1.5"), UsageError);
   const Lighting l = Lighting::parse_shade("1,2,3");
-  EXPECT_EQ(l.ambient, 0.3);
+  EXPECT_EQ(l.ambient, 0.1);
   EXPECT_EQ(l.light.z, 3);
 }

@@ -25,7 +25,7 @@ struct Lighting {
   bool active() const { return cued() || shaded(); }
   std::string describe() const;
 
-  // "--shade" text: LX,LY,LZ[,AMBIENT] (ambient 0.3 when left out). Throws fvr::UsageError.
+  // "--shade" text: LX,LY,LZ[,AMBIENT] (ambient 0.1 when left out). Throws fvr::UsageError.
   static Lighting parse_shade(const std::string& text);
 };
 

@@ -40,6 +40,7 @@ struct BenchArgs {
   unsigned seed = 1993;
   int level = 0;
   std::string filter;
+  std::string depth_cue, shade;
   bool json = false;
   bool batch = false;
   bool hartley = false;
@@ -128,6 +129,8 @@ void run(const BenchArgs& a) {
   if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
   project.level = a.level;
   if (!a.filter.empty()) project.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
+  ProjectOptions lit = project;
+  lit.lighting = parse_lighting(a.depth_cue, a.shade);
 
   // Preprocessing
   const FftwPlanCounts plans_before = fftw_plan_counts();
@@ -148,6 +151,19 @@ void run(const BenchArgs& a) {
     spectrum.project(v, project);
     fourier_ms.push_back(ms_since(t0));
     progress.update("fourier views", fourier_ms.size() / double(views.size()));
+  }
+  // The lit views (depth cueing, shading) on the same views, beside the plain ones
+  Stats l;
+  if (lit.lighting.active()) {
+    spectrum.project(views[0], lit);
+    std::vector<double> lms;
+    for (const View& v : views) {
+      t0 = std::chrono::steady_clock::now();
+      spectrum.project(v, lit);
+      lms.push_back(ms_since(t0));
+      progress.update("lit views", lms.size() / double(views.size()));
+    }
+    l = stats(lms);
   }
   // Batch throughput: the orbit path, each image handed on and dropped as it is done
   double batch_views_per_s = 0;
@@ -197,32 +213,36 @@ void run(const BenchArgs& a) {
                volume_mb = vol.voxel_count() * 4.0 / 1048576.0;
   const auto p = spectrum.padded_size();
   if (a.json) {
-    const nlohmann::ordered_json j = {{"volume", what},
-                                      {"image", image},
-                                      {"kernel", kernel},
-                                      {"threads", threads},
-                                      {"cpu", cpu_model()},
-                                      {"views", a.views},
-                                      {"prepare_s", rounded(prepare_s, 4)},
-                                      {"fftw_plan", fftw_plan},
-                                      {"fourier_ms_median", rounded(f.median, 4)},
-                                      {"fourier_ms_p10", rounded(f.p10, 4)},
-                                      {"fourier_ms_p90", rounded(f.p90, 4)},
-                                      {"raysum_views", raysum_ms.size()},
-                                      {"raysum_ms_median", rounded(r.median, 3)},
-                                      {"raysum_ms_p10", rounded(r.p10, 3)},
-                                      {"raysum_ms_p90", rounded(r.p90, 3)},
-                                      {"ratio", rounded(ratio, 2)},
-                                      {"fft2d_ms_median", rounded(fft2d_ms, 4)},
-                                      {"fft2d_ratio", rounded(f.median / fft2d_ms, 2)},
-                                      {"views_per_s", rounded(1e3 / f.median, 1)},
-                                      {"batch_views_per_s", rounded(batch_views_per_s, 1)},
-                                      {"peak_rss_mb", rounded(peak_mb, 1)},
-                                      {"spectrum_mb", rounded(spectrum_mb, 1)},
-                                      {"volume_mb", rounded(volume_mb, 1)},
-                                      {"hartley_prepare_s", rounded(hartley_prepare_s, 4)},
-                                      {"hartley_ms_median", rounded(h.median, 4)},
-                                      {"hartley_spectrum_mb", rounded(hartley_mb, 1)}};
+    const nlohmann::ordered_json j = {
+        {"volume", what},
+        {"image", image},
+        {"kernel", kernel},
+        {"threads", threads},
+        {"cpu", cpu_model()},
+        {"views", a.views},
+        {"prepare_s", rounded(prepare_s, 4)},
+        {"fftw_plan", fftw_plan},
+        {"fourier_ms_median", rounded(f.median, 4)},
+        {"fourier_ms_p10", rounded(f.p10, 4)},
+        {"fourier_ms_p90", rounded(f.p90, 4)},
+        {"raysum_views", raysum_ms.size()},
+        {"raysum_ms_median", rounded(r.median, 3)},
+        {"raysum_ms_p10", rounded(r.p10, 3)},
+        {"raysum_ms_p90", rounded(r.p90, 3)},
+        {"ratio", rounded(ratio, 2)},
+        {"fft2d_ms_median", rounded(fft2d_ms, 4)},
+        {"fft2d_ratio", rounded(f.median / fft2d_ms, 2)},
+        {"views_per_s", rounded(1e3 / f.median, 1)},
+        {"batch_views_per_s", rounded(batch_views_per_s, 1)},
+        {"peak_rss_mb", rounded(peak_mb, 1)},
+        {"spectrum_mb", rounded(spectrum_mb, 1)},
+        {"volume_mb", rounded(volume_mb, 1)},
+        {"hartley_prepare_s", rounded(hartley_prepare_s, 4)},
+        {"hartley_ms_median", rounded(h.median, 4)},
+        {"hartley_spectrum_mb", rounded(hartley_mb, 1)},
+        {"lighting", lit.lighting.describe()},
+        {"lit_ms_median", rounded(l.median, 4)},
+        {"lit_ratio", rounded(l.median > 0 ? l.median / f.median : 0, 3)}};
     std::printf("%s\n", json_line(j).c_str());
     return;
   }
@@ -242,6 +262,9 @@ void run(const BenchArgs& a) {
     std::printf(
         "hartley      median %.3f ms  p10 %.3f  p90 %.3f  prepare %.3f s  spectrum %.0f MiB\n",
         h.median, h.p10, h.p90, hartley_prepare_s, hartley_mb);
+  if (lit.lighting.active())
+    std::printf("lit          median %.3f ms  p10 %.3f  p90 %.3f  (%s): %.2fx the plain view\n",
+                l.median, l.p10, l.p90, lit.lighting.describe().c_str(), l.median / f.median);
   if (!raysum_ms.empty())
     std::printf("raysum       median %.1f ms  p10 %.1f  p90 %.1f  (%zu views)\n", r.median, r.p10,
                 r.p90, raysum_ms.size());
@@ -276,6 +299,8 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Seed of the random directions")->capture_default_str();
   cmd->add_option("--level", args->level, "Progressive refinement level of the timed views");
   cmd->add_option("--filter", args->filter, "Frequency-domain filter of the timed views");
+  cmd->add_option("--depth-cue", args->depth_cue, "Also time depth-cued views (K, as render)");
+  cmd->add_option("--shade", args->shade, "Also time shaded views (LX,LY,LZ[,AMBIENT], as render)");
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->add_flag("--batch", args->batch, "Also time the batch path (as --orbit uses it)");
   cmd->add_flag("--hartley", args->hartley, "Also time the Hartley path on the same views");

@@ -99,6 +99,29 @@ FrequencyFilter parse_filter(const std::string& text, double default_cut) {
   }
 }
 
+Lighting parse_lighting(const std::string& depth_cue, const std::string& shade) {
+  Lighting l;
+  if (!shade.empty()) {
+    try {
+      l = Lighting::parse_shade(shade);
+    } catch (const UsageError& e) {
+      std::string why = e.what();
+      if (why.rfind("shade ", 0) == 0) why.erase(0, 6);
+      throw UsageError("--shade: " + why);
+    }
+  }
+  if (!depth_cue.empty()) {
+    if (depth_cue.rfind("exp:", 0) == 0)
+      throw UsageError("--depth-cue: '" + depth_cue +
+                       "': the exponential cue is not available; give K in [0, 1] (the linear "
+                       "weight 1 - K t / D)");
+    l.depth_cue = parse_number(depth_cue, "--depth-cue");
+    if (!(l.depth_cue >= 0 && l.depth_cue <= 1))
+      throw UsageError("--depth-cue: '" + depth_cue + "' must be between 0 and 1");
+  }
+  return l;
+}
+
 void check_kernel_choice(double tolerance, const std::string& kernel) {
   if (tolerance > 0 && !kernel.empty())
     throw UsageError("--tolerance chooses the kernel; give --tolerance or --kernel, not both");

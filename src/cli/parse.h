@@ -23,6 +23,10 @@ void check_threads(int threads);
 // gets `default_cut`, 0 leaving it to the renderer), fvr::UsageError naming the flag.
 FrequencyFilter parse_filter(const std::string& text, double default_cut = 0);
 
+// --depth-cue K (0 <= K <= 1) and --shade LX,LY,LZ[,AMBIENT] (each may be empty: not given),
+// fvr::UsageError naming the flag.
+Lighting parse_lighting(const std::string& depth_cue, const std::string& shade);
+
 // --tolerance chooses the kernel: fvr::UsageError when --kernel is given too.
 void check_kernel_choice(double tolerance, const std::string& kernel);
 

@@ -55,6 +55,7 @@ struct RenderArgs {
   std::string filter;
   int level = 0;
   double energy_threshold = 0;
+  std::string depth_cue, shade;
   std::string window = "auto";
   bool invert = false;
   int bit_depth = 8;
@@ -189,6 +190,13 @@ RenderOptions render_options(const RenderArgs& a) {
   r.project.energy_threshold = a.energy_threshold;
   // highboost's default cut-off (a quarter of the voxels' Nyquist) is the renderer's
   if (!a.filter.empty()) r.project.filter = parse_filter(a.filter);
+  r.project.lighting = parse_lighting(a.depth_cue, a.shade);
+  if (r.project.lighting.active() && a.method == "raysum")
+    throw UsageError("--depth-cue and --shade need --method fourier");
+  if (r.project.lighting.active() && a.energy_threshold > 0)
+    throw UsageError("--depth-cue and --shade do not combine with --energy-threshold");
+  if (r.project.lighting.active() && r.spectrum.transform == Transform::hartley)
+    throw UsageError("--depth-cue and --shade need --transform fourier");
   return r;
 }
 
@@ -312,13 +320,16 @@ void run(const RenderArgs& a) {
   // The summary
   if (!report.tolerance_met)
     std::fprintf(stderr,
-                 "fvr: warning: the memory limit capped the slice period; the fold of the "
+                 "fvr: warning: the slice period reached its limit (the memory limit or the slice "
+                 "budget); the fold of the "
                  "projection's tails is estimated at up to %.1e of the image maximum, above the "
                  "tolerance\n",
                  report.fold_estimate);
+  const Lighting& lighting = options.project.lighting;
   const std::string method =
-      colour ? (renderer.spectrum() ? renderer.describe() + ", 3 spectra" : "raysum per channel")
-             : renderer.describe();
+      (colour ? (renderer.spectrum() ? renderer.describe() + ", 3 spectra" : "raysum per channel")
+              : renderer.describe()) +
+      (lighting.active() ? ", " + lighting.describe() : "");
   const std::string what = colour ? source.description + " (" + source.colour + "; " + method + ")"
                                   : source.description + " (" + method + ")";
   const int rendered = static_cast<int>(views.size());
@@ -392,6 +403,12 @@ void add_render_command(CLI::App& app) {
                   "Progressive refinement level: resample only the central 1/2^L of the band");
   cmd->add_option("--energy-threshold", args->energy_threshold,
                   "Skip the spectrum's lowest-energy bricks holding this fraction of the energy");
+  cmd->add_option("--depth-cue", args->depth_cue,
+                  "Depth cueing K in [0, 1]: each point weighted by 1 - K t / D (t its depth "
+                  "behind the image centre's plane, D half the volume's diagonal)");
+  cmd->add_option("--shade", args->shade,
+                  "Directional shading LX,LY,LZ[,AMBIENT]: A f - (1 - A) h l.grad f, l towards "
+                  "the light, A = 0.1 unless given (linear, frequency-domain)");
   cmd->add_option("--window", args->window, "PNG window: auto (0.5-99.5 percentiles) or LO,HI")
       ->capture_default_str();
   cmd->add_flag("--invert", args->invert, "PNG: dense = white (the radiograph look)");

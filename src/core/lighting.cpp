@@ -50,7 +50,7 @@ Lighting Lighting::parse_shade(const std::string& text) {
   Lighting l;
   l.light = {v[0], v[1], v[2]};
   if (!l.shaded()) throw bad("the light direction is zero");
-  l.ambient = v.size() == 4 ? v[3] : 0.3;
+  l.ambient = v.size() == 4 ? v[3] : 0.1;
   if (!(l.ambient >= 0 && l.ambient <= 1)) throw bad("ambient must be in [0, 1]");
   return l;
 }
