@@ -358,6 +358,16 @@ TEST(Server, SurvivesAbuseAndSharesRendering) {
     nan_dir["direction"] = {0, 0, 0};
     c.send(nan_dir);
     EXPECT_EQ(json::parse(c.read_text())["type"], "error");
+    json cue = c.render(4, 0, 64);
+    cue["depth_cue"] = 1.5;
+    c.send(cue);
+    EXPECT_EQ(json::parse(c.read_text())["type"], "error");
+    json shade = c.render(5, 0, 64);
+    shade["shade"] = "0,0,0";
+    c.send(shade);
+    const json s = json::parse(c.read_text());
+    EXPECT_EQ(s["type"], "error");
+    EXPECT_NE(s["message"].get<std::string>().find("zero"), std::string::npos);
     c.send(c.render(3, 10, 64));
     const json f = c.frame();
     EXPECT_EQ(f["type"], "frame");

@@ -174,6 +174,12 @@ Request Renderer::parse(const std::string& text) const {
   if (j.contains("filter") && j["filter"].is_string() && !j["filter"].get<std::string>().empty())
     r.project.filter =
         FrequencyFilter::parse(j["filter"].get<std::string>(), 1 / (8 * g.min_spacing()));
+  r.project.lighting.depth_cue = number(j, "depth_cue", 0, 0, 1);
+  if (j.contains("shade") && j["shade"].is_string() && !j["shade"].get<std::string>().empty()) {
+    const Lighting shade = Lighting::parse_shade(j["shade"].get<std::string>());
+    r.project.lighting.light = shade.light;
+    r.project.lighting.ambient = shade.ambient;
+  }
   if (j.contains("window") && j["window"].is_array()) {
     if (j["window"].size() != 2 || !j["window"][0].is_number() || !j["window"][1].is_number())
       throw UsageError("window must be \"auto\" or [lo, hi]");

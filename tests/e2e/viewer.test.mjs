@@ -498,6 +498,32 @@ async function main() {
       return `${(100 * coloured).toFixed(1)} % of the pixels coloured, grey frame unchanged`;
     });
 
+    await check('the depth cue and shading toggles and sliders relight the frame', async () => {
+      const before = await pixels();
+      const slide = (id, value) => page.evaluate(([i, v]) => {
+        const e = document.getElementById(i);
+        e.value = v;
+        e.dispatchEvent(new Event('input', { bubbles: true }));
+        e.dispatchEvent(new Event('change', { bubbles: true }));
+      }, [id, value]);
+      await page.check('#depthcue');
+      await slide('cue', '0.6');
+      await page.check('#shading');
+      await page.fill('#light', '1,-0.5,0.8');
+      await page.dispatchEvent('#light', 'change');
+      await slide('ambient', '0.2');
+      await settle('the lighting change');
+      const s = await state();
+      assert(s.depth_cue === 0.6 && s.shade === '1,-0.5,0.8,0.2',
+        `state depth_cue ${s.depth_cue}, shade ${s.shade}`);
+      const after = await pixels();
+      assert(after.length === before.length, 'the frame size changed');
+      let differ = 0;
+      for (let i = 0; i < after.length; ++i) if (Math.abs(after[i] - before[i]) > 2) ++differ;
+      assert(differ > 0.05 * after.length, `only ${differ} of ${after.length} pixels changed`);
+      return `${(100 * differ / after.length).toFixed(1)} % of the pixels changed`;
+    });
+
     // Step 4: save and copy the command; the command must reproduce the saved PNG
     let saved = null;
     await check('Save PNG downloads fvr-view.png', async () => {
@@ -533,9 +559,11 @@ async function main() {
       const command = (await page.inputValue('#command')).trim();
       assert(command === (await page.evaluate(() => window.fvrViewer.command())),
         'the #command field and fvrViewer.command() differ');
-      const shape = /^fvr render (.+ )?--view-dir \S+,\S+,\S+ --up \S+,\S+,\S+ --center \S+,\S+,\S+ --size \d+x\d+ --pixel-spacing \S+ --window [^\s,]+,[^\s,]+( --invert)?( --filter \S+)?( --tolerance \S+)? -o view\.png$/;
+      const shape = /^fvr render (.+ )?--view-dir \S+,\S+,\S+ --up \S+,\S+,\S+ --center \S+,\S+,\S+ --size \d+x\d+ --pixel-spacing \S+ --window [^\s,]+,[^\s,]+( --invert)?( --filter \S+)?( --depth-cue \S+)?( --shade \S+)?( --tolerance \S+)? -o view\.png$/;
       assert(shape.test(command), `unexpected command: ${command}`);
       assert(!/--window auto/.test(command), 'the command has --window auto');
+      assert(/ --depth-cue 0\.6 --shade 1,-0\.5,0\.8,0\.2 /.test(command),
+        `the command lacks the lighting: ${command}`);
       const out = path.join(tmp, 'render.png');
       const line = shellQuote(binary) + command.slice('fvr'.length)
         .replace(/ -o view\.png$/, ` -o ${shellQuote(out)} --quiet`);

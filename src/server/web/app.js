@@ -124,6 +124,16 @@
     return kind + ':' + String(cutoff);
   }
 
+  // --shade's value: the light direction typed as x,y,z and the ambient share.
+  function shadeSpec(text, ambient) {
+    const v = String(text).split(',').map((t) => Number(t.trim()));
+    if (v.length !== 3 || !v.every(Number.isFinite))
+      throw new Error('the light direction must be three numbers x,y,z');
+    if (v.every((x) => x === 0)) throw new Error('the light direction must not be zero');
+    if (!(ambient >= 0 && ambient <= 1)) throw new Error('the ambient share must be in [0, 1]');
+    return formatVec(v) + ',' + formatNumber(ambient);
+  }
+
   // The fvr render command that writes the same PNG as the view.
   function renderCommand(source, v) {
     const parts = ['fvr', 'render'];
@@ -135,6 +145,8 @@
       parts.push('--window', formatNumber(v.window[0]) + ',' + formatNumber(v.window[1]));
     if (v.invert) parts.push('--invert');
     if (v.filter) parts.push('--filter', shellWord(v.filter));
+    if (v.depth_cue > 0) parts.push('--depth-cue', formatNumber(v.depth_cue));
+    if (v.shade) parts.push('--shade', v.shade);
     if (v.tolerance > 0) parts.push('--tolerance', String(v.tolerance));
     parts.push('-o', 'view.png');
     return parts.join(' ');
@@ -164,7 +176,7 @@
   }
 
   const pure = { dot, cross, normalize, orthonormalize, rotateView, panView, axisView,
-    edgeLabels, forPeople, formatNumber, renderCommand, filterSpec, sizeFor, fitSize,
+    edgeLabels, forPeople, formatNumber, renderCommand, filterSpec, shadeSpec, sizeFor, fitSize,
     displaySize };
   if (typeof document === 'undefined') {  // loaded outside a page (unit checks): maths only
     globalThis.fvrViewerMath = pure;
@@ -181,6 +193,8 @@
     preset: $('preset'), invert: $('invert'), resolution: $('resolution'),
     colormap: $('colormap'),
     accuracy: $('accuracy'), filter: $('filter'), cutoff: $('cutoff'), gain: $('gain'),
+    depthcue: $('depthcue'), cue: $('cue'), shading: $('shading'), light: $('light'),
+    ambient: $('ambient'),
     save: $('save'), copy: $('copy'), command: $('command'), ms: $('ms'), fps: $('fps'),
     status: $('status'), source: $('source'), sizeReadout: $('size-readout'),
     viewReadout: $('view-readout'),
@@ -261,11 +275,22 @@
     return filterSpec(el.filter.value, Number(el.cutoff.value), Number(el.gain.value));
   }
 
+  function depthCue() { return el.depthcue.checked ? Number(el.cue.value) : 0; }
+
+  function currentShade() {
+    return el.shading.checked ? shadeSpec(el.light.value, Number(el.ambient.value)) : '';
+  }
+
+  function safeShade() {
+    try { return currentShade(); } catch (e) { return ''; }
+  }
+
   function viewFields(windowValue) {
     return {
       direction: view.d.slice(), up: view.u.slice(), center: view.c.slice(),
       width: size.w, height: size.h, pixel_spacing: view.ps, window: windowValue,
       invert: el.invert.checked, filter: currentFilter(), tolerance: tolerance(),
+      depth_cue: depthCue(), shade: currentShade(),
     };
   }
 
@@ -276,6 +301,7 @@
       width: size.w, height: size.h,
       window: Array.isArray(windowSetting) ? windowSetting.slice() : 'auto',
       invert: el.invert.checked, filter: safeFilter(), tolerance: tolerance(), version,
+      depth_cue: depthCue(), shade: safeShade(),
     };
   }
 
@@ -289,7 +315,7 @@
     return renderCommand(info.source || '', {
       direction: v.direction, up: v.up, center: v.center, width: v.width, height: v.height,
       pixel_spacing: v.pixel_spacing, window: v.window, invert: v.invert, filter: v.filter,
-      tolerance: v.tolerance,
+      tolerance: v.tolerance, depth_cue: v.depth_cue, shade: v.shade,
     });
   }
 
@@ -723,6 +749,19 @@
     changed();
   });
   el.cutoff.addEventListener('change', changed);
+  el.depthcue.addEventListener('change', () => {
+    el.cue.disabled = !el.depthcue.checked;
+    changed();
+  });
+  el.shading.addEventListener('change', () => {
+    el.light.disabled = el.ambient.disabled = !el.shading.checked;
+    changed();
+  });
+  for (const e of [el.cue, el.ambient]) {
+    e.addEventListener('input', changed);
+    e.addEventListener('change', changed);
+  }
+  el.light.addEventListener('change', changed);
   el.gain.addEventListener('change', changed);
   el.resolution.addEventListener('change', () => {
     if (!info) return;
