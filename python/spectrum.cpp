@@ -117,6 +117,23 @@ VolumeGeometry grid_from(const py::object& like, const py::object& grid, const p
   return geometry_from({n[0], n[1], n[2]}, spacing, origin, direction);
 }
 
+// depth_cue and shade keywords: shade None, (lx, ly, lz) or (lx, ly, lz, ambient).
+static ProjectOptions lit_options(double depth_cue, const py::object& shade) {
+  ProjectOptions po;
+  po.lighting.depth_cue = depth_cue;
+  if (!shade.is_none()) {
+    const auto v = shade.cast<std::vector<double>>();
+    if (v.size() != 3 && v.size() != 4)
+      throw UsageError(
+          "shade: (lx, ly, lz) or (lx, ly, lz, ambient), the direction towards the "
+          "light");
+    po.lighting.light = {v[0], v[1], v[2]};
+    if (!po.lighting.shaded()) throw UsageError("shade: the light direction is zero");
+    po.lighting.ambient = v.size() == 4 ? v[3] : 0.1;
+  }
+  return po;
+}
+
 void add_spectrum(py::module_& m) {
   py::class_<Spectrum>(m, "Spectrum",
                        R"(The plan: a volume padded, premultiplied and transformed once.
@@ -165,13 +182,15 @@ instead to choose them yourself). threads: 0 for all cores.)")
           "project",
           [](const Spectrum& s, const py::object& view, const py::object& up,
              const py::object& view_dir, const py::object& size, const py::object& pixel_spacing,
-             const py::object& center, double azimuth, double elevation, double roll) {
+             const py::object& center, double azimuth, double elevation, double roll,
+             double depth_cue, const py::object& shade) {
             const View v = view_of(s, view, view_dir, up, size, pixel_spacing, center, azimuth,
                                    elevation, roll);
+            const ProjectOptions po = lit_options(depth_cue, shade);
             Image image;
             {
               py::gil_scoped_release release;
-              image = s.project(v);
+              image = s.project(v, po);
             }
             return image_array(std::move(image));
           },
@@ -179,13 +198,17 @@ instead to choose them yourself). threads: 0 for all cores.)")
           py::arg("view_dir") = py::none(), py::arg("size") = py::none(),
           py::arg("pixel_spacing") = py::none(), py::arg("center") = py::none(),
           py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("roll") = 0.0,
+          py::arg("depth_cue") = 0.0, py::arg("shade") = py::none(),
           "Renders one view as an (H, W) float32 array of line integrals, row 0 the top row: "
           "project(view) with an fvr.View or a view dict, or project(view_dir, up, size=..., "
-          "...) with the arguments of view(). Thread-safe; the GIL is released while it "
-          "renders.")
+          "...) with the arguments of view(). depth_cue=K weights each point by 1 - K t / D, "
+          "shade=(lx, ly, lz[, ambient]) shades it (fvr render --depth-cue, --shade). "
+          "Thread-safe; the GIL is released while it renders.")
       .def(
           "project_many",
-          [](const Spectrum& s, const py::object& views) {
+          [](const Spectrum& s, const py::object& views, double depth_cue,
+             const py::object& shade) {
+            const ProjectOptions po = lit_options(depth_cue, shade);
             const std::vector<View> list = views_from(views, &s.geometry());
             const auto [w, h] = common_size(list);
             const std::size_t per_view = static_cast<std::size_t>(w) * h;
@@ -195,14 +218,18 @@ instead to choose them yourself). threads: 0 for all cores.)")
             std::vector<float> stack(per_view * list.size());
             {
               py::gil_scoped_release release;
-              s.project(list, [&](std::size_t i, Image&& image) {
-                std::memcpy(stack.data() + i * per_view, image.pixels.data(),
-                            per_view * sizeof(float));
-              });
+              s.project(
+                  list,
+                  [&](std::size_t i, Image&& image) {
+                    std::memcpy(stack.data() + i * per_view, image.pixels.data(),
+                                per_view * sizeof(float));
+                  },
+                  po);
             }
             return owning_array(std::move(stack), {static_cast<py::ssize_t>(list.size()), h, w});
           },
-          py::arg("views"),
+          py::arg("views"), py::kw_only(), py::arg("depth_cue") = 0.0,
+          py::arg("shade") = py::none(),
           "Renders views (a list of fvr.View or view dicts, or a views.json dict) of one size "
           "as a (V, H, W) float32 array, each view with all threads in turn.")
       .def(
