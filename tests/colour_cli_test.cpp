@@ -136,6 +136,18 @@ TEST_F(ColourCli, FloatChannelsEqualScalarRenders) {
     const auto again = io::read_colour_image(path(std::string("c") + ext));
     for (int k = 0; k < 3; ++k) EXPECT_EQ(again[k].pixels, colour[k].pixels) << ext;
   }
+  // Depth-cued and shaded: each channel lit as its scalar render is
+  const std::string lit = view + "--depth-cue 0.8 --shade 1,-0.5,1,0.2 ";
+  ASSERT_EQ(run("render " + f + lit + "-o " + path("lit.nrrd")).status, 0);
+  const auto lit_colour = io::read_colour_image(path("lit.nrrd"));
+  for (int k = 0; k < 3; ++k) {
+    const std::string out = path("lit" + std::to_string(k) + ".nrrd");
+    ASSERT_EQ(run("render " + path("s" + std::to_string(k) + ".nrrd") + lit + "-o " + out).status,
+              0);
+    const Image truth = io::read_image(out);
+    EXPECT_LE(relative_error(lit_colour[k], truth), 1e-5) << "lit channel " << k;
+    EXPECT_GT(relative_error(lit_colour[k], colour[k]), 0.05) << "lighting changed nothing";
+  }
 }
 
 TEST_F(ColourCli, PngUsesOneWindowForTheThreeChannels) {
