@@ -85,7 +85,9 @@ TEST(Lighting, DepthCueMatchesClosedForm) {
 TEST(Lighting, DepthCueMatchesClosedFormAtTolerance1e4) {
   SpectrumOptions opt;
   opt.tolerance = 1e-4;
-  EXPECT_LE(worst_lit_error(opt, cue(1)), 1e-4);
+  const double e = worst_lit_error(opt, cue(1));
+  EXPECT_LE(e, 1e-4);
+  RecordProperty("error", std::to_string(e));
 }
 
 TEST(Lighting, ShadingMatchesClosedForm) {
@@ -93,7 +95,9 @@ TEST(Lighting, ShadingMatchesClosedForm) {
   EXPECT_LE(worst_lit_error({}, shade({-0.2, 0.4, 1}, 0, 0.8)), 1e-3);
   SpectrumOptions opt;
   opt.tolerance = 1e-4;
-  EXPECT_LE(worst_lit_error(opt, shade({0.3, 1, -1}, 0.25, 1)), 1e-4);
+  const double e = worst_lit_error(opt, shade({0.3, 1, -1}, 0.25, 1));
+  EXPECT_LE(e, 1e-4);
+  RecordProperty("error_1e-4", std::to_string(e));
 }
 
 TEST(Lighting, DoublePrecision) {
@@ -210,6 +214,16 @@ TEST(Lighting, BadRequestsAreUsageErrors) {
   ProjectOptions lit;
   lit.lighting = cue(0.5);
   EXPECT_THROW(hs.project(view, lit), UsageError);
+  po.lighting = shade({1e-200, 0, 0}, 0.5);  // a length that squares to zero
+  po.energy_threshold = 0;
+  EXPECT_THROW(sp.project(view, po), UsageError);
+  SpectrumOptions nearest;
+  nearest.kernel = KernelType::nearest;
+  const Spectrum ns(sample_blobs(c.blobs, c.grid), nearest);
+  EXPECT_THROW(ns.project(view, lit), UsageError);  // no derivative to gather
+  EXPECT_NO_THROW(ns.project(view, ProjectOptions{}));
+  EXPECT_THROW(Lighting::parse_shade("1e-200,0,0"), UsageError);
+  EXPECT_EQ(Lighting::parse_shade(" 1 , 2,3 ").light.y, 2);
   EXPECT_THROW(Lighting::parse_shade("1,2"), UsageError);
   EXPECT_THROW(Lighting::parse_shade("0,0,0"), UsageError);
   EXPECT_THROW(Lighting::parse_shade("1,x,0"), UsageError);

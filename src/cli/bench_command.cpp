@@ -115,6 +115,7 @@ void run(const BenchArgs& a) {
   choose_settings(opt);
   int width = 0, height = 0;
   if (!a.size.empty()) std::tie(width, height) = parse_size(a.size, "--size");
+  const Lighting lighting = parse_lighting(a.depth_cue, a.shade);  // before any reading
   Progress progress(a.json);
   std::string what;
   const Volume vol = load_volume(a.source, progress, &what);
@@ -130,7 +131,7 @@ void run(const BenchArgs& a) {
   project.level = a.level;
   if (!a.filter.empty()) project.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
   ProjectOptions lit = project;
-  lit.lighting = parse_lighting(a.depth_cue, a.shade);
+  lit.lighting = lighting;
 
   // Preprocessing
   const FftwPlanCounts plans_before = fftw_plan_counts();

@@ -309,7 +309,7 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
       img.at(a, b) = static_cast<float>(slice[static_cast<std::size_t>(b) * s.L1 + a]);
   if (stats) {
     *stats = ProjectStats{};
-    fold_stats(s, geom, img, boundary, f0, *stats);
+    fold_stats(s, geom, img, boundary, boundary * f0, *stats);
   }
   return img;
 }

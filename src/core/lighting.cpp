@@ -35,6 +35,9 @@ Lighting Lighting::parse_shade(const std::string& text) {
   std::stringstream in(text);
   std::string item;
   while (std::getline(in, item, ',')) {
+    const auto space = [](char c) { return c == ' ' || c == '\t'; };
+    while (!item.empty() && space(item.back())) item.pop_back();
+    while (!item.empty() && space(item.front())) item.erase(item.begin());
     std::size_t used = 0;
     double x = 0;
     try {
@@ -50,6 +53,7 @@ Lighting Lighting::parse_shade(const std::string& text) {
   Lighting l;
   l.light = {v[0], v[1], v[2]};
   if (!l.shaded()) throw bad("the light direction is zero");
+  if (!std::isnormal(norm(l.light))) throw bad("the light direction's length is out of range");
   l.ambient = v.size() == 4 ? v[3] : 0.1;
   if (!(l.ambient >= 0 && l.ambient <= 1)) throw bad("ambient must be in [0, 1]");
   return l;

@@ -105,6 +105,8 @@ std::vector<Image> Renderer::render(const View& view, const ProjectOptions& proj
   std::vector<Image> images;
   images.reserve(channels_);
   if (spectra_.empty()) {
+    if (project.lighting.active())
+      throw UsageError("depth cueing and shading need the Fourier method, not the raysum");
     for (const Volume& v : volumes_) images.push_back(raysum(v, view, options_.threads));
     return images;
   }

@@ -192,10 +192,10 @@ SliceGrid fourier_slice(const SpectrumGrid<T>& G, const VolumeGeometry& geom, co
 }
 
 // Largest |sample| on the boundary of the sampled region of a slice (the last sample of every
-// row, the first where it is not at k1 = 0, the first and last rows and the Nyquist row),
-// relative to |sample(0, 0)|: how sharply the slice is cut there.
+// row, the first where it is not at k1 = 0, the first and last rows and the Nyquist row): how
+// sharply the slice is cut there.
 template <typename T>
-double boundary_ratio(const std::complex<T>* slice, long L1, long L2) {
+double boundary_peak(const std::complex<T>* slice, long L1, long L2) {
   const long half = L1 / 2 + 1;
   double peak = 0;
   long first_row = -1, last_row = -1;
@@ -219,8 +219,7 @@ double boundary_ratio(const std::complex<T>* slice, long L1, long L2) {
     row_peak(last_row);
     row_peak(L2 / 2);
   }
-  const double dc = std::abs(slice[0]);
-  return dc > 0 ? peak / dc : 0;
+  return peak;
 }
 
 // The grid's inverse 2-D transform of an L2 x L1 slice, planned on first use (on arrays of its
@@ -244,6 +243,8 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
                    const View& view, const ProjectOptions& options, double period_factor,
                    int threads, std::size_t memory_limit, ProjectStats* stats) {
   // Check the request, then what it costs, before allocating anything
+  if (options.lighting.cued() && kernel.degree() == 0)
+    throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
   const SliceGrid s = fourier_slice(G, geom, view, options, period_factor, memory_limit);
   std::optional<EnergySkip> energy;
   if (options.energy_threshold > 0) {
@@ -263,8 +264,12 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
   std::complex<T>* slice = work->slice.data();
   resample_slice(G, kernel, s, energy ? &*energy : nullptr, threads, slice);
 
-  const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
-  const double f0 = std::abs(std::complex<double>(slice[0])) / (s.d1 * s.d2);
+  // The boundary relative to the sample at 0 (reported), and over the frequency cell (the
+  // fold's estimate: a shaded slice's sample at 0 may vanish while its boundary does not)
+  const double boundary_abs = stats ? boundary_peak(slice, s.L1, s.L2) : 0;
+  const double dc = std::abs(std::complex<double>(slice[0]));
+  const double boundary = dc > 0 ? boundary_abs / dc : 0;
+  const double boundary_f0 = boundary_abs / (s.d1 * s.d2);
 
   // Inverse 2-D transform and crop to the image
   c2r_plan(G, s.L1, s.L2).execute_c2r(slice, work->plane.data(), threads);
@@ -275,7 +280,7 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
       img.at(a, b) = static_cast<float>(plane[static_cast<std::size_t>(b) * s.L1 + a]);
   if (stats) {
     *stats = ProjectStats{};
-    const float peak = fold_stats(s, geom, img, boundary, f0, *stats);
+    const float peak = fold_stats(s, geom, img, boundary, boundary_f0, *stats);
     if (energy) {
       long total = 0, skip = 0;
       double bound = 0;

@@ -52,14 +52,16 @@ inline double period_needed(double lo, double hi, int size, double factor_extent
 constexpr double kMaxPeriod = 1 << 28;
 
 // Estimated fold error of a view's image (relative max), from the largest slice sample on the
-// boundary of the integration region relative to the sample at 0 (`boundary`), the
-// projection's integral f0 (= F(0)), its peak, the volume's largest side and the period:
+// boundary of the integration region over the frequency cell (`boundary_f0`: the boundary's
+// largest sample relative to the sample at 0, times the projection's integral f0 = F(0)), the
+// image's peak, the volume's largest side and the period:
 // fold ~ C boundary f0 / (peak side^2) (side / period)^2. C = 70 bounds what was measured
 // against the independent reference on every shared volume (docs/accuracy.md) with a margin.
-inline double fold_estimate(double boundary, double f0, double peak, double side, double period) {
+// (In this product the sample at 0 cancels: lit slices whose sample at 0 vanishes keep it.)
+inline double fold_estimate(double boundary_f0, double peak, double side, double period) {
   if (!(peak > 0) || !(side > 0)) return 0;
   const double q = period / side;
-  return 70 * boundary * f0 / (peak * side * side) / (q * q);
+  return 70 * boundary_f0 / (peak * side * side) / (q * q);
 }
 
 inline std::string format_count(double n) {

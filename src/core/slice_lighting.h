@@ -52,6 +52,8 @@ inline void check_lighting(const Lighting& l) {
     throw UsageError("depth cue must be between 0 and 1");
   if (!std::isfinite(l.light.x) || !std::isfinite(l.light.y) || !std::isfinite(l.light.z))
     throw UsageError("light direction must be finite");
+  if (l.shaded() && !std::isnormal(norm(l.light)))
+    throw UsageError("light direction must have a length between 1e-150 and 1e150");
   if (!(l.ambient >= 0 && l.ambient <= 1)) throw UsageError("ambient must be between 0 and 1");
 }
 

@@ -46,15 +46,15 @@ SliceGrid view_slice(const VolumeGeometry& geom, const std::array<long, 3>& cent
 }
 
 // The image's statistics that do not depend on the path: the slice's boundary ratio, the
-// period, the estimated fold of the projection's tails (f0: the projection's integral).
+// period, the estimated fold of the projection's tails (boundary_f0: see fold_estimate).
 // Returns the image's peak |pixel|.
 inline float fold_stats(const SliceGrid& s, const VolumeGeometry& geom, const Image& img,
-                        double boundary, double f0, ProjectStats& stats) {
+                        double boundary, double boundary_f0, ProjectStats& stats) {
   float peak = 0;
   for (float p : img.pixels) peak = std::max(peak, std::abs(p));
   stats.boundary_ratio = boundary;
   stats.period = std::min(s.L1, s.L2) * img.pixel_spacing;
-  stats.fold_estimate = fold_estimate(boundary, f0, peak, largest_side(geom), stats.period);
+  stats.fold_estimate = fold_estimate(boundary_f0, peak, largest_side(geom), stats.period);
   return peak;
 }
 

@@ -175,7 +175,9 @@ Request Renderer::parse(const std::string& text) const {
     r.project.filter =
         FrequencyFilter::parse(j["filter"].get<std::string>(), 1 / (8 * g.min_spacing()));
   r.project.lighting.depth_cue = number(j, "depth_cue", 0, 0, 1);
-  if (j.contains("shade") && j["shade"].is_string() && !j["shade"].get<std::string>().empty()) {
+  if (j.contains("shade") && !j["shade"].is_string())
+    throw UsageError("shade must be a string \"LX,LY,LZ[,AMBIENT]\"");
+  if (j.contains("shade") && !j["shade"].get<std::string>().empty()) {
     const Lighting shade = Lighting::parse_shade(j["shade"].get<std::string>());
     r.project.lighting.light = shade.light;
     r.project.lighting.ambient = shade.ambient;
