@@ -144,28 +144,22 @@ void run(const BenchArgs& a) {
                                 : plans_after.measured > plans_before.measured     ? "measured"
                                                                                    : "estimated";
 
-  // Fourier views, one at a time with all threads (first view warms the plan cache)
-  spectrum.project(views[0], project);
-  std::vector<double> fourier_ms;
-  for (const View& v : views) {
-    t0 = std::chrono::steady_clock::now();
-    spectrum.project(v, project);
-    fourier_ms.push_back(ms_since(t0));
-    progress.update("fourier views", fourier_ms.size() / double(views.size()));
-  }
-  // The lit views (depth cueing, shading) on the same views, beside the plain ones
-  Stats l;
-  if (lit.lighting.active()) {
-    spectrum.project(views[0], lit);
-    std::vector<double> lms;
+  // Per-view times, one view at a time with all threads (the first view, which makes the 2-D
+  // plan, untimed)
+  const auto time_views = [&](const Spectrum& sp, const ProjectOptions& po, const char* what) {
+    sp.project(views[0], po);
+    std::vector<double> ms;
     for (const View& v : views) {
-      t0 = std::chrono::steady_clock::now();
-      spectrum.project(v, lit);
-      lms.push_back(ms_since(t0));
-      progress.update("lit views", lms.size() / double(views.size()));
+      const auto start = std::chrono::steady_clock::now();
+      sp.project(v, po);
+      ms.push_back(ms_since(start));
+      progress.update(what, ms.size() / double(views.size()));
     }
-    l = stats(lms);
-  }
+    return ms;
+  };
+  const std::vector<double> fourier_ms = time_views(spectrum, project, "fourier views");
+  // The lit views (depth cueing, shading) on the same views, beside the plain ones
+  const Stats l = lit.lighting.active() ? stats(time_views(spectrum, lit, "lit views")) : Stats{};
   // Batch throughput: the orbit path, each image handed on and dropped as it is done
   double batch_views_per_s = 0;
   if (a.batch) {
@@ -184,15 +178,7 @@ void run(const BenchArgs& a) {
     const Spectrum hs(vol, ho);
     hartley_prepare_s = ms_since(t0) / 1e3;
     hartley_mb = hs.bytes() / 1048576.0;
-    hs.project(views[0], project);
-    std::vector<double> hms;
-    for (const View& v : views) {
-      t0 = std::chrono::steady_clock::now();
-      hs.project(v, project);
-      hms.push_back(ms_since(t0));
-      progress.update("hartley views", hms.size() / double(views.size()));
-    }
-    h = stats(hms);
+    h = stats(time_views(hs, project, "hartley views"));
   }
   // The yardstick in the same run: FFTW's inverse 2-D transform of the image's size alone
   const double fft2d_ms =

@@ -19,19 +19,29 @@ namespace fvr::detail {
 // of WP consecutive x samples are accumulated as one vector of 2 WP reals, then weighted along
 // x by the interleaved x weights (coef_x holds each tap's coefficients twice, for re and im).
 // Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or |kappa_z M_z|
-// below W/2, the origin's among them) take the wrapped branch.
-template <int W, typename T, int WP = padded_width(W)>
-[[gnu::always_inline]] inline std::complex<T> interpolate_w(const SpectrumGrid<T>& G,
-                                                            const TapTables<T>& taps, Vec3 kappa) {
-  const int degree = taps.degree;
-  const T* coef = taps.yz.data();
-  const T* coef_x = taps.x.data();
+// below W/2, the origin's among them) take the wrapped branch. With `Deriv`, also the sum's
+// derivative along a direction whose index-frequency components times the grid sizes are
+// `delta` (sum_a delta_a d/du_a, depth cueing): the tap weights' derivatives on the same taps,
+// the rows loaded once and accumulated twice.
+template <int W, typename T, bool Deriv, int WP = padded_width(W)>
+[[gnu::always_inline]] inline std::complex<T> gather(const SpectrumGrid<T>& G,
+                                                     const TapTables<T>& taps, Vec3 kappa,
+                                                     [[maybe_unused]] Vec3 delta,
+                                                     [[maybe_unused]] std::complex<T>* deriv) {
   using Acc = simd<T, 2 * WP>;
+  using Row = simd<T, WP>;
+  const int degree = taps.degree;
   long mx, my, mz;
-  const auto wxx = tap_weights<W, 2 * WP>(coef_x, degree, kappa.x * G.padded[0], mx);
-  const auto wy = tap_weights<W, WP>(coef, degree, kappa.y * G.padded[1], my);
-  const auto wz = tap_weights<W, WP>(coef, degree, kappa.z * G.padded[2], mz);
-  Acc acc = {};
+  const double ux = kappa.x * G.padded[0], uy = kappa.y * G.padded[1], uz = kappa.z * G.padded[2];
+  const auto wxx = tap_weights<W, 2 * WP>(taps.x.data(), degree, ux, mx);
+  const Row wy = tap_weights<W, WP>(taps.yz.data(), degree, uy, my);
+  const Row wz = tap_weights<W, WP>(taps.yz.data(), degree, uz, mz);
+  [[maybe_unused]] Row ey{}, ez{};
+  if constexpr (Deriv) {
+    ey = static_cast<T>(delta.y) * tap_weights<W, WP>(taps.dyz.data(), taps.ddegree, uy, my);
+    ez = static_cast<T>(delta.z) * tap_weights<W, WP>(taps.dyz.data(), taps.ddegree, uz, mz);
+  }
+  Acc acc = {}, dacc = {};
   const std::complex<T>* base = G.data.data() + G.ghost + mx;
   const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
   my = my < 0 ? my + My : my;
@@ -41,58 +51,16 @@ template <int W, typename T, int WP = padded_width(W)>
     const std::complex<T>* pz = base + mz * plane + my * row;
     for (int tz = 0; tz < W; ++tz, pz += plane) {
       const std::complex<T>* p = pz;
-      Acc inner = wy[0] * load<Acc>(p);
-      for (int ty = 1; ty < W; ++ty) inner += wy[ty] * load<Acc>(p += row);
-      acc += wz[tz] * inner;
-    }
-  } else {
-    long iy[W], iz[W];
-    wrapped<W>(my, My, iy);
-    wrapped<W>(mz, Mz, iz);
-    for (int tz = 0; tz < W; ++tz)
-      for (int ty = 0; ty < W; ++ty)
-        acc += (wz[tz] * wy[ty]) * load<Acc>(base + iz[tz] * plane + iy[ty] * row);
-  }
-  acc *= wxx;
-  return sum_pairs(acc);
-}
-
-// The same sum and its derivative along a direction whose index-frequency components, times
-// the grid sizes, are `delta`: sum_a delta_a d/du_a of the kernel-weighted sum, from the same
-// rows (the tap weights' derivatives on the same taps).
-template <int W, typename T, int WP = padded_width(W)>
-[[gnu::always_inline]] inline std::complex<T> interpolate_dw(const SpectrumGrid<T>& G,
-                                                             const TapTables<T>& taps, Vec3 kappa,
-                                                             Vec3 delta, std::complex<T>& deriv) {
-  using Acc = simd<T, 2 * WP>;
-  using Row = simd<T, WP>;
-  const int degree = taps.degree, dd = taps.ddegree;
-  long mx, my, mz;
-  const double ux = kappa.x * G.padded[0], uy = kappa.y * G.padded[1], uz = kappa.z * G.padded[2];
-  const auto wxx = tap_weights<W, 2 * WP>(taps.x.data(), degree, ux, mx);
-  const Acc exx = static_cast<T>(delta.x) * tap_weights<W, 2 * WP>(taps.dx.data(), dd, ux, mx);
-  const Row wy = tap_weights<W, WP>(taps.yz.data(), degree, uy, my);
-  const Row ey = static_cast<T>(delta.y) * tap_weights<W, WP>(taps.dyz.data(), dd, uy, my);
-  const Row wz = tap_weights<W, WP>(taps.yz.data(), degree, uz, mz);
-  const Row ez = static_cast<T>(delta.z) * tap_weights<W, WP>(taps.dyz.data(), dd, uz, mz);
-  Acc acc = {}, dacc = {};
-  const std::complex<T>* base = G.data.data() + G.ghost + mx;
-  const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
-  my = my < 0 ? my + My : my;
-  mz = mz < 0 ? mz + Mz : mz;
-  if (my + W <= My && mz + W <= Mz) {
-    const std::complex<T>* pz = base + mz * plane + my * row;
-    for (int tz = 0; tz < W; ++tz, pz += plane) {
-      const std::complex<T>* p = pz;
       Acc r = load<Acc>(p);
-      Acc inner = wy[0] * r, dinner = ey[0] * r;
+      Acc inner = wy[0] * r, dinner = {};
+      if constexpr (Deriv) dinner = ey[0] * r;
       for (int ty = 1; ty < W; ++ty) {
         r = load<Acc>(p += row);
         inner += wy[ty] * r;
-        dinner += ey[ty] * r;
+        if constexpr (Deriv) dinner += ey[ty] * r;
       }
       acc += wz[tz] * inner;
-      dacc += wz[tz] * dinner + ez[tz] * inner;
+      if constexpr (Deriv) dacc += wz[tz] * dinner + ez[tz] * inner;
     }
   } else {
     long iy[W], iz[W];
@@ -102,11 +70,30 @@ template <int W, typename T, int WP = padded_width(W)>
       for (int ty = 0; ty < W; ++ty) {
         const Acc r = load<Acc>(base + iz[tz] * plane + iy[ty] * row);
         acc += (wz[tz] * wy[ty]) * r;
-        dacc += (wz[tz] * ey[ty] + ez[tz] * wy[ty]) * r;
+        if constexpr (Deriv) dacc += (wz[tz] * ey[ty] + ez[tz] * wy[ty]) * r;
       }
   }
-  deriv = sum_pairs(acc * exx + dacc * wxx);
+  if constexpr (Deriv) {
+    const Acc exx =
+        static_cast<T>(delta.x) * tap_weights<W, 2 * WP>(taps.dx.data(), taps.ddegree, ux, mx);
+    *deriv = sum_pairs(acc * exx + dacc * wxx);
+  }
   return sum_pairs(acc * wxx);
+}
+
+// The kernel-weighted sum alone (see gather).
+template <int W, typename T>
+[[gnu::always_inline]] inline std::complex<T> interpolate_w(const SpectrumGrid<T>& G,
+                                                            const TapTables<T>& taps, Vec3 kappa) {
+  return gather<W, T, false>(G, taps, kappa, {}, nullptr);
+}
+
+// The sum and its derivative along delta (see gather).
+template <int W, typename T>
+[[gnu::always_inline]] inline std::complex<T> interpolate_dw(const SpectrumGrid<T>& G,
+                                                             const TapTables<T>& taps, Vec3 kappa,
+                                                             Vec3 delta, std::complex<T>& deriv) {
+  return gather<W, T, true>(G, taps, kappa, delta, &deriv);
 }
 
 // Asks for the rows a later sample will gather (the access pattern, W x W short rows jumping
