@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
+#include <numbers>
+#include <vector>
 
 #include "blob_cases.h"
 #include "fvr/error.h"
@@ -140,6 +143,62 @@ TEST(Lighting, AxisViewsAreExactWeightedVoxelSums) {
       RecordProperty("error_sign" + std::to_string(sign) + "_tol" + std::to_string(tolerance),
                      std::to_string(e));
     }
+}
+
+TEST(Lighting, ShadedAxisViewsAreTheDerivativeOfTheVoxelSums) {
+  // Shading at every frequency up to the image's Nyquist lines: an axis view of white noise
+  // with pixels on voxel centres is the voxel-sum image P, exactly, at whole-pixel periods, so
+  // the shaded view is A P - (1 - A) h d_l P with d_l the band-limited derivative of P over the
+  // period L (a direct DFT of P zero-extended to L; on the Nyquist lines the two sides' factors
+  // average, so their derivative terms cancel). The light lies in the image plane.
+  Volume v({12, 12, 12}, {1, 1, 1}, {1, -2, 3});
+  Rng r(9);
+  for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
+  SpectrumOptions opt;   // a wide kernel (noise's aliasing) at a fixed period: the exactness
+  opt.kernel_width = 8;  // holds at any whole-pixel period (and the DFT stays small)
+  opt.period = 2;
+  const Spectrum sp(v, opt);
+  const View view = cases::axis_view(v, 2, 1);
+  const Lighting light = shade(0.6 * view.right + 0.8 * view.up, 0.3);
+  ProjectOptions po;
+  po.lighting = light;
+  ProjectStats stats;
+  const Image img = sp.project(view, po, &stats);
+  const Image p = cases::voxel_sums(v, view, 2);
+  const long L = std::lround(stats.period / view.pixel_spacing);
+  ASSERT_NEAR(stats.period / view.pixel_spacing, L, 1e-9);
+  const long W = view.width, H = view.height;
+  ASSERT_GE(L, W);
+  // sigma = A + 2 pi i B eta . l, B = -(1 - A) h, eta = (k1 e1 + k2 e2) / (L ps), e2 = -up
+  const double B = -(1 - light.ambient) * 1.0, l1 = dot(view.right, light.light),
+               l2 = dot(-1.0 * view.up, light.light);
+  const auto freq = [&](long k) { return k == L / 2 && L % 2 == 0 ? 0 : (k > L / 2 ? k - L : k); };
+  std::vector<std::complex<double>> spec(L * L);
+  for (long k2 = 0; k2 < L; ++k2)
+    for (long k1 = 0; k1 < L; ++k1) {
+      std::complex<double> sum = 0;
+      for (long b = 0; b < H; ++b)
+        for (long a = 0; a < W; ++a)
+          sum += static_cast<double>(p.at(a, b)) *
+                 std::polar(1.0, -2 * std::numbers::pi * (k1 * a + k2 * b) / double(L));
+      const double eta_l = (freq(k1) * l1 + freq(k2) * l2) / (L * view.pixel_spacing);
+      spec[k2 * L + k1] =
+          sum * std::complex<double>(light.ambient, 2 * std::numbers::pi * B * eta_l);
+    }
+  Image truth(view.width, view.height, view.pixel_spacing);
+  for (long b = 0; b < H; ++b)
+    for (long a = 0; a < W; ++a) {
+      std::complex<double> sum = 0;
+      for (long k2 = 0; k2 < L; ++k2)
+        for (long k1 = 0; k1 < L; ++k1)
+          sum += spec[k2 * L + k1] *
+                 std::polar(1.0, 2 * std::numbers::pi * (k1 * a + k2 * b) / double(L));
+      truth.at(a, b) = static_cast<float>(sum.real() / double(L * L));
+    }
+  const double e = cases::relative_error(img, truth);
+  EXPECT_LE(e, 1e-5) << "period " << L;  // measured 1e-6
+  RecordProperty("error", std::to_string(e));
+  RecordProperty("period", std::to_string(L));
 }
 
 TEST(Lighting, RandomGeometryMatchesClosedForm) {
