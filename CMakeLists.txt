@@ -66,6 +66,34 @@ add_library(fvr::core ALIAS fvr_core)
 set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp src/core/spread.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 
+# The spectrum distributed over MPI ranks (OpenMPI, FFTW-MPI): optional, on when both are found.
+option(FVR_MPI "Build the distributed spectrum when MPI and FFTW's MPI library are found" ON)
+set(FVR_HAVE_MPI OFF)
+if(FVR_MPI)
+  find_package(MPI COMPONENTS C QUIET)
+  find_library(FFTW3_MPI_LIBRARY fftw3_mpi)
+  find_library(FFTW3F_MPI_LIBRARY fftw3f_mpi)
+  find_path(FFTW3_MPI_INCLUDE_DIR fftw3-mpi.h)
+  if(MPI_C_FOUND AND FFTW3_MPI_LIBRARY AND FFTW3F_MPI_LIBRARY AND FFTW3_MPI_INCLUDE_DIR)
+    set(FVR_HAVE_MPI ON)
+    add_library(fvr_mpi SHARED src/mpi/distributed.cpp)
+    target_include_directories(fvr_mpi PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                                       PRIVATE src/core ${FFTW3_MPI_INCLUDE_DIR})
+    target_link_libraries(fvr_mpi PUBLIC fvr_core MPI::MPI_C
+                          PRIVATE ${FFTW3_MPI_LIBRARY} ${FFTW3F_MPI_LIBRARY} PkgConfig::FFTW3)
+    # MPI's C interface only (mpi.h in C++ would otherwise pull in the removed C++ bindings)
+    target_compile_definitions(fvr_mpi PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+    set_target_properties(fvr_mpi PROPERTIES EXPORT_NAME mpi VERSION ${PROJECT_VERSION}
+                                             SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+    add_library(fvr::mpi ALIAS fvr_mpi)
+    message(STATUS "Distributed spectrum: MPI ${MPI_C_VERSION} (${MPIEXEC_EXECUTABLE}), FFTW-MPI")
+  else()
+    message(STATUS "Distributed spectrum skipped: needs MPI and FFTW-MPI "
+                   "(Debian: libopenmpi-dev openmpi-bin libfftw3-mpi-dev)")
+  endif()
+endif()
+
 if(FVR_BUILD_IO)
   find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI ITKIOMeta
                ITKIOVTK ITKIOGDCM ITKIOPNG ITKIOTIFF ITKIOMRC)
@@ -119,6 +147,11 @@ if(FVR_BUILD_IO)
                      src/cli/wisdom_cache.cpp)
   target_include_directories(fvr PRIVATE src/cli tools)
   target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)
+  if(FVR_HAVE_MPI)
+    target_sources(fvr PRIVATE src/cli/mpi_session.cpp src/cli/distributed_render.cpp)
+    target_link_libraries(fvr PRIVATE fvr_mpi)
+    target_compile_definitions(fvr PRIVATE FVR_HAVE_MPI=1)
+  endif()
 
   # Input-to-frame latency of the viewer (docs/viewer.md).
   add_executable(view_latency tools/view_latency.cpp)
@@ -226,11 +259,19 @@ if(FVR_INSTALL)
   if(FVR_BUILD_IO)
     list(APPEND fvr_targets fvr_io fvr)
   endif()
+  if(FVR_HAVE_MPI)
+    list(APPEND fvr_targets fvr_mpi)
+  endif()
   install(TARGETS ${fvr_targets} EXPORT fvrTargets
           RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-  install(DIRECTORY include/fvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  if(FVR_HAVE_MPI)
+    install(DIRECTORY include/fvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  else()
+    install(DIRECTORY include/fvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+            PATTERN distributed.h EXCLUDE)
+  endif()
   set(fvr_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/fvr)
   install(EXPORT fvrTargets NAMESPACE fvr:: DESTINATION ${fvr_cmake_dir})
   configure_package_config_file(cmake/fvrConfig.cmake.in ${CMAKE_BINARY_DIR}/fvrConfig.cmake

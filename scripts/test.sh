@@ -32,9 +32,9 @@ if ! command -v chromium > /dev/null; then
 fi
 bash tests/e2e/run.sh "$(pwd)/build/fvr"
 
-echo "== sanitizer build of the core (ASan + UBSan) and its tests"
+echo "== sanitizer build of the core (ASan + UBSan) and its tests, built without MPI (the optional part)"
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DFVR_SANITIZE=ON \
-  -DFVR_BUILD_IO=OFF -DCMAKE_CXX_FLAGS="-O1"
+  -DFVR_BUILD_IO=OFF -DFVR_MPI=OFF -DCMAKE_CXX_FLAGS="-O1"
 cmake --build build-sanitize -j "$jobs"
 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   ctest --test-dir build-sanitize --output-on-failure -j "$jobs"

@@ -136,3 +136,26 @@ if(FVR_PYTHON_READY)
                      ${Python3_EXECUTABLE} ${CMAKE_INSTALL_PREFIX} ${fvr_python_install_dir})
   endif()
 endif()
+
+# The distributed spectrum under mpiexec, 1 to 4 ranks on however many cores (oversubscribed,
+# ranks yielding while they wait; allowed as root, as CI runs).
+if(FVR_HAVE_MPI)
+  if(FVR_BUILD_IO)
+    list(APPEND FVR_SERIAL_TESTS mpi_cli_test)
+    fvr_test(mpi_cli_test mpi_cli_test.cpp)
+    target_compile_definitions(mpi_cli_test PRIVATE FVR_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  endif()
+  add_executable(mpi_test mpi_test.cpp)
+  target_link_libraries(mpi_test PRIVATE fvr_mpi fvr_core GTest::gtest)
+  target_include_directories(mpi_test PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
+  set(FVR_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1" "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
+      "OMPI_MCA_mpi_yield_when_idle=1" "OMPI_MCA_rmaps_base_oversubscribe=1"
+      "FVR_CACHE_DIR=${CMAKE_BINARY_DIR}/no-fftw-cache")
+  foreach(ranks 1 2 3 4)
+    add_test(NAME Distributed.ranks${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+                     $<TARGET_FILE:mpi_test>)
+    set_tests_properties(Distributed.ranks${ranks} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+                         ENVIRONMENT "${FVR_MPI_TEST_ENV}")
+  endforeach()
+endif()

@@ -12,7 +12,7 @@ fail() {
   echo "layer violation: $1" >&2
   status=1
 }
-core_files=$(ls src/core/*.{h,cpp} include/fvr/*.h)
+core_files=$(ls src/core/*.{h,cpp} include/fvr/*.h | grep -v '^include/fvr/distributed\.h$')
 for f in $core_files; do
   while IFS= read -r line; do
     inc=$(sed -E 's/^#include[[:space:]]*[<"]([^>"]+)[>"].*/\1/' <<< "$line")
@@ -23,12 +23,17 @@ for f in $core_files; do
            $inc =~ ^(unistd|sched|pthread|immintrin|x86intrin)\.h$ ]] || fail "$f: $line" ;;
       *)
         if [[ $inc == fvr/* ]]; then
-          [[ $inc != fvr/io/* && -f include/$inc ]] || fail "$f: $line"
+          [[ $inc != fvr/io/* && $inc != fvr/distributed.h && -f include/$inc ]] ||
+            fail "$f: $line"
         else
           [[ -f src/core/$inc ]] || fail "$f: $line"
         fi ;;
     esac
   done < <(grep -E '^#include' "$f")
+done
+# The MPI layer (src/mpi, include/fvr/distributed.h): the core, MPI and FFTW-MPI, never io
+for f in src/mpi/* include/fvr/distributed.h; do
+  grep -HnE '^#include.*(fvr/io/|CLI/|boost/|itk)' "$f" && fail "$f includes io or the command line"
 done
 for f in src/io/* include/fvr/io/*; do
   grep -HnE '^#include.*(CLI/|boost/|"(commands|parse|progress|view_server|renderer|access)\.h")' \

@@ -42,6 +42,11 @@ struct RenderReport {
 // "kaiser-bessel w=4 beta=9.20, pad 2.00, float" (", hartley" for the Hartley path): the one
 // text that describes a spectrum's settings to a user (fvr render, fvr bench, the viewer).
 std::string describe_settings(const Spectrum& spectrum);
+std::string describe_settings(const Settings& settings, const Kernel& kernel);
+
+// Projection options with a highboost filter's cut-off 0 replaced by the volume's default, a
+// quarter of the voxels' Nyquist frequency: 1 / (8 · min spacing).
+ProjectOptions with_default_cutoff(ProjectOptions project, const VolumeGeometry& geometry);
 
 // The views of an orbit: `frames` steps of 360°/frames about the base view's up vector, the
 // base view first (turned by 0°). frames < 1: the base view itself.

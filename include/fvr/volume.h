@@ -51,6 +51,16 @@ struct Volume : VolumeGeometry {
 // Throws fvr::Error unless the geometry is usable: three positive sizes, positive finite
 // spacing, an invertible direction matrix, data of the right length.
 void validate(const Volume& v);
+// The same for a geometry alone (no data).
+void validate_geometry(const VolumeGeometry& v);
+
+// Planes z_first .. z_first + z_count - 1 of a volume (x fastest), with the whole volume's
+// geometry: what one process of a distributed render holds (fvr/distributed.h).
+struct VolumeSlab {
+  VolumeGeometry geometry;
+  std::int64_t z_first = 0, z_count = 0;
+  std::vector<float> data;
+};
 
 // Number of NaN or infinite voxels.
 std::int64_t count_nonfinite(const Volume& v);

@@ -2,6 +2,7 @@
 // --nan-as, its colour channels), a renderer (Fourier or raysum, one spectrum per channel,
 // built once) and a sink (PNG, float image, orbit frames, a projection stack and its view list).
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -26,6 +27,11 @@
 #include "parse.h"
 #include "spectrum_flags.h"
 #include "view_sets.h"
+#ifdef FVR_HAVE_MPI
+#include "distributed_render.h"
+#include "fvr/distributed.h"
+#include "mpi_session.h"
+#endif
 
 namespace fvr::cli {
 
@@ -60,6 +66,7 @@ struct RenderArgs {
   bool invert = false;
   int bit_depth = 8;
   int threads = 0;
+  std::string memory_limit;
   bool quiet = false;
   std::string colormap, tf;  // colour: a scalar volume through a map or transfer function
   // Stacks and view lists
@@ -172,11 +179,29 @@ SpectrumOptions spectrum_options(const RenderArgs& a) {
   return o;
 }
 
+// "--memory-limit 12G": bytes, with an optional binary suffix K, M, G or T.
+std::size_t parse_memory_limit(const std::string& text) {
+  if (text.empty()) return 0;
+  std::string digits = text;
+  double scale = 1;
+  const std::string suffixes = "KMGT";
+  if (const auto k = suffixes.find(static_cast<char>(std::toupper(text.back())));
+      k != std::string::npos) {
+    scale = std::pow(1024.0, static_cast<double>(k + 1));
+    digits.pop_back();
+  }
+  const double bytes = parse_number(digits, "--memory-limit") * scale;
+  if (!(bytes >= 1) || bytes > 1e18)
+    throw UsageError("--memory-limit: bytes (K, M, G, T for KiB .. TiB), at least 1");
+  return static_cast<std::size_t>(bytes);
+}
+
 // The renderer's options: method, spectrum settings, projection options.
 RenderOptions render_options(const RenderArgs& a) {
   RenderOptions r;
   r.method = a.method == "raysum" ? RenderMethod::raysum : RenderMethod::fourier;
   r.spectrum = spectrum_options(a);
+  r.spectrum.memory_limit = parse_memory_limit(a.memory_limit);
   r.spectrum.measure_plans = a.plan == "measure";
   r.threads = a.threads;
   if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
@@ -267,6 +292,72 @@ void run(const RenderArgs& a) {
   const io::SourceOptions source_opts = source_options(a);
   if (!a.stack.empty() && io::has_colour(source_opts))
     throw UsageError("--stack holds scalar projections; a colour render has three channels");
+#ifdef FVR_HAVE_MPI
+  if (mpi_launched()) {
+    // Under mpiexec: the spectrum distributed over the ranks, the images made and written by
+    // rank 0 (docs/scaling.md)
+    if (a.method == "raysum")
+      throw UsageError("--method raysum runs on one process; not under mpiexec");
+    const bool root = mpi_rank() == 0;
+    Progress progress(a.quiet || !root);
+    std::vector<View> views;
+    std::vector<Image> stack;
+    std::optional<FrameWriter> writer;
+    DistributedRequest req;
+    req.source = source_opts;
+    req.spectrum = options.spectrum;
+    req.project = options.project;
+    req.views = [&](const VolumeGeometry& g) { return views = resolve(a, view_src, request, g); };
+    req.sink = [&](std::size_t i, Image&& img) {
+      if (i == 0 && sink && views.size() > 1) {
+        const double frame = 4.0 * img.width * img.height;
+        writer.emplace(*sink,
+                       static_cast<std::size_t>(std::clamp(kFrameQueueBytes / frame, 1.0,
+                                                           static_cast<double>(kFramesInFlight))));
+      }
+      if (!a.stack.empty()) {
+        io::check_finite(img);
+        stack.push_back(img);
+      }
+      std::vector<Image> images;
+      images.push_back(std::move(img));
+      if (writer)
+        writer->push(i, std::move(images));
+      else if (sink)
+        sink->write(i, std::move(images));
+      if (views.size() > 1) progress.update("rendering views", (i + 1.0) / views.size());
+    };
+    const DistributedResult res = render_distributed(req, progress);
+    collective(MPI_COMM_WORLD, [&] {
+      if (!root) return;
+      if (writer) writer->finish();
+      if (!a.stack.empty()) io::write_stack(stack, a.stack);
+      if (write_geometry) io::write_view_list(views, a.geometry);
+    });
+    if (!root) return;
+    if (!res.report.tolerance_met)
+      std::fprintf(stderr,
+                   "fvr: warning: the slice period reached its limit; the fold of the projection's "
+                   "tails is estimated at up to %.1e of the image maximum, above the tolerance\n",
+                   res.report.fold_estimate);
+    const Lighting& lighting = options.project.lighting;
+    std::string targets = write_images ? a.output : "";
+    if (!a.stack.empty()) targets += (targets.empty() ? "stack " : ", stack ") + a.stack;
+    if (write_geometry) targets += ", views " + a.geometry;
+    char line[1024];
+    std::snprintf(line, sizeof line,
+                  "%d view%s %dx%d of %s (%s%s; slab at most %s per rank, %s reduced per view) in "
+                  "%.2f s (prepare %.2f s) -> %s",
+                  static_cast<int>(views.size()), views.size() > 1 ? "s" : "", views[0].width,
+                  views[0].height, res.description.c_str(), res.settings.c_str(),
+                  lighting.active() ? (", " + lighting.describe()).c_str() : "",
+                  format_bytes(res.max_slab_bytes).c_str(),
+                  format_bytes(res.sent_bytes / std::max<std::size_t>(1, views.size())).c_str(),
+                  progress.seconds(), res.prepared_s, targets.c_str());
+    progress.summary(line);
+    return;
+  }
+#endif
   Progress progress(a.quiet);
   io::Source source = load_source(source_opts, progress);
   const bool colour = source.channels.size() == 3;
@@ -413,7 +504,11 @@ void add_render_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--invert", args->invert, "PNG: dense = white (the radiograph look)");
   cmd->add_option("--bit-depth", args->bit_depth, "PNG bit depth, 8 or 16")->capture_default_str();
-  cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
+  cmd->add_option("--threads", args->threads,
+                  "Threads (default: all cores; under mpiexec the cores shared by a node's ranks)");
+  cmd->add_option("--memory-limit", args->memory_limit,
+                  "Memory the spectrum and each view may take, per process: bytes or 512M, 12G "
+                  "(default: the memory available)");
   cmd->add_option("--plan", args->plan,
                   "estimate (default) or measure: FFTW plans the 3-D transform by measuring "
                   "where its cache has no plan for the size (seconds to minutes, once), then "

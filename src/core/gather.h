@@ -19,7 +19,9 @@ namespace fvr::detail {
 // of WP consecutive x samples are accumulated as one vector of 2 WP reals, then weighted along
 // x by the interleaved x weights (coef_x holds each tap's coefficients twice, for re and im).
 // Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or |kappa_z M_z|
-// below W/2, the origin's among them) take the wrapped branch. With `Deriv`, also the sum's
+// below W/2, the origin's among them) take the wrapped branch. On a slab of a distributed grid
+// only the samples it owns may be gathered (SpectrumGrid::stored_plane); their z taps are
+// stored planes in a row. With `Deriv`, also the sum's
 // derivative along a direction whose index-frequency components times the grid sizes are
 // `delta` (sum_a delta_a d/du_a, depth cueing): the tap weights' derivatives on the same taps,
 // the rows loaded once and accumulated twice.
@@ -45,8 +47,8 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   const std::complex<T>* base = G.data.data() + G.ghost + mx;
   const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
   my = my < 0 ? my + My : my;
-  mz = mz < 0 ? mz + Mz : mz;
-  if (my + W <= My && mz + W <= Mz) {
+  mz = (mz < 0 ? mz + Mz : mz) - G.z_first;  // the stored plane (the sample is the grid's)
+  if (my + W <= My && mz + W <= G.z_stored) {
     // Taps contiguous in y and z (all but a sliver of samples): constant strides
     const std::complex<T>* pz = base + mz * plane + my * row;
     for (int tz = 0; tz < W; ++tz, pz += plane) {
@@ -106,8 +108,8 @@ template <int W, typename T>
   long mz = static_cast<long>(std::ceil(kappa.z * G.padded[2] - 0.5 * W));
   const long My = G.padded[1], Mz = G.padded[2];
   my = my < 0 ? my + My : my;
-  mz = mz < 0 ? mz + Mz : mz;
-  if (my + W > My || mz + W > Mz) return;
+  mz = (mz < 0 ? mz + Mz : mz) - G.z_first;
+  if (my + W > My || mz < 0 || mz + W > G.z_stored) return;
   const char* p =
       reinterpret_cast<const char*>(G.data.data() + G.ghost + mx + mz * My * G.row + my * G.row);
   for (int tz = 0; tz < W; ++tz)

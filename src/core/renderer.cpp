@@ -25,11 +25,20 @@ void RenderReport::add(const ProjectStats& stats) {
 }
 
 std::string describe_settings(const Spectrum& spectrum) {
-  const Settings& s = spectrum.settings();
+  return describe_settings(spectrum.settings(), spectrum.kernel());
+}
+
+std::string describe_settings(const Settings& s, const Kernel& kernel) {
   char pad[32];
   std::snprintf(pad, sizeof pad, "%.2f", s.oversampling);
-  return spectrum.kernel().name() + ", pad " + pad + ", " + to_string(s.precision) +
+  return kernel.name() + ", pad " + pad + ", " + to_string(s.precision) +
          (s.transform == Transform::hartley ? ", hartley" : "");
+}
+
+ProjectOptions with_default_cutoff(ProjectOptions project, const VolumeGeometry& geometry) {
+  if (project.filter.kind == FrequencyFilter::Kind::highboost && project.filter.f1 == 0)
+    project.filter.f1 = 1 / (8 * geometry.min_spacing());
+  return project;
 }
 
 std::vector<View> orbit_views(const View& base, int frames) {
@@ -91,9 +100,7 @@ std::string Renderer::describe() const {
 }
 
 ProjectOptions Renderer::resolved(ProjectOptions project) const {
-  if (project.filter.kind == FrequencyFilter::Kind::highboost && project.filter.f1 == 0)
-    project.filter.f1 = 1 / (8 * geometry_.min_spacing());
-  return project;
+  return with_default_cutoff(std::move(project), geometry_);
 }
 
 std::vector<Image> Renderer::render(const View& view, RenderReport* report) const {

@@ -73,6 +73,16 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
     Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const bool mirrored = kappa.x < 0;
     if (mirrored) kappa = -kappa;
+    if (G.slab()) {
+      // A slab of a distributed grid: the samples whose first z tap is another slab's are
+      // that slab's to resample (the images are their sum)
+      long mz = static_cast<long>(std::ceil(kappa.z * G.padded[2] - 0.5 * W));
+      mz = mz < 0 ? mz + G.padded[2] : mz;
+      if (G.stored_plane(mz) < 0) {
+        if (!add) out[k1] = 0;
+        continue;
+      }
+    }
     if constexpr (Energy) {
       // Is the sample's brick among the skipped ones?
       const EnergyMap& map = *energy->map;
@@ -239,13 +249,53 @@ const Plan<T>& c2r_plan(const SpectrumGrid<T>& G, int L1, int L2) {
 }  // namespace
 
 template <typename T>
+SliceGrid fourier_view_slice(const SpectrumGrid<T>& G, const Kernel& kernel,
+                             const VolumeGeometry& geom, const View& view,
+                             const ProjectOptions& options, double period_factor,
+                             std::size_t memory_limit) {
+  if (options.lighting.cued() && kernel.degree() == 0)
+    throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
+  return fourier_slice(G, geom, view, options, period_factor, memory_limit);
+}
+
+template <typename T>
+void resample_view_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const SliceGrid& s,
+                         int threads, std::complex<T>* slice) {
+  resample_slice(G, kernel, s, nullptr, threads, slice);
+}
+
+template <typename T>
+Image finish_view(const SpectrumGrid<T>& G, const VolumeGeometry& geom, const View& view,
+                  const SliceGrid& s, std::complex<T>* slice, T* plane, int threads,
+                  ProjectStats* stats, float* peak) {
+  // The boundary relative to the sample at 0 (reported), and over the frequency cell (the
+  // fold's estimate: a shaded slice's sample at 0 may vanish while its boundary does not)
+  const double boundary_abs = stats ? boundary_peak(slice, s.L1, s.L2) : 0;
+  const double dc = std::abs(std::complex<double>(slice[0]));
+  const double boundary = dc > 0 ? boundary_abs / dc : 0;
+  const double boundary_f0 = boundary_abs / (s.d1 * s.d2);
+
+  // Inverse 2-D transform and crop to the image
+  c2r_plan(G, s.L1, s.L2).execute_c2r(slice, plane, threads);
+  Image img(view.width, view.height, view.pixel_spacing);
+  for (int b = 0; b < view.height; ++b)
+    for (int a = 0; a < view.width; ++a)
+      img.at(a, b) = static_cast<float>(plane[static_cast<std::size_t>(b) * s.L1 + a]);
+  if (stats) {
+    *stats = ProjectStats{};
+    const float p = fold_stats(s, geom, img, boundary, boundary_f0, *stats);
+    if (peak) *peak = p;
+  }
+  return img;
+}
+
+template <typename T>
 Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
                    const View& view, const ProjectOptions& options, double period_factor,
                    int threads, std::size_t memory_limit, ProjectStats* stats) {
   // Check the request, then what it costs, before allocating anything
-  if (options.lighting.cued() && kernel.degree() == 0)
-    throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
-  const SliceGrid s = fourier_slice(G, geom, view, options, period_factor, memory_limit);
+  const SliceGrid s =
+      fourier_view_slice(G, kernel, geom, view, options, period_factor, memory_limit);
   std::optional<EnergySkip> energy;
   if (options.energy_threshold > 0) {
     energy.emplace();
@@ -257,41 +307,24 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
     energy->skipped_bound.assign(s.L2, 0.0);
   }
 
-  // Resample the central plane
+  // Resample the central plane, transform, crop
   const auto work = G.workspaces.take();
   work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
                 static_cast<std::size_t>(s.L2) * s.L1);
   std::complex<T>* slice = work->slice.data();
   resample_slice(G, kernel, s, energy ? &*energy : nullptr, threads, slice);
-
-  // The boundary relative to the sample at 0 (reported), and over the frequency cell (the
-  // fold's estimate: a shaded slice's sample at 0 may vanish while its boundary does not)
-  const double boundary_abs = stats ? boundary_peak(slice, s.L1, s.L2) : 0;
-  const double dc = std::abs(std::complex<double>(slice[0]));
-  const double boundary = dc > 0 ? boundary_abs / dc : 0;
-  const double boundary_f0 = boundary_abs / (s.d1 * s.d2);
-
-  // Inverse 2-D transform and crop to the image
-  c2r_plan(G, s.L1, s.L2).execute_c2r(slice, work->plane.data(), threads);
-  const T* plane = work->plane.data();
-  Image img(view.width, view.height, view.pixel_spacing);
-  for (int b = 0; b < view.height; ++b)
-    for (int a = 0; a < view.width; ++a)
-      img.at(a, b) = static_cast<float>(plane[static_cast<std::size_t>(b) * s.L1 + a]);
-  if (stats) {
-    *stats = ProjectStats{};
-    const float peak = fold_stats(s, geom, img, boundary, boundary_f0, *stats);
-    if (energy) {
-      long total = 0, skip = 0;
-      double bound = 0;
-      for (long j = 0; j < s.L2; ++j) {
-        total += energy->sampled[j];
-        skip += energy->skipped[j];
-        bound += energy->skipped_bound[j];
-      }
-      stats->skipped_fraction = total > 0 ? static_cast<double>(skip) / total : 0;
-      stats->error_bound = peak > 0 ? bound / peak : (bound > 0 ? INFINITY : 0);
+  float peak = 0;
+  Image img = finish_view(G, geom, view, s, slice, work->plane.data(), threads, stats, &peak);
+  if (stats && energy) {
+    long total = 0, skip = 0;
+    double bound = 0;
+    for (long j = 0; j < s.L2; ++j) {
+      total += energy->sampled[j];
+      skip += energy->skipped[j];
+      bound += energy->skipped_bound[j];
     }
+    stats->skipped_fraction = total > 0 ? static_cast<double>(skip) / total : 0;
+    stats->error_bound = peak > 0 ? bound / peak : (bound > 0 ? INFINITY : 0);
   }
   return img;
 }
@@ -343,6 +376,22 @@ std::complex<double> transform_at(const SpectrumGrid<T>& G, const Kernel& kernel
   return voxel_volume(geom) * std::polar(1.0, -kTwoPi * dot(eta, centre_world(geom, G.centre))) * v;
 }
 
+template SliceGrid fourier_view_slice<float>(const SpectrumGrid<float>&, const Kernel&,
+                                             const VolumeGeometry&, const View&,
+                                             const ProjectOptions&, double, std::size_t);
+template SliceGrid fourier_view_slice<double>(const SpectrumGrid<double>&, const Kernel&,
+                                              const VolumeGeometry&, const View&,
+                                              const ProjectOptions&, double, std::size_t);
+template void resample_view_slice<float>(const SpectrumGrid<float>&, const Kernel&,
+                                         const SliceGrid&, int, std::complex<float>*);
+template void resample_view_slice<double>(const SpectrumGrid<double>&, const Kernel&,
+                                          const SliceGrid&, int, std::complex<double>*);
+template Image finish_view<float>(const SpectrumGrid<float>&, const VolumeGeometry&, const View&,
+                                  const SliceGrid&, std::complex<float>*, float*, int,
+                                  ProjectStats*, float*);
+template Image finish_view<double>(const SpectrumGrid<double>&, const VolumeGeometry&, const View&,
+                                   const SliceGrid&, std::complex<double>*, double*, int,
+                                   ProjectStats*, float*);
 template void project_linear<float, float>(const SpectrumGrid<float>&, const Kernel&,
                                            const VolumeGeometry&, const View&, double, int,
                                            std::size_t, float*);

@@ -129,7 +129,8 @@ namespace detail {
 template <typename T, typename S>
 void premultiply(const VolumeGeometry& vol, const S* data, const Kernel& kernel,
                  const std::array<long, 3>& padded, const std::array<long, 3>& centre, int threads,
-                 const std::function<T*(long y, long z)>& row, bool premultiply_on) {
+                 const std::function<T*(long y, long z)>& row, bool premultiply_on, long z_first,
+                 long z_count) {
   // 1 / spatial response per axis, on the true voxel positions relative to the centre voxel
   std::array<std::vector<double>, 3> inv;
   for (int a = 0; a < 3; ++a) {
@@ -139,11 +140,12 @@ void premultiply(const VolumeGeometry& vol, const S* data, const Kernel& kernel,
                       ? 1.0 / kernel.spatial(static_cast<double>(i - centre[a]) / padded[a])
                       : 1.0 / kernel.spatial(0);
   }
-  parallel_for(vol.size[2], threads, [&](std::int64_t z0, std::int64_t z1) {
+  const long planes = z_count < 0 ? static_cast<long>(vol.size[2]) - z_first : z_count;
+  parallel_for(planes, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
       for (long y = 0; y < vol.size[1]; ++y) {
-        T* dst = row(y, z);
-        const double wyz = inv[1][y] * inv[2][z];
+        T* dst = row(y, z_first + z);
+        const double wyz = inv[1][y] * inv[2][z_first + z];
         const S* src = data + static_cast<std::size_t>((z * vol.size[1] + y) * vol.size[0]);
         for (long x = 0; x < vol.size[0]; ++x) dst[x] = static_cast<T>(src[x] * wyz * inv[0][x]);
       }
@@ -152,16 +154,19 @@ void premultiply(const VolumeGeometry& vol, const S* data, const Kernel& kernel,
 
 template void premultiply<float, float>(const VolumeGeometry&, const float*, const Kernel&,
                                         const std::array<long, 3>&, const std::array<long, 3>&, int,
-                                        const std::function<float*(long, long)>&, bool);
+                                        const std::function<float*(long, long)>&, bool, long, long);
 template void premultiply<float, double>(const VolumeGeometry&, const double*, const Kernel&,
                                          const std::array<long, 3>&, const std::array<long, 3>&,
-                                         int, const std::function<float*(long, long)>&, bool);
+                                         int, const std::function<float*(long, long)>&, bool, long,
+                                         long);
 template void premultiply<double, float>(const VolumeGeometry&, const float*, const Kernel&,
                                          const std::array<long, 3>&, const std::array<long, 3>&,
-                                         int, const std::function<double*(long, long)>&, bool);
+                                         int, const std::function<double*(long, long)>&, bool, long,
+                                         long);
 template void premultiply<double, double>(const VolumeGeometry&, const double*, const Kernel&,
                                           const std::array<long, 3>&, const std::array<long, 3>&,
-                                          int, const std::function<double*(long, long)>&, bool);
+                                          int, const std::function<double*(long, long)>&, bool,
+                                          long, long);
 
 template <typename T>
 void layout_grid(SpectrumGrid<T>& G, const std::array<std::int64_t, 3>& size,
@@ -174,6 +179,8 @@ void layout_grid(SpectrumGrid<T>& G, const std::array<std::int64_t, 3>& size,
   G.ghost = ghost_columns(settings.width);
   G.tail = tail_columns(settings.width);
   G.row = row_length(G.padded[0], settings.width);
+  G.z_first = 0;
+  G.z_stored = G.owned = G.padded[2];
   G.data = HugeArray<std::complex<T>>(static_cast<std::size_t>(G.padded[2] * G.padded[1] * G.row));
 }
 
@@ -309,6 +316,55 @@ template std::unique_ptr<SpectrumGrid<double>> build_spectrum_grid<double, doubl
 
 }  // namespace detail
 
+namespace detail {
+
+double period_target(const SpectrumOptions& options) {
+  const bool explicit_settings = options.kernel || options.kernel_width > 0 ||
+                                 options.oversampling != 0 || options.custom_kernel ||
+                                 options.period != 0 || !options.premultiply;
+  return options.tolerance > 0 ? options.tolerance : (explicit_settings ? 0 : 1e-3);
+}
+
+Image project_for_tolerance(const ViewRender& render, const View& view,
+                            const ProjectOptions& options, double factor, double target,
+                            Precision precision, std::size_t memory_limit,
+                            const VolumeGeometry& geom, ProjectStats& st) {
+  Image img = render(factor, st);
+
+  // The slice period for the tolerance: the fold of the projection's tails, estimated from the
+  // slice's boundary (docs/math.md, "The period"), falls with the square of the period
+  const bool plain =
+      !options.filter.active() && options.level == 0 && options.energy_threshold == 0;
+  if (target > 0 && plain && st.fold_estimate > target) {
+    // Grown with the square root of the excess, within the period budget (slice memory)
+    const double samples = std::pow(st.period / view.pixel_spacing, 2);
+    const double per_sample = precision == Precision::single ? 12 : 24;
+    const double budget =
+        std::min(kPeriodBudgetBytes, static_cast<double>(options.memory_limit ? options.memory_limit
+                                                         : memory_limit       ? memory_limit
+                                                                        : available_memory() / 2));
+    // (in units of the largest side: the period it had, q, may exceed the factor asked for)
+    const double q = st.period / largest_side(geom);
+    const double affordable = q * std::sqrt(budget / (samples * per_sample));
+    const double wanted =
+        std::min({kMaxPeriodFactor, affordable, q * std::sqrt(st.fold_estimate / target) * 1.05});
+    for (double f = wanted; f > factor * 1.01; f = factor + (f - factor) / 2) {
+      try {
+        ProjectStats again;
+        img = render(f, again);
+        st = again;
+        break;
+      } catch (const MemoryError&) {
+        // Not within the memory limit: a shorter period
+      }
+    }
+  }
+  st.tolerance_met = target <= 0 || !plain || st.fold_estimate <= target;
+  return img;
+}
+
+}  // namespace detail
+
 using detail::padded_size_for;
 using detail::row_length;
 
@@ -372,11 +428,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
     impl_->grid = detail::build_spectrum_grid<double, float>(volume, volume.data.data(), kernel,
                                                              settings, impl_->threads, options);
   }
-  // The error the slice period is chosen for, view by view (none for explicit settings)
-  const bool explicit_settings = options.kernel || options.kernel_width > 0 ||
-                                 options.oversampling != 0 || options.custom_kernel ||
-                                 options.period != 0 || !options.premultiply;
-  impl_->target_error = options.tolerance > 0 ? options.tolerance : (explicit_settings ? 0 : 1e-3);
+  impl_->target_error = detail::period_target(options);
 }
 
 Spectrum::~Spectrum() = default;
@@ -394,42 +446,9 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
         impl_->grid);
   };
   ProjectStats local;
-  ProjectStats& st = stats ? *stats : local;
-  double factor = impl_->settings.period;
-  Image img = render(factor, st);
-
-  // The slice period for the tolerance: the fold of the projection's tails, estimated from the
-  // slice's boundary (docs/math.md, "The period"), falls with the square of the period
-  const double target = impl_->target_error;
-  const bool plain =
-      !options.filter.active() && options.level == 0 && options.energy_threshold == 0;
-  if (target > 0 && plain && st.fold_estimate > target) {
-    // Grown with the square root of the excess, within the period budget (slice memory)
-    const double samples = std::pow(st.period / view.pixel_spacing, 2);
-    const double per_sample = impl_->settings.precision == Precision::single ? 12 : 24;
-    const double budget =
-        std::min(detail::kPeriodBudgetBytes,
-                 static_cast<double>(options.memory_limit  ? options.memory_limit
-                                     : impl_->memory_limit ? impl_->memory_limit
-                                                           : available_memory() / 2));
-    // (in units of the largest side: the period it had, q, may exceed the factor asked for)
-    const double q = st.period / detail::largest_side(impl_->geometry);
-    const double affordable = q * std::sqrt(budget / (samples * per_sample));
-    const double wanted = std::min(
-        {detail::kMaxPeriodFactor, affordable, q * std::sqrt(st.fold_estimate / target) * 1.05});
-    for (double f = wanted; f > factor * 1.01; f = factor + (f - factor) / 2) {
-      try {
-        ProjectStats again;
-        img = render(f, again);
-        st = again;
-        break;
-      } catch (const detail::MemoryError&) {
-        // Not within the memory limit: a shorter period
-      }
-    }
-  }
-  st.tolerance_met = target <= 0 || !plain || st.fold_estimate <= target;
-  return img;
+  return detail::project_for_tolerance(
+      render, view, options, impl_->settings.period, impl_->target_error, impl_->settings.precision,
+      impl_->memory_limit, impl_->geometry, stats ? *stats : local);
 }
 
 void Spectrum::project(const std::vector<View>& views,

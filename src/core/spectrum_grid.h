@@ -140,11 +140,24 @@ struct SpectrumGrid {
   long ghost = 0;                // Hermitian copies left and right of [0, M_x/2]
   long tail = 0;  // zero columns after the right ghosts, for the vector loads' unused lanes
   long row = 0;   // complex elements per stored row: M_x/2 + 1 + 2 ghost + tail
+  // A slab of a grid distributed over processes along m_z (src/mpi): the planes z_first ..
+  // z_first + z_stored - 1 (mod M_z) are stored, the last width - 1 of them copies of the next
+  // slabs' first planes, and the samples whose first z tap lies in [z_first, z_first + owned)
+  // are this slab's (the others are resampled elsewhere). A whole grid: 0, M_z, M_z.
+  long z_first = 0, z_stored = 0, owned = 0;
   HugeArray<std::complex<T>> data;
 
-  // Element (m_x, m_y, m_z); m_x may be in [-ghost, M_x/2 + ghost], m_y, m_z in range.
-  std::complex<T>* at(long mx, long my, long mz) const {
-    return data.data() + (mz * padded[1] + my) * row + ghost + mx;
+  // Element (m_x, m_y, stored plane s); m_x may be in [-ghost, M_x/2 + ghost], m_y in range,
+  // s in [0, z_stored) (m_z itself for a whole grid).
+  std::complex<T>* at(long mx, long my, long s) const {
+    return data.data() + (s * padded[1] + my) * row + ghost + mx;
+  }
+  bool slab() const { return owned < padded[2]; }
+  // Stored plane of the first z tap m_z (in [0, M_z)), or -1 when the sample is not this
+  // grid's to resample.
+  long stored_plane(long mz) const {
+    const long s = mz - z_first;
+    return s >= 0 && s < owned ? s : (slab() ? -1 : mz);
   }
 
   // Brick energies, computed on first use.
@@ -178,10 +191,13 @@ struct HartleyGrid {
 
 // Writes the voxels `data` (of a volume of geometry `vol`, x fastest) divided by the kernel's
 // spatial response into rows row(y, z) of a grid of padded size (the caller zeroes the padding).
+// A slab of the volume: `data` holds its planes z_first .. z_first + z_count - 1 (-1: to the
+// last), and row() is asked for those z.
 template <typename T, typename S>
 void premultiply(const VolumeGeometry& vol, const S* data, const Kernel& kernel,
                  const std::array<long, 3>& padded, const std::array<long, 3>& centre, int threads,
-                 const std::function<T*(long y, long z)>& row, bool premultiply_on = true);
+                 const std::function<T*(long y, long z)>& row, bool premultiply_on = true,
+                 long z_first = 0, long z_count = -1);
 
 // The layout of a spectrum grid (spectrum.cpp): Hermitian ghost columns either side of
 // [0, M_x/2], zero tail columns for the resampler's vector loads, the row, the padded size.
@@ -219,6 +235,21 @@ template <typename T, typename Out>
 void project_linear(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
                     const View& view, double period_factor, int threads, std::size_t memory_limit,
                     Out* pixels);
+
+// The error the slice period is chosen for, view by view: the tolerance, 1e-3 by default, none
+// (0) for explicit settings.
+double period_target(const SpectrumOptions& options);
+
+// Renders a view at a period factor (throwing MemoryError where its slice does not fit).
+using ViewRender = std::function<Image(double period_factor, ProjectStats& stats)>;
+
+// A view for the tolerance `target` (0: at `factor` alone): rendered at `factor`, then, where
+// its estimated fold exceeds the target, again at a longer period within the slice budget and
+// the memory limit (Spectrum::project; the distributed spectrum's ranks run it in step).
+Image project_for_tolerance(const ViewRender& render, const View& view,
+                            const ProjectOptions& options, double factor, double target,
+                            Precision precision, std::size_t memory_limit,
+                            const VolumeGeometry& geom, ProjectStats& stats);
 
 // Builds the Hartley grid (hartley.cpp).
 template <typename T>

@@ -58,4 +58,22 @@ inline float fold_stats(const SliceGrid& s, const VolumeGeometry& geom, const Im
   return peak;
 }
 
+// The stages of a Fourier view (slice.cpp), for a caller that resamples a slice in parts (the
+// slabs of a distributed grid, each its own samples, the others zero) and finishes it once:
+// the request checked and the slice grid made; the half slice, L2 rows of L1/2 + 1 samples,
+// resampled; its inverse transform into `plane` (L2 x L1) and the crop, with the statistics
+// (and the image's peak |pixel|) when asked for.
+template <typename T>
+SliceGrid fourier_view_slice(const SpectrumGrid<T>& grid, const Kernel& kernel,
+                             const VolumeGeometry& geom, const View& view,
+                             const ProjectOptions& options, double period_factor,
+                             std::size_t memory_limit);
+template <typename T>
+void resample_view_slice(const SpectrumGrid<T>& grid, const Kernel& kernel, const SliceGrid& s,
+                         int threads, std::complex<T>* slice);
+template <typename T>
+Image finish_view(const SpectrumGrid<T>& grid, const VolumeGeometry& geom, const View& view,
+                  const SliceGrid& s, std::complex<T>* slice, T* plane, int threads,
+                  ProjectStats* stats, float* peak = nullptr);
+
 }  // namespace fvr::detail

@@ -21,6 +21,12 @@ Vec3 VolumeGeometry::index(Vec3 p) const {
 }
 
 void validate(const Volume& v) {
+  validate_geometry(v);
+  if (v.data.size() != static_cast<std::size_t>(v.voxel_count()))
+    throw Error("volume data length does not match its size");
+}
+
+void validate_geometry(const VolumeGeometry& v) {
   for (int a = 0; a < 3; ++a) {
     if (v.size[a] <= 0)
       throw Error("volume has an empty axis (size " + std::to_string(v.size[a]) + ")");
@@ -33,8 +39,6 @@ void validate(const Volume& v) {
   const double det = determinant(v.direction);
   if (!std::isfinite(det) || std::abs(det) < 1e-6)
     throw Error("volume direction matrix is singular");
-  if (v.data.size() != static_cast<std::size_t>(v.voxel_count()))
-    throw Error("volume data length does not match its size");
 }
 
 std::int64_t count_nonfinite(const Volume& v) {

@@ -1,0 +1,118 @@
+#include "distributed_render.h"
+
+#include <algorithm>
+#include <cstring>
+#include <optional>
+#include <utility>
+
+#include "fvr/distributed.h"
+#include "fvr/error.h"
+#include "mpi_session.h"
+
+namespace fvr::cli {
+
+namespace {
+
+// Rank 0's geometry on every rank, byte for byte (the views are resolved from it alike).
+void broadcast(VolumeGeometry& g) {
+  MPI_Bcast(&g, sizeof g, MPI_BYTE, 0, MPI_COMM_WORLD);
+}
+
+// Floats from rank 0 to rank `to`, in pieces whose counts fit an int.
+void transfer(float* data, std::size_t n, int to, bool sending) {
+  constexpr std::size_t piece = std::size_t{1} << 28;
+  for (std::size_t at = 0; at < n; at += piece) {
+    const int k = static_cast<int>(std::min(piece, n - at));
+    if (sending)
+      MPI_Send(data + at, k, MPI_FLOAT, to, 0, MPI_COMM_WORLD);
+    else
+      MPI_Recv(data + at, k, MPI_FLOAT, 0, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  }
+}
+
+// Rank 0 reads the volume (its --hu, --nan-as, --background applied) and sends each rank
+// the planes of its slab; the others receive theirs.
+VolumeSlab scatter_volume(const DistributedRequest& r, Progress& progress,
+                          std::string& description) {
+  const int rank = mpi_rank(), size = mpi_size();
+  std::optional<Volume> volume;
+  VolumeGeometry geometry;
+  collective(MPI_COMM_WORLD, [&] {
+    if (r.source.background == io::SourceOptions::Background::border_median)
+      throw UsageError("--background auto needs the whole volume; under mpiexec give a value");
+    if (io::has_colour(r.source))
+      throw UsageError("colour renders run on one process; not under mpiexec");
+    if (rank != 0) return;
+    io::Source source;
+    try {
+      source = io::load_source(
+          r.source, [&progress](const std::string& s, double f) { progress.update(s, f); });
+    } catch (const io::NonFiniteVoxels& e) {
+      throw Error(std::string(e.what()) + "; pass --nan-as VALUE to replace them");
+    }
+    if (source.channels.size() != 1)
+      throw UsageError("colour renders run on one process; not under mpiexec");
+    description = source.description;
+    volume = std::move(source.channels[0]);
+    geometry = volume->geometry();
+  });
+  broadcast(geometry);
+  // Every rank's planes, known to rank 0
+  const SlabPlanes mine = DistributedSpectrum::planes(MPI_COMM_WORLD, geometry.size, r.spectrum);
+  std::vector<std::int64_t> all(2 * static_cast<std::size_t>(size));
+  const std::int64_t pair[2] = {mine.z_first, mine.z_count};
+  MPI_Gather(pair, 2, MPI_INT64_T, all.data(), 2, MPI_INT64_T, 0, MPI_COMM_WORLD);
+  VolumeSlab slab;
+  slab.geometry = geometry;
+  slab.z_first = mine.z_first;
+  slab.z_count = mine.z_count;
+  const std::size_t plane = static_cast<std::size_t>(geometry.size[0] * geometry.size[1]);
+  collective(MPI_COMM_WORLD, [&] { slab.data.resize(plane * mine.z_count); });
+  if (rank == 0) {
+    for (int q = 1; q < size; ++q)
+      transfer(volume->data.data() + plane * all[2 * q], plane * all[2 * q + 1], q, true);
+    std::copy_n(volume->data.begin() + static_cast<std::ptrdiff_t>(plane * mine.z_first),
+                plane * mine.z_count, slab.data.begin());
+    volume.reset();
+  } else {
+    transfer(slab.data.data(), slab.data.size(), 0, false);
+  }
+  return slab;
+}
+
+}  // namespace
+
+DistributedResult render_distributed(const DistributedRequest& r, Progress& progress) {
+  DistributedResult out;
+  out.ranks = mpi_size();
+  collective(MPI_COMM_WORLD, [&] {
+    if (r.spectrum.transform == Transform::hartley)
+      throw UsageError("--transform hartley runs on one process; not under mpiexec");
+    if (r.project.energy_threshold > 0)
+      throw UsageError("--energy-threshold runs on one process; not under mpiexec");
+    if (r.spectrum.measure_plans)
+      throw UsageError("--plan measure runs on one process; not under mpiexec");
+  });
+  SpectrumOptions options = r.spectrum;
+  if (options.threads <= 0) options.threads = mpi_default_threads();
+  options.progress = [&progress](const std::string& s, double f) { progress.update(s, f); };
+  const VolumeSlab slab = scatter_volume(r, progress, out.description);
+  const DistributedSpectrum spectrum(MPI_COMM_WORLD, slab, options);
+  out.prepared_s = progress.seconds();
+  out.settings = describe_settings(spectrum.settings(), spectrum.kernel()) + ", " +
+                 std::to_string(out.ranks) + " rank" + (out.ranks > 1 ? "s" : "");
+  out.max_slab_bytes = static_cast<double>(spectrum.max_bytes());
+  collective(MPI_COMM_WORLD, [&] { out.views = r.views(slab.geometry); });
+  const ProjectOptions project = with_default_cutoff(r.project, slab.geometry);
+  spectrum.project(
+      out.views,
+      [&](std::size_t i, Image&& img, const ProjectStats& st) {
+        out.report.add(st);
+        r.sink(i, std::move(img));
+      },
+      project);
+  out.sent_bytes = spectrum.sent_bytes();
+  return out;
+}
+
+}  // namespace fvr::cli

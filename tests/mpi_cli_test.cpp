@@ -1,0 +1,125 @@
+// fvr render under mpiexec (1 to 4 ranks, oversubscribed): its images equal the single process's
+// to 1e-6 of their peak on odd, anisotropic grids, oblique views, both precisions and orbits;
+// a rank that cannot allocate its slab ends every rank with the error and no output.
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cli_support.h"
+
+namespace fvr::testing {
+namespace {
+
+class MpiCli : public CliTest {
+ protected:
+  void SetUp() override {
+    CliTest::SetUp();
+    for (const char* v : {"OMPI_ALLOW_RUN_AS_ROOT", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM",
+                          "OMPI_MCA_mpi_yield_when_idle", "OMPI_MCA_rmaps_base_oversubscribe"})
+      setenv(v, "1", 1);
+  }
+  CommandResult mpirun(int ranks, const std::string& args) const {
+    return run_program(FVR_MPIEXEC, "-np " + std::to_string(ranks) + " --oversubscribe " +
+                                        FVR_BINARY + " " + args);
+  }
+  // A raw float NRRD of random voxels: an odd, anisotropic grid.
+  std::string noise_volume(const std::string& name) const {
+    const std::string p = path(name);
+    std::ofstream f(p, std::ios::binary);
+    f << "NRRD0004\ntype: float\ndimension: 3\nsizes: 13 10 17\nspacings: 0.8 1.3 0.6\n"
+         "endian: little\nencoding: raw\n\n";
+    std::mt19937 gen(7);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (int i = 0; i < 13 * 10 * 17; ++i) {
+      const float x = u(gen);
+      f.write(reinterpret_cast<const char*>(&x), sizeof x);
+    }
+    return p;
+  }
+  // Float pixels of a raw NRRD image fvr wrote.
+  static std::vector<float> pixels(const std::string& p) {
+    std::ifstream f(p, std::ios::binary);
+    std::string all((std::istreambuf_iterator<char>(f)), {});
+    const auto at = all.find("\n\n");
+    EXPECT_NE(at, std::string::npos) << p;
+    std::vector<float> px((all.size() - at - 2) / sizeof(float));
+    std::memcpy(px.data(), all.data() + at + 2, px.size() * sizeof(float));
+    return px;
+  }
+  static double relative_difference(const std::vector<float>& a, const std::vector<float>& b) {
+    EXPECT_EQ(a.size(), b.size());
+    double peak = 0, diff = 0;
+    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+      peak = std::max(peak, std::abs(double(b[i])));
+      diff = std::max(diff, std::abs(double(a[i]) - b[i]));
+    }
+    return diff / peak;
+  }
+};
+
+TEST_F(MpiCli, ImagesEqualTheSingleProcessRender) {
+  const std::string vol = noise_volume("v.nrrd");
+  for (const char* precision : {"float", "double"}) {
+    const std::string flags = std::string(" --view-dir 0.3,0.8,-0.5 --up 0,0.5,0.8 --size 31x23 ") +
+                              "--precision " + precision + " --threads 1 -q -o ";
+    const auto one = run("render " + vol + flags + path("one.nrrd"));
+    ASSERT_EQ(one.status, 0) << one.output;
+    for (int ranks : {1, 2, 3, 4}) {
+      const std::string out = path("ranks" + std::to_string(ranks) + ".nrrd");
+      const auto r = mpirun(ranks, "render " + vol + flags + out);
+      ASSERT_EQ(r.status, 0) << r.output;
+      EXPECT_LE(relative_difference(pixels(out), pixels(path("one.nrrd"))), 1e-6)
+          << ranks << " ranks, " << precision;
+    }
+  }
+}
+
+TEST_F(MpiCli, OrbitFramesEqualTheSingleProcessFrames) {
+  const std::string vol = noise_volume("v.nrrd");
+  const std::string flags = " --orbit 4 --elevation 20 --size 24x24 --threads 1 -q -o ";
+  ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd")).status, 0);
+  const auto r = mpirun(3, "render " + vol + flags + path("m_%d.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (int i = 0; i < 4; ++i)
+    EXPECT_LE(relative_difference(pixels(path("m_" + std::to_string(i) + ".nrrd")),
+                                  pixels(path("s_" + std::to_string(i) + ".nrrd"))),
+              1e-6)
+        << "frame " << i;
+}
+
+TEST_F(MpiCli, ARankThatCannotAllocateEndsEveryRank) {
+  const std::string vol = noise_volume("v.nrrd");
+  const std::string out = path("x.nrrd");
+  // Rank 0 has memory; ranks 1 and 2 are held to 1 KiB
+  const std::string render = std::string(FVR_BINARY) + " render " + vol + " --threads 1 -o " + out;
+  const auto r = run_program(
+      FVR_MPIEXEC, "--oversubscribe -np 1 " + render + " : -np 2 " + render + " --memory-limit 1K");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.err.find("fvr: error: rank 1:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("slab"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST_F(MpiCli, WhatRunsOnOneProcessIsRefused) {
+  const std::string vol = noise_volume("v.nrrd");
+  const std::vector<std::string> cases = {
+      "render V --transform hartley",     "render V --method raysum",
+      "render V --energy-threshold 0.01", "render V --background auto",
+      "render V --colormap hot",          "info V"};
+  for (std::string args : cases) {
+    args.replace(args.find('V'), 1, vol);
+    const auto r = mpirun(2, args + " -o " + path("x.png"));
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_NE(r.err.find("fvr: error:"), std::string::npos) << args << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(path("x.png"))) << args;
+  }
+}
+
+}  // namespace
+}  // namespace fvr::testing

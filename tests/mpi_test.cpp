@@ -1,0 +1,188 @@
+// The distributed spectrum against the single-process one, run under mpiexec with 1 to 4 ranks
+// (tests/CMakeLists.txt): every rank builds the same random volume, the distributed spectrum
+// from its own slab of it and, on rank 0, the whole spectrum; the images must agree to 1e-6 of
+// their peak. Property test over random grids (odd, even, anisotropic, rotated or reflected),
+// kernels, precisions, views and lighting: FVR_MPI_SEED, FVR_MPI_CASES.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "fvr/distributed.h"
+#include "fvr/error.h"
+#include "fvr/spectrum.h"
+#include "random_geometry.h"
+
+namespace fvr {
+namespace {
+
+using test_support::env_or;
+using test_support::random_frame;
+using test_support::Rng;
+
+int rank() {
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+int ranks() {
+  int n = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &n);
+  return n;
+}
+
+// White noise (energy at every frequency, the Nyquist faces included) on a random grid.
+Volume random_volume(Rng& r) {
+  const std::array<std::int64_t, 3> n{r.integer(5, 24), r.integer(5, 24), r.integer(3, 26)};
+  Volume v(n, {r.uniform(0.5, 2), r.uniform(0.5, 2), r.uniform(0.5, 2)},
+           {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)}, random_frame(r));
+  for (float& x : v.data) x = static_cast<float>(r.uniform(-1, 1));
+  return v;
+}
+
+VolumeSlab slab_of(const Volume& v, const SlabPlanes& p) {
+  VolumeSlab s;
+  s.geometry = v.geometry();
+  s.z_first = p.z_first;
+  s.z_count = p.z_count;
+  const std::size_t plane = static_cast<std::size_t>(v.size[0] * v.size[1]);
+  s.data.assign(v.data.begin() + static_cast<std::ptrdiff_t>(plane * p.z_first),
+                v.data.begin() + static_cast<std::ptrdiff_t>(plane * (p.z_first + p.z_count)));
+  return s;
+}
+
+View random_view(Rng& r, const VolumeGeometry& g) {
+  ViewRequest q;
+  q.direction = r.direction();
+  Vec3 up = r.direction();
+  while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
+  q.up = normalized(up - dot(up, q.direction) * q.direction);
+  q.width = static_cast<int>(r.integer(4, 40));
+  q.height = static_cast<int>(r.integer(4, 40));
+  q.pixel_spacing = g.min_spacing() * r.uniform(0.6, 1.8);
+  q.center = g.center() + r.uniform(0, 3) * r.direction();
+  return resolve_view(q, g);
+}
+
+double relative_difference(const Image& a, const Image& b) {
+  double peak = 0, diff = 0;
+  for (std::size_t i = 0; i < b.pixels.size(); ++i) {
+    peak = std::max(peak, std::abs(double(b.pixels[i])));
+    diff = std::max(diff, std::abs(double(a.pixels[i]) - b.pixels[i]));
+  }
+  return peak > 0 ? diff / peak : diff;
+}
+
+TEST(Distributed, RandomGeometryEqualsOneProcess) {
+  const long seed = env_or("FVR_MPI_SEED", 1), cases = env_or("FVR_MPI_CASES", 8);
+  double worst = 0;
+  for (long c = 0; c < cases; ++c) {
+    Rng r(static_cast<unsigned long>(seed * 7919 + c));
+    const Volume v = random_volume(r);
+    SpectrumOptions o;
+    o.threads = 1;
+    o.precision = r.chance(0.5) ? Precision::single : Precision::double_;
+    if (r.chance(0.5)) o.kernel_width = static_cast<int>(r.integer(2, 8));
+    if (r.chance(0.3)) o.tolerance = r.chance(0.5) ? 1e-4 : 1e-2;
+    const DistributedSpectrum dist(
+        MPI_COMM_WORLD, slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
+    std::optional<Spectrum> whole;
+    if (rank() == 0) whole.emplace(v, o);
+    for (int k = 0; k < 3; ++k) {
+      const View view = random_view(r, v.geometry());
+      ProjectOptions po;
+      if (r.chance(0.3)) po.lighting.depth_cue = r.uniform(0, 1);
+      if (r.chance(0.3)) {
+        po.lighting.light = r.direction();
+        po.lighting.ambient = r.uniform(0, 1);
+      }
+      ProjectStats st;
+      const Image a = dist.project(view, po, &st);
+      if (rank() != 0) {
+        EXPECT_EQ(a.width, 0);
+        continue;
+      }
+      ProjectStats one;
+      const Image b = whole->project(view, po, &one);
+      ASSERT_EQ(a.width, b.width);
+      ASSERT_EQ(a.height, b.height);
+      const double d = relative_difference(a, b);
+      worst = std::max(worst, d);
+      EXPECT_LE(d, 1e-6) << "case " << c << " view " << k << ": " << v.size[0] << "x" << v.size[1]
+                         << "x" << v.size[2] << ", " << to_string(dist.settings().precision)
+                         << ", width " << dist.settings().width << ", " << ranks() << " ranks";
+      EXPECT_EQ(st.period, one.period) << "case " << c << " view " << k;
+    }
+  }
+  if (rank() == 0)
+    std::printf("[ distributed ] %d ranks, %ld cases: worst relative difference %.2e\n", ranks(),
+                cases, worst);
+}
+
+TEST(Distributed, EveryRankGetsTheSameError) {
+  // A Hartley transform is refused on every rank, with the message of rank 0
+  Volume v({6, 7, 8}, {1, 1, 1});
+  SpectrumOptions o;
+  o.threads = 1;
+  o.transform = Transform::hartley;
+  const VolumeSlab s = slab_of(v, {0, 0});
+  try {
+    DistributedSpectrum d(MPI_COMM_WORLD, s, o);
+    FAIL() << "no error";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("hartley"), std::string::npos) << e.what();
+  }
+  // A slab of the wrong planes (each rank claims none), and a memory limit no slab fits
+  o.transform = Transform::fourier;
+  EXPECT_THROW(DistributedSpectrum(MPI_COMM_WORLD, slab_of(v, {0, 0}), o), Error);
+  o.memory_limit = 1024;
+  try {
+    DistributedSpectrum d(MPI_COMM_WORLD,
+                          slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("slab"), std::string::npos) << e.what();
+  }
+  // NaN voxels anywhere are counted over all ranks
+  o.memory_limit = 0;
+  v.at(1, 2, 7) = NAN;
+  try {
+    DistributedSpectrum d(MPI_COMM_WORLD,
+                          slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("1 NaN"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Distributed, EnergyThresholdingIsRefused) {
+  Volume v({9, 8, 7}, {1, 1, 1});
+  SpectrumOptions o;
+  o.threads = 1;
+  const DistributedSpectrum d(
+      MPI_COMM_WORLD, slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
+  ProjectOptions po;
+  po.energy_threshold = 0.01;
+  View view = resolve_view({}, v.geometry());
+  EXPECT_THROW(d.project(view, po), UsageError);
+}
+
+}  // namespace
+}  // namespace fvr
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  // Only rank 0 prints; every rank runs and checks
+  if (fvr::rank() != 0) {
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());
+  }
+  const int failed = RUN_ALL_TESTS();
+  int any = 0;
+  MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Finalize();
+  return any;
+}
