@@ -1,6 +1,7 @@
 // fvr render under mpiexec (1 to 4 ranks, oversubscribed): its images equal the single process's
 // to 1e-6 of their peak on odd, anisotropic grids, oblique views, both precisions and orbits;
 // a rank that cannot allocate its slab ends every rank with the error and no output.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -38,6 +39,23 @@ class MpiCli : public CliTest {
     std::uniform_real_distribution<float> u(0, 1);
     for (int i = 0; i < 13 * 10 * 17; ++i) {
       const float x = u(gen);
+      f.write(reinterpret_cast<const char*>(&x), sizeof x);
+    }
+    return p;
+  }
+  // The same voxels as a MetaImage (.mhd + .raw, a format whose planes ITK reads alone), one
+  // voxel NaN when asked.
+  std::string noise_metaimage(const std::string& name, bool nan_voxel = false) const {
+    const std::string p = path(name + ".mhd");
+    std::ofstream h(p);
+    h << "ObjectType = Image\nNDims = 3\nDimSize = 13 10 17\nElementSpacing = 0.8 1.3 0.6\n"
+         "ElementType = MET_FLOAT\nElementByteOrderMSB = False\nElementDataFile = "
+      << name << ".raw\n";
+    std::ofstream f(path(name + ".raw"), std::ios::binary);
+    std::mt19937 gen(7);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (int i = 0; i < 13 * 10 * 17; ++i) {
+      const float x = nan_voxel && i == 1234 ? NAN : u(gen);
       f.write(reinterpret_cast<const char*>(&x), sizeof x);
     }
     return p;
@@ -91,6 +109,42 @@ TEST_F(MpiCli, OrbitFramesEqualTheSingleProcessFrames) {
                                   pixels(path("s_" + std::to_string(i) + ".nrrd"))),
               1e-6)
         << "frame " << i;
+}
+
+TEST_F(MpiCli, SlabsReadByEveryRankEqualTheSingleProcessRender) {
+  // MetaImage: each rank reads its own planes; --hu applied to each slab as to the whole
+  const std::string vol = noise_metaimage("m");
+  const std::string flags = " --view-dir -0.6,0.5,0.6 --size 27x33 --hu --threads 1 -o ";
+  ASSERT_EQ(run("render " + vol + flags + path("one.nrrd")).status, 0);
+  const auto r = mpirun(3, "render " + vol + flags + path("three.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.err.find("read in slabs"), std::string::npos) << r.err;
+  EXPECT_LE(relative_difference(pixels(path("three.nrrd")), pixels(path("one.nrrd"))), 1e-6);
+}
+
+TEST_F(MpiCli, NanVoxelsInAnySlabAreCountedAndReplacedOnRequest) {
+  const std::string vol = noise_metaimage("n", true);
+  const auto bad = mpirun(3, "render " + vol + " --threads 1 -o " + path("x.nrrd"));
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.err.find("1 NaN or infinite voxels; pass --nan-as"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(path("x.nrrd")));
+  const std::string flags = " --nan-as 0 --size 20x20 --threads 1 -q -o ";
+  ASSERT_EQ(run("render " + vol + flags + path("one.nrrd")).status, 0);
+  const auto r = mpirun(2, "render " + vol + flags + path("two.nrrd"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_LE(relative_difference(pixels(path("two.nrrd")), pixels(path("one.nrrd"))), 1e-6);
+}
+
+TEST_F(MpiCli, BenchRunsDistributed) {
+  const auto r = mpirun(2,
+                        "bench --phantom blobs --size-3d 32 --views 3 --raysum-views 1 --batch "
+                        "--threads 1 --json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* field : {"\"ranks\": 2", "\"fourier_ms_median\"", "\"pipelined_views_per_s\"",
+                            "\"reduced_mb_per_view\"", "\"slab_mb_max\"", "\"ratio\""})
+    EXPECT_NE(r.out.find(field), std::string::npos) << field << " in " << r.out;
+  // one JSON line, from rank 0 alone
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
 }
 
 TEST_F(MpiCli, ARankThatCannotAllocateEndsEveryRank) {

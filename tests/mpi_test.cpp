@@ -90,8 +90,10 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
         MPI_COMM_WORLD, slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
     std::optional<Spectrum> whole;
     if (rank() == 0) whole.emplace(v, o);
+    std::vector<View> views;
     for (int k = 0; k < 3; ++k) {
       const View view = random_view(r, v.geometry());
+      views.push_back(view);
       ProjectOptions po;
       if (r.chance(0.3)) po.lighting.depth_cue = r.uniform(0, 1);
       if (r.chance(0.3)) {
@@ -114,6 +116,28 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
                          << "x" << v.size[2] << ", " << to_string(dist.settings().precision)
                          << ", width " << dist.settings().width << ", " << ranks() << " ranks";
       EXPECT_EQ(st.period, one.period) << "case " << c << " view " << k;
+    }
+    // The same views as a batch, unlit (reductions pipelined every other case)
+    std::vector<Image> batch, expected;
+    if (rank() == 0)
+      for (const View& view : views) expected.push_back(whole->project(view));
+    const bool pipelined = c % 2 == 1;
+    dist.project(
+        views,
+        [&](std::size_t i, Image&& img, const ProjectStats&) {
+          EXPECT_EQ(i, batch.size());
+          batch.push_back(std::move(img));
+        },
+        {}, pipelined);
+    if (rank() != 0) {
+      EXPECT_TRUE(batch.empty());
+      continue;
+    }
+    ASSERT_EQ(batch.size(), expected.size());
+    for (std::size_t k = 0; k < batch.size(); ++k) {
+      const double d = relative_difference(batch[k], expected[k]);
+      worst = std::max(worst, d);
+      EXPECT_LE(d, 1e-6) << "case " << c << " batch view " << k << (pipelined ? ", pipelined" : "");
     }
   }
   if (rank() == 0)
@@ -155,6 +179,42 @@ TEST(Distributed, EveryRankGetsTheSameError) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("1 NaN"), std::string::npos) << e.what();
   }
+}
+
+TEST(Distributed, ASinkErrorEndsTheBatchOnEveryRank) {
+  // Rank 0's sink fails on the second view (a full disk): every rank throws its message, with
+  // the next view's reduction under way (pipelined) or not
+  Volume v({11, 9, 14}, {1, 0.8, 1.2});
+  for (std::size_t i = 0; i < v.data.size(); ++i) v.data[i] = static_cast<float>(i % 7);
+  SpectrumOptions o;
+  o.threads = 1;
+  const DistributedSpectrum d(
+      MPI_COMM_WORLD, slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
+  std::vector<View> views;
+  for (double az : {0, 40, 80, 120}) {
+    ViewRequest q;
+    q.azimuth = az;
+    views.push_back(resolve_view(q, v.geometry()));
+  }
+  for (bool pipelined : {false, true}) {
+    int written = 0;
+    try {
+      d.project(
+          views,
+          [&](std::size_t i, Image&&, const ProjectStats&) {
+            if (i == 1) throw Error("disk full");
+            ++written;
+          },
+          {}, pipelined);
+      FAIL() << "no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("disk full"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(written, rank() == 0 ? 1 : 0);
+  }
+  // and the spectrum renders on afterwards
+  const Image img = d.project(views[2]);
+  EXPECT_EQ(img.width, rank() == 0 ? views[2].width : 0);
 }
 
 TEST(Distributed, EnergyThresholdingIsRefused) {

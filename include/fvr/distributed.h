@@ -71,12 +71,15 @@ class DistributedSpectrum {
   Image project(const View& view, const ProjectOptions& options = {},
                 ProjectStats* stats = nullptr) const;
 
-  // Renders the views in order; `sink` receives each image on rank 0 (never called on the
-  // others), `stats` (optional) on every rank.
+  // Renders the views in order; `sink` receives each image and its statistics on rank 0 (it
+  // is never called on the others). `pipelined`: each view's reduction (MPI_Ireduce) runs while
+  // the next view is resampled, for networks that progress it meanwhile; off, each reduction
+  // ends first (MPI_Reduce), which measured faster on one machine's shared memory
+  // (docs/scaling.md).
   void project(
       const std::vector<View>& views,
       const std::function<void(std::size_t index, Image&& image, const ProjectStats&)>& sink,
-      const ProjectOptions& options = {}) const;
+      const ProjectOptions& options = {}, bool pipelined = false) const;
 
   int rank() const;
   int ranks() const;

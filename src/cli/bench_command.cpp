@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -19,6 +20,11 @@
 #include "fvr/threads.h"
 #include "json_line.h"
 #include "parse.h"
+#ifdef FVR_HAVE_MPI
+#include "distributed_render.h"
+#include "fvr/distributed.h"
+#include "mpi_session.h"
+#endif
 
 namespace fvr::cli {
 
@@ -95,6 +101,151 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+#ifdef FVR_HAVE_MPI
+// fvr bench under mpiexec: the distributed spectrum's prepare and per-view times (rank 0's
+// clock, the ranks started together for each view), the batch path with its pipelined
+// reductions, the slab and reduced bytes per rank; beside them on rank 0 FFTW's inverse 2-D
+// transform and the raysum of the whole volume on as many threads as one rank has.
+void bench_distributed(const BenchArgs& a, SpectrumOptions opt, int width, int height,
+                       const Lighting& lighting, Progress& progress) {
+  if (a.hartley) throw UsageError("--hartley runs on one process; not under mpiexec");
+  if (opt.measure_plans) throw UsageError("--plan measure runs on one process; not under mpiexec");
+  const bool root = mpi_rank() == 0;
+  if (opt.threads <= 0) opt.threads = mpi_default_threads();
+  std::optional<Volume> vol;
+  std::string what;
+  collective(MPI_COMM_WORLD, [&] {
+    if (root) vol = load_volume(a.source, progress, &what);
+  });
+  MPI_Barrier(MPI_COMM_WORLD);
+  auto t0 = std::chrono::steady_clock::now();
+  const VolumeSlab slab = split_volume(vol ? &*vol : nullptr, opt);
+  const DistributedSpectrum spectrum(MPI_COMM_WORLD, slab, opt);
+  MPI_Barrier(MPI_COMM_WORLD);
+  const double prepare_s = ms_since(t0) / 1e3;
+  const VolumeGeometry& geom = slab.geometry;
+  if (width == 0)
+    width = height = static_cast<int>(*std::max_element(geom.size.begin(), geom.size.end()));
+  const std::vector<View> views =
+      random_views(geom, a.views, width, height, a.pixel_spacing, a.seed);
+  ProjectOptions project;
+  if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
+  project.level = a.level;
+  if (!a.filter.empty()) project.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
+  ProjectOptions lit = project;
+  lit.lighting = lighting;
+  const auto time_views = [&](const ProjectOptions& po, const char* stage) {
+    spectrum.project(views[0], po);
+    std::vector<double> ms;
+    for (const View& v : views) {
+      MPI_Barrier(MPI_COMM_WORLD);
+      const auto start = std::chrono::steady_clock::now();
+      spectrum.project(v, po);
+      ms.push_back(ms_since(start));
+      progress.update(stage, ms.size() / double(views.size()));
+    }
+    return ms;
+  };
+  const std::size_t rendered_before = spectrum.views_rendered();
+  const double sent_before = spectrum.sent_bytes();
+  const Stats f = stats(time_views(project, "fourier views"));
+  const double reduced_per_view =
+      (spectrum.sent_bytes() - sent_before) /
+      std::max<double>(1, double(spectrum.views_rendered() - rendered_before));
+  const Stats l = lit.lighting.active() ? stats(time_views(lit, "lit views")) : Stats{};
+  // The batch path with each reduction ended before the next view, and pipelined
+  double batch_views_per_s = 0, pipelined_views_per_s = 0;
+  const auto time_batch = [&](bool pipelined) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    t0 = std::chrono::steady_clock::now();
+    spectrum.project(
+        views, [](std::size_t, Image&&, const ProjectStats&) {}, project, pipelined);
+    MPI_Barrier(MPI_COMM_WORLD);
+    return views.size() / (ms_since(t0) / 1e3);
+  };
+  if (a.batch) {
+    batch_views_per_s = time_batch(false);
+    pipelined_views_per_s = time_batch(true);
+  }
+  // Rank 0's yardsticks, the whole volume on one rank's threads
+  double fft2d_ms = 0;
+  std::vector<double> raysum_ms;
+  collective(MPI_COMM_WORLD, [&] {
+    if (!root) return;
+    fft2d_ms =
+        inverse_fft_2d_ms(width, height, spectrum.settings().precision, opt.threads, a.views);
+    for (int i = 0; i < std::min<int>(a.raysum_views, static_cast<int>(views.size())); ++i) {
+      t0 = std::chrono::steady_clock::now();
+      raysum(*vol, views[i], opt.threads);
+      raysum_ms.push_back(ms_since(t0));
+      progress.update("raysum views", (i + 1.0) / a.raysum_views);
+    }
+  });
+  double peak_mb = peak_rss() / 1048576.0;
+  MPI_Allreduce(MPI_IN_PLACE, &peak_mb, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  if (!root) return;
+  const Stats r = stats(raysum_ms);
+  const double ratio = r.median > 0 ? r.median / f.median : 0;
+  const std::string kernel = describe_settings(spectrum.settings(), spectrum.kernel());
+  const std::string image = std::to_string(width) + "x" + std::to_string(height);
+  const double slab_mb = spectrum.max_bytes() / 1048576.0;
+  if (a.json) {
+    const nlohmann::ordered_json j = {
+        {"volume", what},
+        {"image", image},
+        {"kernel", kernel},
+        {"ranks", spectrum.ranks()},
+        {"threads", opt.threads},
+        {"cpu", cpu_model()},
+        {"views", a.views},
+        {"prepare_s", rounded(prepare_s, 4)},
+        {"fourier_ms_median", rounded(f.median, 4)},
+        {"fourier_ms_p10", rounded(f.p10, 4)},
+        {"fourier_ms_p90", rounded(f.p90, 4)},
+        {"raysum_views", raysum_ms.size()},
+        {"raysum_ms_median", rounded(r.median, 3)},
+        {"ratio", rounded(ratio, 2)},
+        {"fft2d_ms_median", rounded(fft2d_ms, 4)},
+        {"fft2d_ratio", rounded(fft2d_ms > 0 ? f.median / fft2d_ms : 0, 2)},
+        {"views_per_s", rounded(1e3 / f.median, 1)},
+        {"batch_views_per_s", rounded(batch_views_per_s, 1)},
+        {"pipelined_views_per_s", rounded(pipelined_views_per_s, 1)},
+        {"slab_mb_max", rounded(slab_mb, 1)},
+        {"reduced_mb_per_view", rounded(reduced_per_view / 1048576.0, 3)},
+        {"peak_rss_mb_max", rounded(peak_mb, 1)},
+        {"lighting", lit.lighting.describe()},
+        {"lit_ms_median", rounded(l.median, 4)},
+        {"lit_ratio", rounded(l.median > 0 ? l.median / f.median : 0, 3)}};
+    std::printf("%s\n", json_line(j).c_str());
+    return;
+  }
+  progress.summary("benchmark done");
+  std::printf("machine      %s, %d ranks of %d threads\n", cpu_model().c_str(), spectrum.ranks(),
+              opt.threads);
+  std::printf("volume       %s\n", what.c_str());
+  std::printf("image        %s, pixel %g\n", image.c_str(), views[0].pixel_spacing);
+  std::printf("kernel       %s\n", kernel.c_str());
+  std::printf("prepare      %.3f s (split, distributed 3-D transform, exchanges)\n", prepare_s);
+  std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
+              f.median, f.p10, f.p90, a.views, 1e3 / f.median);
+  std::printf("fft 2-D      median %.3f ms (FFTW's %s inverse alone): a view takes %.1fx that\n",
+              fft2d_ms, image.c_str(), f.median / fft2d_ms);
+  if (lit.lighting.active())
+    std::printf("lit          median %.3f ms (%s): %.2fx the plain view\n", l.median,
+                lit.lighting.describe().c_str(), l.median / f.median);
+  if (!raysum_ms.empty())
+    std::printf("raysum       median %.1f ms (%zu views, rank 0)\n", r.median, raysum_ms.size());
+  if (ratio > 0) std::printf("ratio        %.1fx faster than raysum\n", ratio);
+  if (a.batch)
+    std::printf("batch        %.1f views/s, %.1f with pipelined reductions (%d views)\n",
+                batch_views_per_s, pipelined_views_per_s, a.views);
+  std::printf(
+      "memory       slab %.0f MiB per rank at most, %.2f MiB reduced per view, largest "
+      "process %.0f MiB\n",
+      slab_mb, reduced_per_view / 1048576.0, peak_mb);
+}
+#endif
+
 void run(const BenchArgs& a) {
   // Validate, then load
   if (a.views < 1) throw UsageError("--views: must be at least 1");
@@ -116,6 +267,13 @@ void run(const BenchArgs& a) {
   int width = 0, height = 0;
   if (!a.size.empty()) std::tie(width, height) = parse_size(a.size, "--size");
   const Lighting lighting = parse_lighting(a.depth_cue, a.shade);  // before any reading
+#ifdef FVR_HAVE_MPI
+  if (mpi_launched()) {
+    Progress progress(a.json || mpi_rank() != 0);
+    bench_distributed(a, opt, width, height, lighting, progress);
+    return;
+  }
+#endif
   Progress progress(a.json);
   std::string what;
   const Volume vol = load_volume(a.source, progress, &what);

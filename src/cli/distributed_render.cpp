@@ -7,6 +7,8 @@
 
 #include "fvr/distributed.h"
 #include "fvr/error.h"
+#include "fvr/io/volume_io.h"
+#include "fvr/memory.h"
 #include "mpi_session.h"
 
 namespace fvr::cli {
@@ -30,19 +32,49 @@ void transfer(float* data, std::size_t n, int to, bool sending) {
   }
 }
 
+}  // namespace
+
+VolumeSlab split_volume(const Volume* volume, const SpectrumOptions& options) {
+  const int rank = mpi_rank(), size = mpi_size();
+  VolumeGeometry geometry;
+  if (rank == 0) geometry = volume->geometry();
+  broadcast(geometry);
+  // Every rank's planes, known to rank 0
+  const SlabPlanes mine = DistributedSpectrum::planes(MPI_COMM_WORLD, geometry.size, options);
+  std::vector<std::int64_t> all(2 * static_cast<std::size_t>(size));
+  const std::int64_t pair[2] = {mine.z_first, mine.z_count};
+  MPI_Gather(pair, 2, MPI_INT64_T, all.data(), 2, MPI_INT64_T, 0, MPI_COMM_WORLD);
+  VolumeSlab slab;
+  slab.geometry = geometry;
+  slab.z_first = mine.z_first;
+  slab.z_count = mine.z_count;
+  const std::size_t plane = static_cast<std::size_t>(geometry.size[0] * geometry.size[1]);
+  collective(MPI_COMM_WORLD, [&] { slab.data.resize(plane * mine.z_count); });
+  if (rank == 0) {
+    float* data = const_cast<float*>(volume->data.data());  // MPI_Send's buffer is only read
+    for (int q = 1; q < size; ++q)
+      transfer(data + plane * all[2 * q], plane * all[2 * q + 1], q, true);
+    std::copy_n(volume->data.begin() + static_cast<std::ptrdiff_t>(plane * mine.z_first),
+                plane * mine.z_count, slab.data.begin());
+  } else {
+    transfer(slab.data.data(), slab.data.size(), 0, false);
+  }
+  return slab;
+}
+
+namespace {
+
 // Rank 0 reads the volume (its --hu, --nan-as, --background applied) and sends each rank
-// the planes of its slab; the others receive theirs.
+// the planes of its slab (split_volume), then frees it.
 VolumeSlab scatter_volume(const DistributedRequest& r, Progress& progress,
                           std::string& description) {
-  const int rank = mpi_rank(), size = mpi_size();
   std::optional<Volume> volume;
-  VolumeGeometry geometry;
   collective(MPI_COMM_WORLD, [&] {
     if (r.source.background == io::SourceOptions::Background::border_median)
       throw UsageError("--background auto needs the whole volume; under mpiexec give a value");
     if (io::has_colour(r.source))
       throw UsageError("colour renders run on one process; not under mpiexec");
-    if (rank != 0) return;
+    if (mpi_rank() != 0) return;
     io::Source source;
     try {
       source = io::load_source(
@@ -54,30 +86,53 @@ VolumeSlab scatter_volume(const DistributedRequest& r, Progress& progress,
       throw UsageError("colour renders run on one process; not under mpiexec");
     description = source.description;
     volume = std::move(source.channels[0]);
-    geometry = volume->geometry();
   });
-  broadcast(geometry);
-  // Every rank's planes, known to rank 0
-  const SlabPlanes mine = DistributedSpectrum::planes(MPI_COMM_WORLD, geometry.size, r.spectrum);
-  std::vector<std::int64_t> all(2 * static_cast<std::size_t>(size));
-  const std::int64_t pair[2] = {mine.z_first, mine.z_count};
-  MPI_Gather(pair, 2, MPI_INT64_T, all.data(), 2, MPI_INT64_T, 0, MPI_COMM_WORLD);
+  return split_volume(volume ? &*volume : nullptr, r.spectrum);
+}
+
+// Every rank reads its own planes of the file (a format ITK streams), then prepares them as
+// the source options say (--nan-as, --hu, --background VALUE; NaN voxels counted over all ranks).
+VolumeSlab read_planes(const DistributedRequest& r, Progress& progress, std::string& description) {
+  const io::SourceOptions& o = r.source;
+  std::array<std::int64_t, 3> size{};
+  collective(MPI_COMM_WORLD, [&] {
+    if (o.background == io::SourceOptions::Background::border_median)
+      throw UsageError("--background auto needs the whole volume; under mpiexec give a value");
+    if (mpi_rank() == 0) size = io::read_volume_info(o.input).size;
+  });
+  MPI_Bcast(size.data(), 3, MPI_INT64_T, 0, MPI_COMM_WORLD);
+  progress.update("reading", 0);
+  const SlabPlanes mine = DistributedSpectrum::planes(MPI_COMM_WORLD, size, r.spectrum);
   VolumeSlab slab;
-  slab.geometry = geometry;
-  slab.z_first = mine.z_first;
-  slab.z_count = mine.z_count;
-  const std::size_t plane = static_cast<std::size_t>(geometry.size[0] * geometry.size[1]);
-  collective(MPI_COMM_WORLD, [&] { slab.data.resize(plane * mine.z_count); });
-  if (rank == 0) {
-    for (int q = 1; q < size; ++q)
-      transfer(volume->data.data() + plane * all[2 * q], plane * all[2 * q + 1], q, true);
-    std::copy_n(volume->data.begin() + static_cast<std::ptrdiff_t>(plane * mine.z_first),
-                plane * mine.z_count, slab.data.begin());
-    volume.reset();
-  } else {
-    transfer(slab.data.data(), slab.data.size(), 0, false);
-  }
+  collective(MPI_COMM_WORLD, [&] {
+    slab = io::read_volume_planes(o.input, mine.z_first, mine.z_count, available_memory());
+  });
+  broadcast(slab.geometry);
+  // The voxels as load_source prepares them
+  Volume v;
+  static_cast<VolumeGeometry&>(v) = slab.geometry;
+  v.size[2] = slab.z_count;
+  v.data = std::move(slab.data);
+  long bad = static_cast<long>(count_nonfinite(v));
+  MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+  if (bad > 0 && !o.nan_as)
+    throw Error("the volume has " + std::to_string(bad) +
+                " NaN or infinite voxels; pass --nan-as VALUE to replace them");
+  collective(MPI_COMM_WORLD, [&] { io::prepare_volume(v, o); });
+  slab.data = std::move(v.data);
+  description = o.input + " (" + std::to_string(size[0]) + "x" + std::to_string(size[1]) + "x" +
+                std::to_string(size[2]) + ", read in slabs)";
   return slab;
+}
+
+// The slabs: read by each rank where the file's format allows, else scattered by rank 0.
+VolumeSlab load_slab(const DistributedRequest& r, Progress& progress, std::string& description) {
+  int stream = 0;
+  if (mpi_rank() == 0)
+    stream =
+        !r.source.input.empty() && !io::has_colour(r.source) && io::can_read_planes(r.source.input);
+  MPI_Bcast(&stream, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  return stream ? read_planes(r, progress, description) : scatter_volume(r, progress, description);
 }
 
 }  // namespace
@@ -96,7 +151,7 @@ DistributedResult render_distributed(const DistributedRequest& r, Progress& prog
   SpectrumOptions options = r.spectrum;
   if (options.threads <= 0) options.threads = mpi_default_threads();
   options.progress = [&progress](const std::string& s, double f) { progress.update(s, f); };
-  const VolumeSlab slab = scatter_volume(r, progress, out.description);
+  const VolumeSlab slab = load_slab(r, progress, out.description);
   const DistributedSpectrum spectrum(MPI_COMM_WORLD, slab, options);
   out.prepared_s = progress.seconds();
   out.settings = describe_settings(spectrum.settings(), spectrum.kernel()) + ", " +

@@ -36,6 +36,10 @@ struct DistributedResult {
   double sent_bytes = 0;  // the reductions' bytes over all views
 };
 
+// Collective: rank 0's volume (`volume`, null on the other ranks) split into each rank's slab
+// for a distributed spectrum of these options (rank 0 keeps its volume).
+VolumeSlab split_volume(const Volume* volume, const SpectrumOptions& options);
+
 // Collective over MPI_COMM_WORLD; errors are every rank's (the first failing rank's message).
 // Refuses (UsageError) what the distributed spectrum does not do: a raysum, the Hartley
 // transform, energy thresholding, colour, --background auto.

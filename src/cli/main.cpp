@@ -32,9 +32,12 @@ bool prints() {
 int main(int argc, char** argv) {
 #ifdef FVR_HAVE_MPI
   const fvr::cli::MpiSession mpi(argc, argv);
-  if (fvr::cli::mpi_size() > 1 && !(argc > 1 && std::strcmp(argv[1], "render") == 0)) {
+  if (fvr::cli::mpi_size() > 1 &&
+      !(argc > 1 && (std::strcmp(argv[1], "render") == 0 || std::strcmp(argv[1], "bench") == 0))) {
     if (prints())
-      std::fprintf(stderr, "fvr: error: only fvr render runs distributed; run %s on one process\n",
+      std::fprintf(stderr,
+                   "fvr: error: only fvr render and fvr bench run distributed; run %s on one "
+                   "process\n",
                    argc > 1 ? argv[1] : "fvr");
     return 2;
   }

@@ -18,12 +18,14 @@
 #include <zlib.h>
 
 #include "fvr/error.h"
+#include "fvr/memory.h"
 #include "itkGDCMImageIO.h"
 #include "itkGDCMSeriesFileNames.h"
 #include "itkImage.h"
 #include "itkImageFileReader.h"
 #include "itkImageFileWriter.h"
 #include "itkImageIOFactory.h"
+#include "itkImageRegionConstIterator.h"
 #include "itkImageSeriesReader.h"
 #include "itkMRCHeaderObject.h"
 #include "itkMRCImageIO.h"
@@ -382,6 +384,74 @@ Volume read_volume(const std::string& path, std::size_t max_bytes) {
     Volume v = to_volume(reader->GetOutput());
     v.spacing = info.spacing;  // the header's own (MRC: in double)
     return v;
+  } catch (const itk::ExceptionObject& e) {
+    throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
+  } catch (const std::bad_alloc&) {
+    throw Error("cannot read '" + path + "': out of memory");
+  }
+}
+
+bool can_read_planes(const std::string& path) {
+  ensure_itk_ready();
+  if (!fs::is_regular_file(path)) return false;
+  CaptureCerr printed;
+  try {
+    itk::ImageIOBase::Pointer io;
+    const VolumeInfo info = read_file_info(path, &io);
+    return info.components == 1 && io->CanStreamRead();
+  } catch (const itk::ExceptionObject&) {
+    return false;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+VolumeSlab read_volume_planes(const std::string& path, std::int64_t z_first, std::int64_t z_count,
+                              std::size_t max_bytes) {
+  ensure_itk_ready();
+  check_exists(path);
+  CaptureCerr printed;
+  try {
+    // Step 1: header only; refuse early.
+    itk::ImageIOBase::Pointer io;
+    const VolumeInfo info = read_file_info(path, &io);
+    if (info.components != 1) throw Error("'" + path + "' is not a scalar volume");
+    if (z_first < 0 || z_count < 0 || z_first + z_count > info.size[2])
+      throw UsageError("planes " + std::to_string(z_first) + " + " + std::to_string(z_count) +
+                       " outside the volume's " + std::to_string(info.size[2]));
+    const double bytes = 4.0 * static_cast<double>(info.size[0] * info.size[1]) * z_count;
+    require_memory(bytes, max_bytes, std::to_string(z_count) + " planes of '" + path + "'");
+    check_complete(*io, path);
+    VolumeSlab slab;
+    slab.geometry.size = info.size;
+    slab.geometry.spacing = info.spacing;
+    slab.geometry.origin = info.origin;
+    slab.geometry.direction = info.direction;
+    slab.z_first = z_first;
+    slab.z_count = z_count;
+    if (z_count == 0) return slab;
+    // Step 2: the planes' region alone (ITK streams it where the format allows; otherwise its
+    // reader reads the whole file and keeps the region)
+    auto reader = itk::ImageFileReader<FloatImage3>::New();
+    reader->SetImageIO(io);
+    reader->SetFileName(path);
+    reader->UpdateOutputInformation();
+    FloatImage3* image = reader->GetOutput();
+    VolumeInfo geo;
+    copy_geometry(image, geo);
+    slab.geometry.size = geo.size;
+    slab.geometry.origin = geo.origin;
+    slab.geometry.direction = geo.direction;
+    // (the spacing the header's own, as read_volume keeps it: MRC's in double)
+    auto region = image->GetLargestPossibleRegion();
+    region.SetIndex(2, region.GetIndex(2) + z_first);
+    region.SetSize(2, static_cast<itk::SizeValueType>(z_count));
+    image->SetRequestedRegion(region);
+    reader->Update();
+    slab.data.reserve(static_cast<std::size_t>(bytes / 4));
+    for (itk::ImageRegionConstIterator<FloatImage3> it(image, region); !it.IsAtEnd(); ++it)
+      slab.data.push_back(it.Get());
+    return slab;
   } catch (const itk::ExceptionObject& e) {
     throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));
   } catch (const std::bad_alloc&) {

@@ -475,16 +475,22 @@ Image render_once(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
   return img;
 }
 
+// The memory limit every rank resamples under: the request's, the spectrum's, or the least
+// memory any rank has now (the ranks must choose the same periods).
+std::size_t agreed_limit(const DistributedSpectrum::Impl& I, const ProjectOptions& options) {
+  unsigned long limit = options.memory_limit ? options.memory_limit
+                        : I.memory_limit     ? I.memory_limit
+                                             : available_memory();
+  MPI_Allreduce(MPI_IN_PLACE, &limit, 1, MPI_UNSIGNED_LONG, MPI_MIN, I.comm);
+  return limit;
+}
+
 template <typename T>
 Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
                   const ProjectOptions& options, ProjectStats& st) {
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is not offered on a distributed spectrum");
-  // The ranks choose the same periods: one memory limit for all, the smallest
-  unsigned long limit = options.memory_limit ? options.memory_limit
-                        : I.memory_limit     ? I.memory_limit
-                                             : available_memory();
-  MPI_Allreduce(MPI_IN_PLACE, &limit, 1, MPI_UNSIGNED_LONG, MPI_MIN, I.comm);
+  const std::size_t limit = agreed_limit(I, options);
   ProjectOptions agreed = options;
   agreed.memory_limit = 0;
   const auto render = [&](double factor, ProjectStats& s) {
@@ -492,6 +498,110 @@ Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
   };
   return detail::project_for_tolerance(render, view, agreed, I.settings.period, I.target,
                                        I.settings.precision, limit, I.geometry, st);
+}
+
+// Nonblocking reductions of n complex values onto rank 0, in pieces whose counts fit an int;
+// unless `nonblocking`, blocking ones (no requests).
+template <typename T>
+std::vector<MPI_Request> start_reduce(MPI_Comm comm, std::complex<T>* data, std::size_t n,
+                                      bool nonblocking) {
+  if (!nonblocking) {
+    reduce_to_root(comm, data, n);
+    return {};
+  }
+  constexpr std::size_t piece = std::size_t{1} << 28;
+  const bool root = rank_of(comm) == 0;
+  std::vector<MPI_Request> requests;
+  for (std::size_t at = 0; at < n; at += piece) {
+    const int k = static_cast<int>(std::min(piece, n - at));
+    requests.emplace_back();
+    MPI_Ireduce(root ? MPI_IN_PLACE : data + at, data + at, k, FftwMpi<T>::complex_type(), MPI_SUM,
+                0, comm, &requests.back());
+  }
+  return requests;
+}
+
+// A batch of views. Pipelined, view i's reduction is under way (MPI_Ireduce) while view i + 1
+// is resampled, then rank 0 finishes view i; otherwise each view's reduction ends before the
+// next view starts. A view whose fold needs a longer period renders again, in step on every
+// rank, as project_one does.
+template <typename T>
+void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
+                   const std::vector<View>& views,
+                   const std::function<void(std::size_t, Image&&, const ProjectStats&)>& sink,
+                   const ProjectOptions& options, bool pipelined) {
+  if (options.energy_threshold > 0)
+    throw UsageError("energy thresholding is not offered on a distributed spectrum");
+  const std::size_t limit = agreed_limit(I, options);
+  ProjectOptions agreed = options;
+  agreed.memory_limit = 0;
+  const auto w0 = G.workspaces.take(), w1 = G.workspaces.take();
+  detail::Workspace<T>* work[2] = {w0.operator->(), w1.operator->()};
+  struct Pending {
+    std::size_t index = 0;
+    detail::SliceGrid s;
+    std::vector<MPI_Request> requests;
+  };
+  std::optional<Pending> pending;
+  const auto finish = [&](Pending& p) {
+    MPI_Waitall(static_cast<int>(p.requests.size()), p.requests.data(), MPI_STATUSES_IGNORE);
+    const std::size_t count = static_cast<std::size_t>(p.s.L2) * (p.s.L1 / 2 + 1);
+    I.sent += static_cast<double>(I.ranks - 1) * count * sizeof(std::complex<T>);
+    ++I.views;
+    detail::Workspace<T>& w = *work[p.index % 2];
+    const View& view = views[p.index];
+    Image first;
+    ProjectStats st;
+    collective(I.comm, [&] {
+      if (I.rank == 0)
+        first = detail::finish_view(G, I.geometry, view, p.s, w.slice.data(), w.plane.data(),
+                                    I.threads, &st);
+    });
+    MPI_Bcast(&st, sizeof st, MPI_BYTE, 0, I.comm);
+    bool fresh = true;
+    const auto render = [&](double factor, ProjectStats& s) {
+      if (fresh) {  // the first render at the settings' period is the one just reduced
+        fresh = false;
+        s = st;
+        return std::move(first);
+      }
+      return render_once(I, G, view, agreed, factor, limit, s);
+    };
+    Image img = detail::project_for_tolerance(render, view, agreed, I.settings.period, I.target,
+                                              I.settings.precision, limit, I.geometry, st);
+    collective(I.comm, [&] {
+      if (I.rank == 0) sink(p.index, std::move(img), st);
+    });
+  };
+  Pending next;
+  try {
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      next = Pending{};
+      next.index = i;
+      detail::Workspace<T>& w = *work[i % 2];
+      collective(I.comm, [&] {
+        next.s = detail::fourier_view_slice(G, I.kernel, I.geometry, views[i], agreed,
+                                            I.settings.period, limit);
+        w.reserve(static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1),
+                  static_cast<std::size_t>(next.s.L2) * next.s.L1);
+      });
+      detail::resample_view_slice(G, I.kernel, next.s, I.threads, w.slice.data());
+      next.requests =
+          start_reduce(I.comm, w.slice.data(),
+                       static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1), pipelined);
+      if (pending) finish(*pending);
+      pending = std::move(next);
+      next = Pending{};
+    }
+    if (pending) finish(*pending);
+  } catch (...) {
+    // Every rank threw at the same step (collective): the reductions they all started end
+    // before their buffers go
+    for (Pending* p : {&next, pending ? &*pending : nullptr})
+      if (p && !p->requests.empty())
+        MPI_Waitall(static_cast<int>(p->requests.size()), p->requests.data(), MPI_STATUSES_IGNORE);
+    throw;
+  }
 }
 
 }  // namespace
@@ -507,14 +617,9 @@ Image DistributedSpectrum::project(const View& view, const ProjectOptions& optio
 void DistributedSpectrum::project(
     const std::vector<View>& views,
     const std::function<void(std::size_t, Image&&, const ProjectStats&)>& sink,
-    const ProjectOptions& options) const {
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    ProjectStats st;
-    Image img = project(views[i], options, &st);
-    collective(impl_->comm, [&] {
-      if (impl_->rank == 0) sink(i, std::move(img), st);
-    });
-  }
+    const ProjectOptions& options, bool pipelined) const {
+  std::visit([&](const auto& g) { project_batch(*impl_, *g, views, sink, options, pipelined); },
+             impl_->grid);
 }
 
 int DistributedSpectrum::rank() const {

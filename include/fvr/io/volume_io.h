@@ -36,6 +36,16 @@ VolumeInfo read_volume_info(const std::string& path);
 // voxels are allocated; the message says how much it needs).
 Volume read_volume(const std::string& path, std::size_t max_bytes);
 
+// Whether read_volume_planes reads a file's planes alone (ITK streams them: MetaImage, raw
+// NRRD, uncompressed NIfTI; not compressed files, DICOM folders or 3-component files).
+bool can_read_planes(const std::string& path);
+
+// Planes z_first .. z_first + z_count - 1 of a scalar volume file, with the whole volume's
+// geometry (a slab of a distributed render). Refuses with fvr::Error what does not fit in
+// max_bytes; fvr::UsageError for planes outside the volume.
+VolumeSlab read_volume_planes(const std::string& path, std::int64_t z_first, std::int64_t z_count,
+                              std::size_t max_bytes);
+
 // Reads a scalar volume as one volume, or a 3-component one (RGB colour or 3-vector pixels) as
 // three scalar volumes of the same geometry, component 0 first, each converted to float32.
 // Refuses, with fvr::Error, what read_volume refuses, except 3 components: other component
