@@ -98,12 +98,16 @@ TEST_F(MpiCli, ImagesEqualTheSingleProcessRender) {
   }
 }
 
-TEST_F(MpiCli, OrbitFramesEqualTheSingleProcessFrames) {
+TEST_F(MpiCli, OrbitFramesAndStacksEqualTheSingleProcessOnes) {
   const std::string vol = noise_volume("v.nrrd");
   const std::string flags = " --orbit 4 --elevation 20 --size 24x24 --threads 1 -q -o ";
-  ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd")).status, 0);
-  const auto r = mpirun(3, "render " + vol + flags + path("m_%d.nrrd"));
+  ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd") + " --stack " + path("s.nrrd")).status,
+            0);
+  const auto r = mpirun(3, "render " + vol + flags + path("m_%d.nrrd") + " --stack " +
+                               path("m.nrrd") + " --geometry " + path("views.json"));
   ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_LE(relative_difference(pixels(path("m.nrrd")), pixels(path("s.nrrd"))), 1e-6) << "stack";
+  EXPECT_TRUE(std::filesystem::exists(path("views.json")));
   for (int i = 0; i < 4; ++i)
     EXPECT_LE(relative_difference(pixels(path("m_" + std::to_string(i) + ".nrrd")),
                                   pixels(path("s_" + std::to_string(i) + ".nrrd"))),
@@ -158,6 +162,32 @@ TEST_F(MpiCli, ARankThatCannotAllocateEndsEveryRank) {
   EXPECT_NE(r.err.find("fvr: error: rank 1:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("slab"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST_F(MpiCli, OneRanksOwnErrorEndsEveryRank) {
+  // Rank 1 runs in a folder without out/: its check of the output fails on it alone, before
+  // any distributed step, while rank 0 goes on; both end with rank 1's error
+  const std::string vol = noise_volume("v.nrrd");
+  std::filesystem::create_directories(path("a/out"));
+  std::filesystem::create_directories(path("b"));
+  const std::string render =
+      std::string(FVR_BINARY) + " render " + vol + " --threads 1 -o out/x.png";
+  const auto r =
+      run_program(FVR_MPIEXEC, "--oversubscribe -np 1 -wdir " + path("a") + " " + render +
+                                   " : -np 1 -wdir " + path("b") + " " + render);
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.err.find("fvr: error: rank 1: "), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(path("a/out/x.png")));
+}
+
+TEST_F(MpiCli, RanksGivenDifferentArgumentsAreRefused) {
+  const std::string vol = noise_volume("v.nrrd");
+  const std::string render = std::string(FVR_BINARY) + " render " + vol + " -o " + path("x.png");
+  const auto r = run_program(
+      FVR_MPIEXEC, "--oversubscribe -np 1 " + render + " : -np 1 " + render + " --size 20x20");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.err.find("different arguments"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(path("x.png")));
 }
 
 TEST_F(MpiCli, WhatRunsOnOneProcessIsRefused) {

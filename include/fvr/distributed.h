@@ -44,6 +44,11 @@ struct SlabPlanes {
 // ranks; UsageError stays UsageError).
 void collective(MPI_Comm comm, const std::function<void()>& f);
 
+// Whether the exception in flight on this thread was thrown by collective() (every rank has it)
+// rather than by one rank alone; a caller that catches one rank's error must still agree on it
+// (collective() rethrowing it) before the ranks part.
+bool error_agreed();
+
 class DistributedSpectrum {
  public:
   // The volume planes rank `rank` of `comm` needs for a volume of `size` with these options:
@@ -90,7 +95,7 @@ class DistributedSpectrum {
   std::size_t bytes() const;      // this rank's slab
   std::size_t max_bytes() const;  // the largest rank's slab
   // Bytes every rank but 0 sent for the views rendered so far (the reductions of their half
-  // slices), and the views' count.
+  // slices, a view rendered again at a longer period included), and the views' count.
   double sent_bytes() const;
   std::size_t views_rendered() const;
 

@@ -101,6 +101,27 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The timed views (random directions on the sphere, the image the largest side unless given)
+// and their projection options, plain and lit.
+struct TimedViews {
+  std::vector<View> views;
+  ProjectOptions plain, lit;
+};
+
+TimedViews timed_views(const BenchArgs& a, const VolumeGeometry& geom, int& width, int& height,
+                       const Lighting& lighting) {
+  if (width == 0)
+    width = height = static_cast<int>(*std::max_element(geom.size.begin(), geom.size.end()));
+  TimedViews t;
+  t.views = random_views(geom, a.views, width, height, a.pixel_spacing, a.seed);
+  if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
+  t.plain.level = a.level;
+  if (!a.filter.empty()) t.plain.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
+  t.lit = t.plain;
+  t.lit.lighting = lighting;
+  return t;
+}
+
 #ifdef FVR_HAVE_MPI
 // fvr bench under mpiexec: the distributed spectrum's prepare and per-view times (rank 0's
 // clock, the ranks started together for each view), the batch path with its pipelined
@@ -119,21 +140,14 @@ void bench_distributed(const BenchArgs& a, SpectrumOptions opt, int width, int h
   });
   MPI_Barrier(MPI_COMM_WORLD);
   auto t0 = std::chrono::steady_clock::now();
-  const VolumeSlab slab = split_volume(vol ? &*vol : nullptr, opt);
+  VolumeSlab slab = split_volume(vol ? &*vol : nullptr, opt);
   const DistributedSpectrum spectrum(MPI_COMM_WORLD, slab, opt);
+  std::vector<float>().swap(slab.data);  // the spectrum holds the voxels now
   MPI_Barrier(MPI_COMM_WORLD);
   const double prepare_s = ms_since(t0) / 1e3;
-  const VolumeGeometry& geom = slab.geometry;
-  if (width == 0)
-    width = height = static_cast<int>(*std::max_element(geom.size.begin(), geom.size.end()));
-  const std::vector<View> views =
-      random_views(geom, a.views, width, height, a.pixel_spacing, a.seed);
-  ProjectOptions project;
-  if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
-  project.level = a.level;
-  if (!a.filter.empty()) project.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
-  ProjectOptions lit = project;
-  lit.lighting = lighting;
+  const TimedViews timed = timed_views(a, slab.geometry, width, height, lighting);
+  const std::vector<View>& views = timed.views;
+  const ProjectOptions &project = timed.plain, &lit = timed.lit;
   const auto time_views = [&](const ProjectOptions& po, const char* stage) {
     spectrum.project(views[0], po);
     std::vector<double> ms;
@@ -267,6 +281,8 @@ void run(const BenchArgs& a) {
   int width = 0, height = 0;
   if (!a.size.empty()) std::tie(width, height) = parse_size(a.size, "--size");
   const Lighting lighting = parse_lighting(a.depth_cue, a.shade);  // before any reading
+  if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
+  if (!a.filter.empty()) parse_filter(a.filter, 1);  // its text, before any reading
 #ifdef FVR_HAVE_MPI
   if (mpi_launched()) {
     Progress progress(a.json || mpi_rank() != 0);
@@ -278,18 +294,10 @@ void run(const BenchArgs& a) {
   std::string what;
   const Volume vol = load_volume(a.source, progress, &what);
   const VolumeGeometry& geom = vol.geometry();
-  if (width == 0) {
-    width = height = static_cast<int>(*std::max_element(vol.size.begin(), vol.size.end()));
-  }
   const int threads = a.threads > 0 ? a.threads : hardware_threads();
-  const std::vector<View> views =
-      random_views(geom, a.views, width, height, a.pixel_spacing, a.seed);
-  ProjectOptions project;
-  if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
-  project.level = a.level;
-  if (!a.filter.empty()) project.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
-  ProjectOptions lit = project;
-  lit.lighting = lighting;
+  const TimedViews timed = timed_views(a, geom, width, height, lighting);
+  const std::vector<View>& views = timed.views;
+  const ProjectOptions &project = timed.plain, &lit = timed.lit;
 
   // Preprocessing
   const FftwPlanCounts plans_before = fftw_plan_counts();

@@ -151,8 +151,9 @@ DistributedResult render_distributed(const DistributedRequest& r, Progress& prog
   SpectrumOptions options = r.spectrum;
   if (options.threads <= 0) options.threads = mpi_default_threads();
   options.progress = [&progress](const std::string& s, double f) { progress.update(s, f); };
-  const VolumeSlab slab = load_slab(r, progress, out.description);
+  VolumeSlab slab = load_slab(r, progress, out.description);
   const DistributedSpectrum spectrum(MPI_COMM_WORLD, slab, options);
+  std::vector<float>().swap(slab.data);  // the spectrum holds the voxels now
   out.prepared_s = progress.seconds();
   out.settings = describe_settings(spectrum.settings(), spectrum.kernel()) + ", " +
                  std::to_string(out.ranks) + " rank" + (out.ranks > 1 ? "s" : "");

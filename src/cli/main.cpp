@@ -3,15 +3,18 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <new>
 
 #include <cstring>
+#include <exception>
 #include <optional>
 
 #include "commands.h"
 #include "fvr/error.h"
 #include "wisdom_cache.h"
 #ifdef FVR_HAVE_MPI
+#include "fvr/distributed.h"
 #include "mpi_session.h"
 #endif
 
@@ -30,10 +33,31 @@ bool prints() {
 }  // namespace
 
 int main(int argc, char** argv) {
-#ifdef FVR_HAVE_MPI
+#ifndef FVR_HAVE_MPI
+  // Launched by mpiexec, a build without MPI would run R copies of the same work
+  for (const char* size : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+    if (const char* v = std::getenv(size); v && std::atoi(v) > 1) {
+      const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
+      if (!rank) rank = std::getenv("PMI_RANK");
+      if (!rank || std::atoi(rank) == 0)
+        std::fprintf(stderr,
+                     "fvr: error: this fvr was built without MPI (Debian: libopenmpi-dev "
+                     "libfftw3-mpi-dev); run it as one process\n");
+      return 2;
+    }
+#else
   const fvr::cli::MpiSession mpi(argc, argv);
-  if (fvr::cli::mpi_size() > 1 &&
-      !(argc > 1 && (std::strcmp(argv[1], "render") == 0 || std::strcmp(argv[1], "bench") == 0))) {
+  if (!mpi.consistent()) {
+    if (prints())
+      std::fprintf(stderr,
+                   "fvr: error: the %d ranks were given different arguments; a distributed "
+                   "command needs the same one on every rank (set FVR_NO_MPI=1 to run separate "
+                   "commands)\n",
+                   fvr::cli::mpi_size());
+    return 2;
+  }
+  if (fvr::cli::mpi_size() > 1 && argc > 1 && argv[1][0] != '-' &&
+      std::strcmp(argv[1], "render") != 0 && std::strcmp(argv[1], "bench") != 0) {
     if (prints())
       std::fprintf(stderr,
                    "fvr: error: only fvr render and fvr bench run distributed; run %s on one "
@@ -58,13 +82,28 @@ int main(int argc, char** argv) {
     fvr::cli::load_wisdom();
     std::optional<fvr::cli::SaveWisdomOnExit> save;
     if (prints()) save.emplace();  // one writer of the cache
+#ifdef FVR_HAVE_MPI
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::Error&) {
+      throw;  // the same on every rank: the same arguments, before any MPI step
+    } catch (...) {
+      // One rank's own error (a check of its files, say): agreed with the others, which are at
+      // their next step's agreement, so that every rank ends with it
+      if (fvr::cli::mpi_launched() && !fvr::error_agreed())
+        fvr::collective(MPI_COMM_WORLD,
+                        [e = std::current_exception()] { std::rethrow_exception(e); });
+      throw;
+    }
+#else
     app.parse(argc, argv);
+#endif
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return prints() ? app.exit(e) : 0;
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return prints() ? app.exit(e) : 0;
   } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+    return prints() ? app.exit(e) : 0;
   } catch (const CLI::ParseError& e) {
     if (prints()) std::fprintf(stderr, "fvr: error: %s\nRun with --help for usage.\n", e.what());
     return 2;

@@ -8,15 +8,22 @@ namespace fvr::cli {
 
 class MpiSession {
  public:
-  // Initialises MPI when the environment shows a launch by mpiexec (Open MPI, MPICH, PMIx) or
-  // Slurm's srun; otherwise does nothing.
+  // Initialises MPI when the environment shows a launch of several ranks by mpiexec or srun
+  // (Open MPI's, PMI's or PMIx's variables; not with FVR_NO_MPI=1); otherwise does nothing, and
+  // one rank runs as a plain process.
   MpiSession(int& argc, char**& argv);
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
+  // Whether every rank was given the same arguments (per-rank --threads and --memory-limit
+  // aside).
+  bool consistent() const { return consistent_; }
+
+ private:
+  bool consistent_ = true;
 };
 
-// Whether this process is one rank of an MPI launch (any size, 1 included).
+// Whether this process is one rank of a launch of several.
 bool mpi_launched();
 int mpi_rank();
 int mpi_size();

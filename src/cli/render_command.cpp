@@ -249,6 +249,17 @@ io::SourceOptions source_options(const RenderArgs& a) {
   return o;
 }
 
+// The images a --stack keeps until it is written, and its copy, against the memory available.
+void check_stack_memory(const std::vector<View>& views) {
+  const View& base = views.front();
+  const double bytes = 3.0 * sizeof(float) * base.width * base.height * views.size();
+  if (bytes > static_cast<double>(available_memory()))
+    throw Error("--stack: " + std::to_string(views.size()) + " views of " +
+                std::to_string(base.width) + "x" + std::to_string(base.height) + " need " +
+                format_bytes(bytes) + ", only " +
+                format_bytes(static_cast<double>(available_memory())) + " available");
+}
+
 // "; energy threshold 0.01 skipped 12.3% of the samples, error bound ..." or nothing.
 std::string energy_note(double threshold, const RenderReport& report) {
   if (threshold <= 0) return "";
@@ -307,7 +318,11 @@ void run(const RenderArgs& a) {
     req.source = source_opts;
     req.spectrum = options.spectrum;
     req.project = options.project;
-    req.views = [&](const VolumeGeometry& g) { return views = resolve(a, view_src, request, g); };
+    req.views = [&](const VolumeGeometry& g) {
+      views = resolve(a, view_src, request, g);
+      if (root && !a.stack.empty()) check_stack_memory(views);  // (rank 0 keeps the stack)
+      return views;
+    };
     req.sink = [&](std::size_t i, Image&& img) {
       if (i == 0 && sink && views.size() > 1) {
         const double frame = 4.0 * img.width * img.height;
@@ -363,14 +378,7 @@ void run(const RenderArgs& a) {
   const bool colour = source.channels.size() == 3;
   const std::vector<View> views = resolve(a, view_src, request, source.channels[0].geometry());
   const View& base = views.front();
-  if (!a.stack.empty()) {
-    const double bytes = 3.0 * sizeof(float) * base.width * base.height * views.size();
-    if (bytes > static_cast<double>(available_memory()))
-      throw Error("--stack: " + std::to_string(views.size()) + " views of " +
-                  std::to_string(base.width) + "x" + std::to_string(base.height) + " need " +
-                  format_bytes(bytes) + ", only " +
-                  format_bytes(static_cast<double>(available_memory())) + " available");
-  }
+  if (!a.stack.empty()) check_stack_memory(views);
 
   // Renderer: one spectrum per channel (each channel volume freed once its spectrum holds it)
   options.spectrum.progress = [&](const std::string& stage, double f) {

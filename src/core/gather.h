@@ -20,8 +20,8 @@ namespace fvr::detail {
 // x by the interleaved x weights (coef_x holds each tap's coefficients twice, for re and im).
 // Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or |kappa_z M_z|
 // below W/2, the origin's among them) take the wrapped branch. On a slab of a distributed grid
-// only the samples it owns may be gathered (SpectrumGrid::stored_plane); their z taps are
-// stored planes in a row. With `Deriv`, also the sum's
+// the samples whose first z tap is another slab's are zero (the slabs' sums are the image); its
+// own samples' z taps are stored planes in a row. With `Deriv`, also the sum's
 // derivative along a direction whose index-frequency components times the grid sizes are
 // `delta` (sum_a delta_a d/du_a, depth cueing): the tap weights' derivatives on the same taps,
 // the rows loaded once and accumulated twice.
@@ -47,7 +47,12 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   const std::complex<T>* base = G.data.data() + G.ghost + mx;
   const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
   my = my < 0 ? my + My : my;
-  mz = (mz < 0 ? mz + Mz : mz) - G.z_first;  // the stored plane (the sample is the grid's)
+  mz = (mz < 0 ? mz + Mz : mz) - G.z_first;  // the stored plane
+  if (G.slab() && (mz < 0 || mz >= G.owned)) {
+    // Another slab's sample (its first z tap is there): zero here, gathered there
+    if constexpr (Deriv) *deriv = 0;
+    return 0;
+  }
   if (my + W <= My && mz + W <= G.z_stored) {
     // Taps contiguous in y and z (all but a sliver of samples): constant strides
     const std::complex<T>* pz = base + mz * plane + my * row;

@@ -73,16 +73,6 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
     Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const bool mirrored = kappa.x < 0;
     if (mirrored) kappa = -kappa;
-    if (G.slab()) {
-      // A slab of a distributed grid: the samples whose first z tap is another slab's are
-      // that slab's to resample (the images are their sum)
-      long mz = static_cast<long>(std::ceil(kappa.z * G.padded[2] - 0.5 * W));
-      mz = mz < 0 ? mz + G.padded[2] : mz;
-      if (G.stored_plane(mz) < 0) {
-        if (!add) out[k1] = 0;
-        continue;
-      }
-    }
     if constexpr (Energy) {
       // Is the sample's brick among the skipped ones?
       const EnergyMap& map = *energy->map;

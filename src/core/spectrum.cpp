@@ -328,7 +328,7 @@ double period_target(const SpectrumOptions& options) {
 Image project_for_tolerance(const ViewRender& render, const View& view,
                             const ProjectOptions& options, double factor, double target,
                             Precision precision, std::size_t memory_limit,
-                            const VolumeGeometry& geom, ProjectStats& st) {
+                            const VolumeGeometry& geom, ProjectStats& st, std::size_t available) {
   Image img = render(factor, st);
 
   // The slice period for the tolerance: the fold of the projection's tails, estimated from the
@@ -339,10 +339,11 @@ Image project_for_tolerance(const ViewRender& render, const View& view,
     // Grown with the square root of the excess, within the period budget (slice memory)
     const double samples = std::pow(st.period / view.pixel_spacing, 2);
     const double per_sample = precision == Precision::single ? 12 : 24;
-    const double budget =
-        std::min(kPeriodBudgetBytes, static_cast<double>(options.memory_limit ? options.memory_limit
-                                                         : memory_limit       ? memory_limit
-                                                                        : available_memory() / 2));
+    const double budget = std::min(
+        kPeriodBudgetBytes,
+        static_cast<double>(options.memory_limit ? options.memory_limit
+                            : memory_limit       ? memory_limit
+                                           : (available ? available : available_memory()) / 2));
     // (in units of the largest side: the period it had, q, may exceed the factor asked for)
     const double q = st.period / largest_side(geom);
     const double affordable = q * std::sqrt(budget / (samples * per_sample));

@@ -153,12 +153,6 @@ struct SpectrumGrid {
     return data.data() + (s * padded[1] + my) * row + ghost + mx;
   }
   bool slab() const { return owned < padded[2]; }
-  // Stored plane of the first z tap m_z (in [0, M_z)), or -1 when the sample is not this
-  // grid's to resample.
-  long stored_plane(long mz) const {
-    const long s = mz - z_first;
-    return s >= 0 && s < owned ? s : (slab() ? -1 : mz);
-  }
 
   // Brick energies, computed on first use.
   mutable std::once_flag energy_once;
@@ -244,12 +238,15 @@ double period_target(const SpectrumOptions& options);
 using ViewRender = std::function<Image(double period_factor, ProjectStats& stats)>;
 
 // A view for the tolerance `target` (0: at `factor` alone): rendered at `factor`, then, where
-// its estimated fold exceeds the target, again at a longer period within the slice budget and
-// the memory limit (Spectrum::project; the distributed spectrum's ranks run it in step).
+// its estimated fold exceeds the target, again at a longer period within the slice budget (the
+// memory limit, or half the memory `available`, 0: available_memory()) and the memory limit
+// (Spectrum::project; the distributed spectrum's ranks run it in step, on an agreed
+// `available`).
 Image project_for_tolerance(const ViewRender& render, const View& view,
                             const ProjectOptions& options, double factor, double target,
                             Precision precision, std::size_t memory_limit,
-                            const VolumeGeometry& geom, ProjectStats& stats);
+                            const VolumeGeometry& geom, ProjectStats& stats,
+                            std::size_t available = 0);
 
 // Builds the Hartley grid (hartley.cpp).
 template <typename T>

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <new>
 #include <sstream>
@@ -415,12 +416,13 @@ VolumeSlab read_volume_planes(const std::string& path, std::int64_t z_first, std
     // Step 1: header only; refuse early.
     itk::ImageIOBase::Pointer io;
     const VolumeInfo info = read_file_info(path, &io);
-    if (info.components != 1) throw Error("'" + path + "' is not a scalar volume");
+    check_readable(info, std::numeric_limits<std::size_t>::max());  // 3-D, scalar, spacing
     if (z_first < 0 || z_count < 0 || z_first + z_count > info.size[2])
       throw UsageError("planes " + std::to_string(z_first) + " + " + std::to_string(z_count) +
                        " outside the volume's " + std::to_string(info.size[2]));
+    // (ITK's buffer of the planes and their copy)
     const double bytes = 4.0 * static_cast<double>(info.size[0] * info.size[1]) * z_count;
-    require_memory(bytes, max_bytes, std::to_string(z_count) + " planes of '" + path + "'");
+    require_memory(2 * bytes, max_bytes, std::to_string(z_count) + " planes of '" + path + "'");
     check_complete(*io, path);
     VolumeSlab slab;
     slab.geometry.size = info.size;
@@ -448,9 +450,14 @@ VolumeSlab read_volume_planes(const std::string& path, std::int64_t z_first, std
     region.SetSize(2, static_cast<itk::SizeValueType>(z_count));
     image->SetRequestedRegion(region);
     reader->Update();
-    slab.data.reserve(static_cast<std::size_t>(bytes / 4));
-    for (itk::ImageRegionConstIterator<FloatImage3> it(image, region); !it.IsAtEnd(); ++it)
-      slab.data.push_back(it.Get());
+    slab.data.resize(static_cast<std::size_t>(bytes / 4));
+    if (image->GetBufferedRegion() == region) {
+      std::copy_n(image->GetBufferPointer(), slab.data.size(), slab.data.begin());
+    } else {  // the reader kept more than the planes
+      auto out = slab.data.begin();
+      for (itk::ImageRegionConstIterator<FloatImage3> it(image, region); !it.IsAtEnd(); ++it)
+        *out++ = it.Get();
+    }
     return slab;
   } catch (const itk::ExceptionObject& e) {
     throw Error("cannot read '" + path + "': " + short_description(e, printed.text()));

@@ -167,8 +167,11 @@ void exchange_ghost_columns(MPI_Comm comm, SpectrumGrid<T>& G, const Partition& 
     send_at[q] = send_at[q - 1] + send_count[q - 1];
     recv_at[q] = recv_at[q - 1] + recv_count[q - 1];
   }
-  std::vector<std::complex<T>> out(static_cast<std::size_t>(P.owned() * strip)),
-      in(static_cast<std::size_t>(P.owned() * strip));
+  std::vector<std::complex<T>> out, in;
+  collective(comm, [&] {  // (a rank short of memory must not leave the others in the exchange)
+    out.resize(static_cast<std::size_t>(P.owned() * strip));
+    in.resize(static_cast<std::size_t>(P.owned() * strip));
+  });
   std::vector<int> filled(size, 0);
   for (long l = 0; l < P.owned(); ++l) {
     const int q = P.owner(mirror(P.z_first() + l));
@@ -196,17 +199,19 @@ void exchange_ghost_columns(MPI_Comm comm, SpectrumGrid<T>& G, const Partition& 
         of_plane[mirror(z) - P.z_first()] =
             in.data() + static_cast<std::size_t>(recv_at[q] + k++) * strip;
   }
-  for (long l = 0; l < P.owned(); ++l) {
-    FVR_CHECK(of_plane[l] != nullptr, "no mirror strip for plane " << P.z_first() + l);
-    for (long y = 0; y < My; ++y) {
-      const std::complex<T>* m = of_plane[l] + ((My - y) % My) * 2 * g;
-      std::complex<T>* row = G.at(0, y, l);
-      for (long x = 1; x <= g; ++x) {
-        row[-x] = std::conj(m[x - 1]);
-        row[Mx / 2 + x] = std::conj(m[g + x - 1]);
+  collective(comm, [&] {
+    for (long l = 0; l < P.owned(); ++l) {
+      FVR_CHECK(of_plane[l] != nullptr, "no mirror strip for plane " << P.z_first() + l);
+      for (long y = 0; y < My; ++y) {
+        const std::complex<T>* m = of_plane[l] + ((My - y) % My) * 2 * g;
+        std::complex<T>* row = G.at(0, y, l);
+        for (long x = 1; x <= g; ++x) {
+          row[-x] = std::conj(m[x - 1]);
+          row[Mx / 2 + x] = std::conj(m[g + x - 1]);
+        }
       }
     }
-  }
+  });
 }
 
 // The width - 1 planes after each rank's slab (mod M_z), from the ranks that own them, into
@@ -217,13 +222,16 @@ void exchange_ghost_planes(MPI_Comm comm, SpectrumGrid<T>& G, const Partition& P
   const int size = static_cast<int>(P.first.size());
   std::vector<int> send_count(size, 0), recv_count(size, 0), send_at(size, 0), recv_at(size, -1);
   // What this rank receives: plane (z_first + owned + h) mod M_z into ghost plane h
-  if (P.owned() > 0)
-    for (long h = 0; h < P.width - 1; ++h) {
-      const int q = P.owner((P.z_first() + P.owned() + h) % Mz);
-      if (recv_at[q] < 0) recv_at[q] = static_cast<int>(h);
-      FVR_CHECK(recv_at[q] + recv_count[q] == h, "ghost planes of rank " << q << " not in one run");
-      ++recv_count[q];
-    }
+  collective(comm, [&] {
+    if (P.owned() > 0)
+      for (long h = 0; h < P.width - 1; ++h) {
+        const int q = P.owner((P.z_first() + P.owned() + h) % Mz);
+        if (recv_at[q] < 0) recv_at[q] = static_cast<int>(h);
+        FVR_CHECK(recv_at[q] + recv_count[q] == h,
+                  "ghost planes of rank " << q << " not in one run");
+        ++recv_count[q];
+      }
+  });
   // What it sends: its planes in the other ranks' runs (one run of its planes per rank)
   for (int r = 0; r < size; ++r) {
     if (P.count[r] == 0) continue;
@@ -312,7 +320,7 @@ std::unique_ptr<SpectrumGrid<T>> build_slab(MPI_Comm comm, const VolumeSlab& sla
           row[x] = std::complex<T>(std::complex<double>(row[x]) * ryz * ramp[0][x]);
       }
   });
-  collective(comm, [&] { exchange_ghost_columns(comm, G, P); });
+  exchange_ghost_columns(comm, G, P);
   exchange_ghost_planes(comm, G, P);
   report("transform", 1);
   return grid;
@@ -320,8 +328,17 @@ std::unique_ptr<SpectrumGrid<T>> build_slab(MPI_Comm comm, const VolumeSlab& sla
 
 }  // namespace
 
+namespace {
+thread_local bool agreed = false;
+}  // namespace
+
+bool error_agreed() {
+  return agreed;
+}
+
 void collective(MPI_Comm comm, const std::function<void()>& f) {
   enum Kind : int { none, usage, memory, error };
+  agreed = false;
   int kind = none;
   std::string message;
   try {
@@ -348,6 +365,7 @@ void collective(MPI_Comm comm, const std::function<void()>& f) {
   message.resize(head[1]);
   MPI_Bcast(message.data(), head[1], MPI_CHAR, first, comm);
   if (size > 1) message = "rank " + std::to_string(first) + ": " + message;
+  agreed = true;
   if (head[0] == memory) throw detail::MemoryError(message);
   if (head[0] == usage) throw UsageError(message);
   throw Error(message);
@@ -421,6 +439,10 @@ DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
     throw Error("the volume has " + std::to_string(bad) +
                 " NaN or infinite voxels; replace them before rendering");
 
+  // A communicator of its own: its collectives never meet the caller's
+  MPI_Comm own;
+  MPI_Comm_dup(comm, &own);
+  comm = own;
   impl_ = std::unique_ptr<Impl>(new Impl{comm,
                                          rank_of(comm),
                                          size_of(comm),
@@ -434,16 +456,25 @@ DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
                                          {},
                                          0,
                                          0});
-  if (settings.precision == Precision::single)
-    impl_->grid = build_slab<float>(comm, slab, *kernel, settings, *part, impl_->threads, options);
-  else
-    impl_->grid = build_slab<double>(comm, slab, *kernel, settings, *part, impl_->threads, options);
+  try {
+    if (settings.precision == Precision::single)
+      impl_->grid =
+          build_slab<float>(comm, slab, *kernel, settings, *part, impl_->threads, options);
+    else
+      impl_->grid =
+          build_slab<double>(comm, slab, *kernel, settings, *part, impl_->threads, options);
+  } catch (...) {
+    MPI_Comm_free(&impl_->comm);  // (every rank: the build's errors are collective)
+    throw;
+  }
   unsigned long mine = bytes(), most = 0;
   MPI_Allreduce(&mine, &most, 1, MPI_UNSIGNED_LONG, MPI_MAX, comm);
   impl_->max_bytes = most;
 }
 
-DistributedSpectrum::~DistributedSpectrum() = default;
+DistributedSpectrum::~DistributedSpectrum() {
+  MPI_Comm_free(&impl_->comm);
+}
 
 namespace {
 
@@ -457,14 +488,14 @@ Image render_once(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
   const auto work = G.workspaces.take();
   collective(I.comm, [&] {
     s = detail::fourier_view_slice(G, I.kernel, I.geometry, view, options, factor, memory_limit);
+    // (the real plane of the 2-D transform on rank 0 alone)
     work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
-                  static_cast<std::size_t>(s.L2) * s.L1);
+                  I.rank == 0 ? static_cast<std::size_t>(s.L2) * s.L1 : 0);
   });
   const std::size_t count = static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1);
   detail::resample_view_slice(G, I.kernel, s, I.threads, work->slice.data());
   reduce_to_root(I.comm, work->slice.data(), count);
   I.sent += static_cast<double>(I.ranks - 1) * count * sizeof(std::complex<T>);
-  ++I.views;
   Image img;
   collective(I.comm, [&] {
     if (I.rank == 0)
@@ -475,14 +506,19 @@ Image render_once(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
   return img;
 }
 
-// The memory limit every rank resamples under: the request's, the spectrum's, or the least
-// memory any rank has now (the ranks must choose the same periods).
-std::size_t agreed_limit(const DistributedSpectrum::Impl& I, const ProjectOptions& options) {
-  unsigned long limit = options.memory_limit ? options.memory_limit
-                        : I.memory_limit     ? I.memory_limit
-                                             : available_memory();
-  MPI_Allreduce(MPI_IN_PLACE, &limit, 1, MPI_UNSIGNED_LONG, MPI_MIN, I.comm);
-  return limit;
+// The memory every rank resamples under, agreed (the ranks must choose the same periods): the
+// least any rank has available now, and the limit of a view's slice (the request's, the
+// spectrum's, or that).
+struct Limits {
+  std::size_t available = 0, slice = 0;
+};
+
+Limits agreed_limits(const DistributedSpectrum::Impl& I, const ProjectOptions& options) {
+  unsigned long available = available_memory();
+  MPI_Allreduce(MPI_IN_PLACE, &available, 1, MPI_UNSIGNED_LONG, MPI_MIN, I.comm);
+  return {available, options.memory_limit ? options.memory_limit
+                     : I.memory_limit     ? I.memory_limit
+                                          : available};
 }
 
 template <typename T>
@@ -490,14 +526,14 @@ Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
                   const ProjectOptions& options, ProjectStats& st) {
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is not offered on a distributed spectrum");
-  const std::size_t limit = agreed_limit(I, options);
-  ProjectOptions agreed = options;
-  agreed.memory_limit = 0;
+  const Limits limits = agreed_limits(I, options);
   const auto render = [&](double factor, ProjectStats& s) {
-    return render_once(I, G, view, agreed, factor, limit, s);
+    return render_once(I, G, view, options, factor, limits.slice, s);
   };
-  return detail::project_for_tolerance(render, view, agreed, I.settings.period, I.target,
-                                       I.settings.precision, limit, I.geometry, st);
+  ++I.views;
+  return detail::project_for_tolerance(render, view, options, I.settings.period, I.target,
+                                       I.settings.precision, I.memory_limit, I.geometry, st,
+                                       limits.available);
 }
 
 // Nonblocking reductions of n complex values onto rank 0, in pieces whose counts fit an int;
@@ -532,9 +568,7 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
                    const ProjectOptions& options, bool pipelined) {
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is not offered on a distributed spectrum");
-  const std::size_t limit = agreed_limit(I, options);
-  ProjectOptions agreed = options;
-  agreed.memory_limit = 0;
+  const Limits limits = agreed_limits(I, options);
   const auto w0 = G.workspaces.take(), w1 = G.workspaces.take();
   detail::Workspace<T>* work[2] = {w0.operator->(), w1.operator->()};
   struct Pending {
@@ -547,8 +581,7 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
     MPI_Waitall(static_cast<int>(p.requests.size()), p.requests.data(), MPI_STATUSES_IGNORE);
     const std::size_t count = static_cast<std::size_t>(p.s.L2) * (p.s.L1 / 2 + 1);
     I.sent += static_cast<double>(I.ranks - 1) * count * sizeof(std::complex<T>);
-    ++I.views;
-    detail::Workspace<T>& w = *work[p.index % 2];
+    detail::Workspace<T>& w = *work[pipelined ? p.index % 2 : 0];
     const View& view = views[p.index];
     Image first;
     ProjectStats st;
@@ -565,10 +598,12 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
         s = st;
         return std::move(first);
       }
-      return render_once(I, G, view, agreed, factor, limit, s);
+      return render_once(I, G, view, options, factor, limits.slice, s);
     };
-    Image img = detail::project_for_tolerance(render, view, agreed, I.settings.period, I.target,
-                                              I.settings.precision, limit, I.geometry, st);
+    ++I.views;
+    Image img = detail::project_for_tolerance(render, view, options, I.settings.period, I.target,
+                                              I.settings.precision, I.memory_limit, I.geometry, st,
+                                              limits.available);
     collective(I.comm, [&] {
       if (I.rank == 0) sink(p.index, std::move(img), st);
     });
@@ -578,17 +613,25 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
     for (std::size_t i = 0; i < views.size(); ++i) {
       next = Pending{};
       next.index = i;
-      detail::Workspace<T>& w = *work[i % 2];
+      detail::Workspace<T>& w = *work[pipelined ? i % 2 : 0];
       collective(I.comm, [&] {
-        next.s = detail::fourier_view_slice(G, I.kernel, I.geometry, views[i], agreed,
-                                            I.settings.period, limit);
-        w.reserve(static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1),
-                  static_cast<std::size_t>(next.s.L2) * next.s.L1);
+        next.s = detail::fourier_view_slice(G, I.kernel, I.geometry, views[i], options,
+                                            I.settings.period, limits.slice);
+        const std::size_t count = static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1),
+                          plane = I.rank == 0 ? static_cast<std::size_t>(next.s.L2) * next.s.L1 : 0;
+        if (pipelined)  // two views' slices at once
+          detail::require_slice_memory(2.0 * (count * sizeof(std::complex<T>) + plane * sizeof(T)),
+                                       limits.slice, "two views' slices (pipelined)");
+        w.reserve(count, plane);
       });
       detail::resample_view_slice(G, I.kernel, next.s, I.threads, w.slice.data());
       next.requests =
           start_reduce(I.comm, w.slice.data(),
                        static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1), pipelined);
+      if (!pipelined) {
+        finish(next);
+        continue;
+      }
       if (pending) finish(*pending);
       pending = std::move(next);
       next = Pending{};
