@@ -70,24 +70,24 @@ target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 
 option(FVR_MPI "Build the distributed spectrum when MPI and FFTW's MPI library are found" ON)
 set(FVR_HAVE_MPI OFF)
 if(FVR_MPI)
-  find_package(MPI COMPONENTS C QUIET)
+  find_package(MPI COMPONENTS CXX QUIET)
   find_library(FFTW3_MPI_LIBRARY fftw3_mpi)
   find_library(FFTW3F_MPI_LIBRARY fftw3f_mpi)
   find_path(FFTW3_MPI_INCLUDE_DIR fftw3-mpi.h)
-  if(MPI_C_FOUND AND FFTW3_MPI_LIBRARY AND FFTW3F_MPI_LIBRARY AND FFTW3_MPI_INCLUDE_DIR)
+  if(MPI_CXX_FOUND AND FFTW3_MPI_LIBRARY AND FFTW3F_MPI_LIBRARY AND FFTW3_MPI_INCLUDE_DIR)
     set(FVR_HAVE_MPI ON)
     add_library(fvr_mpi SHARED src/mpi/distributed.cpp)
     target_include_directories(fvr_mpi PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                        PRIVATE src/core ${FFTW3_MPI_INCLUDE_DIR})
-    target_link_libraries(fvr_mpi PUBLIC fvr_core MPI::MPI_C
+    target_link_libraries(fvr_mpi PUBLIC fvr_core MPI::MPI_CXX
                           PRIVATE ${FFTW3_MPI_LIBRARY} ${FFTW3F_MPI_LIBRARY} PkgConfig::FFTW3)
     # MPI's C interface only (mpi.h in C++ would otherwise pull in the removed C++ bindings)
     target_compile_definitions(fvr_mpi PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
     set_target_properties(fvr_mpi PROPERTIES EXPORT_NAME mpi VERSION ${PROJECT_VERSION}
                                              SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
     add_library(fvr::mpi ALIAS fvr_mpi)
-    message(STATUS "Distributed spectrum: MPI ${MPI_C_VERSION} (${MPIEXEC_EXECUTABLE}), FFTW-MPI")
+    message(STATUS "Distributed spectrum: MPI ${MPI_CXX_VERSION} (${MPIEXEC_EXECUTABLE}), FFTW-MPI")
   else()
     message(STATUS "Distributed spectrum skipped: needs MPI and FFTW-MPI "
                    "(Debian: libopenmpi-dev openmpi-bin libfftw3-mpi-dev)")

@@ -15,3 +15,9 @@ target_link_libraries(check_accuracy PRIVATE fvr::core)
 # Core and IO: load a volume, build its spectrum once, write a few views.
 add_executable(render_views render_views.cpp)
 target_link_libraries(render_views PRIVATE fvr::io)
+
+# The distributed spectrum, where fvr was built with MPI: run under mpiexec.
+if(TARGET fvr::mpi)
+  add_executable(distributed_views distributed_views.cpp)
+  target_link_libraries(distributed_views PRIVATE fvr::mpi)
+endif()

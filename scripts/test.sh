@@ -21,6 +21,10 @@ cmake -S examples -B "$stage/examples" -G Ninja -DCMAKE_BUILD_TYPE=Release \
 cmake --build "$stage/examples" -j "$jobs"
 "$stage/examples/check_accuracy"
 (cd "$stage" && "$stage/examples/render_views" > /dev/null && test -s view_3.png)
+if [ -x "$stage/examples/distributed_views" ]; then  # the package built with MPI
+  OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_mpi_yield_when_idle=1 \
+    mpiexec --oversubscribe -np 2 "$stage/examples/distributed_views"
+fi
 "$stage/prefix/bin/fvr" info > /dev/null
 
 # Whatever FFTW wisdom this machine's user has cached stays out of the tests' plans
