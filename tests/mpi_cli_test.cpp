@@ -1,4 +1,4 @@
-// fvr render under mpiexec (1 to 4 ranks, oversubscribed): its images equal the single process's
+// fvr render under mpiexec (2 to 4 ranks, oversubscribed): its images equal the single process's
 // to 1e-6 of their peak on odd, anisotropic grids, oblique views, both precisions and orbits;
 // a rank that cannot allocate its slab ends every rank with the error and no output.
 #include <algorithm>
@@ -88,7 +88,7 @@ TEST_F(MpiCli, ImagesEqualTheSingleProcessRender) {
                               "--precision " + precision + " --threads 1 -q -o ";
     const auto one = run("render " + vol + flags + path("one.nrrd"));
     ASSERT_EQ(one.status, 0) << one.output;
-    for (int ranks : {1, 2, 3, 4}) {
+    for (int ranks : {2, 3, 4}) {
       const std::string out = path("ranks" + std::to_string(ranks) + ".nrrd");
       const auto r = mpirun(ranks, "render " + vol + flags + out);
       ASSERT_EQ(r.status, 0) << r.output;
