@@ -314,10 +314,6 @@ template std::unique_ptr<SpectrumGrid<double>> build_spectrum_grid<double, doubl
     const VolumeGeometry&, const double*, const Kernel&, const Settings&, int,
     const SpectrumOptions&);
 
-}  // namespace detail
-
-namespace detail {
-
 double period_target(const SpectrumOptions& options) {
   const bool explicit_settings = options.kernel || options.kernel_width > 0 ||
                                  options.oversampling != 0 || options.custom_kernel ||

@@ -1,0 +1,132 @@
+// Slabs of a spectrum grid, as the ranks of a distributed spectrum hold them (src/mpi): planes
+// z_first .. z_first + owned - 1 of the whole grid and the width - 1 planes after them. Each
+// slice sample is gathered by the one slab holding its first z tap, the others give zero, so
+// the slabs' half slices must sum to the whole grid's, for any partition of the planes (empty
+// slabs, slabs thinner than the kernel, one slab for all). Not bit for bit: where the whole
+// grid's z taps wrap past M_z a slab's are stored in a row, and the gather sums them in another
+// order; a sample counted twice or missed would be off by its own size.
+// Property test over random grids, kernels, precisions, views and lighting, without MPI (so
+// that the sanitizer build runs it): FVR_SLAB_SEED, FVR_SLAB_CASES.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <complex>
+#include <cstring>
+#include <type_traits>
+#include <vector>
+
+#include "core/spectrum_grid.h"
+#include "core/view_slice.h"
+#include "fvr/spectrum.h"
+#include "random_geometry.h"
+
+namespace fvr {
+namespace {
+
+using test_support::env_or;
+using test_support::random_frame;
+using test_support::Rng;
+
+// A slab of `whole`: its planes first .. first + owned - 1 and the ghost planes after them.
+template <typename T>
+std::unique_ptr<detail::SpectrumGrid<T>> slab_of(const detail::SpectrumGrid<T>& whole, long first,
+                                                 long owned, long width) {
+  auto g = std::make_unique<detail::SpectrumGrid<T>>();
+  g->n = whole.n;
+  g->padded = whole.padded;
+  g->centre = whole.centre;
+  g->ghost = whole.ghost;
+  g->tail = whole.tail;
+  g->row = whole.row;
+  g->z_first = first;
+  g->owned = owned;
+  g->z_stored = owned > 0 ? owned + width - 1 : 0;
+  const long Mz = whole.padded[2], plane = whole.padded[1] * whole.row;
+  g->data = detail::HugeArray<std::complex<T>>(std::max<long>(1, g->z_stored * plane));
+  for (long s = 0; s < g->z_stored; ++s)
+    std::memcpy(static_cast<void*>(g->data.data() + s * plane),
+                whole.at(-whole.ghost, 0, (first + s) % Mz), plane * sizeof(std::complex<T>));
+  return g;
+}
+
+View random_view(Rng& r, const VolumeGeometry& g) {
+  ViewRequest q;
+  q.direction = r.direction();
+  Vec3 up = r.direction();
+  while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
+  q.up = normalized(up - dot(up, q.direction) * q.direction);
+  q.width = static_cast<int>(r.integer(4, 36));
+  q.height = static_cast<int>(r.integer(4, 36));
+  q.pixel_spacing = g.min_spacing() * r.uniform(0.6, 1.8);
+  q.center = g.center() + r.uniform(0, 3) * r.direction();
+  return resolve_view(q, g);
+}
+
+template <typename T>
+void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
+  Settings settings;
+  const Kernel kernel = detail::resolve_kernel(o, settings);
+  const auto whole =
+      detail::build_spectrum_grid<T, float>(v, v.data.data(), kernel, settings, 1, o);
+  const long Mz = whole->padded[2], W = kernel.width();
+  // A random partition of the M_z planes into 1 to 6 slabs, some of them empty
+  const long ranks = r.integer(1, 6);
+  std::vector<long> cuts{0, Mz};
+  for (long k = 1; k < ranks; ++k) cuts.push_back(r.integer(0, Mz));
+  std::sort(cuts.begin(), cuts.end());
+  std::vector<std::unique_ptr<detail::SpectrumGrid<T>>> slabs;
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k)
+    slabs.push_back(slab_of(*whole, cuts[k], cuts[k + 1] - cuts[k], W));
+  for (int k = 0; k < 3; ++k) {
+    const View view = random_view(r, v.geometry());
+    ProjectOptions po;
+    if (r.chance(0.3)) po.lighting.depth_cue = r.uniform(0, 1);
+    if (r.chance(0.3)) {
+      po.lighting.light = r.direction();
+      po.lighting.ambient = r.uniform(0, 1);
+    }
+    const detail::SliceGrid s =
+        detail::fourier_view_slice(*whole, kernel, v.geometry(), view, po, settings.period, 0);
+    const std::size_t count = static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1);
+    std::vector<std::complex<T>> expected(count), sum(count), part(count);
+    detail::resample_view_slice(*whole, kernel, s, 1, expected.data());
+    for (const auto& g : slabs) {
+      detail::resample_view_slice(*g, kernel, s, 1, part.data());
+      for (std::size_t i = 0; i < count; ++i) sum[i] += part[i];
+    }
+    double peak = 0, worst = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      peak = std::max(peak, double(std::abs(expected[i])));
+      worst = std::max(worst, double(std::abs(sum[i] - expected[i])));
+    }
+    const double allowed = std::is_same_v<T, float> ? 2e-6 : 1e-14;
+    EXPECT_LE(worst, allowed * peak)
+        << "case " << c << " view " << k << ": " << v.size[0] << "x" << v.size[1] << "x"
+        << v.size[2] << ", M_z " << Mz << ", width " << W << ", " << slabs.size() << " slabs, "
+        << count << " samples";
+  }
+}
+
+TEST(Slabs, HalfSlicesOfTheSlabsSumToTheWholeGridsExactly) {
+  const long seed = env_or("FVR_SLAB_SEED", 1), cases = env_or("FVR_SLAB_CASES", 12);
+  for (long c = 0; c < cases; ++c) {
+    Rng r(static_cast<unsigned long>(seed * 104729 + c));
+    const std::array<std::int64_t, 3> n{r.integer(5, 22), r.integer(5, 22), r.integer(3, 24)};
+    Volume v(n, {r.uniform(0.5, 2), r.uniform(0.5, 2), r.uniform(0.5, 2)},
+             {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)}, random_frame(r));
+    for (float& x : v.data) x = static_cast<float>(r.uniform(-1, 1));
+    SpectrumOptions o;
+    o.threads = 1;
+    if (r.chance(0.6)) o.kernel_width = static_cast<int>(r.integer(2, 8));
+    if (r.chance(0.5)) {
+      o.precision = Precision::single;
+      check_case<float>(r, v, o, c);
+    } else {
+      o.precision = Precision::double_;
+      check_case<double>(r, v, o, c);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace fvr
