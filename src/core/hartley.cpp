@@ -77,14 +77,18 @@ template <int W, typename T, int WP = padded_width(W)>
 // gathers at kappa and -kappa give both), is added to row `mirror` as Re X + Im X: line -k2
 // at half the gathers. `half_line`: k1 >= 0 only, the reflections k1 > 0 (the line k2 = 0,
 // its own mirror).
+// (Inlined, its lambdas too, into hartley_row, so that it is compiled for the instruction sets
+// of that function's clones.)
 template <int W, typename T>
-void add_hartley_line(const HartleyGrid<T>& G, const TapTables<T>& taps, const SliceGrid& s, long j,
-                      long k2, std::complex<double> row_phase, double weight, T* out, T* mirror,
-                      bool half_line) {
+[[gnu::always_inline]] inline void add_hartley_line(const HartleyGrid<T>& G,
+                                                    const TapTables<T>& taps, const SliceGrid& s,
+                                                    long j, long k2, std::complex<double> row_phase,
+                                                    double weight, T* out, T* mirror,
+                                                    bool half_line) {
   if (std::abs(k2) > s.k2_limit) return;
   const Vec3 base = static_cast<double>(k2) * s.step2;
   const long n1 = s.L1 / 2;
-  const auto sample = [&](long k1) {
+  const auto sample = [&](long k1) __attribute__((always_inline)) {
     const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const T hp = gather<W>(G, taps, kappa), hm = gather<W>(G, taps, -kappa);
     const std::complex<double> F(0.5 * (hp + hm), 0.5 * (hm - hp));
@@ -100,7 +104,7 @@ void add_hartley_line(const HartleyGrid<T>& G, const TapTables<T>& taps, const S
       mirror[k1 > 0 ? s.L1 - k1 : -k1] += static_cast<T>(X.real() + X.imag());
   };
   // Non-negative and negative k1 inside the Nyquist box, each run's ends checked
-  const auto run = [&](long first, long last, long sign) {
+  const auto run = [&](long first, long last, long sign) __attribute__((always_inline)) {
     if (first > last) return;
     check_run_in_box(base + static_cast<double>(sign * first) * s.step1,
                      base + static_cast<double>(sign * last) * s.step1);
