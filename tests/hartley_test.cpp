@@ -7,6 +7,7 @@
 #include "blob_cases.h"
 #include "fvr/error.h"
 #include "fvr/spectrum.h"
+#include "random_geometry.h"
 
 using namespace fvr;
 
@@ -27,6 +28,49 @@ TEST(Hartley, ImagesEqualTheFourierPath) {
     }
   }
   RecordProperty("worst", std::to_string(worst));
+}
+
+// Width by width (1 to 16, both precisions): the Hartley gathers (one function per compiled
+// width, one for the widths read at run time) against the Fourier path's, which width_test
+// checks against a direct computation. The two differ only by rounding, so the bound is a few
+// hundred ulps of the precision relative to the image's peak. The views are random: a sample
+// whose taps tie (u - W/2 an integer, as in the axis-aligned and rational views of
+// oblique_views) may take either window (width_test), and the Hartley path, which gathers at
+// kappa and -kappa, takes both. The even widths use the Hamming-weighted sinc, whose edge weight
+// K(W/2) is 0: the origin's window is a tie at every even width, its taps -W/2 .. W/2 - 1 are
+// not symmetric, and with a nonzero edge weight (Kaiser-Bessel) the odd part of those taps
+// enters the Fourier path's imaginary part but the Hartley path's real part (measured 6e-6 of
+// the peak at width 4, 1e-7 at 6 and 8: within the kernel's error, not rounding).
+TEST(Hartley, EveryWidthEqualsTheFourierPath) {
+  VolumeGeometry grid;
+  grid.size = {33, 30, 35};
+  grid.spacing = {0.9, 1.0, 0.8};
+  const Volume vol = sample_blobs(random_blobs(grid, 4, 7, true), grid);
+  test_support::Rng r(1993);
+  std::vector<ViewRequest> views(3);
+  for (auto& v : views) {
+    v.direction = r.direction();
+    v.up = cross(v.direction, r.direction());
+  }
+  for (Precision precision : {Precision::single, Precision::double_})
+    for (int w = 1; w <= 16; ++w) {
+      SpectrumOptions opt;
+      opt.kernel = w == 1   ? KernelType::nearest
+                   : w == 2 ? KernelType::trilinear
+                            : (w % 2 ? KernelType::kaiser_bessel : KernelType::hamming_sinc);
+      opt.kernel_width = w;
+      opt.precision = precision;
+      opt.period = 2;  // not chosen view by view from each path's own estimate of the fold
+      const Spectrum fourier(vol, opt);
+      opt.transform = Transform::hartley;
+      const Spectrum hartley(vol, opt);
+      const double bound = precision == Precision::single ? 2e-5 : 1e-11;
+      for (const auto& req : views) {
+        const View view = resolve_view(req, grid);
+        EXPECT_LE(cases::relative_error(hartley.project(view), fourier.project(view)), bound)
+            << "width " << w << (precision == Precision::single ? " float" : " double");
+      }
+    }
 }
 
 TEST(Hartley, AgainstClosedFormBlobs) {

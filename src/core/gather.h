@@ -32,16 +32,16 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
                                                      [[maybe_unused]] std::complex<T>* deriv) {
   using Acc = simd<T, 2 * WP>;
   using Row = simd<T, WP>;
-  const int degree = taps.degree;
+  const int degree = taps.degree, w = taps_width<W>(taps);
   long mx, my, mz;
   const double ux = kappa.x * G.padded[0], uy = kappa.y * G.padded[1], uz = kappa.z * G.padded[2];
-  const auto wxx = tap_weights<W, 2 * WP>(taps.x.data(), degree, ux, mx);
-  const Row wy = tap_weights<W, WP>(taps.yz.data(), degree, uy, my);
-  const Row wz = tap_weights<W, WP>(taps.yz.data(), degree, uz, mz);
+  const auto wxx = tap_weights<2 * WP>(taps.x.data(), degree, ux, w, mx);
+  const Row wy = tap_weights<WP>(taps.yz.data(), degree, uy, w, my);
+  const Row wz = tap_weights<WP>(taps.yz.data(), degree, uz, w, mz);
   [[maybe_unused]] Row ey{}, ez{};
   if constexpr (Deriv) {
-    ey = static_cast<T>(delta.y) * tap_weights<W, WP>(taps.dyz.data(), taps.ddegree, uy, my);
-    ez = static_cast<T>(delta.z) * tap_weights<W, WP>(taps.dyz.data(), taps.ddegree, uz, mz);
+    ey = static_cast<T>(delta.y) * tap_weights<WP>(taps.dyz.data(), taps.ddegree, uy, w, my);
+    ez = static_cast<T>(delta.z) * tap_weights<WP>(taps.dyz.data(), taps.ddegree, uz, w, mz);
   }
   Acc acc = {}, dacc = {};
   const std::complex<T>* base = G.data.data() + G.ghost + mx;
@@ -53,15 +53,15 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
     if constexpr (Deriv) *deriv = 0;
     return 0;
   }
-  if (my + W <= My && mz + W <= G.z_stored) {
+  if (my + w <= My && mz + w <= G.z_stored) {
     // Taps contiguous in y and z (all but a sliver of samples): constant strides
     const std::complex<T>* pz = base + mz * plane + my * row;
-    for (int tz = 0; tz < W; ++tz, pz += plane) {
+    for (int tz = 0; tz < w; ++tz, pz += plane) {
       const std::complex<T>* p = pz;
       Acc r = load<Acc>(p);
       Acc inner = wy[0] * r, dinner = {};
       if constexpr (Deriv) dinner = ey[0] * r;
-      for (int ty = 1; ty < W; ++ty) {
+      for (int ty = 1; ty < w; ++ty) {
         r = load<Acc>(p += row);
         inner += wy[ty] * r;
         if constexpr (Deriv) dinner += ey[ty] * r;
@@ -70,11 +70,11 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
       if constexpr (Deriv) dacc += wz[tz] * dinner + ez[tz] * inner;
     }
   } else {
-    long iy[W], iz[W];
-    wrapped<W>(my, My, iy);
-    wrapped<W>(mz, Mz, iz);
-    for (int tz = 0; tz < W; ++tz)
-      for (int ty = 0; ty < W; ++ty) {
+    long iy[WP], iz[WP];
+    wrapped(w, my, My, iy);
+    wrapped(w, mz, Mz, iz);
+    for (int tz = 0; tz < w; ++tz)
+      for (int ty = 0; ty < w; ++ty) {
         const Acc r = load<Acc>(base + iz[tz] * plane + iy[ty] * row);
         acc += (wz[tz] * wy[ty]) * r;
         if constexpr (Deriv) dacc += (wz[tz] * ey[ty] + ez[tz] * wy[ty]) * r;
@@ -82,7 +82,7 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   }
   if constexpr (Deriv) {
     const Acc exx =
-        static_cast<T>(delta.x) * tap_weights<W, 2 * WP>(taps.dx.data(), taps.ddegree, ux, mx);
+        static_cast<T>(delta.x) * tap_weights<2 * WP>(taps.dx.data(), taps.ddegree, ux, w, mx);
     *deriv = sum_pairs(acc * exx + dacc * wxx);
   }
   return sum_pairs(acc * wxx);
@@ -103,22 +103,22 @@ template <int W, typename T>
   return gather<W, T, true>(G, taps, kappa, delta, &deriv);
 }
 
-// Asks for the rows a later sample will gather (the access pattern, W x W short rows jumping
+// Asks for the rows a later sample will gather (the access pattern, w x w short rows jumping
 // between planes, is one the hardware prefetchers do not follow).
-template <int W, typename T>
-[[gnu::always_inline]] inline void prefetch_taps(const SpectrumGrid<T>& G, Vec3 kappa) {
+template <typename T>
+[[gnu::always_inline]] inline void prefetch_taps(const SpectrumGrid<T>& G, int w, Vec3 kappa) {
   if (kappa.x < 0) kappa = -kappa;
-  const long mx = static_cast<long>(std::ceil(kappa.x * G.padded[0] - 0.5 * W));
-  long my = static_cast<long>(std::ceil(kappa.y * G.padded[1] - 0.5 * W));
-  long mz = static_cast<long>(std::ceil(kappa.z * G.padded[2] - 0.5 * W));
+  const long mx = static_cast<long>(std::ceil(kappa.x * G.padded[0] - 0.5 * w));
+  long my = static_cast<long>(std::ceil(kappa.y * G.padded[1] - 0.5 * w));
+  long mz = static_cast<long>(std::ceil(kappa.z * G.padded[2] - 0.5 * w));
   const long My = G.padded[1], Mz = G.padded[2];
   my = my < 0 ? my + My : my;
   mz = (mz < 0 ? mz + Mz : mz) - G.z_first;
-  if (my + W > My || mz < 0 || mz + W > G.z_stored) return;
+  if (my + w > My || mz < 0 || mz + w > G.z_stored) return;
   const char* p =
       reinterpret_cast<const char*>(G.data.data() + G.ghost + mx + mz * My * G.row + my * G.row);
-  for (int tz = 0; tz < W; ++tz)
-    for (int ty = 0; ty < W; ++ty) {
+  for (int tz = 0; tz < w; ++tz)
+    for (int ty = 0; ty < w; ++ty) {
       const char* r =
           p + (tz * My * G.row + ty * G.row) * static_cast<long>(sizeof(std::complex<T>));
       __builtin_prefetch(r);
@@ -126,10 +126,11 @@ template <int W, typename T>
     }
 }
 
-// The x footprint of a sample at |kappa_x| (the widest of a run at its ends) within the row.
+// The x footprint of a sample at |kappa_x| (the widest of a run at its ends) within the row:
+// the padded_width(W) lanes loaded by a resampler compiled for W running at width w.
 template <int W, typename T>
-void check_footprint(const SpectrumGrid<T>& G, double kappa_x) {
-  const long mx = static_cast<long>(std::ceil(std::abs(kappa_x) * G.padded[0] - 0.5 * W));
+void check_footprint(const SpectrumGrid<T>& G, int w, double kappa_x) {
+  const long mx = static_cast<long>(std::ceil(std::abs(kappa_x) * G.padded[0] - 0.5 * w));
   FVR_CHECK(mx >= -G.ghost && mx + padded_width(W) <= G.padded[0] / 2 + 1 + G.ghost + G.tail,
             "kernel footprint " << mx << " .. " << mx + padded_width(W) - 1
                                 << " outside the stored columns of M_x = " << G.padded[0]);

@@ -34,32 +34,33 @@ template <int W, typename T, int WP = padded_width(W)>
 [[gnu::always_inline]] inline T gather(const HartleyGrid<T>& G, const TapTables<T>& taps,
                                        Vec3 kappa) {
   using Acc = simd<T, WP>;
+  const int w = taps_width<W>(taps);
   long mx, my, mz;
-  const auto wx = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], mx);
-  const auto wy = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], my);
-  const auto wz = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], mz);
+  const auto wx = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], w, mx);
+  const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], w, my);
+  const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], w, mz);
   const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2], plane = My * G.row;
   mx = mx < 0 ? mx + Mx : mx;  // the periodic tail covers the taps past M_x
   my = my < 0 ? my + My : my;
   mz = mz < 0 ? mz + Mz : mz;
   Acc acc = {};
   const T* base = G.data.data() + mx;
-  if (my + W <= My && mz + W <= Mz) {
+  if (my + w <= My && mz + w <= Mz) {
     // Taps contiguous in y and z: constant strides
     const T* pz = base + mz * plane + my * G.row;
-    for (int tz = 0; tz < W; ++tz, pz += plane) {
+    for (int tz = 0; tz < w; ++tz, pz += plane) {
       const T* p = pz;
       Acc inner = wy[0] * load<Acc>(p);
-      for (int ty = 1; ty < W; ++ty) inner += wy[ty] * load<Acc>(p += G.row);
+      for (int ty = 1; ty < w; ++ty) inner += wy[ty] * load<Acc>(p += G.row);
       acc += wz[tz] * inner;
     }
   } else {
-    long iy[W], iz[W];
-    wrapped<W>(my, My, iy);
-    wrapped<W>(mz, Mz, iz);
-    for (int tz = 0; tz < W; ++tz) {
+    long iy[WP], iz[WP];
+    wrapped(w, my, My, iy);
+    wrapped(w, mz, Mz, iz);
+    for (int tz = 0; tz < w; ++tz) {
       Acc inner = {};
-      for (int ty = 0; ty < W; ++ty)
+      for (int ty = 0; ty < w; ++ty)
         inner += wy[ty] * load<Acc>(base + iz[tz] * plane + iy[ty] * G.row);
       acc += wz[tz] * inner;
     }
@@ -103,18 +104,21 @@ template <int W, typename T>
     if (mirror && !(half_line && k1 == 0))
       mirror[k1 > 0 ? s.L1 - k1 : -k1] += static_cast<T>(X.real() + X.imag());
   };
-  // Non-negative and negative k1 inside the Nyquist box, each run's ends checked
-  const auto run = [&](long first, long last, long sign) __attribute__((always_inline)) {
-    if (first > last) return;
-    check_run_in_box(base + static_cast<double>(sign * first) * s.step1,
-                     base + static_cast<double>(sign * last) * s.step1);
-    for (long k = first; k <= last; ++k) sample(sign * k);
-  };
+  // Non-negative and negative k1 inside the Nyquist box, each run's ends checked (one loop for
+  // both signs, so that the sample code is compiled once)
   const auto [p0, p1] = inside_box(base, s.step1, n1);
-  run(std::max(p0, 0L), std::min(p1, s.k1_limit), 1);
-  if (half_line) return;
   const auto [m0, m1] = inside_box(base, -s.step1, n1);
-  run(std::max(m0, 1L), std::min(m1, s.k1_limit), -1);
+  const long first[2] = {std::max(p0, 0L), std::max(m0, 1L)};
+  const long last[2] = {std::min(p1, s.k1_limit), std::min(m1, s.k1_limit)};
+  const int runs = half_line ? 1 : 2;
+#pragma GCC unroll 1
+  for (int r = 0; r < runs; ++r) {
+    if (first[r] > last[r]) continue;
+    const long sign = r == 0 ? 1 : -1;
+    check_run_in_box(base + static_cast<double>(sign * first[r]) * s.step1,
+                     base + static_cast<double>(sign * last[r]) * s.step1);
+    for (long k = first[r]; k <= last[r]; ++k) sample(sign * k);
+  }
 }
 
 // Rows j and L2 - j (0 <= j <= L2/2) of the full slice plane `plane`: line k2 = j and its
@@ -126,15 +130,16 @@ FVR_TARGET_CLONES void hartley_row(const HartleyGrid<T>& G, const TapTables<T>& 
   const long n2 = s.L2 / 2, L1 = s.L1;
   T* out = plane + j * L1;
   std::fill(out, out + L1, T(0));
-  if (j == 0) {
-    add_hartley_line<W>(G, taps, s, 0, 0, s.phase2[0], 1, out, out, true);
-  } else if (j == n2) {
-    add_hartley_line<W>(G, taps, s, j, n2, std::conj(s.phase2[j]), 0.5, out, out, false);
-  } else {
-    T* mirror = plane + (s.L2 - j) * L1;
+  // Line 0 is its own mirror (its half k1 >= 0 gives both), the Nyquist line stands for -n2 and
+  // n2 (half weight each, the second the mirror of the first); every other line fills row L2 - j
+  // as its mirror. One call, so that the line's code is inlined once.
+  T* mirror = out;
+  if (j != 0 && j != n2) {
+    mirror = plane + (s.L2 - j) * L1;
     std::fill(mirror, mirror + L1, T(0));
-    add_hartley_line<W>(G, taps, s, j, j, s.phase2[j], 1, out, mirror, false);
   }
+  add_hartley_line<W>(G, taps, s, j, j, j == n2 && j != 0 ? std::conj(s.phase2[j]) : s.phase2[j],
+                      j == n2 && j != 0 ? 0.5 : 1, out, mirror, j == 0);
 }
 
 template <typename T>
@@ -144,7 +149,7 @@ using HartleyRowFn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const 
 // The row resampler compiled for the kernel's width (dispatched once per view).
 template <typename T>
 HartleyRowFn<T> hartley_row_function(int width) {
-  return dispatch_width<kMaxWidth>(
+  return dispatch_resampler_width(
       width, [](auto w) -> HartleyRowFn<T> { return &hartley_row<decltype(w)::value, T>; });
 }
 

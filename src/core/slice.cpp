@@ -47,6 +47,7 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
                                     const SliceGrid& s, EnergySkip* energy, long j, long k2,
                                     std::complex<double> row_phase, double weight, bool add,
                                     long k1a, long k1b, std::complex<T>* out) {
+  const int w = taps_width<W>(taps);
   const Vec3 base = static_cast<double>(k2) * s.step2;
   auto [k1_begin, k1_end] = inside_box(base, s.step1, s.L1 / 2);
   k1_end = std::abs(k2) > s.k2_limit ? -1 : std::min(k1_end, s.k1_limit);
@@ -59,8 +60,8 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
     const Vec3 first = base + static_cast<double>(b) * s.step1;
     const Vec3 last = base + static_cast<double>(e - 1) * s.step1;
     check_run_in_box(first, last);
-    check_footprint<W>(G, first.x);
-    check_footprint<W>(G, last.x);
+    check_footprint<W>(G, w, first.x);
+    check_footprint<W>(G, w, last.x);
   }
   const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
   const std::complex<T> row_factor(row_phase * (s.scale * weight));
@@ -69,7 +70,7 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   [[maybe_unused]] double skipped_bound = 0;
   constexpr long ahead = 8;
   for (long k1 = b; k1 < e; ++k1) {
-    if (k1 + ahead < e) prefetch_taps<W>(G, base + static_cast<double>(k1 + ahead) * s.step1);
+    if (k1 + ahead < e) prefetch_taps(G, w, base + static_cast<double>(k1 + ahead) * s.step1);
     Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const bool mirrored = kappa.x < 0;
     if (mirrored) kappa = -kappa;
@@ -147,7 +148,7 @@ void transform_row(RowFn<T> row, const SpectrumGrid<T>& G, const TapTables<T>& t
 // thresholding, with the derivatives of depth cueing (never both: check_request), or plain.
 template <typename T>
 RowFn<T> row_function(int width, bool energy, bool cue) {
-  return dispatch_width<kMaxWidth>(width, [energy, cue](auto w) -> RowFn<T> {
+  return dispatch_resampler_width(width, [energy, cue](auto w) -> RowFn<T> {
     constexpr int W = decltype(w)::value;
     return energy ? &resample_row<W, T, true, false>
                   : (cue ? &resample_row<W, T, false, true> : &resample_row<W, T, false, false>);

@@ -91,21 +91,22 @@ FVR_TARGET_CLONES void spread_w(SpectrumGrid<T>& G, SpectrumGrid<T>* second,
                                 long z0, long z1) {
   constexpr int WP = padded_width(W);
   using Row = simd<T, 2 * WP>;
+  const int w = taps_width<W>(taps);
   const long My = G.padded[1], Mz = G.padded[2];
   for (std::size_t i = 0; i < count; ++i) {
     const Vec3 kappa = samples[i].kappa;
     long mz;
-    const auto wz = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.z * Mz, mz);
-    long iz[W];
-    wrapped<W>(mz < 0 ? mz + Mz : mz, Mz, iz);
+    const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * Mz, w, mz);
+    long iz[WP];
+    wrapped(w, mz < 0 ? mz + Mz : mz, Mz, iz);
     bool any = false;
-    for (int t = 0; t < W; ++t) any |= iz[t] >= z0 && iz[t] < z1;
+    for (int t = 0; t < w; ++t) any |= iz[t] >= z0 && iz[t] < z1;
     if (!any) continue;
     long mx, my;
-    const Row wxx = tap_weights<W, 2 * WP>(taps.x.data(), taps.degree, kappa.x * G.padded[0], mx);
-    const auto wy = tap_weights<W, WP>(taps.yz.data(), taps.degree, kappa.y * My, my);
-    long iy[W];
-    wrapped<W>(my < 0 ? my + My : my, My, iy);
+    const Row wxx = tap_weights<2 * WP>(taps.x.data(), taps.degree, kappa.x * G.padded[0], w, mx);
+    const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * My, w, my);
+    long iy[WP];
+    wrapped(w, my < 0 ? my + My : my, My, iy);
     // (re, im) repeated, and (density, 0), across the row
     T pair[2 * WP], dens[2 * WP] = {};
     for (int l = 0; l < WP; ++l) {
@@ -114,15 +115,15 @@ FVR_TARGET_CLONES void spread_w(SpectrumGrid<T>& G, SpectrumGrid<T>* second,
       if (second) dens[2 * l] = density[i];
     }
     const Row v = load<Row>(pair) * wxx, r = load<Row>(dens) * wxx;
-    for (int tz = 0; tz < W; ++tz) {
+    for (int tz = 0; tz < w; ++tz) {
       if (iz[tz] < z0 || iz[tz] >= z1) continue;
-      for (int ty = 0; ty < W; ++ty) {
-        const T w = wz[tz] * wy[ty];
+      for (int ty = 0; ty < w; ++ty) {
+        const T weight = wz[tz] * wy[ty];
         T* p = reinterpret_cast<T*>(G.at(mx, iy[ty], iz[tz]));
-        store(p, load<Row>(p) + w * v);
+        store(p, load<Row>(p) + weight * v);
         if (second) {
           T* q = reinterpret_cast<T*>(second->at(mx, iy[ty], iz[tz]));
-          store(q, load<Row>(q) + w * r);
+          store(q, load<Row>(q) + weight * r);
         }
       }
     }
@@ -131,8 +132,8 @@ FVR_TARGET_CLONES void spread_w(SpectrumGrid<T>& G, SpectrumGrid<T>* second,
 
 template <typename T>
 SpreadFn<T> spread_function(int width) {
-  return dispatch_width<kMaxWidth>(width,
-                                   [](auto w) -> SpreadFn<T> { return &spread_w<w.value, T>; });
+  return dispatch_resampler_width(width,
+                                  [](auto w) -> SpreadFn<T> { return &spread_w<w.value, T>; });
 }
 
 }  // namespace
@@ -164,7 +165,7 @@ void gather(const SpectrumGrid<T>& grid, const Kernel& kernel,
   using Fn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceSample*,
                       std::complex<T>*, std::int64_t, std::int64_t);
   const Fn fn =
-      dispatch_width<kMaxWidth>(kernel.width(), [](auto w) -> Fn { return &gather_w<w.value, T>; });
+      dispatch_resampler_width(kernel.width(), [](auto w) -> Fn { return &gather_w<w.value, T>; });
   parallel_for(
       static_cast<std::int64_t>(samples.size()), threads,
       [&](std::int64_t i0, std::int64_t i1) { fn(grid, taps, samples.data(), out, i0, i1); });

@@ -12,9 +12,14 @@
 
 namespace fvr::detail {
 
-// Taps per axis rounded up to whole vectors: the extra taps have weight 0.
+// Widest kernel the resamplers take (Kernel's widest).
+constexpr int kMaxWidth = 16;
+
+// Taps per axis rounded up to whole vectors: the extra taps have weight 0. A resampler compiled
+// for width 0 takes the kernel's width at run time (width_dispatch.h), 9 or 11 to kMaxWidth:
+// its vectors are those of kMaxWidth.
 constexpr int padded_width(int w) {
-  return (w + 7) / 8 * 8;
+  return w == 0 ? padded_width(kMaxWidth) : (w + 7) / 8 * 8;
 }
 
 // The kernel's tap polynomials in the working precision T, by power, taps padded to whole
@@ -23,11 +28,12 @@ constexpr int padded_width(int w) {
 // gathers of a spectrum's derivative (depth cueing).
 template <typename T>
 struct TapTables {
-  int degree = 0, ddegree = 0;
+  int width = 0, degree = 0, ddegree = 0;
   std::vector<T> yz, x, dyz, dx;
   TapTables(const Kernel& kernel) {
     const auto& poly = kernel.polynomials(std::is_same_v<T, float>);
     const int w = kernel.width(), wp = padded_width(w);
+    width = w;
     degree = poly.degree;
     ddegree = std::max(0, degree - 1);
     const auto fill = [&](std::vector<T>& by_power, std::vector<T>& twice, int deg, auto coef) {
@@ -48,24 +54,32 @@ struct TapTables {
   }
 };
 
-// Tap weights of a kernel at grid coordinate u, all taps at once: Horner over coefficient
-// vectors (one per power, N lanes); returns the first tap m0 (see Kernel::taps).
-template <int W, int N, typename T>
-[[gnu::always_inline]] inline simd<T, N> tap_weights(const T* coef, int degree, double u,
+// The width a resampler compiled for W runs at: W, or for W = 0 the kernel's.
+template <int W, typename T>
+[[gnu::always_inline]] inline int taps_width(const TapTables<T>& taps) {
+  if constexpr (W == 0)
+    return taps.width;
+  else
+    return W;
+}
+
+// Tap weights of a kernel of `width` taps at grid coordinate u, all taps at once: Horner over
+// coefficient vectors (one per power, N lanes); returns the first tap m0 (see Kernel::taps).
+template <int N, typename T>
+[[gnu::always_inline]] inline simd<T, N> tap_weights(const T* coef, int degree, double u, int width,
                                                      long& m0) {
-  m0 = static_cast<long>(std::ceil(u - 0.5 * W));
-  const T s = static_cast<T>(2 * (u - static_cast<double>(m0) - (0.5 * W - 1)) - 1);
+  m0 = static_cast<long>(std::ceil(u - 0.5 * width));
+  const T s = static_cast<T>(2 * (u - static_cast<double>(m0) - (0.5 * width - 1)) - 1);
   auto w = load<simd<T, N>>(coef + degree * N);
 #pragma GCC unroll 16
   for (int p = degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * N);
   return w;
 }
 
-// Indices m0 .. m0 + W - 1 wrapped into [0, M); m0 is within M/2 + W of 0 (|kappa| <= 1/2)
-// and M > 2W, so one conditional add or subtract suffices (no division).
-template <int W>
-[[gnu::always_inline]] inline void wrapped(long m0, long M, long* idx) {
-  for (int t = 0; t < W; ++t) {
+// Indices m0 .. m0 + width - 1 wrapped into [0, M); m0 is within M/2 + width of 0
+// (|kappa| <= 1/2) and M > 2 width, so one conditional add or subtract suffices (no division).
+[[gnu::always_inline]] inline void wrapped(int width, long m0, long M, long* idx) {
+  for (int t = 0; t < width; ++t) {
     const long m = m0 + t;
     idx[t] = m < 0 ? m + M : (m >= M ? m - M : m);
   }

@@ -6,18 +6,24 @@
 #include <utility>
 
 #include "fvr/error.h"
+#include "taps.h"
 
 namespace fvr::detail {
 
-// Widest kernel the resamplers are compiled for (Kernel's widest), in both precisions: float
-// stays faster than double at every width (per-view medians, 96^3 blobs, 192x192 image, pad 2,
-// 2 threads, AMD EPYC: 2.0 against 2.7 ms at width 2, 5.0 against 5.7 at 8, 10.6 against
-// 18.5 at 16), so float is not capped below it.
-constexpr int kMaxWidth = 16;
+// kMaxWidth (taps.h) is the widest kernel in both precisions: float stays faster than double at
+// every width (per-view medians, 96^3 blobs, 192x192 image, pad 2, 2 threads, AMD EPYC: 2.0
+// against 2.7 ms at width 2, 5.0 against 5.7 at 8, 10.6 against 18.5 at 16), so float is not
+// capped below it.
 
-// make(std::integral_constant<int, W>{}) for W = width, one of 1 .. MaxWidth. No
-// instantiation for the width is a broken invariant of the library (the kernels check their
+// No function for a width is a broken invariant of the library (the kernels check their
 // widths): an fvr::Error that says so, never a null function.
+[[noreturn]] inline void no_resampler(int width) {
+  throw Error("internal error: no resampler compiled for kernel width " + std::to_string(width) +
+              " (widths 1 to " + std::to_string(kMaxWidth) +
+              "); please report it with the command that caused it");
+}
+
+// make(std::integral_constant<int, W>{}) for W = width, one of 1 .. MaxWidth.
 template <int MaxWidth, typename Make>
 auto dispatch_width(int width, Make make) {
   using Fn = decltype(make(std::integral_constant<int, 1>{}));
@@ -26,10 +32,30 @@ auto dispatch_width(int width, Make make) {
     ((width == Ws + 1 ? (fn = make(std::integral_constant<int, Ws + 1>{}), 0) : 0), ...);
   }
   (std::make_integer_sequence<int, MaxWidth>{});
-  if (!fn)
-    throw Error("internal error: no resampler compiled for kernel width " + std::to_string(width) +
-                " (widths 1 to " + std::to_string(MaxWidth) +
-                "); please report it with the command that caused it");
+  if (!fn) no_resampler(width);
+  return fn;
+}
+
+// The widths the resamplers (gathers and spreads, cloned per instruction set) are compiled for
+// one by one: every width the accuracy table and the kernels' defaults choose. The others (9,
+// 11 to kMaxWidth, only by an explicit --kernel-width) share the function compiled for W = 0,
+// which takes the width from the tap tables at run time on vectors of padded_width(0) lanes,
+// their padded width too. Measured in docs/performance.md ("Compiled widths").
+using CompiledWidths = std::integer_sequence<int, 1, 2, 3, 4, 5, 6, 7, 8, 10>;
+
+// make(std::integral_constant<int, W>{}) for W = width if it is one of CompiledWidths, else for
+// W = 0.
+template <typename Make>
+auto dispatch_resampler_width(int width, Make make) {
+  using Fn = decltype(make(std::integral_constant<int, 1>{}));
+  Fn fn = nullptr;
+  [&]<int... Ws>(std::integer_sequence<int, Ws...>) {
+    ((width == Ws ? (fn = make(std::integral_constant<int, Ws>{}), 0) : 0), ...);
+  }
+  (CompiledWidths{});
+  if (!fn && width >= 1 && width <= kMaxWidth && padded_width(width) == padded_width(0))
+    fn = make(std::integral_constant<int, 0>{});
+  if (!fn) no_resampler(width);
   return fn;
 }
 
