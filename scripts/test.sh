@@ -4,15 +4,17 @@
 # Chromium, then the library core under AddressSanitizer and UndefinedBehaviorSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Each stage's heading says how long the run has taken so far
+heading() { printf '== %s (at %dm%02ds)\n' "$1" $((SECONDS / 60)) $((SECONDS % 60)); }
 bash scripts/install-deps.sh
 jobs=$(nproc)
 
-echo "== release build and tests"
+heading "release build and tests"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$jobs"
 ctest --test-dir build --output-on-failure -j "$jobs"
 
-echo "== the installed package: the examples built against it in a fresh folder"
+heading "the installed package: the examples built against it in a fresh folder"
 stage=$(mktemp -d)
 trap 'rm -rf "$stage"' EXIT
 cmake --install build --prefix "$stage/prefix" > /dev/null
@@ -30,15 +32,16 @@ fi
 # Whatever FFTW wisdom this machine's user has cached stays out of the tests' plans
 export FVR_CACHE_DIR="$stage/fftw-cache"
 
-echo "== the viewer in a real browser (Debian's Chromium driven by Playwright)"
+heading "the viewer in a real browser (Debian's Chromium driven by Playwright)"
 if ! command -v chromium > /dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends chromium
 fi
 bash tests/e2e/run.sh "$(pwd)/build/fvr"
 
-echo "== sanitizer build of the core (ASan + UBSan) and its tests, built without MPI (the optional part)"
+heading "sanitizer build of the core (ASan + UBSan) and its tests, built without MPI (the optional part)"
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DFVR_SANITIZE=ON \
   -DFVR_BUILD_IO=OFF -DFVR_MPI=OFF -DCMAKE_CXX_FLAGS="-O1"
 cmake --build build-sanitize -j "$jobs"
 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   ctest --test-dir build-sanitize --output-on-failure -j "$jobs"
+heading "all passed"
