@@ -20,6 +20,7 @@ namespace {
 
 using test_support::env_or;
 using test_support::random_frame;
+using test_support::random_view;
 using test_support::Rng;
 
 int rank() {
@@ -53,19 +54,6 @@ VolumeSlab slab_of(const Volume& v, const SlabPlanes& p) {
   return s;
 }
 
-View random_view(Rng& r, const VolumeGeometry& g) {
-  ViewRequest q;
-  q.direction = r.direction();
-  Vec3 up = r.direction();
-  while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
-  q.up = normalized(up - dot(up, q.direction) * q.direction);
-  q.width = static_cast<int>(r.integer(4, 40));
-  q.height = static_cast<int>(r.integer(4, 40));
-  q.pixel_spacing = g.min_spacing() * r.uniform(0.6, 1.8);
-  q.center = g.center() + r.uniform(0, 3) * r.direction();
-  return resolve_view(q, g);
-}
-
 double relative_difference(const Image& a, const Image& b) {
   double peak = 0, diff = 0;
   for (std::size_t i = 0; i < b.pixels.size(); ++i) {
@@ -92,7 +80,7 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
     if (rank() == 0) whole.emplace(v, o);
     std::vector<View> views;
     for (int k = 0; k < 3; ++k) {
-      const View view = random_view(r, v.geometry());
+      const View view = random_view(r, v.geometry(), 40);
       views.push_back(view);
       ProjectOptions po;
       if (r.chance(0.3)) po.lighting.depth_cue = r.uniform(0, 1);

@@ -1,5 +1,5 @@
 // Seeded random geometry for the property tests: the environment knobs, a generator with the
-// draws the tests share, random orthonormal frames (reflected half of the time).
+// draws the tests share, random orthonormal frames (reflected half of the time), random views.
 #pragma once
 
 #include <cmath>
@@ -7,6 +7,7 @@
 #include <random>
 
 #include "fvr/geometry.h"
+#include "fvr/view.h"
 
 namespace fvr::test_support {
 
@@ -48,6 +49,21 @@ inline Mat3 random_frame(Rng& r) {
     m.m[i][2] = c[i];
   }
   return m;
+}
+
+// A random view of a volume: any direction and roll, sides 4 to max_side pixels, pixels 0.6 to
+// 1.8 times the finest voxel spacing, centred up to 3 units off the volume's centre.
+inline View random_view(Rng& r, const VolumeGeometry& g, int max_side) {
+  ViewRequest q;
+  q.direction = r.direction();
+  Vec3 up = r.direction();
+  while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
+  q.up = normalized(up - dot(up, q.direction) * q.direction);
+  q.width = static_cast<int>(r.integer(4, max_side));
+  q.height = static_cast<int>(r.integer(4, max_side));
+  q.pixel_spacing = g.min_spacing() * r.uniform(0.6, 1.8);
+  q.center = g.center() + r.uniform(0, 3) * r.direction();
+  return resolve_view(q, g);
 }
 
 }  // namespace fvr::test_support

@@ -25,6 +25,7 @@ namespace {
 
 using test_support::env_or;
 using test_support::random_frame;
+using test_support::random_view;
 using test_support::Rng;
 
 // A slab of `whole`: its planes first .. first + owned - 1 and the ghost planes after them.
@@ -49,19 +50,6 @@ std::unique_ptr<detail::SpectrumGrid<T>> slab_of(const detail::SpectrumGrid<T>& 
   return g;
 }
 
-View random_view(Rng& r, const VolumeGeometry& g) {
-  ViewRequest q;
-  q.direction = r.direction();
-  Vec3 up = r.direction();
-  while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
-  q.up = normalized(up - dot(up, q.direction) * q.direction);
-  q.width = static_cast<int>(r.integer(4, 36));
-  q.height = static_cast<int>(r.integer(4, 36));
-  q.pixel_spacing = g.min_spacing() * r.uniform(0.6, 1.8);
-  q.center = g.center() + r.uniform(0, 3) * r.direction();
-  return resolve_view(q, g);
-}
-
 template <typename T>
 void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
   Settings settings;
@@ -78,7 +66,7 @@ void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
   for (std::size_t k = 0; k + 1 < cuts.size(); ++k)
     slabs.push_back(slab_of(*whole, cuts[k], cuts[k + 1] - cuts[k], W));
   for (int k = 0; k < 3; ++k) {
-    const View view = random_view(r, v.geometry());
+    const View view = random_view(r, v.geometry(), 36);
     ProjectOptions po;
     if (r.chance(0.3)) po.lighting.depth_cue = r.uniform(0, 1);
     if (r.chance(0.3)) {
