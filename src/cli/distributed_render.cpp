@@ -64,14 +64,12 @@ VolumeSlab split_volume(const Volume* volume, const SpectrumOptions& options) {
 
 namespace {
 
-// Rank 0 reads the volume (its --hu, --nan-as, --background applied) and sends each rank
+// Rank 0 reads the volume (its --hu, --nan-as, --background VALUE applied) and sends each rank
 // the planes of its slab (split_volume), then frees it.
 VolumeSlab scatter_volume(const DistributedRequest& r, Progress& progress,
                           std::string& description) {
   std::optional<Volume> volume;
   collective(MPI_COMM_WORLD, [&] {
-    if (r.source.background == io::SourceOptions::Background::border_median)
-      throw UsageError("--background auto needs the whole volume; under mpiexec give a value");
     if (io::has_colour(r.source))
       throw UsageError("colour renders run on one process; not under mpiexec");
     if (mpi_rank() != 0) return;
@@ -96,8 +94,6 @@ VolumeSlab read_planes(const DistributedRequest& r, Progress& progress, std::str
   const io::SourceOptions& o = r.source;
   std::array<std::int64_t, 3> size{};
   collective(MPI_COMM_WORLD, [&] {
-    if (o.background == io::SourceOptions::Background::border_median)
-      throw UsageError("--background auto needs the whole volume; under mpiexec give a value");
     if (mpi_rank() == 0) size = io::read_volume_info(o.input).size;
   });
   MPI_Bcast(size.data(), 3, MPI_INT64_T, 0, MPI_COMM_WORLD);
@@ -147,6 +143,8 @@ DistributedResult render_distributed(const DistributedRequest& r, Progress& prog
       throw UsageError("--energy-threshold runs on one process; not under mpiexec");
     if (r.spectrum.measure_plans)
       throw UsageError("--plan measure runs on one process; not under mpiexec");
+    if (r.source.background == io::SourceOptions::Background::border_median)
+      throw UsageError("--background auto needs the whole volume; under mpiexec give a value");
   });
   SpectrumOptions options = r.spectrum;
   if (options.threads <= 0) options.threads = mpi_default_threads();
