@@ -271,6 +271,69 @@ std::string energy_note(double threshold, const RenderReport& report) {
   return note;
 }
 
+// Where a render's images go: each view's files as it is done (several views written on a
+// thread of their own while the next ones render: a frame's file takes longer to write than
+// its view to render), the --stack kept until the end, the --geometry view list.
+class Outputs {
+ public:
+  Outputs(const RenderArgs& a, std::optional<io::ImageSink>& sink, bool write_images,
+          bool write_geometry, Progress& progress)
+      : a_(a),
+        sink_(sink),
+        write_images_(write_images),
+        write_geometry_(write_geometry),
+        progress_(progress) {}
+
+  void take(std::size_t i, std::vector<Image>&& images, std::size_t count) {
+    if (!writer_ && sink_ && count > 1) {
+      const double frame = 4.0 * images.size() * images[0].width * images[0].height;
+      writer_.emplace(*sink_,
+                      static_cast<std::size_t>(std::clamp(kFrameQueueBytes / frame, 1.0,
+                                                          static_cast<double>(kFramesInFlight))));
+    }
+    if (!a_.stack.empty()) {
+      io::check_finite(images[0]);
+      stack_.push_back(images[0]);
+    }
+    if (writer_)
+      writer_->push(i, std::move(images));
+    else if (sink_)
+      sink_->write(i, std::move(images));
+    if (count > 1) progress_.update("rendering views", (i + 1.0) / count);
+  }
+
+  void finish(const std::vector<View>& views) {
+    if (writer_) writer_->finish();
+    if (!a_.stack.empty()) io::write_stack(stack_, a_.stack);
+    if (write_geometry_) io::write_view_list(views, a_.geometry);
+  }
+
+  // "out_%03d.png, stack s.nrrd, views v.json" for the summary line
+  std::string targets() const {
+    std::string t = write_images_ ? a_.output : "";
+    if (!a_.stack.empty()) t += (t.empty() ? "stack " : ", stack ") + a_.stack;
+    if (write_geometry_) t += ", views " + a_.geometry;
+    return t;
+  }
+
+ private:
+  const RenderArgs& a_;
+  std::optional<io::ImageSink>& sink_;
+  bool write_images_, write_geometry_;
+  Progress& progress_;
+  std::vector<Image> stack_;
+  std::optional<FrameWriter> writer_;
+};
+
+void warn_unless_tolerance_met(const RenderReport& report) {
+  if (!report.tolerance_met)
+    std::fprintf(stderr,
+                 "fvr: warning: the slice period reached its limit (the memory limit or the slice "
+                 "budget); the fold of the projection's tails is estimated at up to %.1e of the "
+                 "image maximum, above the tolerance\n",
+                 report.fold_estimate);
+}
+
 void run(const RenderArgs& a) {
   // Validate everything that needs no volume first: the sink's paths, the view, the renderer
   if (a.orbit_given && (a.orbit < 1 || a.orbit > kMaxOrbit))
@@ -312,8 +375,7 @@ void run(const RenderArgs& a) {
     const bool root = mpi_rank() == 0;
     Progress progress(a.quiet || !root);
     std::vector<View> views;
-    std::vector<Image> stack;
-    std::optional<FrameWriter> writer;
+    Outputs outputs(a, sink, write_images, write_geometry, progress);
     DistributedRequest req;
     req.source = source_opts;
     req.spectrum = options.spectrum;
@@ -324,41 +386,17 @@ void run(const RenderArgs& a) {
       return views;
     };
     req.sink = [&](std::size_t i, Image&& img) {
-      if (i == 0 && sink && views.size() > 1) {
-        const double frame = 4.0 * img.width * img.height;
-        writer.emplace(*sink,
-                       static_cast<std::size_t>(std::clamp(kFrameQueueBytes / frame, 1.0,
-                                                           static_cast<double>(kFramesInFlight))));
-      }
-      if (!a.stack.empty()) {
-        io::check_finite(img);
-        stack.push_back(img);
-      }
       std::vector<Image> images;
       images.push_back(std::move(img));
-      if (writer)
-        writer->push(i, std::move(images));
-      else if (sink)
-        sink->write(i, std::move(images));
-      if (views.size() > 1) progress.update("rendering views", (i + 1.0) / views.size());
+      outputs.take(i, std::move(images), views.size());
     };
     const DistributedResult res = render_distributed(req, progress);
     collective(MPI_COMM_WORLD, [&] {
-      if (!root) return;
-      if (writer) writer->finish();
-      if (!a.stack.empty()) io::write_stack(stack, a.stack);
-      if (write_geometry) io::write_view_list(views, a.geometry);
+      if (root) outputs.finish(views);
     });
     if (!root) return;
-    if (!res.report.tolerance_met)
-      std::fprintf(stderr,
-                   "fvr: warning: the slice period reached its limit; the fold of the projection's "
-                   "tails is estimated at up to %.1e of the image maximum, above the tolerance\n",
-                   res.report.fold_estimate);
+    warn_unless_tolerance_met(res.report);
     const Lighting& lighting = options.project.lighting;
-    std::string targets = write_images ? a.output : "";
-    if (!a.stack.empty()) targets += (targets.empty() ? "stack " : ", stack ") + a.stack;
-    if (write_geometry) targets += ", views " + a.geometry;
     char line[1024];
     std::snprintf(line, sizeof line,
                   "%d view%s %dx%d of %s (%s%s; slab at most %s per rank, %s reduced per view) in "
@@ -368,7 +406,7 @@ void run(const RenderArgs& a) {
                   lighting.active() ? (", " + lighting.describe()).c_str() : "",
                   format_bytes(res.max_slab_bytes).c_str(),
                   format_bytes(res.sent_bytes / std::max<std::size_t>(1, views.size())).c_str(),
-                  progress.seconds(), res.prepared_s, targets.c_str());
+                  progress.seconds(), res.prepared_s, outputs.targets().c_str());
     progress.summary(line);
     return;
   }
@@ -387,43 +425,18 @@ void run(const RenderArgs& a) {
   const Renderer renderer(std::move(source.channels), options);
   const double prepared = progress.seconds();
 
-  // Sink: each view as it is done; several views are written on a thread of their own while
-  // the next ones render (a frame's file takes longer to write than its view to render)
   RenderReport report;
-  std::vector<Image> stack;
-  std::optional<FrameWriter> writer;
-  if (sink && views.size() > 1) {
-    const double frame = 4.0 * (colour ? 3 : 1) * base.width * base.height;
-    writer.emplace(*sink,
-                   static_cast<std::size_t>(std::clamp(kFrameQueueBytes / frame, 1.0,
-                                                       static_cast<double>(kFramesInFlight))));
-  }
+  Outputs outputs(a, sink, write_images, write_geometry, progress);
   renderer.render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
-        if (!a.stack.empty()) {
-          io::check_finite(images[0]);
-          stack.push_back(images[0]);
-        }
-        if (writer)
-          writer->push(i, std::move(images));
-        else if (sink)
-          sink->write(i, std::move(images));
-        if (views.size() > 1) progress.update("rendering views", (i + 1.0) / views.size());
+        outputs.take(i, std::move(images), views.size());
       },
       &report);
-  if (writer) writer->finish();
-  if (!a.stack.empty()) io::write_stack(stack, a.stack);
-  if (write_geometry) io::write_view_list(views, a.geometry);
+  outputs.finish(views);
 
   // The summary
-  if (!report.tolerance_met)
-    std::fprintf(stderr,
-                 "fvr: warning: the slice period reached its limit (the memory limit or the slice "
-                 "budget); the fold of the "
-                 "projection's tails is estimated at up to %.1e of the image maximum, above the "
-                 "tolerance\n",
-                 report.fold_estimate);
+  warn_unless_tolerance_met(report);
   const Lighting& lighting = options.project.lighting;
   const std::string method =
       (colour ? (renderer.spectrum() ? renderer.describe() + ", 3 spectra" : "raysum per channel")
@@ -432,13 +445,10 @@ void run(const RenderArgs& a) {
   const std::string what = colour ? source.description + " (" + source.colour + "; " + method + ")"
                                   : source.description + " (" + method + ")";
   const int rendered = static_cast<int>(views.size());
-  std::string targets = write_images ? a.output : "";
-  if (!a.stack.empty()) targets += (targets.empty() ? "stack " : ", stack ") + a.stack;
-  if (write_geometry) targets += ", views " + a.geometry;
   char line[1024];
   std::snprintf(line, sizeof line, "%d %sview%s %dx%d of %s in %.2f s (prepare %.2f s) -> %s%s",
                 rendered, colour ? "colour " : "", rendered > 1 ? "s" : "", base.width, base.height,
-                what.c_str(), progress.seconds(), prepared, targets.c_str(),
+                what.c_str(), progress.seconds(), prepared, outputs.targets().c_str(),
                 energy_note(renderer.spectrum() ? a.energy_threshold : 0, report).c_str());
   progress.summary(line);
 }
