@@ -39,8 +39,10 @@ fi
 bash tests/e2e/run.sh "$(pwd)/build/fvr"
 
 heading "sanitizer build of the core (ASan + UBSan) and its tests, built without MPI (the optional part)"
+# Line tables only (-g1): the sanitizers' reports keep their files and lines, and the resamplers
+# compile in a third of the time they take with full debug information
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DFVR_SANITIZE=ON \
-  -DFVR_BUILD_IO=OFF -DFVR_MPI=OFF -DCMAKE_CXX_FLAGS="-O1"
+  -DFVR_BUILD_IO=OFF -DFVR_MPI=OFF -DCMAKE_CXX_FLAGS="-O1" -DCMAKE_CXX_FLAGS_DEBUG="-g1"
 cmake --build build-sanitize -j "$jobs"
 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   ctest --test-dir build-sanitize --output-on-failure -j "$jobs"
