@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "blob_cases.h"
+#include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
-#include "fvr/io/volume_io.h"
 #include "oblique_cases.h"
 #include "reference_projection.h"
 
