@@ -21,7 +21,7 @@ using namespace fvr::test_support;
 
 namespace {
 
-View random_view(Rng& r, const VolumeGeometry& g) {
+View random_case_view(Rng& r, const VolumeGeometry& g) {
   ViewRequest q;
   q.direction = r.direction();
   Vec3 up = r.direction();
@@ -49,7 +49,7 @@ Case random_case(Rng& r) {
   c.grid.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
   c.grid.direction = random_frame(r);
   const long n = r.integer(1, 4);
-  for (long i = 0; i < n; ++i) c.views.push_back(random_view(r, c.grid));
+  for (long i = 0; i < n; ++i) c.views.push_back(random_case_view(r, c.grid));
   const int kernel = static_cast<int>(r.integer(0, 3));
   if (kernel == 1) {
     c.options.kernel = KernelType::trilinear;
@@ -112,15 +112,15 @@ TEST(Adjoint, DotProductTestOverRandomGeometry) {
   for (long i = 0; i < cases; ++i) {
     const Case c = random_case(r);
     SCOPED_TRACE("case " + std::to_string(i) + " (seed " + std::to_string(seed) + "): " + c.text);
-    // Float up to width 8 (17 ulps); beyond it the premultiplication's range grows with the
-    // kernel and amplifies float rounding (measured up to 1.9e-5 at width 15): the wide kernels'
-    // adjoints are checked in double, where rounding leaves the bound a thousandfold margin
-    const bool check_float = c.options.kernel_width <= 8;
-    const auto [ef, efs] =
-        check_float ? dot_errors<float>(c, Precision::single, r) : std::pair<double, double>{0, 0};
+    // Float: 1e-6 (17 ulps) up to width 8; beyond it the premultiplication's range grows with
+    // the kernel and amplifies float rounding (measured up to 1.9e-5 at width 15), so 1e-4 there,
+    // still far below what a wrong tap or window gives (the kernel's weights, 1e-3 and more).
+    // Double holds every width to 1e-12.
+    const double float_bound = c.options.kernel_width <= 8 ? 1e-6 : 1e-4;
+    const auto [ef, efs] = dot_errors<float>(c, Precision::single, r);
     const auto [ed, eds] = dot_errors<double>(c, Precision::double_, r);
-    EXPECT_LE(ef, 1e-6);
-    EXPECT_LE(efs, 1e-6);
+    EXPECT_LE(ef, float_bound);
+    EXPECT_LE(efs, float_bound);
     EXPECT_LE(ed, 1e-12);
     EXPECT_LE(eds, 1e-12);
     worst_float = std::max(worst_float, ef);
@@ -139,7 +139,7 @@ TEST(Adjoint, ProjectorMatchesSpectrumAndBackprojection) {
   Volume vol({17, 12, 9}, {1.0, 1.3, 0.8}, {1, -2, 3});
   for (auto& v : vol.data) v = static_cast<float>(r.uniform(0, 1));
   std::vector<View> views;
-  for (int i = 0; i < 3; ++i) views.push_back(random_view(r, vol));
+  for (int i = 0; i < 3; ++i) views.push_back(random_case_view(r, vol));
   SpectrumOptions opt;
   opt.precision = Precision::double_;
   opt.period = 2;

@@ -21,9 +21,13 @@ TEST(EnergyThreshold, ZeroIsExact) {
   EXPECT_EQ(stats.error_bound, 0);
 }
 
-TEST(EnergyThreshold, SkipsMoreAndErrsMoreWithinTheBound) {
+namespace {
+
+void check_thresholds(int width) {
   const auto c = cases::blob_cases()[0];
-  const Spectrum sp(sample_blobs(c.blobs, c.grid));
+  SpectrumOptions so;
+  so.kernel_width = width;
+  const Spectrum sp(sample_blobs(c.blobs, c.grid), so);
   const View view = resolve_view(c.views[1], c.grid);
   const Image exact = sp.project(view);
   double last_skip = 0, last_err = 0;
@@ -41,6 +45,16 @@ TEST(EnergyThreshold, SkipsMoreAndErrsMoreWithinTheBound) {
   }
   EXPECT_GT(last_skip, 0.5);  // blobs: most of the band holds almost no energy
   EXPECT_GT(last_err, 1e-4);
+}
+
+}  // namespace
+
+TEST(EnergyThreshold, SkipsMoreAndErrsMoreWithinTheBound) {
+  // The default width, and 12, whose resampler reads the width at run time (width_dispatch.h)
+  for (int width : {0, 12}) {
+    SCOPED_TRACE("kernel width " + std::to_string(width));
+    check_thresholds(width);
+  }
 }
 
 TEST(EnergyThreshold, RejectsBadFractions) {

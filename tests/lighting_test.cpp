@@ -93,6 +93,19 @@ TEST(Lighting, DepthCueMatchesClosedFormAtTolerance1e4) {
   RecordProperty("error", std::to_string(e));
 }
 
+TEST(Lighting, DepthCueAtARunTimeWidth) {
+  // Width 12: the derivative's gathers of the resampler that reads the width at run time
+  // (width_dispatch.h), in both precisions
+  for (Precision p : {Precision::single, Precision::double_}) {
+    SpectrumOptions opt;
+    opt.kernel_width = 12;
+    opt.precision = p;
+    const double e = worst_lit_error(opt, cue(1));
+    EXPECT_LE(e, 1e-4) << (p == Precision::single ? "float" : "double");
+    RecordProperty(p == Precision::single ? "error_float" : "error_double", std::to_string(e));
+  }
+}
+
 TEST(Lighting, ShadingMatchesClosedForm) {
   EXPECT_LE(worst_lit_error({}, shade({1, -2, 0.5}, 0.3)), 1e-3);
   EXPECT_LE(worst_lit_error({}, shade({-0.2, 0.4, 1}, 0, 0.8)), 1e-3);

@@ -1,6 +1,6 @@
 // The Fourier path's gathers: the kernel-weighted sum of the stored half spectrum around one
-// index frequency, vectorised for a compile-time width (with its prefetch and footprint
-// check) and scalar for any width. Internal.
+// index frequency, vectorised for a width compiled in (W) or read from the tap tables (W = 0,
+// width_dispatch.h), with its prefetch and footprint check, and scalar for any width. Internal.
 #pragma once
 
 #include <cmath>
@@ -15,13 +15,13 @@
 
 namespace fvr::detail {
 
-// Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the W x W rows
-// of WP consecutive x samples are accumulated as one vector of 2 WP reals, then weighted along
-// x by the interleaved x weights (coef_x holds each tap's coefficients twice, for re and im).
-// Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or |kappa_z M_z|
-// below W/2, the origin's among them) take the wrapped branch. On a slab of a distributed grid
-// the samples whose first z tap is another slab's are zero (the slabs' sums are the image); its
-// own samples' z taps are stored planes in a row. With `Deriv`, also the sum's
+// Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the w x w rows
+// (w the width, taps_width) of WP consecutive x samples are accumulated as one vector of 2 WP
+// reals, then weighted along x by the interleaved x weights (coef_x holds each tap's coefficients
+// twice, for re and im). Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or
+// |kappa_z M_z| below w/2, the origin's among them) take the wrapped branch. On a slab of a
+// distributed grid the samples whose first z tap is another slab's are zero (the slabs' sums are
+// the image); its own samples' z taps are stored planes in a row. With `Deriv`, also the sum's
 // derivative along a direction whose index-frequency components times the grid sizes are
 // `delta` (sum_a delta_a d/du_a, depth cueing): the tap weights' derivatives on the same taps,
 // the rows loaded once and accumulated twice.

@@ -83,11 +83,11 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
       bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
       const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
       if (map.energy[brick] <= energy->level) {
-        double w = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
+        double bound = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
         if (s.weighted)
-          w *=
+          bound *=
               std::abs(s.taper1[k1] * taper2 * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
-        skipped_bound += 2 * w;  // the sample and its Hermitian partner
+        skipped_bound += 2 * bound;  // the sample and its Hermitian partner
         ++skipped;
         if (!add) out[k1] = 0;
         continue;

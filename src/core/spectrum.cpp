@@ -12,6 +12,7 @@
 #include "fvr/threads.h"
 #include "slice_probe.h"
 #include "spectrum_grid.h"
+#include "taps.h"
 
 namespace fvr {
 
@@ -105,7 +106,7 @@ long ghost_columns(int width) {
 // starting at the first tap, ceil(u - width/2) >= -(width/2); the last one starts at most at
 // M_x/2 - width/2 + 1. Zero columns after the right ghosts keep those loads inside the row.
 long tail_columns(int width) {
-  const long vector = (width + 7) / 8 * 8;
+  const long vector = padded_width(width);
   return std::max(0L, vector - width / 2 - ghost_columns(width));
 }
 

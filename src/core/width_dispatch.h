@@ -43,6 +43,13 @@ auto dispatch_width(int width, Make make) {
 // their padded width too. Measured in docs/performance.md ("Compiled widths").
 using CompiledWidths = std::integer_sequence<int, 1, 2, 3, 4, 5, 6, 7, 8, 10>;
 
+// Every width has a function: compiled for it, or loading as many lanes as W = 0 does.
+static_assert([]<int... Ws>(std::integer_sequence<int, Ws...>) {
+  for (int w = 1; w <= kMaxWidth; ++w)
+    if (!((w == Ws) || ...) && padded_width(w) != padded_width(0)) return false;
+  return true;
+}(CompiledWidths{}));
+
 // make(std::integral_constant<int, W>{}) for W = width if it is one of CompiledWidths, else for
 // W = 0.
 template <typename Make>
