@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <complex>
 #include <cstring>
 #include <type_traits>
@@ -87,7 +88,10 @@ void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
       peak = std::max(peak, double(std::abs(expected[i])));
       worst = std::max(worst, double(std::abs(sum[i] - expected[i])));
     }
-    const double allowed = std::is_same_v<T, float> ? 2e-6 : 1e-14;
+    // Rounding of sums taken in another order: bounds set at widths up to 8, grown beyond with
+    // the w^3 terms of each sum (measured up to 2.2 times the width-8 bound at width 14)
+    const double allowed =
+        (std::is_same_v<T, float> ? 2e-6 : 1e-14) * std::max(1.0, std::pow(W / 8.0, 3));
     EXPECT_LE(worst, allowed * peak)
         << "case " << c << " view " << k << ": " << v.size[0] << "x" << v.size[1] << "x"
         << v.size[2] << ", M_z " << Mz << ", width " << W << ", " << slabs.size() << " slabs, "
@@ -105,7 +109,7 @@ TEST(Slabs, HalfSlicesOfTheSlabsSumToTheWholeGridsExactly) {
     for (float& x : v.data) x = static_cast<float>(r.uniform(-1, 1));
     SpectrumOptions o;
     o.threads = 1;
-    if (r.chance(0.6)) o.kernel_width = static_cast<int>(r.integer(2, 8));
+    if (r.chance(0.6)) o.kernel_width = static_cast<int>(r.integer(2, 16));  // 9, 11-16: run time
     if (r.chance(0.5)) {
       o.precision = Precision::single;
       check_case<float>(r, v, o, c);
