@@ -48,6 +48,7 @@ target_link_libraries(threads_test PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f
 fvr_test(thread_safety_test thread_safety_test.cpp)
 fvr_test(width_test width_test.cpp)
 fvr_test(tolerance_sweep_test tolerance_sweep_test.cpp)
+fvr_test(period_test period_test.cpp)
 fvr_test(adjoint_test adjoint_test.cpp)
 fvr_test(reconstruction_test reconstruction_test.cpp)
 

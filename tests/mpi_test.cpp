@@ -9,9 +9,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
+#include <vector>
 
 #include "fvr/distributed.h"
 #include "fvr/error.h"
+#include "fvr/phantom.h"
 #include "fvr/spectrum.h"
 #include "random_geometry.h"
 
@@ -131,6 +134,61 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
   if (rank() == 0)
     std::printf("[ distributed ] %d ranks, %ld cases: worst relative difference %.2e\n", ranks(),
                 cases, worst);
+}
+
+// Band-limited blobs: the spectrum's shell peaks, combined over the slabs, choose the same short
+// period for every view as one process does (first_period_factor), single views and batches.
+TEST(Distributed, BandLimitedViewsTakeTheShortPeriodOfOneProcess) {
+  const long seed = env_or("FVR_MPI_SEED", 1), cases = env_or("FVR_MPI_CASES", 8) / 2;
+  long shorter = 0;
+  for (long c = 0; c < cases; ++c) {
+    Rng r(static_cast<unsigned long>(seed * 104729 + c));
+    VolumeGeometry g;
+    g.size = {r.integer(40, 48), r.integer(40, 48), r.integer(40, 48)};
+    g.spacing = {r.uniform(0.9, 1.1), r.uniform(0.9, 1.1), r.uniform(0.9, 1.1)};
+    g.direction = random_frame(r);
+    double side = 0;
+    for (int a = 0; a < 3; ++a) side = std::max(side, g.size[a] * g.spacing[a]);
+    const Volume v = sample_blobs(random_blobs(g, 3, static_cast<unsigned>(c), true), g);
+    SpectrumOptions o;
+    o.threads = 1;
+    o.precision = r.chance(0.5) ? Precision::single : Precision::double_;
+    const DistributedSpectrum dist(
+        MPI_COMM_WORLD, slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
+    std::optional<Spectrum> whole;
+    if (rank() == 0) whole.emplace(v, o);
+    std::vector<View> views;
+    for (int k = 0; k < 3; ++k) views.push_back(random_view(r, g, 60));
+    std::vector<ProjectStats> one(views.size());
+    std::vector<Image> expected;
+    if (rank() == 0)
+      for (std::size_t k = 0; k < views.size(); ++k)
+        expected.push_back(whole->project(views[k], {}, &one[k]));
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      ProjectStats st;
+      const Image a = dist.project(views[k], {}, &st);
+      if (rank() != 0) continue;
+      EXPECT_LE(relative_difference(a, expected[k]), 1e-6) << "case " << c << " view " << k;
+      EXPECT_EQ(st.period, one[k].period) << "case " << c << " view " << k;
+      if (st.period < 2 * side * (1 - 1e-9)) ++shorter;
+    }
+    std::vector<ProjectStats> batch(views.size());
+    dist.project(
+        views,
+        [&](std::size_t i, Image&& img, const ProjectStats& st) {
+          batch[i] = st;
+          EXPECT_LE(relative_difference(img, expected[i]), 1e-6) << "case " << c << " batch " << i;
+        },
+        {}, c % 2 == 0);
+    if (rank() == 0) {
+      for (std::size_t k = 0; k < views.size(); ++k) {
+        EXPECT_EQ(batch[k].period, one[k].period) << "case " << c << " batch view " << k;
+      }
+    }
+  }
+  if (rank() == 0) {
+    EXPECT_GT(shorter, 0) << "no view took a short period";
+  }
 }
 
 TEST(Distributed, EveryRankGetsTheSameError) {

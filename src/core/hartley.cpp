@@ -9,6 +9,7 @@
 // The Fourier transform F = A + iB of real data has H(m) = A - B and H(-m) = A + B, which is how
 // the centring shift and the view's phase are applied to Hartley values.
 #include <cmath>
+#include <mutex>
 #include <numbers>
 
 #include "fvr/memory.h"
@@ -222,6 +223,30 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
       for (long y = 0; y < My; ++y)
         for (long t = 0; t < G.tail; ++t) *G.at(Mx + t, y, z) = *G.at(t % Mx, y, z);
   });
+
+  // Shell peaks of the Fourier spectrum's half m_x >= 0, as the Fourier path's:
+  // |F(m)|^2 = (H(m)^2 + H(-m)^2) / 2
+  std::mutex merging;
+  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+    ShellPeaks mine;
+    for (long z = z0; z < z1; ++z) {
+      const double rz = axis_radius(z, Mz);
+      for (long y = 0; y < My; ++y) {
+        const double ry = axis_radius(y, My);
+        const T *row = G.at(0, y, z), *mirror = G.at(0, reflect(y, My), reflect(z, Mz));
+        mine.add_row(ry * ry + rz * rz, Mx, Mx / 2 + 1, [&](long x) {
+          const double h = row[x], hm = mirror[reflect(x, Mx)];
+          return 0.5 * (h * h + hm * hm);
+        });
+      }
+    }
+    const std::lock_guard lock(merging);
+    G.peaks.merge(mine);
+  });
+  // (the sample at 0 of the grid, as the Fourier grid's: the continuous transform over the
+  // voxel volume)
+  G.peaks.dc = std::abs(transform_at(G, kernel, vol.geometry(), Vec3{0, 0, 0})) /
+               voxel_volume(vol.geometry());
   return grid;
 }
 

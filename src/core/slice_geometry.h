@@ -19,6 +19,7 @@
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
+#include "period.h"
 #include "spectrum_grid.h"
 
 namespace fvr::detail {
@@ -34,72 +35,8 @@ struct SliceGeometry {
   double scale = 1;                                  // voxel volume x frequency cell
   std::array<bool, 3> halve_face{};                  // Nyquist faces sampled twice on this grid
   double d1 = 0, d2 = 0;                             // frequency step along each image axis
+  double margin = 0;  // world distance between the image and the projection's nearest copy
 };
-
-// Transform size (pixels) of one image axis. The 2-D transform folds the projection with its
-// period, and the band-limited projection has slowly decaying tails (docs/math.md, "The
-// period"): the copies of the projection's support [lo, hi] shifted by the period must miss
-// the image [-0.5, size - 0.5] by `margin` pixels, and the period is at least `factor_extent`
-// (twice the volume's largest side: the paper's twice-dense slice, section 5.2.1). Returned
-// as a double, before rounding to an FFT size, so that the caller can check what it costs
-// before anything is allocated.
-inline double period_needed(double lo, double hi, int size, double factor_extent, double margin) {
-  return std::max(
-      {static_cast<double>(size), factor_extent, size - 0.5 - lo + margin, hi + 0.5 + margin});
-}
-
-// Largest period (pixels) of a slice axis: beyond it no slice fits in any memory.
-constexpr double kMaxPeriod = 1 << 28;
-
-// Estimated fold error of a view's image (relative max), from the largest slice sample on the
-// boundary of the integration region over the frequency cell (`boundary_f0`: the boundary's
-// largest sample relative to the sample at 0, times the projection's integral f0 = F(0)), the
-// image's peak, the volume's largest side and the period:
-// fold ~ C boundary f0 / (peak side^2) (side / period)^2. C = 70 bounds what was measured
-// against the independent reference on every shared volume (docs/accuracy.md) with a margin.
-// (In this product the sample at 0 cancels: lit slices whose sample at 0 vanishes keep it.)
-inline double fold_estimate(double boundary_f0, double peak, double side, double period) {
-  if (!(peak > 0) || !(side > 0)) return 0;
-  const double q = period / side;
-  return 70 * boundary_f0 / (peak * side * side) / (q * q);
-}
-
-inline std::string format_count(double n) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3g", n);
-  return b;
-}
-
-// Period (pixels, as a double) of a view's image axis e (size pixels) for a volume whose
-// largest side is `side` (see period_needed).
-inline double axis_period_needed(const VolumeGeometry& geom, const View& view, Vec3 e, int size,
-                                 double factor, double side) {
-  const double ps = view.pixel_spacing;
-  const double c = dot(e, geom.center() - view.pixel_center(0, 0)) / ps;
-  const double h = geom.projected_half_extent(e) / ps;
-  return period_needed(c - h, c + h, size, factor * side / ps,
-                       std::max(2.0, (factor - 1) * side / ps));
-}
-
-// Periods {L1, L2} of a view's slice along right and down, as doubles (see period_needed).
-inline std::array<double, 2> slice_period_needed(const VolumeGeometry& geom, const View& view,
-                                                 double factor) {
-  const double side = largest_side(geom);
-  return {axis_period_needed(geom, view, view.right, view.width, factor, side),
-          axis_period_needed(geom, view, -view.up, view.height, factor, side)};
-}
-
-// The FFT sizes of those periods; throws fvr::Error when they are beyond any memory.
-inline std::array<int, 2> slice_period(const std::array<double, 2>& need) {
-  std::array<int, 2> L{};
-  for (int i = 0; i < 2; ++i) {
-    if (!(need[i] <= kMaxPeriod))
-      throw MemoryError("the slice of this view would need a period of " + format_count(need[i]) +
-                        " pixels; use a larger pixel spacing");
-    L[i] = static_cast<int>(fft_size(static_cast<std::int64_t>(std::ceil(need[i] - 1e-9))));
-  }
-  return L;
-}
 
 // Index frequency (cycles per voxel) of a world frequency: kappa = diag(spacing) D^T eta.
 inline Vec3 index_frequency(const VolumeGeometry& geom, Vec3 eta) {
@@ -136,6 +73,7 @@ inline SliceGeometry make_slice_geometry(const VolumeGeometry& geom,
   s.step2 = index_frequency(geom, d2 * e2);
   s.d1 = d1;
   s.d2 = d2;
+  s.margin = period_margin(geom, view, period);
 
   // Phase that moves the transform's origin from the centre voxel to pixel (0, 0)
   const Vec3 r = origin_pixel - centre_world(geom, centre);

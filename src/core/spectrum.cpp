@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 #include <type_traits>
 #include <variant>
@@ -10,6 +11,7 @@
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
+#include "period.h"
 #include "slice_probe.h"
 #include "spectrum_grid.h"
 #include "taps.h"
@@ -223,6 +225,52 @@ void fill_ghosts(SpectrumGrid<T>& G, int threads) {
 template void fill_ghosts<float>(SpectrumGrid<float>&, int);
 template void fill_ghosts<double>(SpectrumGrid<double>&, int);
 
+template <typename T>
+ShellPeaks own_shell_peaks(const SpectrumGrid<T>& G, int threads) {
+  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
+  ShellPeaks all;
+  std::mutex merging;
+  parallel_for(G.owned, threads, [&](std::int64_t l0, std::int64_t l1) {
+    ShellPeaks mine;
+    for (long l = l0; l < l1; ++l) {
+      const double rz = axis_radius((G.z_first + l) % Mz, Mz);
+      for (long y = 0; y < My; ++y) {
+        const double ry = axis_radius(y, My);
+        const std::complex<T>* row = G.at(0, y, l);
+        mine.add_row(ry * ry + rz * rz, Mx, Mx / 2 + 1, [&](long x) { return std::norm(row[x]); });
+      }
+    }
+    const std::lock_guard lock(merging);
+    all.merge(mine);
+  });
+  return all;
+}
+
+template <typename T>
+std::complex<double> zero_sample_part(const SpectrumGrid<T>& G, const Kernel& kernel) {
+  const int w = kernel.width();
+  double weights[16];
+  const long m0 = kernel.taps(0.0, weights);  // the same taps on every axis
+  const long My = G.padded[1], Mz = G.padded[2];
+  const long first_z = ((m0 % Mz) + Mz) % Mz - G.z_first;
+  if (first_z < 0 || first_z >= G.owned) return 0;  // another slab's sample
+  std::complex<double> sum = 0;
+  for (int tz = 0; tz < w; ++tz)
+    for (int ty = 0; ty < w; ++ty) {
+      const long y = ((m0 + ty) % My + My) % My;
+      const long plane = G.slab() ? first_z + tz : (first_z + tz) % Mz;
+      const std::complex<T>* p = G.at(m0, y, plane);
+      for (int tx = 0; tx < w; ++tx)
+        sum += weights[tz] * weights[ty] * weights[tx] * std::complex<double>(p[tx]);
+    }
+  return sum;
+}
+
+template ShellPeaks own_shell_peaks<float>(const SpectrumGrid<float>&, int);
+template ShellPeaks own_shell_peaks<double>(const SpectrumGrid<double>&, int);
+template std::complex<double> zero_sample_part<float>(const SpectrumGrid<float>&, const Kernel&);
+template std::complex<double> zero_sample_part<double>(const SpectrumGrid<double>&, const Kernel&);
+
 Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings) {
   settings = choose_settings(options);
   if (options.custom_kernel) {
@@ -291,6 +339,8 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
 
   // Hermitian ghost columns: G(m) = conj G(-m), periodic in every axis
   fill_ghosts(G, threads);
+  G.peaks = own_shell_peaks(G, threads);
+  G.peaks.dc = std::abs(zero_sample_part(G, kernel));
   report("transform", 1);
   return grid;
 }
@@ -323,15 +373,18 @@ double period_target(const SpectrumOptions& options) {
 }
 
 Image project_for_tolerance(const ViewRender& render, const View& view,
-                            const ProjectOptions& options, double factor, double target,
-                            Precision precision, std::size_t memory_limit,
+                            const ProjectOptions& options, double first, double factor,
+                            double target, Precision precision, std::size_t memory_limit,
                             const VolumeGeometry& geom, ProjectStats& st, std::size_t available) {
-  Image img = render(factor, st);
-
+  Image img = render(first, st);
   // The slice period for the tolerance: the fold of the projection's tails, estimated from the
-  // slice's boundary (docs/math.md, "The period"), falls with the square of the period
+  // slice's boundary (docs/math.md, "The period"), falls with the square of the period. Filtered
+  // views keep the period they start at (the estimate does not hold for them: a high-pass
+  // image's peak is no measure of its tails).
   const bool plain =
       !options.filter.active() && options.level == 0 && options.energy_threshold == 0;
+  // A shorter margin than the settings' that the slice's boundary turned out not to allow
+  if (plain && first < factor && !(st.fold_estimate <= target)) img = render(factor, st);
   if (target > 0 && plain && st.fold_estimate > target) {
     // Grown with the square root of the excess, within the period budget (slice memory)
     const double samples = std::pow(st.period / view.pixel_spacing, 2);
@@ -372,7 +425,8 @@ struct Spectrum::Impl {
   Kernel kernel;
   int threads;
   std::size_t memory_limit;
-  double target_error = 0;  // fold error the period is chosen for; 0: the settings' period
+  double target_error = 0;     // fold error the period is chosen for; 0: the settings' period
+  double kernel_l1_cubed = 0;  // the bound of a sample by its taps' largest magnitude
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>,
                std::unique_ptr<detail::HartleyGrid<float>>,
                std::unique_ptr<detail::HartleyGrid<double>>>
@@ -407,6 +461,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                       options.threads > 0 ? options.threads : hardware_threads(),
                                       options.memory_limit,
                                       0,
+                                      0,
                                       {}});
   const bool single = settings.precision == Precision::single;
   if (settings.transform == Transform::hartley) {
@@ -427,6 +482,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                                              settings, impl_->threads, options);
   }
   impl_->target_error = detail::period_target(options);
+  impl_->kernel_l1_cubed = std::pow(detail::kernel_l1(kernel), 3);
 }
 
 Spectrum::~Spectrum() = default;
@@ -443,10 +499,18 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
         },
         impl_->grid);
   };
+  const double first = std::visit(
+      [&](const auto& grid) {
+        return detail::first_period_factor(grid->peaks, impl_->kernel_l1_cubed,
+                                           impl_->kernel.width(), grid->padded,
+                                           impl_->settings.precision, impl_->geometry, view,
+                                           options, impl_->settings.period, impl_->target_error);
+      },
+      impl_->grid);
   ProjectStats local;
   return detail::project_for_tolerance(
-      render, view, options, impl_->settings.period, impl_->target_error, impl_->settings.precision,
-      impl_->memory_limit, impl_->geometry, stats ? *stats : local);
+      render, view, options, first, impl_->settings.period, impl_->target_error,
+      impl_->settings.precision, impl_->memory_limit, impl_->geometry, stats ? *stats : local);
 }
 
 void Spectrum::project(const std::vector<View>& views,

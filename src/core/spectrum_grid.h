@@ -21,6 +21,7 @@
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
+#include "shell_peaks.h"
 
 namespace fvr::detail {
 
@@ -146,6 +147,7 @@ struct SpectrumGrid {
   // are this slab's (the others are resampled elsewhere). A whole grid: 0, M_z, M_z.
   long z_first = 0, z_stored = 0, owned = 0;
   HugeArray<std::complex<T>> data;
+  ShellPeaks peaks;  // of the whole spectrum (a slab's: combined over the slabs)
 
   // Element (m_x, m_y, stored plane s); m_x may be in [-ghost, M_x/2 + ghost], m_y in range,
   // s in [0, z_stored) (m_z itself for a whole grid).
@@ -167,6 +169,13 @@ struct SpectrumGrid {
   mutable std::map<std::array<int, 2>, Plan<T>> c2r_plans;
 };
 
+// The shell peaks of the grid's own planes (shell_peaks.h), and its part of the interpolated
+// sample at frequency 0 (on a slab, that of the slab owning the sample; zero elsewhere).
+template <typename T>
+ShellPeaks own_shell_peaks(const SpectrumGrid<T>& G, int threads);
+template <typename T>
+std::complex<double> zero_sample_part(const SpectrumGrid<T>& G, const Kernel& kernel);
+
 // The Hartley path (paper section 5.1): the true 3-D discrete Hartley transform (cas kernel) of
 // the padded, premultiplied volume, centred on voxel c like SpectrumGrid, all M_x columns plus
 // a periodic tail of `tail` columns so vector loads never wrap; x fastest.
@@ -176,6 +185,7 @@ struct HartleyGrid {
   long tail = 16;
   long row = 0;  // M_x + tail
   HugeArray<T> data;
+  ShellPeaks peaks;
   T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
 
   // 2-D Hartley transforms, one plan per size (L2, L1); the lock guards the map only.
@@ -237,14 +247,15 @@ double period_target(const SpectrumOptions& options);
 // Renders a view at a period factor (throwing MemoryError where its slice does not fit).
 using ViewRender = std::function<Image(double period_factor, ProjectStats& stats)>;
 
-// A view for the tolerance `target` (0: at `factor` alone): rendered at `factor`, then, where
-// its estimated fold exceeds the target, again at a longer period within the slice budget (the
-// memory limit, or half the memory `available`, 0: available_memory()) and the memory limit
-// (Spectrum::project; the distributed spectrum's ranks run it in step, on an agreed
-// `available`).
+// A view for the tolerance `target` (0: at `factor` alone): rendered at `first` (<= factor:
+// first_period_factor, period.h), at `factor` where that estimated fold exceeds the target,
+// then, where its estimated fold exceeds the target, again at a longer period within the slice
+// budget (the memory limit, or half the memory `available`, 0: available_memory()) and the
+// memory limit (Spectrum::project; the distributed spectrum's ranks run it in step, on an
+// agreed `available`).
 Image project_for_tolerance(const ViewRender& render, const View& view,
-                            const ProjectOptions& options, double factor, double target,
-                            Precision precision, std::size_t memory_limit,
+                            const ProjectOptions& options, double first, double factor,
+                            double target, Precision precision, std::size_t memory_limit,
                             const VolumeGeometry& geom, ProjectStats& stats,
                             std::size_t available = 0);
 

@@ -54,7 +54,8 @@ inline float fold_stats(const SliceGrid& s, const VolumeGeometry& geom, const Im
   for (float p : img.pixels) peak = std::max(peak, std::abs(p));
   stats.boundary_ratio = boundary;
   stats.period = std::min(s.L1, s.L2) * img.pixel_spacing;
-  stats.fold_estimate = fold_estimate(boundary_f0, peak, largest_side(geom), stats.period);
+  stats.fold_estimate =
+      fold_estimate(boundary_f0, peak, largest_side(geom), stats.period, s.margin);
   return peak;
 }
 

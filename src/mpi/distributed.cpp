@@ -18,7 +18,9 @@
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
+#include "period.h"
 #include "spectrum_grid.h"
+#include "taps.h"
 #include "view_slice.h"
 
 namespace fvr {
@@ -322,6 +324,14 @@ std::unique_ptr<SpectrumGrid<T>> build_slab(MPI_Comm comm, const VolumeSlab& sla
   });
   exchange_ghost_columns(comm, G, P);
   exchange_ghost_planes(comm, G, P);
+
+  // The shell peaks over all slabs, and the sample at 0 from the slab that owns it
+  G.peaks = detail::own_shell_peaks(G, threads);
+  MPI_Allreduce(MPI_IN_PLACE, G.peaks.peak2.data(), detail::ShellPeaks::kShells, MPI_DOUBLE,
+                MPI_MAX, comm);
+  std::complex<double> dc = detail::zero_sample_part(G, kernel);
+  MPI_Allreduce(MPI_IN_PLACE, &dc, 2, MPI_DOUBLE, MPI_SUM, comm);
+  G.peaks.dc = std::abs(dc);
   report("transform", 1);
   return grid;
 }
@@ -521,6 +531,15 @@ Limits agreed_limits(const DistributedSpectrum::Impl& I, const ProjectOptions& o
                                           : available};
 }
 
+// The period factor a view starts at (first_period_factor), the same on every rank.
+template <typename T>
+double first_factor(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
+                    const ProjectOptions& options) {
+  return detail::first_period_factor(G.peaks, std::pow(detail::kernel_l1(I.kernel), 3),
+                                     I.kernel.width(), G.padded, I.settings.precision, I.geometry,
+                                     view, options, I.settings.period, I.target);
+}
+
 template <typename T>
 Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
                   const ProjectOptions& options, ProjectStats& st) {
@@ -531,9 +550,9 @@ Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
     return render_once(I, G, view, options, factor, limits.slice, s);
   };
   ++I.views;
-  return detail::project_for_tolerance(render, view, options, I.settings.period, I.target,
-                                       I.settings.precision, I.memory_limit, I.geometry, st,
-                                       limits.available);
+  return detail::project_for_tolerance(render, view, options, first_factor(I, G, view, options),
+                                       I.settings.period, I.target, I.settings.precision,
+                                       I.memory_limit, I.geometry, st, limits.available);
 }
 
 // Nonblocking reductions of n complex values onto rank 0, in pieces whose counts fit an int;
@@ -573,6 +592,7 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
   detail::Workspace<T>* work[2] = {w0.operator->(), w1.operator->()};
   struct Pending {
     std::size_t index = 0;
+    double first = 0;  // the period factor it was resampled at
     detail::SliceGrid s;
     std::vector<MPI_Request> requests;
   };
@@ -601,9 +621,9 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
       return render_once(I, G, view, options, factor, limits.slice, s);
     };
     ++I.views;
-    Image img = detail::project_for_tolerance(render, view, options, I.settings.period, I.target,
-                                              I.settings.precision, I.memory_limit, I.geometry, st,
-                                              limits.available);
+    Image img = detail::project_for_tolerance(render, view, options, p.first, I.settings.period,
+                                              I.target, I.settings.precision, I.memory_limit,
+                                              I.geometry, st, limits.available);
     collective(I.comm, [&] {
       if (I.rank == 0) sink(p.index, std::move(img), st);
     });
@@ -613,10 +633,11 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
     for (std::size_t i = 0; i < views.size(); ++i) {
       next = Pending{};
       next.index = i;
+      next.first = first_factor(I, G, views[i], options);
       detail::Workspace<T>& w = *work[pipelined ? i % 2 : 0];
       collective(I.comm, [&] {
-        next.s = detail::fourier_view_slice(G, I.kernel, I.geometry, views[i], options,
-                                            I.settings.period, limits.slice);
+        next.s = detail::fourier_view_slice(G, I.kernel, I.geometry, views[i], options, next.first,
+                                            limits.slice);
         const std::size_t count = static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1),
                           plane = I.rank == 0 ? static_cast<std::size_t>(next.s.L2) * next.s.L1 : 0;
         if (pipelined)  // two views' slices at once

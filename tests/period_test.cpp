@@ -1,0 +1,199 @@
+// The period of a view's slice chosen for the tolerance (docs/math.md, "The period"): volumes
+// whose spectrum is negligible at its Nyquist faces (band-limited blobs) render at a period of
+// about the image, without the margin for tails they do not have, and still meet the tolerance
+// against the closed-form projections; volumes cut at their borders keep the margin of twice
+// the volume's side; a slice whose boundary turns out larger than predicted renders again at
+// the settings' period. FVR_PERIOD_SEED, FVR_PERIOD_CASES.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "blob_cases.h"
+#include "core/period.h"
+#include "core/shell_peaks.h"
+#include "core/spectrum_grid.h"
+#include "fvr/spectrum.h"
+#include "random_geometry.h"
+
+using namespace fvr;
+using test_support::env_or;
+using test_support::random_frame;
+using test_support::Rng;
+
+namespace {
+
+// The largest side of a volume (world units): the period factor's unit.
+double side_of(const VolumeGeometry& g) {
+  return detail::largest_side(g);
+}
+
+// A random grid of 36 to 56 voxels per axis, spacings 0.7 to 1.6, in a random frame.
+VolumeGeometry random_grid(Rng& r) {
+  VolumeGeometry g;
+  for (int a = 0; a < 3; ++a) {
+    g.size[a] = r.integer(36, 56);
+    g.spacing[a] = r.uniform(0.7, 1.6);
+  }
+  g.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
+  g.direction = random_frame(r);
+  return g;
+}
+
+// A random direction and roll, the image holding the whole projection (so that its peak is the
+// projection's), pixels 0.8 to 1.1 times the finest voxel spacing.
+View whole_view(Rng& r, const VolumeGeometry& g) {
+  ViewRequest q;
+  q.direction = r.direction();
+  Vec3 up = r.direction();
+  while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
+  q.up = normalized(up - dot(up, q.direction) * q.direction);
+  q.pixel_spacing = g.min_spacing() * r.uniform(0.8, 1.1);
+  const Vec3 right = cross(q.direction, q.up);
+  q.width = static_cast<int>(std::ceil(2 * g.projected_half_extent(right) / q.pixel_spacing)) + 4;
+  q.height = static_cast<int>(std::ceil(2 * g.projected_half_extent(q.up) / q.pixel_spacing)) + 4;
+  return resolve_view(q, g);
+}
+
+// One to five blobs the grid and the image resolve: standard deviations 2.2 to 2.9 voxel
+// spacings along the grid's axes (the image's pixels are at most 1.1 times the finest spacing),
+// centres 6 standard deviations inside.
+std::vector<GaussianBlob> resolved_blobs(Rng& r, const VolumeGeometry& g) {
+  std::vector<GaussianBlob> blobs(static_cast<std::size_t>(r.integer(1, 5)));
+  for (GaussianBlob& b : blobs) {
+    Vec3 sigma, idx;
+    for (int a = 0; a < 3; ++a) {
+      sigma[a] = 2.2 * g.spacing[a] * r.uniform(1, 1.3);
+      const double lo = 6 * sigma[a] / g.spacing[a];
+      idx[a] = r.uniform(lo, static_cast<double>(g.size[a] - 1) - lo);
+    }
+    b.amplitude = r.uniform(0.5, 2);
+    b.mean = g.world(idx);
+    const Mat3& D = g.direction;
+    for (int p = 0; p < 3; ++p)
+      for (int q = 0; q < 3; ++q) {
+        b.covariance.m[p][q] = 0;
+        for (int a = 0; a < 3; ++a)
+          b.covariance.m[p][q] += D.m[p][a] * sigma[a] * sigma[a] * D.m[q][a];
+      }
+  }
+  return blobs;
+}
+
+}  // namespace
+
+// Every sample of a row counts in the shell of its radius or an outer one, never an inner one:
+// the peaks beyond a radius bound every sample at that radius or more.
+TEST(ShellPeaks, EverySampleCountsInItsShellOrAnOuterOne) {
+  Rng r(static_cast<unsigned long>(env_or("FVR_PERIOD_SEED", 1993)));
+  const long cases = env_or("FVR_PERIOD_CASES", 40) * 50;
+  for (long c = 0; c < cases; ++c) {
+    const long Mx = r.integer(2, 400);
+    const double ry = r.uniform(0, 0.5), rz = r.uniform(0, 0.5);
+    const long count = Mx / 2 + 1, hot = r.integer(0, count - 1);
+    detail::ShellPeaks p;
+    p.add_row(ry * ry + rz * rz, Mx, count, [&](long x) { return x == hot ? 4.0 : 0.0; });
+    const double u = static_cast<double>(hot) / Mx;
+    const double radius = std::sqrt(u * u + ry * ry + rz * rz);
+    ASSERT_EQ(p.beyond(radius), 2) << "Mx " << Mx << " x " << hot << " r " << radius;
+    // and nothing in the shells inside it
+    for (int b = 0; b < detail::ShellPeaks::shell(radius); ++b) ASSERT_EQ(p.peak2[b], 0);
+  }
+}
+
+// Band-limited blobs at random geometry and views: the default tolerance (1e-3) and 1e-4, both
+// precisions. The image is within the tolerance of the closed-form projection, the slice's own
+// estimate of its fold within the target, and at 1e-3 the period shorter than twice the
+// volume's side (the settings' factor) for most views.
+TEST(Period, BandLimitedBlobsRenderAtAShortPeriodWithinTheTolerance) {
+  const unsigned long seed = static_cast<unsigned long>(env_or("FVR_PERIOD_SEED", 1993));
+  const long cases = env_or("FVR_PERIOD_CASES", 40);
+  Rng r(seed);
+  long shorter = 0, checked = 0, at_default = 0;
+  double worst = 0;
+  for (long c = 0; c < cases && !HasFailure(); ++c) {
+    SCOPED_TRACE("seed " + std::to_string(seed) + ", case " + std::to_string(c));
+    const VolumeGeometry g = random_grid(r);
+    const std::vector<GaussianBlob> blobs = resolved_blobs(r, g);
+    SpectrumOptions opt;
+    opt.tolerance = r.chance(0.5) ? 0 : (r.chance(0.5) ? 1e-3 : 1e-4);
+    if (opt.tolerance == 0 && r.chance(0.5)) opt.precision = Precision::double_;
+    opt.threads = static_cast<int>(r.integer(1, 2));
+    const Spectrum spectrum(sample_blobs(blobs, g), opt);
+    const double allowed = opt.tolerance > 0 ? opt.tolerance : 1e-3;
+    for (int k = 0; k < 2; ++k) {
+      const View view = whole_view(r, g);
+      ProjectStats st;
+      const Image img = spectrum.project(view, {}, &st);
+      const double e = cases::relative_error(img, blob_projection(blobs, view));
+      EXPECT_LE(e, allowed) << g.size[0] << "x" << g.size[1] << "x" << g.size[2] << " view "
+                            << view.width << "x" << view.height << " period " << st.period;
+      EXPECT_LE(st.fold_estimate, allowed);
+      worst = std::max(worst, e / allowed);
+      ++checked;
+      if (allowed == 1e-3) {
+        ++at_default;
+        if (st.period < 2 * side_of(g) * (1 - 1e-9)) ++shorter;
+      }
+    }
+  }
+  std::printf(
+      "[ period ] seed %lu: %ld views, %ld of the %ld at 1e-3 at a period below twice the "
+      "side, worst error %.2f of the tolerance\n",
+      seed, checked, shorter, at_default, worst);
+  EXPECT_EQ(checked, 2 * cases);
+  EXPECT_GE(shorter, at_default * 3 / 4);
+}
+
+// A volume cut at its borders (white noise, non-zero to the edges) carries its energy to the
+// Nyquist faces: every view keeps the settings' margin, a period of at least twice the side.
+TEST(Period, CutBordersKeepTwiceTheSide) {
+  Rng r(static_cast<unsigned long>(env_or("FVR_PERIOD_SEED", 1993)) + 1);
+  for (int c = 0; c < 4; ++c) {
+    const VolumeGeometry g = random_grid(r);
+    Volume v(g.size, g.spacing, g.origin, g.direction);
+    for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
+    const Spectrum spectrum(v);
+    for (int k = 0; k < 3; ++k) {
+      const View view = whole_view(r, g);
+      ProjectStats st;
+      spectrum.project(view, {}, &st);
+      EXPECT_GE(st.period, 2 * side_of(g) * (1 - 1e-9)) << "case " << c << " view " << k;
+    }
+  }
+}
+
+// The period search: a first render at a shorter period whose slice shows a fold above the
+// target renders again at the settings' factor (and grows from there); one within the target
+// is kept; filtered views keep the period they start at.
+TEST(Period, AFoldAboveTheTargetRendersAgainAtTheSettingsFactor) {
+  VolumeGeometry g;
+  g.size = {32, 32, 32};
+  View view;
+  view.width = view.height = 40;
+  for (const double first_fold : {1e-2, 1e-4}) {
+    for (const bool filtered : {false, true}) {
+      std::vector<double> asked;
+      const detail::ViewRender render = [&](double factor, ProjectStats& st) {
+        asked.push_back(factor);
+        st = ProjectStats{};
+        st.period = factor * 32;
+        st.fold_estimate = asked.size() == 1 ? first_fold : 1e-5;
+        return Image(view.width, view.height, 1);
+      };
+      ProjectOptions po;
+      if (filtered) po.filter = FrequencyFilter::parse("lowpass:0.2", 0);
+      ProjectStats st;
+      detail::project_for_tolerance(render, view, po, 1.2, 2, 1e-3, Precision::single, 0, g, st);
+      const bool again = first_fold > 1e-3 && !filtered;
+      ASSERT_EQ(asked.size(), again ? 2u : 1u) << first_fold << (filtered ? " filtered" : "");
+      EXPECT_EQ(asked[0], 1.2);
+      if (again) {
+        EXPECT_EQ(asked[1], 2);
+        EXPECT_EQ(st.period, 64);
+        EXPECT_TRUE(st.tolerance_met);
+      }
+    }
+  }
+}
