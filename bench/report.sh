@@ -71,7 +71,10 @@ dat=$(mktemp)
   echo
   echo "Worst error: the largest of the blob, noise and real-volume columns of \`docs/accuracy.md\`"
   echo "for the same kernel, width and padding. Batch: \`Spectrum::project(views)\` (what \`--orbit\`"
-  echo "uses), views per second over the whole batch."
+  echo "uses), views per second over the whole batch. A kernel given explicitly keeps the period of"
+  echo "twice the volume's side for every view; the last two rows are the tolerances' own choices"
+  echo '(`--tolerance 1e-5`, then the default), whose periods follow the data (`docs/math.md`,'
+  echo '"The period"; at 1e-5 the blob phantom keeps the margin of the side).'
   echo
   echo "| kernel | width | padding | precision | fourier ms (p10–p90) | views/s | batch views/s | worst error |"
   echo "|---|---|---|---|---|---|---|---|"
@@ -95,9 +98,12 @@ dat=$(mktemp)
 Profiled with `perf record` on `fvr bench`; each step below removed a measured cost.
 
 - **Only what is needed is sampled**: the Hermitian half of the slice, only inside the
-  volume's Nyquist box, at a period of twice the volume's largest side (512 × 257 samples for a
-  512 × 512 view of 256³). The 2-D inverse transform is one FFTW complex-to-real plan per size,
-  made once and reused.
+  volume's Nyquist box, at the period the data need (`docs/math.md`, "The period"): for the
+  band-limited blob phantom the image's own size, 512 × 257 samples for every 512 × 512 view of
+  256³ (twice the volume's side with its margin, 640² to 750², before 2026-12-16: 9.1 to 9.4 ms
+  per view against 5.1 to 5.8 in runs side by side); real volumes cut at their borders keep
+  the margin. The 2-D inverse transform is one FFTW complex-to-real plan per size, made once
+  and reused.
 - **Weights from polynomials**: each tap's weight is a Chebyshev-fitted polynomial in the
   sample's fractional position (degree 8 for float work, 12 for double), all taps of an axis at
   once with vector Horner steps.
@@ -105,6 +111,13 @@ Profiled with `perf record` on `fvr bench`; each step below removed a measured c
   written with fixed-size SIMD vectors: each of the m² rows of a sample is one vector load and
   one fused multiply-add; the x weights are applied once at the end. The resampler is compiled
   for AVX-512, AVX2+FMA and baseline x86-64 and the CPU picks at load time.
+- **Compiled widths** (`src/core/width_dispatch.h`): a function per width for the widths the
+  accuracy table and the kernels' defaults choose (1–8 and 10); widths 9 and 11–16, reached
+  only by `--kernel-width`, share one that reads the width at run time on 16-lane vectors.
+  Measured 2026-12-16 (192³ → 384², float, 2 threads, medians of 3 runs of 20 views): width 9
+  16.5 ms against 21.3 ms compiled for it, 12: 22.0 against 19.5, 16: 35.1 against 35.4; the
+  default width 5 unchanged. The three resampler files then compile in 250 s of CPU instead of
+  750 s (the Hartley row also inlines its line code once instead of three times).
 - **Memory**: the spectrum lives on 2 MiB transparent huge pages (without them the m² rows of a
   sample jump across pages); the taps of the sample 8 ahead are prefetched (the
   pattern is one the hardware prefetchers do not follow; this alone took 4.3 ms to 3.5 ms at

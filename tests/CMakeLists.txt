@@ -49,6 +49,7 @@ fvr_test(thread_safety_test thread_safety_test.cpp)
 fvr_test(width_test width_test.cpp)
 fvr_test(tolerance_sweep_test tolerance_sweep_test.cpp)
 fvr_test(period_test period_test.cpp)
+target_link_libraries(period_test PRIVATE PkgConfig::FFTW3)
 fvr_test(adjoint_test adjoint_test.cpp)
 fvr_test(reconstruction_test reconstruction_test.cpp)
 

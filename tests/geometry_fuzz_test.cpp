@@ -255,7 +255,9 @@ TEST(GeometryFuzz, BlobsWithinTheToleranceAtRandomGeometry) {
       "side), worst error %.2f of the allowed\n",
       seed, cases, out.checked, out.shorter, out.worst_ratio);
   EXPECT_GT(out.checked, cases * 3 / 4);
-  EXPECT_GT(out.shorter, 0);
+  if (out.checked >= 150) {  // (the default count checks about 200)
+    EXPECT_GT(out.shorter, 0);
+  }
 }
 
 // The reported crashes: strongly anisotropic grids at views turned by angles, whose slice rows

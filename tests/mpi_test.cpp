@@ -158,7 +158,18 @@ TEST(Distributed, BandLimitedViewsTakeTheShortPeriodOfOneProcess) {
     std::optional<Spectrum> whole;
     if (rank() == 0) whole.emplace(v, o);
     std::vector<View> views;
-    for (int k = 0; k < 3; ++k) views.push_back(random_view(r, g, 60));
+    for (int k = 0; k < 3; ++k) {
+      // A random direction, the image holding the whole projection (a cropped one keeps p = 2)
+      ViewRequest q;
+      q.direction = r.direction();
+      Vec3 up = r.direction();
+      while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
+      q.up = normalized(up - dot(up, q.direction) * q.direction);
+      const Vec3 right = cross(q.direction, q.up);
+      q.width = static_cast<int>(std::ceil(2 * g.projected_half_extent(right))) + 4;
+      q.height = static_cast<int>(std::ceil(2 * g.projected_half_extent(q.up))) + 4;
+      views.push_back(resolve_view(q, g));
+    }
     std::vector<ProjectStats> one(views.size());
     std::vector<Image> expected;
     if (rank() == 0)

@@ -14,6 +14,7 @@
 #include "core/period.h"
 #include "core/shell_peaks.h"
 #include "core/spectrum_grid.h"
+#include "core/taps.h"
 #include "fvr/spectrum.h"
 #include "random_geometry.h"
 
@@ -146,21 +147,52 @@ TEST(Period, BandLimitedBlobsRenderAtAShortPeriodWithinTheTolerance) {
   EXPECT_GE(shorter, at_default * 3 / 4);
 }
 
+// The factor a view starts at, from the spectrum grid the default options build for `v`.
+double first_factor(const Volume& v, const View& view, const SpectrumOptions& opt = {}) {
+  Settings settings;
+  const Kernel kernel = detail::resolve_kernel(opt, settings);
+  const auto grid = detail::build_spectrum_grid<float, float>(v.geometry(), v.data.data(), kernel,
+                                                              settings, 2, opt);
+  return detail::first_period_factor(grid->peaks, std::pow(detail::kernel_l1(kernel), 3),
+                                     kernel.width(), grid->padded, settings.precision, v.geometry(),
+                                     view, {}, settings.period, detail::period_target(opt));
+}
+
 // A volume cut at its borders (white noise, non-zero to the edges) carries its energy to the
-// Nyquist faces: every view keeps the settings' margin, a period of at least twice the side.
-TEST(Period, CutBordersKeepTwiceTheSide) {
+// Nyquist faces: every view starts at the settings' margin, a period of twice the side, and
+// keeps it. So do blobs whose image crops their projection (its peak is not the projection's),
+// blobs in a frame that is not orthonormal, and a period given with the tolerance.
+TEST(Period, CutBordersCropsAndGivenPeriodsKeepTheirMargin) {
   Rng r(static_cast<unsigned long>(env_or("FVR_PERIOD_SEED", 1993)) + 1);
   for (int c = 0; c < 4; ++c) {
+    SCOPED_TRACE("case " + std::to_string(c));
     const VolumeGeometry g = random_grid(r);
-    Volume v(g.size, g.spacing, g.origin, g.direction);
-    for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
-    const Spectrum spectrum(v);
-    for (int k = 0; k < 3; ++k) {
-      const View view = whole_view(r, g);
-      ProjectStats st;
-      spectrum.project(view, {}, &st);
-      EXPECT_GE(st.period, 2 * side_of(g) * (1 - 1e-9)) << "case " << c << " view " << k;
-    }
+    Volume noise(g.size, g.spacing, g.origin, g.direction);
+    for (float& x : noise.data) x = static_cast<float>(r.uniform(0, 1));
+    const Volume blobs = sample_blobs(resolved_blobs(r, g), g);
+    const Spectrum spectrum(noise);
+    const View view = whole_view(r, g);
+    EXPECT_LT(first_factor(blobs, view), 2);  // the same view of blobs starts below
+    EXPECT_EQ(first_factor(noise, view), 2);
+    ProjectStats st;
+    spectrum.project(view, {}, &st);
+    EXPECT_GE(st.period, 2 * side_of(g) * (1 - 1e-9));
+
+    View cropped = view;
+    cropped.width = cropped.height = 12;
+    EXPECT_EQ(first_factor(blobs, cropped), 2);
+
+    SpectrumOptions given;
+    given.period = 3;
+    given.tolerance = 1e-3;
+    Spectrum(blobs, given).project(view, {}, &st);
+    EXPECT_GE(st.period, 3 * side_of(g) * (1 - 1e-9));
+
+    Volume sheared = blobs;
+    Mat3 d = g.direction;
+    for (int i = 0; i < 3; ++i) d.m[i][0] *= 1.1;  // (a world axis 1.1 voxels long)
+    sheared.direction = d;
+    EXPECT_EQ(first_factor(sheared, whole_view(r, sheared.geometry())), 2);
   }
 }
 

@@ -81,8 +81,10 @@ TEST_F(TomographyCli, BackprojectOfAnAxisAlignedViewSpreadsEachPixelAlongItsRay)
 }
 
 // <A x, y> = <x, A^T y> with A x the stack fvr render writes and A^T y what fvr backproject
-// writes, over random views of an odd, anisotropic grid. The volume is band-limited (blobs), so
-// render keeps every view at the base period, the projector's.
+// writes, over random views of an odd, anisotropic grid. The volume is band-limited (blobs) and
+// the 17 x 15 images crop its projections, so render keeps every view at the base period, the
+// projector's (a view that holds a band-limited projection whole may start below it: docs/math.md,
+// "The period").
 TEST_F(TomographyCli, BackprojectIsTheAdjointOfRenderThroughFiles) {
   const fvr::VolumeGeometry grid{{45, 39, 47}, {1, 1.25, 0.8}, {-3.5, 1.25, 7}, {}};
   const Volume x = fvr::sample_blobs(fvr::random_blobs(grid, 3, 5, false), grid);

@@ -45,7 +45,9 @@ struct Settings {
   // Period of the views' 2-D transforms, in units of the volume's largest side (at least 2:
   // the paper's twice-dense slice). Larger keeps more of the projection's tails off the image
   // (docs/math.md, "The period"); the cost per view grows with its square. Unless it was given,
-  // each view starts at 2 and lengthens it where its estimated fold exceeds the tolerance.
+  // each view starts at 2, or below it where the spectrum's largest samples near its Nyquist
+  // faces predict the fold within the tolerance at a shorter margin (band-limited volumes), and
+  // lengthens it where its estimated fold exceeds the tolerance.
   double period = 2;
 };
 

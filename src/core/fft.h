@@ -84,10 +84,6 @@ struct Fftw<float> {
     return fftwf_plan_many_r2r(rank, n, 1, data, embed, 1, 0, data, embed, 1, 0, kinds,
                                FFTW_ESTIMATE);
   }
-  static plan dht_2d(int n0, int n1, float* in, float* out) {
-    return fftwf_plan_r2r_2d(n0, n1, in, out, FFTW_DHT, FFTW_DHT, FFTW_ESTIMATE);
-  }
-  static void execute_r2r(plan p, float* in, float* out) { fftwf_execute_r2r(p, in, out); }
   static void execute(plan p) { fftwf_execute(p); }
   static void execute_c2r(plan p, std::complex<float>* in, float* out) {
     fftwf_execute_dft_c2r(p, reinterpret_cast<fftwf_complex*>(in), out);
@@ -138,10 +134,6 @@ struct Fftw<double> {
     return fftw_plan_many_r2r(rank, n, 1, data, embed, 1, 0, data, embed, 1, 0, kinds,
                               FFTW_ESTIMATE);
   }
-  static plan dht_2d(int n0, int n1, double* in, double* out) {
-    return fftw_plan_r2r_2d(n0, n1, in, out, FFTW_DHT, FFTW_DHT, FFTW_ESTIMATE);
-  }
-  static void execute_r2r(plan p, double* in, double* out) { fftw_execute_r2r(p, in, out); }
   static void execute(plan p) { fftw_execute(p); }
   static void execute_c2r(plan p, std::complex<double>* in, double* out) {
     fftw_execute_dft_c2r(p, reinterpret_cast<fftw_complex*>(in), out);
@@ -217,10 +209,6 @@ class Plan {
   void execute_r2c(T* in, std::complex<T>* out, int threads) const {
     const FftwThreads t(threads);
     Fftw<T>::execute_r2c(p_, in, out);
-  }
-  void execute_r2r(T* in, T* out, int threads) const {
-    const FftwThreads t(threads);
-    Fftw<T>::execute_r2r(p_, in, out);
   }
   void execute_dft(std::complex<T>* in, std::complex<T>* out, int threads) const {
     const FftwThreads t(threads);

@@ -252,18 +252,22 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
 
 namespace {
 
-// The grid's 2-D separable Hartley transform of an L2 x L1 plane, planned on first use (on
-// std::vector arrays like the planes it executes on: FFTW checks their alignment).
+// The grid's 2-D real-to-complex transform of an L2 x L1 plane, planned on first use (on
+// FFTW arrays like the workspaces it executes on: FFTW checks their alignment). Its real
+// minus imaginary part is the plane's true 2-D Hartley (cas) transform: FFTW's own 2-D DHT is
+// the separable one, and measured 3 to 11 times slower here (512^2: 3.9 ms estimated, 1.3 ms
+// measured, against 0.4 ms for this transform).
 template <typename T>
-const Plan<T>& dht_plan(const HartleyGrid<T>& G, int L1, int L2) {
+const Plan<T>& r2c_plan(const HartleyGrid<T>& G, int L1, int L2) {
   std::lock_guard lock(G.plan_mutex);
   const std::array<int, 2> key{L2, L1};
-  auto it = G.dht_plans.find(key);
-  if (it != G.dht_plans.end()) return it->second;
-  std::vector<T> a(static_cast<std::size_t>(L2) * L1), b(a.size());
+  auto it = G.r2c_plans.find(key);
+  if (it != G.r2c_plans.end()) return it->second;
+  FftwArray<T> a(static_cast<std::size_t>(L2) * L1);
+  FftwArray<std::complex<T>> b(static_cast<std::size_t>(L2) * (L1 / 2 + 1));
   Plan<T> plan("the 2-D Hartley transform",
-               [&] { return Fftw<T>::dht_2d(L2, L1, a.data(), b.data()); });
-  return G.dht_plans.emplace(key, std::move(plan)).first->second;
+               [&] { return Fftw<T>::r2c_2d(L2, L1, a.data(), b.data()); });
+  return G.r2c_plans.emplace(key, std::move(plan)).first->second;
 }
 
 }  // namespace
@@ -314,33 +318,37 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
                  [](const std::array<int, 2>& L) { return 2.0 * L[0] * L[1] * sizeof(T); });
   const TapTables<T> taps(kernel);
 
-  // Resample the full slice plane as Hartley values
-  std::vector<T> slice(static_cast<std::size_t>(s.L2) * s.L1), plane(slice.size());
+  // Resample the full slice plane as Hartley values (into a kept buffer: fresh pages cost
+  // their first touch, 10 % of a 512^2 view)
+  const auto work = G.workspaces.take();
+  work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
+                static_cast<std::size_t>(s.L2) * s.L1);
+  T* slice = work->plane.data();
   const auto row = hartley_row_function<T>(kernel.width());
   parallel_for(s.L2 / 2 + 1, threads, [&](std::int64_t j0, std::int64_t j1) {
-    for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice.data());
+    for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice);
   });
 
-  const double boundary = stats ? boundary_ratio(slice.data(), s.L1, s.L2) : 0;
+  const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
   const double f0 = std::abs(static_cast<double>(slice[0])) / (s.d1 * s.d2);
 
-  // True 2-D cas transform from FFTW's separable one: reflect, then transform
-  parallel_for(s.L2 / 2 + 1, threads, [&](std::int64_t j0, std::int64_t j1) {
-    for (long j = j0; j < j1; ++j)
-      for (long i = 0; i <= s.L1 / 2; ++i) {
-        const long is[2] = {i, reflect(i, s.L1)}, js[2] = {j, reflect(j, s.L2)};
-        double P[4], Q[4];
-        for (int q = 0; q < 4; ++q) P[q] = slice[js[q >> 1] * s.L1 + is[q & 1]];
-        for (int q = 0; q < 4; ++q) Q[q] = 0.5 * (P[q] + P[q ^ 1] + P[q ^ 2] - P[q ^ 3]);
-        for (int q = 0; q < 4; ++q) plane[js[q >> 1] * s.L1 + is[q & 1]] = static_cast<T>(Q[q]);
+  // True 2-D cas transform: Re - Im of the plane's discrete Fourier transform, whose columns
+  // beyond L1/2 are the conjugates of those at -k (Hermitian: the plane is real)
+  const std::complex<T>* spectrum = work->slice.data();
+  r2c_plan(G, s.L1, s.L2).execute_r2c(slice, work->slice.data(), threads);
+  Image img(view.width, view.height, view.pixel_spacing);
+  const long half = s.L1 / 2 + 1;
+  parallel_for(view.height, threads, [&](std::int64_t b0, std::int64_t b1) {
+    for (long b = b0; b < b1; ++b)
+      for (long a = 0; a < view.width; ++a) {
+        const bool mirrored = a >= half;
+        const std::complex<T> X =
+            mirrored ? std::conj(spectrum[static_cast<std::size_t>(reflect(b, s.L2)) * half +
+                                          reflect(a, s.L1)])
+                     : spectrum[static_cast<std::size_t>(b) * half + a];
+        img.at(static_cast<int>(a), static_cast<int>(b)) = static_cast<float>(X.real() - X.imag());
       }
   });
-  dht_plan(G, s.L1, s.L2).execute_r2r(plane.data(), slice.data(), threads);
-
-  Image img(view.width, view.height, view.pixel_spacing);
-  for (int b = 0; b < view.height; ++b)
-    for (int a = 0; a < view.width; ++a)
-      img.at(a, b) = static_cast<float>(slice[static_cast<std::size_t>(b) * s.L1 + a]);
   if (stats) {
     *stats = ProjectStats{};
     fold_stats(s, geom, img, boundary, boundary * f0, *stats);

@@ -50,7 +50,7 @@ inline double fold_estimate(double boundary_f0, double peak, double side, double
                             double margin) {
   if (!(peak > 0) || !(side > 0)) return 0;
   const double q = period / side;
-  const double near = margin > 0 && margin < side ? (side / margin) * (side / margin) : 1;
+  const double near = margin >= side ? 1 : (margin > 0 ? (side / margin) * (side / margin) : 1e300);
   return 70 * boundary_f0 / (peak * side * side) / (q * q) * near;
 }
 
@@ -132,11 +132,13 @@ inline double filter_gain(const FrequencyFilter& filter, double ps) {
 
 // The period factor (units of the volume's largest side) a view starts at when the period is
 // chosen for a fold target: the settings' `factor`, or less where the spectrum's peaks in the
-// shells the slice's boundary can reach predict a fold within the target at a shorter margin. The
-// prediction bounds the boundary's samples by the peaks there times the kernel's L1 norm cubed (and
-// the filter's gain), at least boundary_floor, and the projection's integral over its peak by the
-// area of its support; the image's own estimate (fold_estimate) then decides whether the margin was
-// enough. Not for levels, energy thresholding or lighting.
+// shells the slice's boundary can reach predict a fold within the target at a shorter margin.
+// The prediction bounds the boundary's samples by the peaks there times the kernel's L1 norm
+// cubed (and the filter's gain), at least boundary_floor, and the projection's integral over
+// its peak by the area of its support; the image's own estimate (fold_estimate) then decides
+// whether the margin was enough. Not for levels, energy thresholding or lighting, nor for an
+// image that crops the projection (its peak is not the projection's) or a frame that is not
+// orthonormal (the radii and steps below assume one).
 inline double first_period_factor(const ShellPeaks& peaks, double kernel_l1_cubed, int width,
                                   const std::array<long, 3>& padded, Precision precision,
                                   const VolumeGeometry& geom, const View& view,
@@ -144,6 +146,16 @@ inline double first_period_factor(const ShellPeaks& peaks, double kernel_l1_cube
   const bool plain =
       options.level == 0 && options.energy_threshold == 0 && !options.lighting.active();
   if (!(target > 0) || !plain || !(peaks.dc > 0) || factor <= 1) return factor;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (std::abs(dot(geom.direction.column(i), geom.direction.column(j)) - (i == j)) > 1e-9)
+        return factor;
+  const Vec3 axes[2] = {view.right, -view.up};
+  const int sizes[2] = {view.width, view.height};
+  for (int i = 0; i < 2; ++i) {
+    const auto [lo, hi] = projected_span(geom, view, axes[i]);
+    if (lo < -0.5 || hi > sizes[i] - 0.5) return factor;
+  }
   const double side = largest_side(geom), ps = view.pixel_spacing;
   double s_min = geom.spacing[0], s_max = geom.spacing[0];
   long M_min = padded[0];

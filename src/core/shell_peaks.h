@@ -33,7 +33,7 @@ struct ShellPeaks {
   }
   // Samples m_x = 0 .. count - 1 (m_x <= M_x / 2) of a row whose y and z give r_yz^2:
   // norm2(x) = |G|^2. The radius grows with x, so each shell is one run of the row; a sample
-  // near a shell's edge goes to the outer shell, never the inner one.
+  // is counted in the shell its radius gives (shell), so never in one inside its own.
   template <typename Norm>
   void add_row(double r_yz2, long Mx, long count, Norm norm2) {
     const auto radius = [&](long x) {
@@ -48,7 +48,7 @@ struct ShellPeaks {
         end = std::clamp(
             static_cast<long>(std::ceil(static_cast<double>(Mx) * std::sqrt(std::max(e2, 0.0)))),
             x + 1, count);
-        while (end > x + 1 && radius(end - 1) >= edge) --end;
+        while (end > x + 1 && shell(radius(end - 1)) != b) --end;
       }
       double m = 0;
       for (long i = x; i < end; ++i) m = std::max(m, static_cast<double>(norm2(i)));

@@ -27,7 +27,8 @@ struct SliceSamples {
 };
 
 // The slice samples of `view` at the spectrum's period (Settings::period), as project() makes
-// them before its inverse transform. Fourier spectra only; no energy thresholding.
+// them before its inverse transform when it renders at that period (it may start below it:
+// first_period_factor, period.h). Fourier spectra only; no energy thresholding.
 SliceSamples slice_samples(const Spectrum& spectrum, const View& view,
                            const ProjectOptions& options = {});
 

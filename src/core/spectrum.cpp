@@ -237,7 +237,8 @@ ShellPeaks own_shell_peaks(const SpectrumGrid<T>& G, int threads) {
       for (long y = 0; y < My; ++y) {
         const double ry = axis_radius(y, My);
         const std::complex<T>* row = G.at(0, y, l);
-        mine.add_row(ry * ry + rz * rz, Mx, Mx / 2 + 1, [&](long x) { return std::norm(row[x]); });
+        mine.add_row(ry * ry + rz * rz, Mx, Mx / 2 + 1,
+                     [&](long x) { return std::norm(std::complex<double>(row[x])); });
       }
     }
     const std::lock_guard lock(merging);
@@ -427,6 +428,7 @@ struct Spectrum::Impl {
   std::size_t memory_limit;
   double target_error = 0;     // fold error the period is chosen for; 0: the settings' period
   double kernel_l1_cubed = 0;  // the bound of a sample by its taps' largest magnitude
+  bool period_given = false;   // SpectrumOptions::period: every view starts there
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>,
                std::unique_ptr<detail::HartleyGrid<float>>,
                std::unique_ptr<detail::HartleyGrid<double>>>
@@ -462,6 +464,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                       options.memory_limit,
                                       0,
                                       0,
+                                      options.period != 0,
                                       {}});
   const bool single = settings.precision == Precision::single;
   if (settings.transform == Transform::hartley) {
@@ -499,14 +502,16 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
         },
         impl_->grid);
   };
-  const double first = std::visit(
-      [&](const auto& grid) {
-        return detail::first_period_factor(grid->peaks, impl_->kernel_l1_cubed,
-                                           impl_->kernel.width(), grid->padded,
-                                           impl_->settings.precision, impl_->geometry, view,
-                                           options, impl_->settings.period, impl_->target_error);
-      },
-      impl_->grid);
+  const double first = impl_->period_given
+                           ? impl_->settings.period
+                           : std::visit(
+                                 [&](const auto& grid) {
+                                   return detail::first_period_factor(
+                                       grid->peaks, impl_->kernel_l1_cubed, impl_->kernel.width(),
+                                       grid->padded, impl_->settings.precision, impl_->geometry,
+                                       view, options, impl_->settings.period, impl_->target_error);
+                                 },
+                                 impl_->grid);
   ProjectStats local;
   return detail::project_for_tolerance(
       render, view, options, first, impl_->settings.period, impl_->target_error,

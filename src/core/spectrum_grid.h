@@ -188,9 +188,12 @@ struct HartleyGrid {
   ShellPeaks peaks;
   T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
 
-  // 2-D Hartley transforms, one plan per size (L2, L1); the lock guards the map only.
+  mutable WorkspacePool<T> workspaces;  // a view's plane and its transform
+
+  // 2-D transforms of the Hartley planes (hartley.cpp, r2c_plan), one plan per size (L2, L1);
+  // the lock guards the map only.
   mutable std::mutex plan_mutex;
-  mutable std::map<std::array<int, 2>, Plan<T>> dht_plans;
+  mutable std::map<std::array<int, 2>, Plan<T>> r2c_plans;
 };
 
 // Writes the voxels `data` (of a volume of geometry `vol`, x fastest) divided by the kernel's

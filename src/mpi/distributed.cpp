@@ -394,6 +394,7 @@ struct DistributedSpectrum::Impl {
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>> grid;
   mutable double sent = 0;
   mutable std::size_t views = 0;
+  bool period_given = false;  // SpectrumOptions::period: every view starts there
 };
 
 SlabPlanes DistributedSpectrum::planes(MPI_Comm comm, std::array<std::int64_t, 3> size,
@@ -465,7 +466,8 @@ DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
                                          0,
                                          {},
                                          0,
-                                         0});
+                                         0,
+                                         options.period != 0});
   try {
     if (settings.precision == Precision::single)
       impl_->grid =
@@ -535,6 +537,7 @@ Limits agreed_limits(const DistributedSpectrum::Impl& I, const ProjectOptions& o
 template <typename T>
 double first_factor(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
                     const ProjectOptions& options) {
+  if (I.period_given) return I.settings.period;
   return detail::first_period_factor(G.peaks, std::pow(detail::kernel_l1(I.kernel), 3),
                                      I.kernel.width(), G.padded, I.settings.precision, I.geometry,
                                      view, options, I.settings.period, I.target);
@@ -613,7 +616,7 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
     MPI_Bcast(&st, sizeof st, MPI_BYTE, 0, I.comm);
     bool fresh = true;
     const auto render = [&](double factor, ProjectStats& s) {
-      if (fresh) {  // the first render at the settings' period is the one just reduced
+      if (fresh) {  // the first render, at p.first, is the one just reduced
         fresh = false;
         s = st;
         return std::move(first);
