@@ -57,6 +57,17 @@ VolumeSlab slab_of(const Volume& v, const SlabPlanes& p) {
   return s;
 }
 
+// The distributed spectrum of v from this rank's slab of it; on rank 0 also the whole one.
+DistributedSpectrum distributed(const Volume& v, const SpectrumOptions& o) {
+  return DistributedSpectrum(MPI_COMM_WORLD,
+                             slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
+}
+std::optional<Spectrum> whole_on_root(const Volume& v, const SpectrumOptions& o) {
+  std::optional<Spectrum> whole;
+  if (rank() == 0) whole.emplace(v, o);
+  return whole;
+}
+
 double relative_difference(const Image& a, const Image& b) {
   double peak = 0, diff = 0;
   for (std::size_t i = 0; i < b.pixels.size(); ++i) {
@@ -77,10 +88,8 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
     o.precision = r.chance(0.5) ? Precision::single : Precision::double_;
     if (r.chance(0.5)) o.kernel_width = static_cast<int>(r.integer(2, 8));
     if (r.chance(0.3)) o.tolerance = r.chance(0.5) ? 1e-4 : 1e-2;
-    const DistributedSpectrum dist(
-        MPI_COMM_WORLD, slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
-    std::optional<Spectrum> whole;
-    if (rank() == 0) whole.emplace(v, o);
+    const DistributedSpectrum dist = distributed(v, o);
+    const std::optional<Spectrum> whole = whole_on_root(v, o);
     std::vector<View> views;
     for (int k = 0; k < 3; ++k) {
       const View view = random_view(r, v.geometry(), 40);
@@ -153,10 +162,8 @@ TEST(Distributed, BandLimitedViewsTakeTheShortPeriodOfOneProcess) {
     SpectrumOptions o;
     o.threads = 1;
     o.precision = r.chance(0.5) ? Precision::single : Precision::double_;
-    const DistributedSpectrum dist(
-        MPI_COMM_WORLD, slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
-    std::optional<Spectrum> whole;
-    if (rank() == 0) whole.emplace(v, o);
+    const DistributedSpectrum dist = distributed(v, o);
+    const std::optional<Spectrum> whole = whole_on_root(v, o);
     std::vector<View> views;
     for (int k = 0; k < 3; ++k) {
       // A random direction, the image holding the whole projection (a cropped one keeps p = 2)
