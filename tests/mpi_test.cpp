@@ -25,6 +25,7 @@ using test_support::env_or;
 using test_support::random_frame;
 using test_support::random_view;
 using test_support::Rng;
+using test_support::whole_view;
 
 int rank() {
   int r = 0;
@@ -165,18 +166,8 @@ TEST(Distributed, BandLimitedViewsTakeTheShortPeriodOfOneProcess) {
     const DistributedSpectrum dist = distributed(v, o);
     const std::optional<Spectrum> whole = whole_on_root(v, o);
     std::vector<View> views;
-    for (int k = 0; k < 3; ++k) {
-      // A random direction, the image holding the whole projection (a cropped one keeps p = 2)
-      ViewRequest q;
-      q.direction = r.direction();
-      Vec3 up = r.direction();
-      while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
-      q.up = normalized(up - dot(up, q.direction) * q.direction);
-      const Vec3 right = cross(q.direction, q.up);
-      q.width = static_cast<int>(std::ceil(2 * g.projected_half_extent(right))) + 4;
-      q.height = static_cast<int>(std::ceil(2 * g.projected_half_extent(q.up))) + 4;
-      views.push_back(resolve_view(q, g));
-    }
+    // (an image that crops the projection keeps p = 2)
+    for (int k = 0; k < 3; ++k) views.push_back(whole_view(r, g, 1));
     std::vector<ProjectStats> one(views.size());
     std::vector<Image> expected;
     if (rank() == 0)

@@ -42,19 +42,11 @@ VolumeGeometry random_grid(Rng& r) {
   return g;
 }
 
-// A random direction and roll, the image holding the whole projection (so that its peak is the
-// projection's), pixels 0.8 to 1.1 times the finest voxel spacing.
+// A view holding the whole projection (so that its peak is the projection's), pixels 0.8 to
+// 1.1 times the finest voxel spacing.
 View whole_view(Rng& r, const VolumeGeometry& g) {
-  ViewRequest q;
-  q.direction = r.direction();
-  Vec3 up = r.direction();
-  while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
-  q.up = normalized(up - dot(up, q.direction) * q.direction);
-  q.pixel_spacing = g.min_spacing() * r.uniform(0.8, 1.1);
-  const Vec3 right = cross(q.direction, q.up);
-  q.width = static_cast<int>(std::ceil(2 * g.projected_half_extent(right) / q.pixel_spacing)) + 4;
-  q.height = static_cast<int>(std::ceil(2 * g.projected_half_extent(q.up) / q.pixel_spacing)) + 4;
-  return resolve_view(q, g);
+  const double ps = g.min_spacing() * r.uniform(0.8, 1.1);
+  return test_support::whole_view(r, g, ps);
 }
 
 // One to five blobs the grid and the image resolve: standard deviations 2.2 to 2.9 voxel

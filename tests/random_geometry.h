@@ -51,18 +51,36 @@ inline Mat3 random_frame(Rng& r) {
   return m;
 }
 
-// A random view of a volume: any direction and roll, sides 4 to max_side pixels, pixels 0.6 to
-// 1.8 times the finest voxel spacing, centred up to 3 units off the volume's centre.
-inline View random_view(Rng& r, const VolumeGeometry& g, int max_side) {
+// A view request with a random direction and a random up orthogonal to it (any roll).
+inline ViewRequest random_orientation(Rng& r) {
   ViewRequest q;
   q.direction = r.direction();
   Vec3 up = r.direction();
   while (std::abs(dot(up, q.direction)) > 0.95) up = r.direction();
   q.up = normalized(up - dot(up, q.direction) * q.direction);
+  return q;
+}
+
+// A random view of a volume: any direction and roll, sides 4 to max_side pixels, pixels 0.6 to
+// 1.8 times the finest voxel spacing, centred up to 3 units off the volume's centre.
+inline View random_view(Rng& r, const VolumeGeometry& g, int max_side) {
+  ViewRequest q = random_orientation(r);
   q.width = static_cast<int>(r.integer(4, max_side));
   q.height = static_cast<int>(r.integer(4, max_side));
   q.pixel_spacing = g.min_spacing() * r.uniform(0.6, 1.8);
   q.center = g.center() + r.uniform(0, 3) * r.direction();
+  return resolve_view(q, g);
+}
+
+// A random view of a volume whose image holds its whole projection (4 pixels to spare): any
+// direction and roll, pixel spacing ps. A band-limited volume's projection held whole may
+// render below twice the volume's side (docs/math.md, "The period"); a cropped one may not.
+inline View whole_view(Rng& r, const VolumeGeometry& g, double ps) {
+  ViewRequest q = random_orientation(r);
+  q.pixel_spacing = ps;
+  const Vec3 right = cross(q.direction, q.up);
+  q.width = static_cast<int>(std::ceil(2 * g.projected_half_extent(right) / ps)) + 4;
+  q.height = static_cast<int>(std::ceil(2 * g.projected_half_extent(q.up) / ps)) + 4;
   return resolve_view(q, g);
 }
 
