@@ -30,18 +30,25 @@ inline long reflect(long m, long M) {
   return m == 0 ? 0 : M - m;
 }
 
-// Kernel-weighted sum of the real Hartley grid around index frequency kappa (any sign).
+// The first w lanes of v in reverse order (the lanes past w, zero weights, kept).
+template <typename V>
+[[gnu::always_inline]] inline V reversed(V v, int w) {
+  using T = std::remove_reference_t<decltype(v[0])>;
+  constexpr int N = sizeof(V) / sizeof(T);
+  using I = simd<std::conditional_t<sizeof(T) == 4, int, long long>, N>;
+  I lanes;
+  for (int t = 0; t < N; ++t) lanes[t] = t < w ? w - 1 - t : t;
+  return __builtin_shuffle(v, lanes);
+}
+
+// Kernel-weighted sum of the real grid over the w^3 taps from (mx, my, mz) (wrapped in y and
+// z; the periodic tail covers the x taps past M_x).
 template <int W, typename T, int WP = padded_width(W)>
-[[gnu::always_inline]] inline T gather(const HartleyGrid<T>& G, const TapTables<T>& taps,
-                                       Vec3 kappa) {
+[[gnu::always_inline]] inline T gather_at(const HartleyGrid<T>& G, int w, long mx, long my, long mz,
+                                          simd<T, WP> wx, simd<T, WP> wy, simd<T, WP> wz) {
   using Acc = simd<T, WP>;
-  const int w = taps_width<W>(taps);
-  long mx, my, mz;
-  const auto wx = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], w, mx);
-  const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], w, my);
-  const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], w, mz);
   const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2], plane = My * G.row;
-  mx = mx < 0 ? mx + Mx : mx;  // the periodic tail covers the taps past M_x
+  mx = mx < 0 ? mx + Mx : mx;
   my = my < 0 ? my + My : my;
   mz = mz < 0 ? mz + Mz : mz;
   Acc acc = {};
@@ -72,86 +79,142 @@ template <int W, typename T, int WP = padded_width(W)>
   return sum;
 }
 
-// Adds line k2 of the slice plane, as Hartley values P(k) = Re X(k) - Im X(k), times `weight`,
-// to row `out` of the transform. The lines k1 = -L1/2 and +L1/2 share one bin, each weighted
-// one half (the trapezoid rule on the edge of the integration square). With `mirror`, each
-// sample's reflection -k, whose transform is conj X(k) (the volume is real; the same two
-// gathers at kappa and -kappa give both), is added to row `mirror` as Re X + Im X: line -k2
-// at half the gathers. `half_line`: k1 >= 0 only, the reflections k1 > 0 (the line k2 = 0,
-// its own mirror).
-// (Inlined, its lambdas too, into hartley_row, so that it is compiled for the instruction sets
-// of that function's clones.)
+// Kernel-weighted sums of the real Hartley grid around index frequencies kappa and -kappa (any
+// sign): the taps of -kappa are those of kappa reflected, m -> -m, with the same weights in
+// reverse order (the kernels are even), so the tap polynomials are evaluated once.
+template <int W, typename T, int WP = padded_width(W)>
+[[gnu::always_inline]] inline void gather_pair(const HartleyGrid<T>& G, const TapTables<T>& taps,
+                                               Vec3 kappa, T& plus, T& minus) {
+  const int w = taps_width<W>(taps);
+  long mx, my, mz;
+  const auto wx = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], w, mx);
+  const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], w, my);
+  const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], w, mz);
+  plus = gather_at<W>(G, w, mx, my, mz, wx, wy, wz);
+  minus = gather_at<W>(G, w, -mx - (w - 1), -my - (w - 1), -mz - (w - 1), reversed(wx, w),
+                       reversed(wy, w), reversed(wz, w));
+}
+
+// Asks for the rows a later gather at kappa (any sign) will read (see gather.h's
+// prefetch_taps): the w x w short rows of the real grid.
+template <typename T>
+[[gnu::always_inline]] inline void prefetch_hartley(const HartleyGrid<T>& G, int w, Vec3 kappa) {
+  long m[3];
+  for (int a = 0; a < 3; ++a) {
+    m[a] = static_cast<long>(std::ceil(kappa[a] * G.padded[a] - 0.5 * w));
+    m[a] = m[a] < 0 ? m[a] + G.padded[a] : m[a];
+  }
+  const long My = G.padded[1], Mz = G.padded[2], plane = My * G.row;
+  if (m[1] + w > My || m[2] + w > Mz) return;
+  const char* p = reinterpret_cast<const char*>(G.at(m[0], m[1], m[2]));
+  for (int tz = 0; tz < w; ++tz)
+    for (int ty = 0; ty < w; ++ty) {
+      const char* r = p + (tz * plane + ty * G.row) * static_cast<long>(sizeof(T));
+      __builtin_prefetch(r);
+      __builtin_prefetch(r + padded_width(w) * sizeof(T) - 1);
+    }
+}
+
+// Adds the samples of line k2 of the slice plane whose bins (k1 mod L1) are in [bin_a,
+// bin_b), as Hartley values P(k) = Re X(k) - Im X(k), times `weight`, to row `out` of the
+// transform. The lines k1 = -L1/2 and +L1/2 share one bin, each weighted one half (the
+// trapezoid rule on the edge of the integration square). With `mirror`, each sample's
+// reflection -k, whose transform is conj X(k) (the volume is real; the same two gathers at
+// kappa and -kappa give both), is added to row `mirror` as Re X + Im X: line -k2 at half the
+// gathers. `half_line`: k1 >= 0 only, the reflections k1 > 0 (the line k2 = 0, its own mirror).
+// (Inlined, its lambdas too, into hartley_tile, so that it is compiled for the instruction
+// sets of that function's clones.)
 template <int W, typename T>
 [[gnu::always_inline]] inline void add_hartley_line(const HartleyGrid<T>& G,
                                                     const TapTables<T>& taps, const SliceGrid& s,
                                                     long j, long k2, std::complex<double> row_phase,
-                                                    double weight, T* out, T* mirror,
-                                                    bool half_line) {
+                                                    double weight, long bin_a, long bin_b, T* out,
+                                                    T* mirror, bool half_line) {
   if (std::abs(k2) > s.k2_limit) return;
+  const int w = taps_width<W>(taps);
   const Vec3 base = static_cast<double>(k2) * s.step2;
   const long n1 = s.L1 / 2;
+  const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
+  // (the factors 1/2 of F's parts below folded into the line's)
+  const std::complex<T> line_factor(row_phase * (0.5 * s.scale * weight));
   const auto sample = [&](long k1) __attribute__((always_inline)) {
     const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
-    const T hp = gather<W>(G, taps, kappa), hm = gather<W>(G, taps, -kappa);
-    const std::complex<double> F(0.5 * (hp + hm), 0.5 * (hm - hp));
+    T hp, hm;
+    gather_pair<W>(G, taps, kappa, hp, hm);
+    const std::complex<T> F(hp + hm, hm - hp);
     const long a = std::abs(k1);
-    std::complex<double> f = row_phase * (s.scale * (a == n1 ? 0.5 * weight : weight)) *
-                             (k1 >= 0 ? s.phase1[a] : std::conj(s.phase1[a]));
-    f *= face_weight(s, kappa);
+    const std::complex<T> phase(s.phase1[a]);
+    std::complex<T> f = multiply(line_factor, k1 >= 0 ? phase : std::conj(phase));
+    if (a == n1) f *= T(0.5);
+    if (any_face) f *= static_cast<T>(face_weight(s, kappa));
     if (s.weighted)
-      f *= s.taper1[a] * s.taper2[j] * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2));
-    const std::complex<double> X = F * f;
-    out[k1 >= 0 ? k1 : k1 + s.L1] += static_cast<T>(X.real() - X.imag());
-    if (mirror && !(half_line && k1 == 0))
-      mirror[k1 > 0 ? s.L1 - k1 : -k1] += static_cast<T>(X.real() + X.imag());
+      f *= static_cast<T>(s.taper1[a] * s.taper2[j] *
+                          s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
+    const std::complex<T> X = multiply(F, f);
+    out[k1 >= 0 ? k1 : k1 + s.L1] += X.real() - X.imag();
+    if (mirror && !(half_line && k1 == 0)) mirror[k1 > 0 ? s.L1 - k1 : -k1] += X.real() + X.imag();
   };
-  // Non-negative and negative k1 inside the Nyquist box, each run's ends checked (one loop for
-  // both signs, so that the sample code is compiled once)
+  // Non-negative and negative k1 inside the Nyquist box and the bins (bin b > n1 is k1 = b -
+  // L1, bin n1 both n1 and -n1), each run's ends checked (one loop for both signs, so that the
+  // sample code is compiled once)
   const auto [p0, p1] = inside_box(base, s.step1, n1);
   const auto [m0, m1] = inside_box(base, -s.step1, n1);
-  const long first[2] = {std::max(p0, 0L), std::max(m0, 1L)};
-  const long last[2] = {std::min(p1, s.k1_limit), std::min(m1, s.k1_limit)};
+  const long first[2] = {std::max({p0, 0L, bin_a}), std::max({m0, 1L, s.L1 - bin_b + 1})};
+  const long last[2] = {std::min({p1, s.k1_limit, bin_b - 1}),
+                        std::min({m1, s.k1_limit, s.L1 - std::max(bin_a, n1)})};
   const int runs = half_line ? 1 : 2;
+  constexpr long ahead = 8;
 #pragma GCC unroll 1
   for (int r = 0; r < runs; ++r) {
     if (first[r] > last[r]) continue;
     const long sign = r == 0 ? 1 : -1;
-    check_run_in_box(base + static_cast<double>(sign * first[r]) * s.step1,
-                     base + static_cast<double>(sign * last[r]) * s.step1);
-    for (long k = first[r]; k <= last[r]; ++k) sample(sign * k);
+    const Vec3 step = static_cast<double>(sign) * s.step1;
+    check_run_in_box(base + static_cast<double>(first[r]) * step,
+                     base + static_cast<double>(last[r]) * step);
+    for (long k = first[r]; k <= last[r]; ++k) {
+      if (k + ahead <= last[r]) {
+        const Vec3 next = base + static_cast<double>(k + ahead) * step;
+        prefetch_hartley(G, w, next);
+        prefetch_hartley(G, w, -next);
+      }
+      sample(sign * k);
+    }
   }
 }
 
-// Rows j and L2 - j (0 <= j <= L2/2) of the full slice plane `plane`: line k2 = j and its
-// reflection -j from the same gathers. The image's Nyquist row stands for the lines k2 = -L2/2
-// and +L2/2, each weighted one half (the second the reflection of the first).
+// The bins [bin_a, bin_b) of rows j and L2 - j (0 <= j <= L2/2) of the full slice plane
+// `plane` (zeroed): line k2 = j and its reflection -j from the same gathers. The image's
+// Nyquist row stands for the lines k2 = -L2/2 and +L2/2, each weighted one half (the second
+// the reflection of the first); its reflections land in other bins of the same row, so it is
+// resampled whole, by the tile of its first bins.
 template <int W, typename T>
-FVR_TARGET_CLONES void hartley_row(const HartleyGrid<T>& G, const TapTables<T>& taps,
-                                   const SliceGrid& s, long j, T* plane) {
+FVR_TARGET_CLONES void hartley_tile(const HartleyGrid<T>& G, const TapTables<T>& taps,
+                                    const SliceGrid& s, long j, long bin_a, long bin_b, T* plane) {
   const long n2 = s.L2 / 2, L1 = s.L1;
   T* out = plane + j * L1;
-  std::fill(out, out + L1, T(0));
   // Line 0 is its own mirror (its half k1 >= 0 gives both), the Nyquist line stands for -n2 and
   // n2 (half weight each, the second the mirror of the first); every other line fills row L2 - j
   // as its mirror. One call, so that the line's code is inlined once.
   T* mirror = out;
-  if (j != 0 && j != n2) {
-    mirror = plane + (s.L2 - j) * L1;
-    std::fill(mirror, mirror + L1, T(0));
+  const bool nyquist = j == n2 && j != 0;
+  if (nyquist) {
+    if (bin_a != 0) return;
+    bin_b = L1;
   }
-  add_hartley_line<W>(G, taps, s, j, j, j == n2 && j != 0 ? std::conj(s.phase2[j]) : s.phase2[j],
-                      j == n2 && j != 0 ? 0.5 : 1, out, mirror, j == 0);
+  if (j != 0 && j != n2) mirror = plane + (s.L2 - j) * L1;
+  add_hartley_line<W>(G, taps, s, j, j, nyquist ? std::conj(s.phase2[j]) : s.phase2[j],
+                      nyquist ? 0.5 : 1, bin_a, bin_b, out, mirror, j == 0);
 }
 
 template <typename T>
-using HartleyRowFn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const SliceGrid&, long,
-                              T*);
+using HartleyTileFn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const SliceGrid&, long,
+                               long, long, T*);
 
 // The row resampler compiled for the kernel's width (dispatched once per view).
 template <typename T>
-HartleyRowFn<T> hartley_row_function(int width) {
+HartleyTileFn<T> hartley_tile_function(int width) {
   return dispatch_resampler_width(
-      width, [](auto w) -> HartleyRowFn<T> { return &hartley_row<decltype(w)::value, T>; });
+      width, [](auto w) -> HartleyTileFn<T> { return &hartley_tile<decltype(w)::value, T>; });
 }
 
 }  // namespace
@@ -324,9 +387,21 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
                 static_cast<std::size_t>(s.L2) * s.L1);
   T* slice = work->plane.data();
-  const auto row = hartley_row_function<T>(kernel.width());
-  parallel_for(s.L2 / 2 + 1, threads, [&](std::int64_t j0, std::int64_t j1) {
-    for (long j = j0; j < j1; ++j) row(G, taps, s, j, slice);
+  const auto tile_fn = hartley_tile_function<T>(kernel.width());
+  parallel_for(s.L2, threads, [&](std::int64_t j0, std::int64_t j1) {
+    std::fill(slice + j0 * s.L1, slice + j1 * s.L1, T(0));
+  });
+  // Tiles of rows 0 .. L2/2 and bins, like the Fourier path's (slice.cpp): compact patches of
+  // the grid around kappa and -kappa, which stay in cache while the tile's samples are gathered
+  constexpr long tile = 32;
+  const long rows = s.L2 / 2 + 1;
+  const long tiles1 = (s.L1 + tile - 1) / tile, tiles2 = (rows + tile - 1) / tile;
+  parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
+    for (long t = t0; t < t1; ++t) {
+      const long j0 = (t / tiles1) * tile, b0 = (t % tiles1) * tile;
+      for (long j = j0; j < std::min(j0 + tile, rows); ++j)
+        tile_fn(G, taps, s, j, b0, std::min(b0 + tile, static_cast<long>(s.L1)), slice);
+    }
   });
 
   const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
