@@ -35,12 +35,15 @@ TEST(Hartley, ImagesEqualTheFourierPath) {
 // checks against a direct computation. The two differ only by rounding, so the bound is a few
 // hundred ulps of the precision relative to the image's peak. The views are random: a sample
 // whose taps tie (u - W/2 an integer, as in the axis-aligned and rational views of
-// oblique_views) may take either window (width_test), and the Hartley path, which gathers at
-// kappa and -kappa, takes both. The even widths use the Hamming-weighted sinc, whose edge weight
-// K(W/2) is 0: the origin's window is a tie at every even width, its taps -W/2 .. W/2 - 1 are
-// not symmetric, and with a nonzero edge weight (Kaiser-Bessel) the odd part of those taps
-// enters the Fourier path's imaginary part but the Hartley path's real part (measured 6e-6 of
-// the peak at width 4, 1e-7 at 6 and 8: within the kernel's error, not rounding).
+// oblique_views) may take either window (width_test); the Hartley path's gathers at kappa and
+// -kappa take the window of the one with kappa_x >= 0 and its reflection, as the Fourier path
+// does. The even widths use the Hamming-weighted sinc, whose edge weight K(W/2) is 0: the
+// origin's window is a tie at every even width, its taps -W/2 .. W/2 - 1 are not symmetric, and
+// with a nonzero edge weight (Kaiser-Bessel) the odd part of those taps enters the Fourier
+// path's imaginary part but the Hartley path's real part (measured 1e-5 of the peak at width 4
+// in double on axis-aligned views, 5e-7 at 6, 5e-8 at 8: within the kernel's error, not
+// rounding; 1e-4, 9e-6 and 2e-7 when the Hartley path took the window of each of kappa and
+// -kappa).
 TEST(Hartley, EveryWidthEqualsTheFourierPath) {
   VolumeGeometry grid;
   grid.size = {33, 30, 35};

@@ -81,18 +81,24 @@ template <int W, typename T, int WP = padded_width(W)>
 
 // Kernel-weighted sums of the real Hartley grid around index frequencies kappa and -kappa (any
 // sign): the taps of -kappa are those of kappa reflected, m -> -m, with the same weights in
-// reverse order (the kernels are even), so the tap polynomials are evaluated once.
+// reverse order (the kernels are even), so the tap polynomials are evaluated once. The taps are
+// those of the one of the two with kappa_x >= 0, as on the Fourier path, which gathers there
+// (they differ only where a sample's taps tie, u - w/2 an integer).
 template <int W, typename T, int WP = padded_width(W)>
 [[gnu::always_inline]] inline void gather_pair(const HartleyGrid<T>& G, const TapTables<T>& taps,
                                                Vec3 kappa, T& plus, T& minus) {
+  const bool flipped = kappa.x < 0;
+  if (flipped) kappa = -kappa;
   const int w = taps_width<W>(taps);
   long mx, my, mz;
   const auto wx = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], w, mx);
   const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], w, my);
   const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], w, mz);
-  plus = gather_at<W>(G, w, mx, my, mz, wx, wy, wz);
-  minus = gather_at<W>(G, w, -mx - (w - 1), -my - (w - 1), -mz - (w - 1), reversed(wx, w),
-                       reversed(wy, w), reversed(wz, w));
+  const T at = gather_at<W>(G, w, mx, my, mz, wx, wy, wz);
+  const T reflected = gather_at<W>(G, w, -mx - (w - 1), -my - (w - 1), -mz - (w - 1),
+                                   reversed(wx, w), reversed(wy, w), reversed(wz, w));
+  plus = flipped ? reflected : at;
+  minus = flipped ? at : reflected;
 }
 
 // Asks for the rows a later gather at kappa (any sign) will read (see gather.h's
