@@ -115,6 +115,31 @@ TEST_F(MpiCli, OrbitFramesAndStacksEqualTheSingleProcessOnes) {
         << "frame " << i;
 }
 
+// The views of an orbit with their reductions pipelined (each under way while the next view is
+// resampled) or blocking: the same frames as one process's. On one machine the default (auto)
+// blocks, and the summary says which ran.
+TEST_F(MpiCli, PipelinedReductionsEqualTheSingleProcessFrames) {
+  const std::string vol = noise_volume("v.nrrd");
+  const std::string flags = " --orbit 5 --elevation -15 --size 20x26 --threads 1 -o ";
+  ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd") + " -q").status, 0);
+  for (const char* reduction : {"pipelined", "blocking", "auto"}) {
+    const std::string prefix = std::string(reduction) + "_";
+    const auto r =
+        mpirun(2, "render " + vol + flags + path(prefix + "%d.nrrd") + " --reduction " + reduction);
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::string expected = std::string(reduction) == "pipelined" ? "pipelined" : "blocking";
+    EXPECT_NE(r.err.find("per view, " + expected + ")"), std::string::npos) << r.err;
+    for (int i = 0; i < 5; ++i)
+      EXPECT_LE(relative_difference(pixels(path(prefix + std::to_string(i) + ".nrrd")),
+                                    pixels(path("s_" + std::to_string(i) + ".nrrd"))),
+                1e-6)
+          << reduction << ", frame " << i;
+  }
+  const auto bad = mpirun(2, "render " + vol + flags + path("x_%d.nrrd") + " --reduction eager");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(path("x_0.nrrd")));
+}
+
 TEST_F(MpiCli, SlabsReadByEveryRankEqualTheSingleProcessRender) {
   // MetaImage: each rank reads its own planes; --hu applied to each slab as to the whole
   const std::string vol = noise_metaimage("m");

@@ -49,6 +49,11 @@ void collective(MPI_Comm comm, const std::function<void()>& f);
 // (collective() rethrowing it) before the ranks part.
 bool error_agreed();
 
+// Collective: whether the ranks of `comm` run on more than one node (more than one
+// shared-memory domain, MPI_COMM_TYPE_SHARED), where a reduction crosses a network and
+// pipelining the views' reductions can hide it (DistributedSpectrum::project).
+bool spans_nodes(MPI_Comm comm);
+
 class DistributedSpectrum {
  public:
   // The volume planes rank `rank` of `comm` needs for a volume of `size` with these options:

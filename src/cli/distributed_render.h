@@ -23,6 +23,10 @@ struct DistributedRequest {
   std::function<std::vector<View>(const VolumeGeometry&)> views;
   // Each view's image, on rank 0 only, in order.
   std::function<void(std::size_t index, Image&& image)> sink;
+  // The views' reductions: "blocking" (each ends before the next view), "pipelined" (each
+  // under way while the next view is resampled) or "auto" (pipelined when the ranks span more
+  // than one node: on one node's shared memory blocking measured faster, docs/scaling.md).
+  std::string reduction = "auto";
 };
 
 struct DistributedResult {
@@ -33,7 +37,8 @@ struct DistributedResult {
   double prepared_s = 0;
   int ranks = 1;
   double max_slab_bytes = 0;
-  double sent_bytes = 0;  // the reductions' bytes over all views
+  double sent_bytes = 0;   // the reductions' bytes over all views
+  bool pipelined = false;  // the reductions (DistributedRequest::reduction resolved)
 };
 
 // Collective: rank 0's volume (`volume`, null on the other ranks) split into each rank's slab

@@ -52,6 +52,7 @@ struct RenderArgs {
   double tolerance = 0;
   std::string precision;
   std::string plan = "estimate";
+  std::string reduction = "auto";
   std::string transform = "fourier";
   std::string kernel_file;
   std::string view_dir, up, center, size;
@@ -380,6 +381,7 @@ void run(const RenderArgs& a) {
     req.source = source_opts;
     req.spectrum = options.spectrum;
     req.project = options.project;
+    req.reduction = a.reduction;
     req.views = [&](const VolumeGeometry& g) {
       views = resolve(a, view_src, request, g);
       if (root && !a.stack.empty()) check_stack_memory(views);  // (rank 0 keeps the stack)
@@ -399,14 +401,15 @@ void run(const RenderArgs& a) {
     const Lighting& lighting = options.project.lighting;
     char line[1024];
     std::snprintf(line, sizeof line,
-                  "%d view%s %dx%d of %s (%s%s; slab at most %s per rank, %s reduced per view) in "
-                  "%.2f s (prepare %.2f s) -> %s",
+                  "%d view%s %dx%d of %s (%s%s; slab at most %s per rank, %s reduced per view, %s) "
+                  "in %.2f s (prepare %.2f s) -> %s",
                   static_cast<int>(views.size()), views.size() > 1 ? "s" : "", views[0].width,
                   views[0].height, res.description.c_str(), res.settings.c_str(),
                   lighting.active() ? (", " + lighting.describe()).c_str() : "",
                   format_bytes(res.max_slab_bytes).c_str(),
                   format_bytes(res.sent_bytes / std::max<std::size_t>(1, views.size())).c_str(),
-                  progress.seconds(), res.prepared_s, outputs.targets().c_str());
+                  res.pipelined ? "pipelined" : "blocking", progress.seconds(), res.prepared_s,
+                  outputs.targets().c_str());
     progress.summary(line);
     return;
   }
@@ -532,6 +535,12 @@ void add_render_command(CLI::App& app) {
                   "where its cache has no plan for the size (seconds to minutes, once), then "
                   "keeps it for later runs (docs/performance.md)")
       ->check(CLI::IsMember({"estimate", "measure"}));
+  cmd->add_option("--reduction", args->reduction,
+                  "Under mpiexec, how each view's half slice is summed onto rank 0: auto "
+                  "(default: pipelined when the ranks span more than one node, else blocking), "
+                  "blocking (each view's reduction ends first) or pipelined (under way while the "
+                  "next view is resampled)")
+      ->check(CLI::IsMember({"auto", "blocking", "pipelined"}));
   cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary on stderr");
   auto* colour_map = cmd->add_option(
       "--colormap", args->colormap,
