@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -295,6 +297,97 @@ TEST(SharedData, DicomSeries) {
 
 // ---------------------------------------------------------------------------------------------
 // Errors: each an fvr::Error with a message a user can act on.
+
+// ---- Planes alone (a distributed render's slab): the planes read_volume_planes gives equal
+// read_volume's (ITK's whole read) to the bit, with the whole volume's geometry, for the formats
+// it reads in planes: MetaImage (ITK streams it) and raw NRRDs (attached or detached, any voxel
+// type, either byte order, a byte skip); others (compressed or line-skipped NRRDs) are read by
+// ITK alone.
+
+// Random voxels of a 7 x 5 x 9 grid in NRRD type `type` (int16, float, ...), each byte order.
+template <typename S>
+std::string voxel_bytes(bool big_endian, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> u(-100, 250);
+  std::string out;
+  for (int i = 0; i < 7 * 5 * 9; ++i) {
+    const S v = static_cast<S>(
+        std::is_signed_v<S> || std::is_floating_point_v<S> ? u(gen) : std::abs(u(gen)));
+    char b[sizeof(S)];
+    std::memcpy(b, &v, sizeof(S));
+    if (big_endian) std::reverse(b, b + sizeof(S));
+    out.append(b, sizeof(S));
+  }
+  return out;
+}
+
+void expect_planes_equal_whole(const std::string& path, bool in_planes) {
+  EXPECT_EQ(fvr::io::can_read_planes(path), in_planes) << path;
+  const Volume whole = fvr::io::read_volume(path, kGiB);
+  for (auto [first, count] : {std::pair{0, 9}, std::pair{2, 4}, std::pair{8, 1}, std::pair{3, 0}}) {
+    const fvr::VolumeSlab slab = fvr::io::read_volume_planes(path, first, count, kGiB);
+    EXPECT_EQ(slab.geometry.size, whole.size) << path;
+    EXPECT_EQ(slab.geometry.origin.x, whole.origin.x) << path;
+    EXPECT_EQ(slab.geometry.direction.m[0][1], whole.direction.m[0][1]) << path;
+    ASSERT_EQ(slab.data.size(), std::size_t(7 * 5) * count) << path;
+    const std::size_t at = std::size_t(7 * 5) * first;
+    EXPECT_TRUE(std::equal(slab.data.begin(), slab.data.end(), whole.data.begin() + at))
+        << path << " planes " << first << " + " << count;
+  }
+}
+
+TEST(VolumePlanes, EqualTheWholeRead) {
+  TempDir tmp;
+  const std::string grid =
+      "dimension: 3\nsizes: 7 5 9\nspace: left-posterior-superior\n"
+      "space directions: (0.8,0.1,0) (0,1.2,0) (0,0,2.5)\nspace origin: (-3,4,5.5)\n";
+  // Attached, big-endian int16, a comment and a key-value pair
+  write_bytes(tmp.file("a.nrrd"), "NRRD0004\n# a comment\ntype: int16\n" + grid +
+                                      "endian: big\nk:=v: w\nencoding: raw\n\n" +
+                                      voxel_bytes<std::int16_t>(true, 1));
+  expect_planes_equal_whole(tmp.file("a.nrrd"), true);
+  // Detached float with 12 bytes skipped
+  write_bytes(tmp.file("d.nhdr"), "NRRD0004\ntype: float\n" + grid +
+                                      "endian: little\nencoding: raw\nbyte skip: 12\n"
+                                      "data file: d.raw\n");
+  write_bytes(tmp.file("d.raw"), std::string(12, 'x') + voxel_bytes<float>(false, 2));
+  expect_planes_equal_whole(tmp.file("d.nhdr"), true);
+  // Attached uint8 at the end of the file (byte skip -1), CRLF lines
+  write_bytes(tmp.file("u.nrrd"),
+              "NRRD0004\r\ntype: uint8\r\ndimension: 3\r\nsizes: 7 5 9\r\n"
+              "encoding: raw\r\nbyte skip: -1\r\n\r\njunk" +
+                  voxel_bytes<std::uint8_t>(false, 3));
+  expect_planes_equal_whole(tmp.file("u.nrrd"), true);
+  // Double, big-endian, detached, no skip
+  write_bytes(tmp.file("e.nhdr"),
+              "NRRD0004\ntype: double\n" + grid + "endian: big\nencoding: raw\ndata file: e.raw\n");
+  write_bytes(tmp.file("e.raw"), voxel_bytes<double>(true, 4));
+  expect_planes_equal_whole(tmp.file("e.nhdr"), true);
+  // A line skip: read by ITK alone
+  write_bytes(tmp.file("l.nhdr"), "NRRD0004\ntype: int16\n" + grid +
+                                      "endian: little\nencoding: raw\nline skip: 1\n"
+                                      "data file: l.raw\n");
+  write_bytes(tmp.file("l.raw"), "first line\n" + voxel_bytes<std::int16_t>(false, 5));
+  expect_planes_equal_whole(tmp.file("l.nhdr"), false);
+  // MetaImage (ITK streams it) and NRRD as fvr writes them
+  Volume v = random_volume({7, 5, 9});
+  fvr::io::write_volume(v, tmp.file("m.mhd"));
+  expect_planes_equal_whole(tmp.file("m.mhd"), true);
+  fvr::io::write_volume(v, tmp.file("w.nrrd"));
+  expect_planes_equal_whole(tmp.file("w.nrrd"), fvr::io::can_read_planes(tmp.file("w.nrrd")));
+}
+
+TEST(VolumePlanes, TruncatedRawNrrdIsAnError) {
+  TempDir tmp;
+  write_bytes(tmp.file("t.nrrd"),
+              "NRRD0004\ntype: float\ndimension: 3\nsizes: 7 5 9\n"
+              "endian: little\nencoding: raw\n\n" +
+                  voxel_bytes<float>(false, 6).substr(0, 1000));
+  const std::string path = tmp.file("t.nrrd");
+  EXPECT_CONTAINS(error_of([&] { fvr::io::read_volume_planes(path, 0, 2, kGiB); }),
+                  "cannot read '" + path + "'");
+  EXPECT_CONTAINS(error_of([&] { fvr::io::read_volume_planes(path, 7, 2, kGiB); }), "truncated");
+}
 
 TEST(VolumeErrors, MissingFile) {
   const std::string msg = error_of([] { fvr::io::read_volume("/nonexistent/x.nrrd", kGiB); });

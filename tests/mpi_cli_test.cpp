@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <zlib.h>
+
 #include "cli_support.h"
 
 namespace fvr::testing {
@@ -141,14 +143,36 @@ TEST_F(MpiCli, PipelinedReductionsEqualTheSingleProcessFrames) {
 }
 
 TEST_F(MpiCli, SlabsReadByEveryRankEqualTheSingleProcessRender) {
-  // MetaImage: each rank reads its own planes; --hu applied to each slab as to the whole
-  const std::string vol = noise_metaimage("m");
-  const std::string flags = " --view-dir -0.6,0.5,0.6 --size 27x33 --hu --threads 1 -o ";
-  ASSERT_EQ(run("render " + vol + flags + path("one.nrrd")).status, 0);
-  const auto r = mpirun(3, "render " + vol + flags + path("three.nrrd"));
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.err.find("read in slabs"), std::string::npos) << r.err;
-  EXPECT_LE(relative_difference(pixels(path("three.nrrd")), pixels(path("one.nrrd"))), 1e-6);
+  // MetaImage (ITK streams it) and a raw NRRD (its planes' bytes): each rank reads its own
+  // planes; --hu applied to each slab as to the whole. A gzip NRRD is read by rank 0 and sent.
+  const std::string gz = path("g.nrrd");
+  {
+    std::ifstream in(noise_volume("raw.nrrd"), std::ios::binary);
+    std::string all((std::istreambuf_iterator<char>(in)), {});
+    const auto at = all.find("encoding: raw\n\n");
+    ASSERT_NE(at, std::string::npos);
+    const std::string voxels = all.substr(at + 15);
+    std::string packed(compressBound(voxels.size()) + 64, '\0');
+    z_stream z{};
+    ASSERT_EQ(deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY), Z_OK);
+    z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(voxels.data()));
+    z.avail_in = static_cast<uInt>(voxels.size());
+    z.next_out = reinterpret_cast<Bytef*>(packed.data());
+    z.avail_out = static_cast<uInt>(packed.size());
+    ASSERT_EQ(deflate(&z, Z_FINISH), Z_STREAM_END);
+    packed.resize(z.total_out);
+    deflateEnd(&z);
+    std::ofstream(gz, std::ios::binary) << all.substr(0, at) << "encoding: gzip\n\n" << packed;
+  }
+  for (const std::string& vol : {noise_metaimage("m"), path("raw.nrrd"), gz}) {
+    const std::string flags = " --view-dir -0.6,0.5,0.6 --size 27x33 --hu --threads 1 -o ";
+    ASSERT_EQ(run("render " + vol + flags + path("one.nrrd")).status, 0) << vol;
+    const auto r = mpirun(3, "render " + vol + flags + path("three.nrrd"));
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(r.err.find("read in slabs") != std::string::npos, vol != gz) << r.err;
+    EXPECT_LE(relative_difference(pixels(path("three.nrrd")), pixels(path("one.nrrd"))), 1e-6)
+        << vol;
+  }
 }
 
 TEST_F(MpiCli, NanVoxelsInAnySlabAreCountedAndReplacedOnRequest) {

@@ -3,8 +3,10 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -12,6 +14,7 @@
 #include <limits>
 #include <mutex>
 #include <new>
+#include <optional>
 #include <sstream>
 #include <system_error>
 #include <vector>
@@ -33,6 +36,7 @@
 #include "itkMetaDataObject.h"
 #include "itkMetaImageIO.h"
 #include "itkNiftiImageIO.h"
+#include "itkNrrdImageIO.h"
 #include "itkVTKImageIO.h"
 #include "itkVectorImage.h"
 #include "itk_support.h"
@@ -347,6 +351,147 @@ std::vector<Volume> to_volumes(const VectorImage3* image) {
   return out;
 }
 
+// ---- Raw NRRD planes. ITK's NRRD reader reads the whole file; a raw encoding with one data
+// file (attached, or detached by "data file:") holds plane z at a fixed byte offset, so a slab
+// is read as its bytes alone and converted as ITK converts (static_cast to float).
+
+struct RawNrrd {
+  fs::path data;              // the file holding the voxels
+  std::uintmax_t offset = 0;  // of voxel 0 in it
+};
+
+// The voxels' file and offset of a raw NRRD with one data file, or nothing (another encoding, a
+// list of data files, line skips, a header this does not understand).
+std::optional<RawNrrd> raw_nrrd(const std::string& path, const itk::ImageIOBase& io) {
+  if (!dynamic_cast<const itk::NrrdImageIO*>(&io)) return std::nullopt;
+  const std::string head = read_head(path, 1 << 20);
+  if (head.rfind("NRRD", 0) != 0) return std::nullopt;
+  std::string encoding, data_file;
+  long long byte_skip = 0, line_skip = 0;
+  std::size_t at = head.find('\n'), end_of_header = std::string::npos;
+  while (at != std::string::npos) {
+    const std::size_t next = head.find('\n', at + 1);
+    if (next == std::string::npos) break;  // no blank line within the head read
+    std::string line = head.substr(at + 1, next - at - 1);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) {
+      end_of_header = next + 1;
+      break;
+    }
+    at = next;
+    if (line[0] == '#' || line.find(":=") != std::string::npos) continue;
+    const std::size_t colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::string key = line.substr(0, colon), value = line.substr(colon + 1);
+    key.erase(std::remove(key.begin(), key.end(), ' '), key.end());
+    value.erase(0, value.find_first_not_of(" \t"));
+    value.erase(value.find_last_not_of(" \t") + 1);
+    try {
+      if (key == "encoding") encoding = value;
+      if (key == "datafile") data_file = value;
+      if (key == "byteskip") byte_skip = std::stoll(value);
+      if (key == "lineskip") line_skip = std::stoll(value);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+  }
+  if (encoding != "raw" || line_skip != 0 || byte_skip < -1) return std::nullopt;
+  RawNrrd raw;
+  if (data_file.empty()) {
+    if (end_of_header == std::string::npos) return std::nullopt;
+    raw.data = path;
+    raw.offset = end_of_header;
+  } else {
+    if (data_file == "LIST" || data_file.find_first_of(" %") != std::string::npos)
+      return std::nullopt;
+    raw.data = fs::path(data_file).is_absolute() ? fs::path(data_file)
+                                                 : fs::path(path).parent_path() / data_file;
+  }
+  const auto needed = static_cast<std::uintmax_t>(io.GetImageSizeInBytes());
+  std::error_code ec;
+  const std::uintmax_t have = fs::file_size(raw.data, ec);
+  if (ec) return std::nullopt;
+  if (byte_skip == -1) {  // the voxels end the file
+    if (have < needed) return std::nullopt;
+    raw.offset = have - needed;
+  } else {
+    raw.offset += static_cast<std::uintmax_t>(byte_skip);
+  }
+  return raw;
+}
+
+template <typename S>
+void convert_plane(const char* bytes, std::size_t count, bool swap, float* out) {
+  for (std::size_t i = 0; i < count; ++i) {
+    char b[sizeof(S)];
+    std::memcpy(b, bytes + i * sizeof(S), sizeof(S));
+    if (swap) std::reverse(b, b + sizeof(S));
+    S value;
+    std::memcpy(&value, b, sizeof(S));
+    out[i] = static_cast<float>(value);
+  }
+}
+
+// Planes z_first .. z_first + z_count - 1 of a raw NRRD into `out` (voxels as float).
+void read_raw_nrrd_planes(const std::string& path, const RawNrrd& raw, const itk::ImageIOBase& io,
+                          std::int64_t z_first, std::int64_t z_count, float* out) {
+  using C = itk::IOComponentEnum;
+  const std::size_t plane = io.GetDimensions(0) * io.GetDimensions(1);
+  const std::size_t bytes_per_voxel = io.GetComponentSize();
+  require_bytes(path, raw.data, raw.offset + static_cast<std::uintmax_t>(io.GetImageSizeInBytes()));
+  std::ifstream in(raw.data, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(raw.offset + z_first * plane * bytes_per_voxel));
+  const bool big = io.GetByteOrder() == itk::IOByteOrderEnum::BigEndian;
+  const bool swap = big != (std::endian::native == std::endian::big);
+  std::vector<char> buffer(plane * bytes_per_voxel);
+  for (std::int64_t z = 0; z < z_count; ++z) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    if (!in) throw Error("cannot read '" + path + "': " + raw.data.string() + " ends early");
+    float* o = out + z * plane;
+    const auto as = [&]<typename S>(S) {
+      if (sizeof(S) != bytes_per_voxel)
+        throw Error("cannot read '" + path + "': unexpected voxel size");
+      convert_plane<S>(buffer.data(), plane, swap, o);
+    };
+    switch (io.GetComponentType()) {
+      case C::UCHAR:
+        as(std::uint8_t{});
+        break;
+      case C::CHAR:
+        as(std::int8_t{});
+        break;
+      case C::USHORT:
+        as(std::uint16_t{});
+        break;
+      case C::SHORT:
+        as(std::int16_t{});
+        break;
+      case C::UINT:
+        as(std::uint32_t{});
+        break;
+      case C::INT:
+        as(std::int32_t{});
+        break;
+      case C::ULONG:
+      case C::ULONGLONG:
+        as(std::uint64_t{});
+        break;
+      case C::LONG:
+      case C::LONGLONG:
+        as(std::int64_t{});
+        break;
+      case C::FLOAT:
+        as(float{});
+        break;
+      case C::DOUBLE:
+        as(double{});
+        break;
+      default:
+        throw Error("cannot read '" + path + "': its voxel type is not supported");
+    }
+  }
+}
+
 }  // namespace
 
 VolumeInfo read_volume_info(const std::string& path) {
@@ -399,7 +544,8 @@ bool can_read_planes(const std::string& path) {
   try {
     itk::ImageIOBase::Pointer io;
     const VolumeInfo info = read_file_info(path, &io);
-    return info.components == 1 && io->CanStreamRead();
+    return info.components == 1 && info.dimensions == 3 &&
+           (io->CanStreamRead() || raw_nrrd(path, *io));
   } catch (const itk::ExceptionObject&) {
     return false;
   } catch (const Error&) {
@@ -432,6 +578,21 @@ VolumeSlab read_volume_planes(const std::string& path, std::int64_t z_first, std
     slab.z_first = z_first;
     slab.z_count = z_count;
     if (z_count == 0) return slab;
+    if (const auto raw = raw_nrrd(path, *io)) {
+      // Step 2: the planes' bytes alone; the geometry as ITK's reader gives it
+      auto reader = itk::ImageFileReader<FloatImage3>::New();
+      reader->SetImageIO(io);
+      reader->SetFileName(path);
+      reader->UpdateOutputInformation();
+      VolumeInfo geo;
+      copy_geometry(reader->GetOutput(), geo);
+      slab.geometry.size = geo.size;
+      slab.geometry.origin = geo.origin;
+      slab.geometry.direction = geo.direction;
+      slab.data.resize(static_cast<std::size_t>(bytes / 4));
+      read_raw_nrrd_planes(path, *raw, *io, z_first, z_count, slab.data.data());
+      return slab;
+    }
     // Step 2: the planes' region alone (ITK streams it where the format allows; otherwise its
     // reader reads the whole file and keeps the region)
     auto reader = itk::ImageFileReader<FloatImage3>::New();

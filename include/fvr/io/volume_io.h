@@ -36,8 +36,10 @@ VolumeInfo read_volume_info(const std::string& path);
 // voxels are allocated; the message says how much it needs).
 Volume read_volume(const std::string& path, std::size_t max_bytes);
 
-// Whether read_volume_planes reads a file's planes alone (ITK 5.2 streams them from MetaImage,
-// VTK and MRC files; not from NRRD, NIfTI, TIFF, DICOM folders or 3-component files).
+// Whether read_volume_planes reads a file's planes alone: ITK 5.2 streams them from MetaImage,
+// VTK and MRC files, and a raw NRRD with one data file (attached or detached, a byte skip, no
+// line skip) holds them at known offsets; not compressed NRRDs, NRRD file lists, NIfTI, TIFF,
+// DICOM folders or 3-component files.
 bool can_read_planes(const std::string& path);
 
 // Planes z_first .. z_first + z_count - 1 of a scalar volume file, with the whole volume's
