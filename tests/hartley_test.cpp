@@ -2,6 +2,7 @@
 // path, and its spectrum is the same continuous transform.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "blob_cases.h"
@@ -114,4 +115,78 @@ TEST(Hartley, EnergyThresholdIsFourierOnly) {
   ProjectOptions p;
   p.energy_threshold = 0.01;
   EXPECT_THROW(sp.project(resolve_view({}, sp.geometry()), p), UsageError);
+}
+
+// Taps that tie (axis-aligned views, u - W/2 an integer at the origin's row and column) with a
+// nonzero edge weight (Kaiser-Bessel at even widths): the Hartley gathers at kappa and -kappa
+// take the window of the one with kappa_x >= 0 and its reflection, as the Fourier path does, so
+// the two stay within the kernel's own tie differences (measured 9.8e-6 of the peak at width 4,
+// 4.6e-7 at 6, in double); each gathering its own window at -kappa differed by 1.1e-4 and
+// 5.2e-6.
+TEST(Hartley, TiedTapsTakeTheFourierPathsWindow) {
+  VolumeGeometry grid;
+  grid.size = {33, 30, 35};
+  grid.spacing = {0.9, 1.0, 0.8};
+  const Volume vol = sample_blobs(random_blobs(grid, 4, 7, true), grid);
+  const std::pair<Vec3, Vec3> axes[] = {{{0, 1, 0}, {0, 0, 1}},
+                                        {{1, 0, 0}, {0, 0, 1}},
+                                        {{0, 0, 1}, {0, 1, 0}},
+                                        {{0.3, 0.8, 0.2}, {0, 0, 1}}};
+  for (int w : {4, 6}) {
+    SpectrumOptions opt;
+    opt.kernel = KernelType::kaiser_bessel;
+    opt.kernel_width = w;
+    opt.precision = Precision::double_;
+    opt.period = 2;
+    const Spectrum fourier(vol, opt);
+    opt.transform = Transform::hartley;
+    const Spectrum hartley(vol, opt);
+    for (const auto& [direction, up] : axes) {
+      ViewRequest q;
+      q.direction = normalized(direction);
+      q.up = normalized(up - dot(up, q.direction) * q.direction);
+      const View view = resolve_view(q, grid);
+      EXPECT_LE(cases::relative_error(hartley.project(view), fourier.project(view)), 2e-5)
+          << "width " << w << ", direction " << direction.x << "," << direction.y << ","
+          << direction.z;
+    }
+  }
+}
+
+// Random grids of random voxels (every frequency present, the image's Nyquist row and column
+// included), image sizes, views, levels and filters: the Hartley view (its slice resampled in
+// tiles of 32 rows by 32 columns, each row with its mirror) equals the Fourier view within a few
+// hundred float ulps of the peak. The periods (2-D transform sizes) land anywhere against the
+// tiles' edges. FVR_HARTLEY_SEED, FVR_HARTLEY_CASES.
+TEST(Hartley, RandomViewsEqualTheFourierPath) {
+  using namespace test_support;
+  Rng r(static_cast<unsigned long>(env_or("FVR_HARTLEY_SEED", 1993)));
+  const long cases = env_or("FVR_HARTLEY_CASES", 12);
+  double worst = 0;
+  for (long c = 0; c < cases; ++c) {
+    Volume vol({r.integer(5, 40), r.integer(5, 40), r.integer(5, 40)},
+               {r.uniform(0.7, 1.5), r.uniform(0.7, 1.5), r.uniform(0.7, 1.5)});
+    for (float& x : vol.data) x = static_cast<float>(r.uniform(0, 1));
+    SpectrumOptions opt;
+    // (a period given: in tolerance mode each path chooses its own from its slice's boundary,
+    // and on noise the two choose periods up to 1.6 times apart, each within the tolerance)
+    opt.period = r.uniform(2, 2.6);
+    const Spectrum fourier(vol, opt);
+    opt.transform = Transform::hartley;
+    const Spectrum hartley(vol, opt);
+    for (int v = 0; v < 3; ++v) {
+      const View view = random_view(r, vol.geometry(), 90);
+      ProjectOptions po;
+      if (r.chance(0.3)) po.level = 1;
+      if (r.chance(0.3)) po.filter = FrequencyFilter::parse("lowpass:0.3", 0);
+      const double e = cases::relative_error(hartley.project(view, po), fourier.project(view, po));
+      worst = std::max(worst, e);
+      EXPECT_LE(e, 2e-5) << "case " << c << ", view " << v << ": " << view.width << "x"
+                         << view.height << ", grid " << vol.size[0] << "x" << vol.size[1] << "x"
+                         << vol.size[2];
+    }
+  }
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2e", worst);
+  RecordProperty("worst", text);
 }

@@ -158,8 +158,9 @@ DistributedResult render_distributed(const DistributedRequest& r, Progress& prog
   out.max_slab_bytes = static_cast<double>(spectrum.max_bytes());
   collective(MPI_COMM_WORLD, [&] { out.views = r.views(slab.geometry); });
   const ProjectOptions project = with_default_cutoff(r.project, slab.geometry);
-  out.pipelined =
-      r.reduction == "pipelined" || (r.reduction == "auto" && spans_nodes(MPI_COMM_WORLD));
+  // (one view has nothing to overlap)
+  out.pipelined = out.views.size() > 1 && (r.reduction == "pipelined" ||
+                                           (r.reduction == "auto" && spans_nodes(MPI_COMM_WORLD)));
   spectrum.project(
       out.views,
       [&](std::size_t i, Image&& img, const ProjectStats& st) {

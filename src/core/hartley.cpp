@@ -94,6 +94,9 @@ template <int W, typename T, int WP = padded_width(W)>
   const auto wx = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], w, mx);
   const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], w, my);
   const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], w, mz);
+  // (after its wrap, the reflected first x tap is at most M_x - 1, and WP lanes from there stay
+  // within the periodic tail)
+  static_assert(padded_width(0) - 1 <= HartleyGrid<T>::kTail);
   const T at = gather_at<W>(G, w, mx, my, mz, wx, wy, wz);
   const T reflected = gather_at<W>(G, w, -mx - (w - 1), -my - (w - 1), -mz - (w - 1),
                                    reversed(wx, w), reversed(wy, w), reversed(wz, w));

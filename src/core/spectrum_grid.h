@@ -182,7 +182,8 @@ std::complex<double> zero_sample_part(const SpectrumGrid<T>& G, const Kernel& ke
 template <typename T>
 struct HartleyGrid {
   std::array<long, 3> n{}, padded{}, centre{};
-  long tail = 16;
+  static constexpr long kTail = 16;
+  long tail = kTail;
   long row = 0;  // M_x + tail
   HugeArray<T> data;
   ShellPeaks peaks;

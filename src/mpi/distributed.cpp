@@ -342,6 +342,18 @@ namespace {
 thread_local bool agreed = false;
 }  // namespace
 
+bool spans_nodes(MPI_Comm comm) {
+  MPI_Comm node;
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int node_size = 0, size = 0;
+  MPI_Comm_size(node, &node_size);
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_free(&node);
+  int apart = node_size < size, any = 0;
+  MPI_Allreduce(&apart, &any, 1, MPI_INT, MPI_MAX, comm);
+  return any != 0;
+}
+
 bool error_agreed() {
   return agreed;
 }
@@ -692,18 +704,6 @@ void DistributedSpectrum::project(
 int DistributedSpectrum::rank() const {
   return impl_->rank;
 }
-bool spans_nodes(MPI_Comm comm) {
-  MPI_Comm node;
-  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
-  int node_size = 0, size = 0;
-  MPI_Comm_size(node, &node_size);
-  MPI_Comm_size(comm, &size);
-  MPI_Comm_free(&node);
-  int apart = node_size < size, any = 0;
-  MPI_Allreduce(&apart, &any, 1, MPI_INT, MPI_MAX, comm);
-  return any != 0;
-}
-
 int DistributedSpectrum::ranks() const {
   return impl_->ranks;
 }
