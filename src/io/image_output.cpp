@@ -73,14 +73,17 @@ void check_window(double lo, double hi) {
   }
 }
 
-// Windowed grey level: v' = clamp((value - lo) / (hi - lo), 0, 1), dense = dark unless invert.
+// Windowed grey level: v' = clamp((value - lo) / (hi - lo), 0, 1) (NaN: 0), dense = dark
+// unless invert, rounded to the nearest level (v' * max + 1/2 truncated: v' >= 0). Written
+// without branches or library calls, so that the loops over an image vectorise (a 512^2
+// frame: 1.2 ms with std::lround per pixel).
 template <typename Pixel>
-Pixel grey_level(float value, double lo, double hi, bool invert) {
+inline Pixel grey_level(float value, double lo, double hi, bool invert) {
   constexpr double kMax = std::numeric_limits<Pixel>::max();
   double v = (value - lo) / (hi - lo);
-  v = std::isnan(v) ? 0.0 : std::clamp(v, 0.0, 1.0);
-  if (!invert) v = 1.0 - v;
-  return static_cast<Pixel>(std::lround(v * kMax));
+  v = v > 0 ? (v < 1 ? v : 1.0) : 0.0;  // (NaN compares false: 0)
+  v = invert ? v : 1.0 - v;
+  return static_cast<Pixel>(v * kMax + 0.5);
 }
 
 template <typename Pixel>
