@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <new>
 #include <optional>
@@ -435,7 +436,16 @@ void convert_plane(const char* bytes, std::size_t count, bool swap, float* out) 
 // Planes z_first .. z_first + z_count - 1 of a raw NRRD into `out` (voxels as float).
 void read_raw_nrrd_planes(const std::string& path, const RawNrrd& raw, const itk::ImageIOBase& io,
                           std::int64_t z_first, std::int64_t z_count, float* out) {
-  using C = itk::IOComponentEnum;
+  using Convert = void (*)(const char*, std::size_t, bool, float*);
+  static const std::map<std::string, Convert> by_type = {
+      {"uint8", &convert_plane<std::uint8_t>},   {"int8", &convert_plane<std::int8_t>},
+      {"uint16", &convert_plane<std::uint16_t>}, {"int16", &convert_plane<std::int16_t>},
+      {"uint32", &convert_plane<std::uint32_t>}, {"int32", &convert_plane<std::int32_t>},
+      {"uint64", &convert_plane<std::uint64_t>}, {"int64", &convert_plane<std::int64_t>},
+      {"float32", &convert_plane<float>},        {"float64", &convert_plane<double>}};
+  const auto convert = by_type.find(component_type_name(io));
+  if (convert == by_type.end())
+    throw Error("cannot read '" + path + "': its voxel type is not supported");
   const std::size_t plane = io.GetDimensions(0) * io.GetDimensions(1);
   const std::size_t bytes_per_voxel = io.GetComponentSize();
   require_bytes(path, raw.data, raw.offset + static_cast<std::uintmax_t>(io.GetImageSizeInBytes()));
@@ -447,48 +457,7 @@ void read_raw_nrrd_planes(const std::string& path, const RawNrrd& raw, const itk
   for (std::int64_t z = 0; z < z_count; ++z) {
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     if (!in) throw Error("cannot read '" + path + "': " + raw.data.string() + " ends early");
-    float* o = out + z * plane;
-    const auto as = [&]<typename S>(S) {
-      if (sizeof(S) != bytes_per_voxel)
-        throw Error("cannot read '" + path + "': unexpected voxel size");
-      convert_plane<S>(buffer.data(), plane, swap, o);
-    };
-    switch (io.GetComponentType()) {
-      case C::UCHAR:
-        as(std::uint8_t{});
-        break;
-      case C::CHAR:
-        as(std::int8_t{});
-        break;
-      case C::USHORT:
-        as(std::uint16_t{});
-        break;
-      case C::SHORT:
-        as(std::int16_t{});
-        break;
-      case C::UINT:
-        as(std::uint32_t{});
-        break;
-      case C::INT:
-        as(std::int32_t{});
-        break;
-      case C::ULONG:
-      case C::ULONGLONG:
-        as(std::uint64_t{});
-        break;
-      case C::LONG:
-      case C::LONGLONG:
-        as(std::int64_t{});
-        break;
-      case C::FLOAT:
-        as(float{});
-        break;
-      case C::DOUBLE:
-        as(double{});
-        break;
-      default:
-        throw Error("cannot read '" + path + "': its voxel type is not supported");
-    }
+    convert->second(buffer.data(), plane, swap, out + z * plane);
   }
 }
 
@@ -578,23 +547,7 @@ VolumeSlab read_volume_planes(const std::string& path, std::int64_t z_first, std
     slab.z_first = z_first;
     slab.z_count = z_count;
     if (z_count == 0) return slab;
-    if (const auto raw = raw_nrrd(path, *io)) {
-      // Step 2: the planes' bytes alone; the geometry as ITK's reader gives it
-      auto reader = itk::ImageFileReader<FloatImage3>::New();
-      reader->SetImageIO(io);
-      reader->SetFileName(path);
-      reader->UpdateOutputInformation();
-      VolumeInfo geo;
-      copy_geometry(reader->GetOutput(), geo);
-      slab.geometry.size = geo.size;
-      slab.geometry.origin = geo.origin;
-      slab.geometry.direction = geo.direction;
-      slab.data.resize(static_cast<std::size_t>(bytes / 4));
-      read_raw_nrrd_planes(path, *raw, *io, z_first, z_count, slab.data.data());
-      return slab;
-    }
-    // Step 2: the planes' region alone (ITK streams it where the format allows; otherwise its
-    // reader reads the whole file and keeps the region)
+    // Step 2: the geometry as ITK's reader gives it
     auto reader = itk::ImageFileReader<FloatImage3>::New();
     reader->SetImageIO(io);
     reader->SetFileName(path);
@@ -606,12 +559,19 @@ VolumeSlab read_volume_planes(const std::string& path, std::int64_t z_first, std
     slab.geometry.origin = geo.origin;
     slab.geometry.direction = geo.direction;
     // (the spacing the header's own, as read_volume keeps it: MRC's in double)
+    slab.data.resize(static_cast<std::size_t>(bytes / 4));
+    if (const auto raw = raw_nrrd(path, *io)) {
+      // Step 3: a raw NRRD's planes, their bytes alone
+      read_raw_nrrd_planes(path, *raw, *io, z_first, z_count, slab.data.data());
+      return slab;
+    }
+    // Step 3: the planes' region alone (ITK streams it where the format allows; otherwise its
+    // reader reads the whole file and keeps the region)
     auto region = image->GetLargestPossibleRegion();
     region.SetIndex(2, region.GetIndex(2) + z_first);
     region.SetSize(2, static_cast<itk::SizeValueType>(z_count));
     image->SetRequestedRegion(region);
     reader->Update();
-    slab.data.resize(static_cast<std::size_t>(bytes / 4));
     if (image->GetBufferedRegion() == region) {
       std::copy_n(image->GetBufferPointer(), slab.data.size(), slab.data.begin());
     } else {  // the reader kept more than the planes
