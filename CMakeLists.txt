@@ -54,6 +54,7 @@ add_library(fvr_core SHARED
   src/core/backprojection.cpp
   src/core/projector.cpp
   src/core/spread.cpp
+  src/core/preconditioner.cpp
   src/core/reconstruction.cpp
   src/core/tilt_series.cpp)
 target_include_directories(fvr_core PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>

@@ -211,18 +211,20 @@ volume, as fvr backproject writes it.)");
       [](const py::array& images, const py::object& views, const py::object& like,
          const py::object& grid, const py::object& spacing, const py::object& origin,
          const py::object& direction, const std::string& method, const py::object& iterations,
-         const py::object& tikhonov, bool nonneg, const std::string& gridding, bool report,
-         double tolerance, const py::object& kernel, int kernel_width, double oversampling,
-         const py::object& precision, double period, int threads) -> py::object {
+         const py::object& tikhonov, bool nonneg, bool precondition, const std::string& gridding,
+         bool report, double tolerance, const py::object& kernel, int kernel_width,
+         double oversampling, const py::object& precision, double period,
+         int threads) -> py::object {
         const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
         const std::vector<View> list = views_from(views, &g);
         const Dtype dtype = check_stack(images, list);
         ReconstructionOptions o;
         if (method == "fourier") {
           o.method = ReconstructionMethod::fourier;
-          if (!iterations.is_none() || !tikhonov.is_none() || nonneg)
+          if (!iterations.is_none() || !tikhonov.is_none() || nonneg || !precondition)
             throw UsageError(
-                "method 'fourier' is one pass; iterations, tikhonov and nonneg are for 'cg'");
+                "method 'fourier' is one pass; iterations, tikhonov, nonneg and precondition are "
+                "for 'cg'");
         } else if (method != "cg") {
           throw UsageError("method: 'fourier' or 'cg', not '" + method + "'");
         }
@@ -240,6 +242,7 @@ volume, as fvr backproject writes it.)");
         if (!(o.tikhonov >= 0) || !std::isfinite(o.tikhonov))
           throw UsageError("tikhonov: must be a finite number >= 0");
         o.nonnegative = nonneg;
+        o.precondition = precondition;
         o.gridding = parse_fourier_gridding(gridding);
         o.spectrum = spectrum_options(tolerance, kernel, kernel_width, oversampling, precision,
                                       period, threads);
@@ -257,6 +260,7 @@ volume, as fvr backproject writes it.)");
         d["method"] = method;
         d["iterations"] = r.iterations;
         d["residuals"] = r.residuals;
+        d["preconditioned"] = r.preconditioned;
         d["kernel"] = to_string(r.settings.kernel);
         d["width"] = r.settings.width;
         d["oversampling"] = r.settings.oversampling;
@@ -266,15 +270,16 @@ volume, as fvr backproject writes it.)");
       },
       py::arg("images"), py::arg("views"), py::kw_only(), FVR_GRID_ARGS, py::arg("method") = "cg",
       py::arg("iterations") = py::none(), py::arg("tikhonov") = py::none(),
-      py::arg("nonneg") = false, py::arg("gridding") = "auto", py::arg("report") = false,
-      FVR_SPECTRUM_ARGS,
+      py::arg("nonneg") = false, py::arg("precondition") = true, py::arg("gridding") = "auto",
+      py::arg("report") = false, FVR_SPECTRUM_ARGS,
       R"(A volume from its projections: method 'fourier' (direct Fourier inversion, one pass) or
 'cg' (least squares by CGLS started from it, iterations=30, tikhonov=0, nonneg=False: FISTA
-steps keeping x >= 0). gridding='auto' reconstructs a tilt series about a grid axis whose rows
+steps keeping x >= 0; precondition=True: conjugate gradients preconditioned by the inverse of
+the views' plane density, the same solution in fewer iterations; False: plain CGLS). gridding='auto' reconstructs a tilt series about a grid axis whose rows
 lie on the voxel planes plane by plane in 2-D, anything else in 3-D; '3d' always in 3-D. images,
 views and the grid as for backproject. Returns the [z, y, x] float32 volume, or (volume, report)
 with report=True: a dict of the method, iterations, residuals |A x - y| / |y| after each
-iteration, the settings, and tilt_axis (0, 1, 2 for x, y, z: plane by plane; None: 3-D).)");
+iteration, preconditioned, the settings, and tilt_axis (0, 1, 2 for x, y, z: plane by plane; None: 3-D).)");
 }
 
 }  // namespace fvr::python

@@ -142,6 +142,52 @@ TEST(Reconstruction, RandomViewsOverRandomGrids) {
   }
 }
 
+// The plane-density preconditioner changes how fast conjugate gradients go, not where: on
+// random grids (rotated or reflected, anisotropic) from random views, it reaches the volume in
+// 6 iterations at least twice as closely as plain CGLS, its residuals never growing; with a
+// Tikhonov weight (a unique solution) both arrive at the same volume.
+TEST(Reconstruction, PreconditioningConvergesFasterToTheSameSolution) {
+  const unsigned seed = static_cast<unsigned>(env_or("FVR_RECON_SEED", 5));
+  const long cases = env_or("FVR_RECON_CASES", 1);
+  Rng r(seed + 2000);
+  for (long c = 0; c < cases; ++c) {
+    VolumeGeometry g;
+    g.spacing = {r.uniform(0.8, 1.25), r.uniform(0.8, 1.25), r.uniform(0.8, 1.25)};
+    for (int a = 0; a < 3; ++a)
+      g.size[a] = static_cast<long>(std::ceil(34 / g.spacing[a])) + r.integer(0, 2);
+    g.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
+    g.direction = random_frame(r);
+    const auto blobs = random_blobs(g, 3, seed + 11 * static_cast<unsigned>(c), true);
+    const Volume truth = sample_blobs(blobs, g);
+    std::vector<View> views;
+    const int count = static_cast<int>(r.integer(60, 100));
+    for (int i = 0; i < count; ++i) views.push_back(whole_view(r, g, g.min_spacing()));
+    const auto images = exact_images(blobs, views);
+    ReconstructionOptions pre, plain;
+    pre.iterations = plain.iterations = 6;
+    plain.precondition = false;
+    ReconstructionReport rp, rq;
+    const double ep = relative_l2(reconstruct(g, views, images, pre, &rp), truth);
+    const double eq = relative_l2(reconstruct(g, views, images, plain, &rq), truth);
+    EXPECT_TRUE(rp.preconditioned) << "case " << c;
+    EXPECT_FALSE(rq.preconditioned) << "case " << c;
+    for (std::size_t i = 1; i < rp.residuals.size(); ++i)
+      EXPECT_LE(rp.residuals[i], rp.residuals[i - 1]) << "case " << c << ", iteration " << i;
+    EXPECT_LT(ep, 0.5 * eq) << "case " << c;
+    // With lambda the minimiser is unique: both get there
+    pre.tikhonov = plain.tikhonov = r.uniform(1, 10);
+    pre.iterations = 20;
+    plain.iterations = 50;
+    const Volume xp = reconstruct(g, views, images, pre), xq = reconstruct(g, views, images, plain);
+    const double apart = relative_l2(xp, xq), off = relative_l2(xq, truth);
+    std::printf(
+        "case %ld: %ldx%ldx%ld, %d views: cg(6) %.2e preconditioned, %.2e plain; lambda %.2f: "
+        "%.2e apart (%.2e from the truth)\n",
+        c, g.size[0], g.size[1], g.size[2], count, ep, eq, pre.tikhonov, apart, off);
+    EXPECT_LT(apart, 1e-4) << "case " << c;
+  }
+}
+
 // Tilt series about a random axis of random grids (rotated or reflected, anisotropic, odd and
 // even sizes): random arcs, view counts, up vectors along the axis or against it, image
 // centres off the volume's in the plane and by whole voxels along the axis, images taller

@@ -333,6 +333,7 @@ TEST_F(TomographyInputCli, BadFlagsAreUsageErrors) {
   const std::string in = path("s.nrrd") + " --geometry " + path("v.json");
   const std::pair<std::string, std::string> cases[] = {
       {in + " --method fourier --iterations 5", "--method fourier is one pass"},
+      {in + " --method fourier --no-precondition", "--no-precondition are for cg"},
       {in + " --iterations 0", "--iterations"},
       {in + " --tikhonov -1", "--tikhonov"},
       {in + " --grid 8,8,8", "--grid needs --spacing"},

@@ -71,10 +71,19 @@ TEST_F(ReconstructCli, ConjugateGradientsReportEachIterationAndApproachTheTruth)
   EXPECT_EQ(records[10]["method"], "cg");
   EXPECT_EQ(records[10]["iterations"], 10);
   EXPECT_EQ(records[10]["views"], 60);
+  EXPECT_EQ(records[10]["preconditioned"], true);
   EXPECT_LT(previous, 0.01);
   const double error = relative_l2(result(), truth_);
   std::printf("cg, 10 iterations: residual %.3g, relative L2 error %.3g\n", previous, error);
   EXPECT_LT(error, 0.03);
+  // Plain CGLS when asked: the summary says so, and 10 iterations get less far
+  const Result plain = reconstruct("--method cg --iterations 10 --no-precondition --json");
+  ASSERT_EQ(plain.status, 0) << plain.output;
+  const std::string last = plain.out.substr(plain.out.rfind('{'));
+  EXPECT_EQ(nlohmann::json::parse(last)["preconditioned"], false) << last;
+  const double plain_error = relative_l2(result(), truth_);
+  std::printf("cg --no-precondition, 10 iterations: relative L2 error %.3g\n", plain_error);
+  EXPECT_LT(error, 0.5 * plain_error);
 }
 
 TEST_F(ReconstructCli, NonNegativeStepsKeepTheVolumeNonNegative) {

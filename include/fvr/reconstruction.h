@@ -42,6 +42,10 @@ struct ReconstructionOptions {
   int iterations = 30;       // cg
   double tikhonov = 0;       // cg: lambda >= 0
   bool nonnegative = false;  // cg: projected steps
+  // cg without nonnegative: conjugate gradients preconditioned by the inverse of the views'
+  // plane density on the grid's spectrum (the same solution in fewer iterations); false: plain
+  // CGLS
+  bool precondition = true;
   SpectrumOptions spectrum;  // kernel, precision, tolerance, threads, memory limit
   FourierGridding gridding = FourierGridding::automatic;  // fourier (and cg's start)
   // cg: called after each iteration with its number (1, 2, ...) and the relative residual
@@ -52,6 +56,7 @@ struct ReconstructionOptions {
 struct ReconstructionReport {
   std::vector<double> residuals;  // |A x - y| / |y| after each iteration (cg)
   int iterations = 0;
+  bool preconditioned = false;  // cg: with the plane-density preconditioner
   Settings settings;
   // The fourier pass: the grid axis it went plane by plane about, or -1 (the 3-D spectrum)
   int tilt_axis = -1;

@@ -26,6 +26,7 @@ struct ReconstructArgs {
   double tikhonov = 0;
   bool tikhonov_given = false;
   bool nonneg = false;
+  bool no_precondition = false;
   std::string gridding = "auto";
   bool json = false;
 };
@@ -34,9 +35,10 @@ ReconstructionOptions reconstruction_options(const ReconstructArgs& a) {
   ReconstructionOptions o;
   o.method = a.method == "fourier" ? ReconstructionMethod::fourier : ReconstructionMethod::cg;
   if (o.method == ReconstructionMethod::fourier) {
-    if (a.iterations_given || a.tikhonov_given || a.nonneg)
+    if (a.iterations_given || a.tikhonov_given || a.nonneg || a.no_precondition)
       throw UsageError(
-          "--method fourier is one pass; --iterations, --tikhonov and --nonneg are for cg");
+          "--method fourier is one pass; --iterations, --tikhonov, --nonneg and "
+          "--no-precondition are for cg");
   }
   if (a.iterations < 1 || a.iterations > kMaxIterations)
     throw UsageError("--iterations: must be 1 to " + std::to_string(kMaxIterations));
@@ -45,6 +47,7 @@ ReconstructionOptions reconstruction_options(const ReconstructArgs& a) {
   o.iterations = a.iterations;
   o.tikhonov = a.tikhonov;
   o.nonnegative = a.nonneg;
+  o.precondition = !a.no_precondition;
   o.gridding = parse_fourier_gridding(a.gridding);
   o.spectrum = tomography_spectrum_options(a.tomo);
   return o;
@@ -81,6 +84,7 @@ void run(const ReconstructArgs& a) {
   if (a.json) {
     nlohmann::ordered_json summary = {{"method", to_string(options.method)},
                                       {"iterations", report.iterations},
+                                      {"preconditioned", report.preconditioned},
                                       {"gridding", gridding_name(report)},
                                       {"views", in.views.size()},
                                       {"grid", {in.grid.size[0], in.grid.size[1], in.grid.size[2]}},
@@ -98,7 +102,8 @@ void run(const ReconstructArgs& a) {
                 static_cast<long long>(in.grid.size[1]), static_cast<long long>(in.grid.size[2]),
                 to_string(options.method).c_str(),
                 options.method == ReconstructionMethod::cg
-                    ? (", " + std::to_string(report.iterations) + " iterations, residual " +
+                    ? (std::string(report.preconditioned ? ", preconditioned" : "") + ", " +
+                       std::to_string(report.iterations) + " iterations, residual " +
                        std::to_string(residual))
                           .c_str()
                     : "",
@@ -123,6 +128,9 @@ void add_reconstruct_command(CLI::App& app) {
       ->each([args](const std::string&) { args->tikhonov_given = true; });
   cmd->add_flag("--nonneg", args->nonneg,
                 "cg: keep the volume >= 0 (projected gradient steps, FISTA)");
+  cmd->add_flag("--no-precondition", args->no_precondition,
+                "cg: plain CGLS, without the plane-density preconditioner (the same solution, "
+                "reached in more iterations; --nonneg's steps are never preconditioned)");
   cmd->add_option("--gridding", args->gridding,
                   "fourier (and cg's start): auto (plane by plane in 2-D when every view turns "
                   "about one grid axis and the images' rows lie on its planes, else 3-D; "

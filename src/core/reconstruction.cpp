@@ -14,6 +14,7 @@
 #include "fvr/memory.h"
 #include "fvr/projector.h"
 #include "fvr/threads.h"
+#include "preconditioner.h"
 #include "slice_geometry.h"
 #include "taps.h"
 #include "tilt_series.h"
@@ -202,24 +203,38 @@ void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
   acc.finish(out, false);
 }
 
-double norm2(const std::vector<double>& v) {
+double dot_product(const std::vector<double>& a, const std::vector<double>& b) {
   long double s = 0;
-  for (double x : v) s += static_cast<long double>(x) * x;
+  for (std::size_t i = 0; i < a.size(); ++i) s += static_cast<long double>(a[i]) * b[i];
   return static_cast<double>(s);
 }
 
+double norm2(const std::vector<double>& v) {
+  return dot_product(v, v);
+}
+
 // Least squares by CGLS: conjugate gradients on (A^T A + lambda) x = A^T b without forming the
-// normal equations.
+// normal equations; with a preconditioner P (symmetric positive definite), the same on
+// P (A^T A + lambda) x = P A^T b (CGLS on A P^(1/2)): the same solution, the residual
+// |A x - b| still never growing, fewer iterations to reach it.
 std::vector<double> cgls(const Projector& A, const std::vector<double>& b, std::vector<double> x,
+                         const detail::PlaneDensityPreconditioner* P,
                          const ReconstructionOptions& opt, ReconstructionReport& report) {
   const double lambda = opt.tikhonov, bnorm = std::sqrt(norm2(b));
-  std::vector<double> r(A.stack_size()), s(A.volume_size()), q(A.stack_size());
+  std::vector<double> r(A.stack_size()), s(A.volume_size()), q(A.stack_size()), z;
+  // The gradient s = A^T r - lambda x and its preconditioned z (s itself without P)
+  const auto gradient = [&] {
+    A.adjoint(r.data(), s.data());
+    for (std::size_t i = 0; i < x.size(); ++i) s[i] -= lambda * x[i];
+    if (P) P->apply(s, z);
+  };
+  if (P) z.resize(s.size());
+  const std::vector<double>& d = P ? z : s;
   A.forward(x.data(), r.data());
   for (std::size_t i = 0; i < r.size(); ++i) r[i] = b[i] - r[i];
-  A.adjoint(r.data(), s.data());
-  for (std::size_t i = 0; i < x.size(); ++i) s[i] -= lambda * x[i];
-  std::vector<double> p = s;
-  double gamma = norm2(s);
+  gradient();
+  std::vector<double> p = d;
+  double gamma = dot_product(s, d);
   for (int it = 1; it <= opt.iterations && gamma > 0; ++it) {
     A.forward(p.data(), q.data());
     const double delta = norm2(q) + lambda * norm2(p);
@@ -227,11 +242,10 @@ std::vector<double> cgls(const Projector& A, const std::vector<double>& b, std::
     const double alpha = gamma / delta;
     for (std::size_t i = 0; i < x.size(); ++i) x[i] += alpha * p[i];
     for (std::size_t i = 0; i < r.size(); ++i) r[i] -= alpha * q[i];
-    A.adjoint(r.data(), s.data());
-    for (std::size_t i = 0; i < x.size(); ++i) s[i] -= lambda * x[i];
-    const double gamma_new = norm2(s), beta = gamma_new / gamma;
+    gradient();
+    const double gamma_new = dot_product(s, d), beta = gamma_new / gamma;
     gamma = gamma_new;
-    for (std::size_t i = 0; i < p.size(); ++i) p[i] = s[i] + beta * p[i];
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = d[i] + beta * p[i];
     const double residual = bnorm > 0 ? std::sqrt(norm2(r)) / bnorm : 0;
     report.residuals.push_back(residual);
     report.iterations = it;
@@ -330,9 +344,12 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   const double fourier_bytes =
       tilt ? detail::tilt_series_bytes(grid, views, *tilt, fourier_settings, threads)
            : 2 * Spectrum::estimate_bytes(grid.size, fourier_settings) + first_weights;
-  const double cg_bytes = iterative ? 2 * Spectrum::estimate_bytes(grid.size, settings) +
-                                          5 * voxels * 8 + 3 * pixels * 8
-                                    : 0;
+  const bool preconditioned = iterative && opt.precondition && !opt.nonnegative;
+  const double cg_bytes =
+      iterative
+          ? 2 * Spectrum::estimate_bytes(grid.size, settings) + 5 * voxels * 8 + 3 * pixels * 8 +
+                (preconditioned ? voxels * 8 + detail::PlaneDensityPreconditioner::bytes(grid) : 0)
+          : 0;
   require_memory(std::max(fourier_bytes, cg_bytes) + 4 * voxels, opt.spectrum.memory_limit,
                  "the " + to_string(opt.method) + " reconstruction of the " +
                      std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) + "x" +
@@ -366,12 +383,16 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   // Its grids are freed before the projector's spectrum is made.
   fourier_into(out.data.data());
   const Projector A(grid, views, opt.spectrum);
+  std::unique_ptr<detail::PlaneDensityPreconditioner> P;
+  if (preconditioned)
+    P = std::make_unique<detail::PlaneDensityPreconditioner>(grid, views, threads);
+  rep.preconditioned = preconditioned;
   std::vector<double> b(A.stack_size());
   for (std::size_t i = 0; i < views.size(); ++i)
     std::copy(images[i].pixels.begin(), images[i].pixels.end(), b.begin() + A.offset(i));
   std::vector<double> x0(out.data.begin(), out.data.end());
   const std::vector<double> x = opt.nonnegative ? projected_gradient(A, b, std::move(x0), opt, rep)
-                                                : cgls(A, b, std::move(x0), opt, rep);
+                                                : cgls(A, b, std::move(x0), P.get(), opt, rep);
   std::transform(x.begin(), x.end(), out.data.begin(),
                  [](double v) { return static_cast<float>(v); });
   return out;

@@ -115,6 +115,9 @@ def test_bad_tomography_input(spectrum):
     with pytest.raises(ValueError, match="one pass"):
         fvr.reconstruct(np.zeros((2, 6, 8), np.float32), views, like=spectrum, method="fourier",
                         iterations=3)
+    with pytest.raises(ValueError, match="precondition are for 'cg'"):
+        fvr.reconstruct(np.zeros((2, 6, 8), np.float32), views, like=spectrum, method="fourier",
+                        precondition=False)
     with pytest.raises(ValueError, match="iterations"):
         fvr.reconstruct(np.zeros((2, 6, 8), np.float32), views, like=spectrum, iterations=0)
     A = fvr.Projector(views, like=spectrum)

@@ -66,6 +66,12 @@ def test_reconstruct_blobs():
     assert all(b <= a * (1 + 1e-9) for a, b in zip(report["residuals"], report["residuals"][1:]))
     assert rel_l2(cg, truth) <= 0.02
     assert rel_l2(cg, truth) < rel_l2(fourier, truth)
+    assert report["preconditioned"] is True
+    # plain CGLS: the same problem, further from its solution after as many iterations
+    plain, report = fvr.reconstruct(images, views, like=s, method="cg", iterations=8,
+                                    precondition=False, report=True)
+    assert report["preconditioned"] is False
+    assert rel_l2(cg, truth) < 0.75 * rel_l2(plain, truth)  # 4.9e-3 against 8.2e-3
 
 
 def test_reconstruct_tilt_series_plane_by_plane():
