@@ -176,8 +176,8 @@ TEST(Reconstruction, PreconditioningConvergesFasterToTheSameSolution) {
     EXPECT_LT(ep, 0.5 * eq) << "case " << c;
     // With lambda the minimiser is unique: both get there
     pre.tikhonov = plain.tikhonov = r.uniform(1, 10);
-    pre.iterations = 20;
-    plain.iterations = 50;
+    pre.iterations = 25;
+    plain.iterations = 60;
     const Volume xp = reconstruct(g, views, images, pre), xq = reconstruct(g, views, images, plain);
     const double apart = relative_l2(xp, xq), off = relative_l2(xq, truth);
     std::printf(

@@ -45,13 +45,14 @@ PlaneDensityPreconditioner::PlaneDensityPreconditioner(const VolumeGeometry& g,
         for (const Vec3& cu : c) {
           // The ridge along the row: |cu.x m_x + rest| < 1 for m_x in [lo, hi]
           const double rest = cu.y * my + cu.z * mz;
-          long lo = 0, hi = hx - 1;
-          if (cu.x != 0) {
+          double lo = 0, hi = static_cast<double>(hx - 1);
+          if (cu.x != 0) {  // clamped as doubles: a nearly axial plane's bounds are huge
             const double a = (-1 - rest) / cu.x, b = (1 - rest) / cu.x;
-            lo = std::max<long>(0, static_cast<long>(std::ceil(std::min(a, b))));
-            hi = std::min<long>(hx - 1, static_cast<long>(std::floor(std::max(a, b))));
+            lo = std::max(lo, std::ceil(std::min(a, b)));
+            hi = std::min(hi, std::floor(std::max(a, b)));
           }
-          for (long x = lo; x <= hi; ++x)
+          if (lo > hi) continue;
+          for (long x = static_cast<long>(lo); x <= static_cast<long>(hi); ++x)
             density[x] += std::max(0.0, 1 - std::abs(cu.x * static_cast<double>(x) + rest));
         }
         float* s = symbol_.data() + (z * n_[1] + y) * hx;
