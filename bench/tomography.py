@@ -1,5 +1,6 @@
-"""The reconstruction benchmark: fvr reconstruct (fourier, cg, cg --nonneg) against filtered
-back-projection (scikit-image's iradon, slice by slice) on the same sinograms, in one run.
+"""The reconstruction benchmark: fvr reconstruct (fourier, cg preconditioned and plain,
+cg --nonneg) against filtered back-projection (scikit-image's iradon, slice by slice) on the
+same sinograms, in one run.
 
 For each case: the true volume (fvr phantom), 180 or 360 views over 180 degrees about the z
 axis (fvr render --tilt-axis 0,0,1 --orbit V --arc 180 --stack --geometry), optionally a noisy
@@ -164,10 +165,11 @@ def main():
           f"threads (all), the peer in 1 and in 2 processes", flush=True)
     fourier = ("fourier", ["--method", "fourier"])
     cg = ("cg10", ["--method", "cg", "--iterations", "10"])
+    plain = ("cg10-plain", ["--method", "cg", "--iterations", "10", "--no-precondition"])
     cgnn = ("cg10-nonneg", ["--method", "cg", "--nonneg", "--iterations", "10"])
     fbp1 = ("fbp", "fbp")
     fbp2 = ("fbp-x2", "fbp")
-    allm = [fourier, cg, cgnn, fbp1, fbp2]
+    allm = [fourier, cg, plain, cgnn, fbp1, fbp2]
     results = []
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="fvr-tomography-") as work:
@@ -181,7 +183,7 @@ def main():
             run_case(a, work, "shepp-logan", 128, 180, True, allm, results)
             run_case(a, work, "blobs", 128, 180, False, allm, results)
             run_case(a, work, "blobs", 128, 180, True, allm, results)
-            goal = [fourier, fbp1, fbp2] + ([cg] if a.cg_256 else [])
+            goal = [fourier, fbp1, fbp2] + ([cg, plain] if a.cg_256 else [])
             run_case(a, work, "shepp-logan", 256, 360, False, goal, results)
     print()
     print(table(results))

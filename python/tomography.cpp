@@ -275,11 +275,13 @@ volume, as fvr backproject writes it.)");
       R"(A volume from its projections: method 'fourier' (direct Fourier inversion, one pass) or
 'cg' (least squares by CGLS started from it, iterations=30, tikhonov=0, nonneg=False: FISTA
 steps keeping x >= 0; precondition=True: conjugate gradients preconditioned by the inverse of
-the views' plane density, the same solution in fewer iterations; False: plain CGLS). gridding='auto' reconstructs a tilt series about a grid axis whose rows
-lie on the voxel planes plane by plane in 2-D, anything else in 3-D; '3d' always in 3-D. images,
-views and the grid as for backproject. Returns the [z, y, x] float32 volume, or (volume, report)
-with report=True: a dict of the method, iterations, residuals |A x - y| / |y| after each
-iteration, preconditioned, the settings, and tilt_axis (0, 1, 2 for x, y, z: plane by plane; None: 3-D).)");
+the views' plane density, the same solution in fewer iterations; False: plain CGLS).
+gridding='auto' reconstructs a tilt series about a grid axis whose rows lie on the voxel
+planes plane by plane in 2-D, anything else in 3-D; '3d' always in 3-D. images, views and the
+grid as for backproject. Returns the [z, y, x] float32 volume, or (volume, report) with
+report=True: a dict of the method, iterations, residuals |A x - y| / |y| after each
+iteration, preconditioned, the settings, and tilt_axis (0, 1, 2 for x, y, z: plane by plane;
+None: 3-D).)");
 }
 
 }  // namespace fvr::python

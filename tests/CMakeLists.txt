@@ -52,6 +52,7 @@ fvr_test(period_test period_test.cpp)
 target_link_libraries(period_test PRIVATE PkgConfig::FFTW3)
 fvr_test(adjoint_test adjoint_test.cpp)
 fvr_test(reconstruction_test reconstruction_test.cpp)
+target_link_libraries(reconstruction_test PRIVATE PkgConfig::FFTW3)
 
 if(FVR_BUILD_IO)
   fvr_test(io_test io_test.cpp)

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/preconditioner.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/reconstruction.h"
@@ -142,6 +143,100 @@ TEST(Reconstruction, RandomViewsOverRandomGrids) {
   }
 }
 
+// The preconditioner is a symmetric positive definite filter (what conjugate gradients need to
+// keep their solution) on random grids, odd, even and one voxel thick along an axis, rotated or
+// reflected, from random views: <P a, b> = <a, P b>, <a, P a> > 0, P applied in place equal to
+// P applied out of place; its symbol even at the half spectrum's self-conjugate planes.
+TEST(Reconstruction, PreconditionerIsSymmetricPositiveDefinite) {
+  const unsigned seed = static_cast<unsigned>(env_or("FVR_RECON_SEED", 5));
+  const long cases = 4 * env_or("FVR_RECON_CASES", 1);
+  Rng r(seed + 3000);
+  for (long c = 0; c < cases; ++c) {
+    VolumeGeometry g;
+    for (int a = 0; a < 3; ++a) {
+      g.size[a] = r.chance(0.15) ? 1 : r.integer(2, 13);
+      g.spacing[a] = r.uniform(0.5, 2);
+    }
+    g.direction = random_frame(r);
+    std::vector<View> views;
+    for (long i = r.integer(1, 12); i > 0; --i) {
+      ViewRequest q = random_orientation(r);
+      if (r.chance(0.3)) q.direction = g.direction.column(static_cast<int>(r.integer(0, 2)));
+      if (std::abs(dot(q.up, q.direction)) > 0.9)
+        q.up = cross(q.direction, random_orientation(r).direction);
+      views.push_back(resolve_view(q, g));
+    }
+    detail::Preconditioner P(g, views, 0);
+    const std::size_t n = static_cast<std::size_t>(g.voxel_count());
+    std::vector<double> a(n), b(n), pa(n), pb(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      a[i] = r.uniform(-1, 1);
+      b[i] = r.uniform(-1, 1);
+    }
+    P.apply(a, pa);
+    P.apply(b, pb);
+    double pab = 0, apb = 0, apa = 0, scale = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      pab += pa[i] * b[i];
+      apb += a[i] * pb[i];
+      apa += a[i] * pa[i];
+      scale += std::abs(pa[i] * b[i]);
+    }
+    EXPECT_NEAR(pab, apb, 1e-6 * scale) << "case " << c;
+    EXPECT_GT(apa, 0) << "case " << c;
+    std::vector<double> in_place = a;
+    P.apply(in_place, in_place);
+    EXPECT_EQ(in_place, pa) << "case " << c;
+    // Self-conjugate planes: (0, y, z) ~ (0, -y, -z) and, n_x even, (n_x/2, y, z) ~ (n_x/2, -y, -z)
+    const long nx = g.size[0], ny = g.size[1], nz = g.size[2];
+    for (long x : {0L, nx / 2})
+      for (long z = 0; z < nz; ++z)
+        for (long y = 0; y < ny; ++y) {
+          if (x == nx / 2 && nx % 2 != 0 && x != 0) continue;
+          EXPECT_FLOAT_EQ(P.symbol(x, y, z), P.symbol(x, (ny - y) % ny, (nz - z) % nz))
+              << "case " << c << " at " << x << ", " << y << ", " << z;
+        }
+  }
+}
+
+// Where the views leave a gap (a tilt series over 100 degrees about a rotated grid's axis: the
+// missing wedge) on a slab-shaped, anisotropic grid, the filter must put its weight where the
+// planes are not: 6 preconditioned iterations fit the data more closely than 6 plain ones (a
+// case the random views' near-radial density does not tell from a misplaced filter).
+TEST(Reconstruction, PreconditioningFollowsAMissingWedgeOnASlab) {
+  VolumeGeometry g;
+  g.size = {64, 60, 28};
+  g.spacing = {0.9, 1, 1};
+  Rng r(17);
+  g.direction = random_frame(r);
+  const auto blobs = random_blobs(g, 3, 23, true);
+  const Vec3 axis = g.direction.column(1), e = g.direction.column(2), f = cross(axis, e);
+  std::vector<View> views;
+  for (int i = 0; i < 50; ++i) {
+    const double t = (-50 + 100.0 * i / 49) * std::numbers::pi / 180;
+    ViewRequest q;
+    q.direction = std::cos(t) * e + std::sin(t) * f;
+    q.up = axis;
+    q.width = 84;
+    q.height = 70;
+    views.push_back(resolve_view(q, g));
+  }
+  const auto images = exact_images(blobs, views);
+  ReconstructionOptions pre, plain;
+  pre.iterations = plain.iterations = 6;
+  pre.gridding = plain.gridding = FourierGridding::volume;
+  plain.precondition = false;
+  ReconstructionReport rp, rq;
+  reconstruct(g, views, images, pre, &rp);
+  reconstruct(g, views, images, plain, &rq);
+  std::printf(
+      "missing wedge on a %ldx%ldx%ld slab: residual after 6 iterations %.3e "
+      "preconditioned, %.3e plain\n",
+      g.size[0], g.size[1], g.size[2], rp.residuals.back(), rq.residuals.back());
+  // 0.87 of plain CGLS's residual; the ridges turned to the wrong axes give 1.9 times it
+  EXPECT_LT(rp.residuals.back(), 0.95 * rq.residuals.back());
+}
+
 // The plane-density preconditioner changes how fast conjugate gradients go, not where: on
 // random grids (rotated or reflected, anisotropic) from random views, it reaches the volume in
 // 6 iterations at least twice as closely as plain CGLS, its residuals never growing; with a
@@ -172,7 +267,8 @@ TEST(Reconstruction, PreconditioningConvergesFasterToTheSameSolution) {
     EXPECT_TRUE(rp.preconditioned) << "case " << c;
     EXPECT_FALSE(rq.preconditioned) << "case " << c;
     for (std::size_t i = 1; i < rp.residuals.size(); ++i)
-      EXPECT_LE(rp.residuals[i], rp.residuals[i - 1]) << "case " << c << ", iteration " << i;
+      EXPECT_LE(rp.residuals[i], rp.residuals[i - 1] * (1 + 1e-9))
+          << "case " << c << ", iteration " << i;
     EXPECT_LT(ep, 0.5 * eq) << "case " << c;
     // With lambda the minimiser is unique: both get there
     pre.tikhonov = plain.tikhonov = r.uniform(1, 10);

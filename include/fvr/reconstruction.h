@@ -9,8 +9,9 @@
 //   from its own rows by the same gridding in 2-D (FourierGridding).
 // cg: least squares, min |A x - y|^2 + lambda |x|^2, by conjugate gradients on the normal
 //   equations (A^T A + lambda) x = A^T y (CGLS), with A the Projector of the views and A^T its
-//   exact adjoint, started from the fourier reconstruction; `nonnegative` instead takes
-//   accelerated projected gradient steps (FISTA, x >= 0 after each).
+//   exact adjoint, started from the fourier reconstruction and preconditioned by the inverse
+//   of the views' plane density on the grid's spectrum (`precondition`); `nonnegative`
+//   instead takes accelerated projected gradient steps (FISTA, x >= 0 after each).
 #pragma once
 
 #include <functional>

@@ -2,63 +2,102 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 
+#include "check.h"
 #include "fvr/threads.h"
 
 namespace fvr::detail {
 
-double PlaneDensityPreconditioner::bytes(const VolumeGeometry& g) {
+namespace {
+
+// One view's ridge in index frequencies m (cycles per grid period): d . k = (c . m) / L with
+// c = L (D S)^-1 d / n, D the grid's axes and S its spacings; L the longest ray, so that the
+// largest |c_a| is 1 and the ridge |c . m| < 1 is never thinner than a sample.
+struct Ridge {
+  Vec3 c;
+  double height;  // L
+};
+
+// Adds the ridges along the row (y, z) of the half spectrum, m_x = 0 .. hx - 1.
+void add_ridges(const std::vector<Ridge>& ridges, double my, double mz, std::vector<double>& row) {
+  const long hx = static_cast<long>(row.size());
+  for (const Ridge& r : ridges) {
+    const double rest = r.c.y * my + r.c.z * mz;
+    if (r.c.x == 0) {  // a plane along the x axis: the row is on it or off it
+      const double v = 1 - std::abs(rest);
+      if (v > 0)
+        for (double& d : row) d += r.height * v;
+      continue;
+    }
+    // |c_x m_x + rest| < 1, the bounds clamped as doubles (a nearly axial plane's are huge)
+    const double a = (-1 - rest) / r.c.x, b = (1 - rest) / r.c.x;
+    const double lo = std::max(0.0, std::ceil(std::min(a, b)));
+    const double hi = std::min(static_cast<double>(hx - 1), std::floor(std::max(a, b)));
+    if (lo > hi) continue;
+    for (long x = static_cast<long>(lo); x <= static_cast<long>(hi); ++x)
+      row[x] += r.height * std::max(0.0, 1 - std::abs(r.c.x * static_cast<double>(x) + rest));
+  }
+}
+
+}  // namespace
+
+double Preconditioner::bytes(const VolumeGeometry& g) {
   const double half = (g.size[0] / 2 + 1.0) * g.size[1] * g.size[2];
   return half * (2 * sizeof(double) + sizeof(float));
 }
 
-PlaneDensityPreconditioner::PlaneDensityPreconditioner(const VolumeGeometry& g,
-                                                       const std::vector<View>& views, int threads)
+Preconditioner::Preconditioner(const VolumeGeometry& g, const std::vector<View>& views, int threads)
     : n_{g.size[0], g.size[1], g.size[2]}, threads_(threads) {
   const long hx = n_[0] / 2 + 1;
-  // View u's plane in index frequencies m (cycles per grid period): d_u . k = sum_a c_a m_a with
-  // c = L_u (D S)^-1 d_u / n (D the axes, S the spacings), so the ridge is |c . m| < 1
   Mat3 ds;
   for (int a = 0; a < 3; ++a)
     for (int r = 0; r < 3; ++r) ds.m[r][a] = g.direction.m[r][a] * g.spacing[a];
   const Mat3 inv = inverse(ds);
-  std::vector<Vec3> c;
+  std::vector<Ridge> ridges;
+  double origin = 0;
   for (const View& v : views) {
-    double extent = 0;
-    for (int a = 0; a < 3; ++a)
-      extent += std::abs(dot(v.direction, ds.column(a))) * static_cast<double>(n_[a]);
-    const Vec3 idx = inv * v.direction;
-    c.push_back(Vec3{idx.x / n_[0], idx.y / n_[1], idx.z / n_[2]} * extent);
+    const Vec3 step = inv * v.direction;  // grid indices per unit length along the ray
+    const Vec3 f{step.x / n_[0], step.y / n_[1], step.z / n_[2]};
+    const double top = std::max({std::abs(f.x), std::abs(f.y), std::abs(f.z)});
+    ridges.push_back({f * (1 / top), 1 / top});
+    origin += 1 / top;
   }
-  const double floor = 0.01 * static_cast<double>(views.size());
-  const double scale = 1.0 / (static_cast<double>(n_[0]) * n_[1] * n_[2]);
+  const double floor = 0.01 * origin, scale = 1.0 / (static_cast<double>(n_[0]) * n_[1] * n_[2]);
   symbol_.assign(static_cast<std::size_t>(hx * n_[1] * n_[2]), 0.f);
-  const auto signed_index = [](long i, long n) {
-    return static_cast<double>(i <= n / 2 ? i : i - n);
+  // Signed index frequencies; a Nyquist index (n even, i = n / 2) stands for +n/2 and -n/2
+  const auto frequencies = [](long i, long n) {
+    const double m = static_cast<double>(i <= n / 2 ? i : i - n);
+    return 2 * i == n ? std::vector<double>{m, -m} : std::vector<double>{m};
   };
-  parallel_for(n_[2], threads, [&](std::int64_t z0, std::int64_t z1) {
-    std::vector<double> density(static_cast<std::size_t>(hx));
-    for (long z = z0; z < z1; ++z)
-      for (long y = 0; y < n_[1]; ++y) {
-        std::fill(density.begin(), density.end(), 0.0);
-        const double my = signed_index(y, n_[1]), mz = signed_index(z, n_[2]);
-        for (const Vec3& cu : c) {
-          // The ridge along the row: |cu.x m_x + rest| < 1 for m_x in [lo, hi]
-          const double rest = cu.y * my + cu.z * mz;
-          double lo = 0, hi = static_cast<double>(hx - 1);
-          if (cu.x != 0) {  // clamped as doubles: a nearly axial plane's bounds are huge
-            const double a = (-1 - rest) / cu.x, b = (1 - rest) / cu.x;
-            lo = std::max(lo, std::ceil(std::min(a, b)));
-            hi = std::min(hi, std::floor(std::max(a, b)));
-          }
-          if (lo > hi) continue;
-          for (long x = static_cast<long>(lo); x <= static_cast<long>(hi); ++x)
-            density[x] += std::max(0.0, 1 - std::abs(cu.x * static_cast<double>(x) + rest));
+  parallel_for(n_[1] * n_[2], threads, [&](std::int64_t r0, std::int64_t r1) {
+    std::vector<double> row(static_cast<std::size_t>(hx)), sum(static_cast<std::size_t>(hx));
+    for (long r = r0; r < r1; ++r) {
+      const long y = r % n_[1], z = r / n_[1];
+      const auto ys = frequencies(y, n_[1]), zs = frequencies(z, n_[2]);
+      std::fill(sum.begin(), sum.end(), 0.0);
+      for (double my : ys)
+        for (double mz : zs) {
+          std::fill(row.begin(), row.end(), 0.0);
+          add_ridges(ridges, my, mz, row);
+          for (long x = 0; x < hx; ++x) sum[x] += row[x];
         }
-        float* s = symbol_.data() + (z * n_[1] + y) * hx;
-        for (long x = 0; x < hx; ++x) s[x] = static_cast<float>(scale / (density[x] + floor));
-      }
+      float* s = symbol_.data() + r * hx;
+      const double aliases = static_cast<double>(ys.size() * zs.size());
+      for (long x = 0; x < hx; ++x) s[x] = static_cast<float>(scale / (sum[x] / aliases + floor));
+    }
   });
+  // The plane m_x = n_x / 2 (n_x even) holds both (n_x/2, m_y, m_z) and its alias
+  // (-n_x/2, m_y, m_z) = conj of (n_x/2, -m_y, -m_z): the two averaged
+  if (n_[0] % 2 == 0 && n_[0] > 0)
+    for (long z = 0; z < n_[2]; ++z)
+      for (long y = 0; y < n_[1]; ++y) {
+        const long y2 = (n_[1] - y) % n_[1], z2 = (n_[2] - z) % n_[2];
+        if (z2 * n_[1] + y2 <= z * n_[1] + y) continue;  // each pair once
+        float& a = symbol_[static_cast<std::size_t>((z * n_[1] + y) * hx + hx - 1)];
+        float& b = symbol_[static_cast<std::size_t>((z2 * n_[1] + y2) * hx + hx - 1)];
+        a = b = 2 / (1 / a + 1 / b);  // the densities averaged
+      }
   buffer_ = FftwArray<double>(static_cast<std::size_t>(2 * hx * n_[1] * n_[2]));
   const int n[3] = {static_cast<int>(n_[2]), static_cast<int>(n_[1]), static_cast<int>(n_[0])};
   const int real[3] = {n[0], n[1], static_cast<int>(2 * hx)};
@@ -72,9 +111,16 @@ PlaneDensityPreconditioner::PlaneDensityPreconditioner(const VolumeGeometry& g,
   });
 }
 
-void PlaneDensityPreconditioner::apply(const std::vector<double>& in,
-                                       std::vector<double>& out) const {
+double Preconditioner::symbol(long x, long y, long z) const {
+  const long hx = n_[0] / 2 + 1;
+  return symbol_[static_cast<std::size_t>((z * n_[1] + y) * hx + x)];
+}
+
+void Preconditioner::apply(const std::vector<double>& in, std::vector<double>& out) {
   const long hx = n_[0] / 2 + 1, rows = n_[1] * n_[2];
+  FVR_CHECK(in.size() == static_cast<std::size_t>(rows * n_[0]) && out.size() == in.size(),
+            "the preconditioner's vectors have " << in.size() << " and " << out.size()
+                                                 << " values for " << rows * n_[0] << " voxels");
   double* buf = buffer_.data();
   parallel_for(rows, threads_, [&](std::int64_t r0, std::int64_t r1) {
     for (long r = r0; r < r1; ++r) std::copy_n(in.data() + r * n_[0], n_[0], buf + r * 2 * hx);

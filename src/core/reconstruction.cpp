@@ -215,15 +215,17 @@ double norm2(const std::vector<double>& v) {
 
 // Least squares by CGLS: conjugate gradients on (A^T A + lambda) x = A^T b without forming the
 // normal equations; with a preconditioner P (symmetric positive definite), the same on
-// P (A^T A + lambda) x = P A^T b (CGLS on A P^(1/2)): the same solution, the residual
-// |A x - b| still never growing, fewer iterations to reach it.
+// P (A^T A + lambda) x = P A^T b: the same solution in fewer iterations. Each iterate minimises
+// |A x - b|^2 + lambda |x|^2 over a growing space, so that never grows (for lambda = 0: the
+// residual |A x - b|).
 std::vector<double> cgls(const Projector& A, const std::vector<double>& b, std::vector<double> x,
-                         const detail::PlaneDensityPreconditioner* P,
-                         const ReconstructionOptions& opt, ReconstructionReport& report) {
+                         detail::Preconditioner* P, const ReconstructionOptions& opt,
+                         ReconstructionReport& report) {
   const double lambda = opt.tikhonov, bnorm = std::sqrt(norm2(b));
   std::vector<double> r(A.stack_size()), s(A.volume_size()), q(A.stack_size()), z;
-  // The gradient s = A^T r - lambda x and its preconditioned z (s itself without P)
-  const auto gradient = [&] {
+  // The normal equations' residual s = A^T r - lambda x (the descent direction) and its
+  // preconditioned z (s itself without P)
+  const auto descent = [&] {
     A.adjoint(r.data(), s.data());
     for (std::size_t i = 0; i < x.size(); ++i) s[i] -= lambda * x[i];
     if (P) P->apply(s, z);
@@ -232,7 +234,7 @@ std::vector<double> cgls(const Projector& A, const std::vector<double>& b, std::
   const std::vector<double>& d = P ? z : s;
   A.forward(x.data(), r.data());
   for (std::size_t i = 0; i < r.size(); ++i) r[i] = b[i] - r[i];
-  gradient();
+  descent();
   std::vector<double> p = d;
   double gamma = dot_product(s, d);
   for (int it = 1; it <= opt.iterations && gamma > 0; ++it) {
@@ -242,7 +244,7 @@ std::vector<double> cgls(const Projector& A, const std::vector<double>& b, std::
     const double alpha = gamma / delta;
     for (std::size_t i = 0; i < x.size(); ++i) x[i] += alpha * p[i];
     for (std::size_t i = 0; i < r.size(); ++i) r[i] -= alpha * q[i];
-    gradient();
+    descent();
     const double gamma_new = dot_product(s, d), beta = gamma_new / gamma;
     gamma = gamma_new;
     for (std::size_t i = 0; i < p.size(); ++i) p[i] = d[i] + beta * p[i];
@@ -348,7 +350,7 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   const double cg_bytes =
       iterative
           ? 2 * Spectrum::estimate_bytes(grid.size, settings) + 5 * voxels * 8 + 3 * pixels * 8 +
-                (preconditioned ? voxels * 8 + detail::PlaneDensityPreconditioner::bytes(grid) : 0)
+                (preconditioned ? voxels * 8 + detail::Preconditioner::bytes(grid) : 0)
           : 0;
   require_memory(std::max(fourier_bytes, cg_bytes) + 4 * voxels, opt.spectrum.memory_limit,
                  "the " + to_string(opt.method) + " reconstruction of the " +
@@ -383,9 +385,8 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   // Its grids are freed before the projector's spectrum is made.
   fourier_into(out.data.data());
   const Projector A(grid, views, opt.spectrum);
-  std::unique_ptr<detail::PlaneDensityPreconditioner> P;
-  if (preconditioned)
-    P = std::make_unique<detail::PlaneDensityPreconditioner>(grid, views, threads);
+  std::unique_ptr<detail::Preconditioner> P;
+  if (preconditioned) P = std::make_unique<detail::Preconditioner>(grid, views, threads);
   rep.preconditioned = preconditioned;
   std::vector<double> b(A.stack_size());
   for (std::size_t i = 0; i < views.size(); ++i)
