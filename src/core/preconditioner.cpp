@@ -6,38 +6,25 @@
 
 #include "check.h"
 #include "fvr/threads.h"
+#include "plane_ridge.h"
 
 namespace fvr::detail {
 
 namespace {
 
-// One view's ridge in index frequencies m (cycles per grid period): d . k = (c . m) / L with
-// c = L (D S)^-1 d / n, D the grid's axes and S its spacings; L the longest ray, so that the
-// largest |c_a| is 1 and the ridge |c . m| < 1 is never thinner than a sample.
+// One view's plane in index frequencies m (cycles per grid period): d . k = f . m with
+// f = (D S)^-1 d / n, D the grid's axes and S its spacings; its thickness L the longest ray
+// through the grid along d, 1 / max_a |f_a|, so that the ridge is never thinner than a sample.
 struct Ridge {
-  Vec3 c;
-  double height;  // L
+  Vec3 f;
+  double thickness;
 };
 
-// Adds the ridges along the row (y, z) of the half spectrum, m_x = 0 .. hx - 1.
+// Adds the ridges along the row (y, z) of the half spectrum, m_x = 0 .. row.size() - 1.
 void add_ridges(const std::vector<Ridge>& ridges, double my, double mz, std::vector<double>& row) {
-  const long hx = static_cast<long>(row.size());
-  for (const Ridge& r : ridges) {
-    const double rest = r.c.y * my + r.c.z * mz;
-    if (r.c.x == 0) {  // a plane along the x axis: the row is on it or off it
-      const double v = 1 - std::abs(rest);
-      if (v > 0)
-        for (double& d : row) d += r.height * v;
-      continue;
-    }
-    // |c_x m_x + rest| < 1, the bounds clamped as doubles (a nearly axial plane's are huge)
-    const double a = (-1 - rest) / r.c.x, b = (1 - rest) / r.c.x;
-    const double lo = std::max(0.0, std::ceil(std::min(a, b)));
-    const double hi = std::min(static_cast<double>(hx - 1), std::floor(std::max(a, b)));
-    if (lo > hi) continue;
-    for (long x = static_cast<long>(lo); x <= static_cast<long>(hi); ++x)
-      row[x] += r.height * std::max(0.0, 1 - std::abs(r.c.x * static_cast<double>(x) + rest));
-  }
+  for (const Ridge& r : ridges)
+    add_plane_ridge(row.data(), static_cast<long>(row.size()), r.f.x, r.f.y * my + r.f.z * mz,
+                    r.thickness);
 }
 
 }  // namespace
@@ -60,7 +47,7 @@ Preconditioner::Preconditioner(const VolumeGeometry& g, const std::vector<View>&
     const Vec3 step = inv * v.direction;  // grid indices per unit length along the ray
     const Vec3 f{step.x / n_[0], step.y / n_[1], step.z / n_[2]};
     const double top = std::max({std::abs(f.x), std::abs(f.y), std::abs(f.z)});
-    ridges.push_back({f * (1 / top), 1 / top});
+    ridges.push_back({f, 1 / top});
     origin += 1 / top;
   }
   const double floor = 0.01 * origin, scale = 1.0 / (static_cast<double>(n_[0]) * n_[1] * n_[2]);

@@ -14,6 +14,7 @@
 #include "fvr/memory.h"
 #include "fvr/projector.h"
 #include "fvr/threads.h"
+#include "plane_ridge.h"
 #include "preconditioner.h"
 #include "slice_geometry.h"
 #include "taps.h"
@@ -86,8 +87,8 @@ constexpr int kPlaneRefinements = 5;
 // The density of the views' central planes at the samples of view v: sum over the views u of
 // D_u tri(D_u eta . n_u), a plane smeared over the 1 / D_u its samples stand for (D_u the
 // grid's thickness along u: the spectrum of an object that thick is smooth on that scale,
-// Radermacher's weighting of back-projections). Row by row, the samples view u reaches lie in
-// a strip |k1 a + k2 b| < 1 / D_u. Indexed [(k2 + L2/2) (L1/2 + 1) + k1].
+// Radermacher's weighting of back-projections), row by row (plane_ridge.h). Indexed
+// [(k2 + L2/2) (L1/2 + 1) + k1].
 std::vector<double> plane_density(const detail::SliceGrid& s, const View& v,
                                   const std::vector<View>& views,
                                   const std::vector<double>& thickness, int threads) {
@@ -96,23 +97,10 @@ std::vector<double> plane_density(const detail::SliceGrid& s, const View& v,
   const Vec3 e1 = v.right, e2 = -v.up;
   parallel_for(rows, threads, [&](std::int64_t r0, std::int64_t r1) {
     for (std::size_t u = 0; u < views.size(); ++u) {
-      const double D = thickness[u], reach = 1 / D;
       const double a = s.d1 * dot(e1, views[u].direction), b = s.d2 * dot(e2, views[u].direction);
-      for (long r = r0; r < r1; ++r) {
-        const double k2 = static_cast<double>(r - s.L2 / 2);
-        double lo = 0, hi = static_cast<double>(half - 1);
-        if (std::abs(a) < 1e-300) {
-          if (std::abs(k2 * b) >= reach) continue;
-        } else {
-          double t0 = (-reach - k2 * b) / a, t1 = (reach - k2 * b) / a;
-          if (t0 > t1) std::swap(t0, t1);
-          lo = std::max(lo, std::ceil(t0));
-          hi = std::min(hi, std::floor(t1));
-        }
-        double* row = dens.data() + r * half;
-        for (long k1 = static_cast<long>(lo); k1 <= static_cast<long>(hi); ++k1)
-          row[k1] += D * std::max(0.0, 1 - D * std::abs(k1 * a + k2 * b));
-      }
+      for (long r = r0; r < r1; ++r)
+        detail::add_plane_ridge(dens.data() + r * half, half, a,
+                                static_cast<double>(r - s.L2 / 2) * b, thickness[u]);
     }
   });
   return dens;
