@@ -51,6 +51,18 @@ std::vector<Image> exact_images(const std::vector<GaussianBlob>& blobs,
   return images;
 }
 
+// A random grid about 34 units a side (room for band-limited blobs), anisotropic, odd and
+// even sizes, off the origin, rotated or reflected.
+VolumeGeometry random_blob_grid(Rng& r) {
+  VolumeGeometry g;
+  g.spacing = {r.uniform(0.8, 1.25), r.uniform(0.8, 1.25), r.uniform(0.8, 1.25)};
+  for (int a = 0; a < 3; ++a)
+    g.size[a] = static_cast<long>(std::ceil(34 / g.spacing[a])) + r.integer(0, 2);
+  g.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
+  g.direction = random_frame(r);
+  return g;
+}
+
 }  // namespace
 
 TEST(Reconstruction, TiltSeriesOfBlobsAllMethods) {
@@ -246,12 +258,7 @@ TEST(Reconstruction, PreconditioningConvergesFasterToTheSameSolution) {
   const long cases = env_or("FVR_RECON_CASES", 1);
   Rng r(seed + 2000);
   for (long c = 0; c < cases; ++c) {
-    VolumeGeometry g;
-    g.spacing = {r.uniform(0.8, 1.25), r.uniform(0.8, 1.25), r.uniform(0.8, 1.25)};
-    for (int a = 0; a < 3; ++a)
-      g.size[a] = static_cast<long>(std::ceil(34 / g.spacing[a])) + r.integer(0, 2);
-    g.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
-    g.direction = random_frame(r);
+    const VolumeGeometry g = random_blob_grid(r);
     const auto blobs = random_blobs(g, 3, seed + 11 * static_cast<unsigned>(c), true);
     const Volume truth = sample_blobs(blobs, g);
     std::vector<View> views;
@@ -293,12 +300,7 @@ TEST(Reconstruction, RandomTiltSeriesGoPlaneByPlane) {
   const long cases = 2 * env_or("FVR_RECON_CASES", 1);
   Rng r(seed + 1000);
   for (long c = 0; c < cases; ++c) {
-    VolumeGeometry g;
-    g.spacing = {r.uniform(0.8, 1.25), r.uniform(0.8, 1.25), r.uniform(0.8, 1.25)};
-    for (int a = 0; a < 3; ++a)
-      g.size[a] = static_cast<long>(std::ceil(34 / g.spacing[a])) + r.integer(0, 2);
-    g.origin = {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
-    g.direction = random_frame(r);
+    const VolumeGeometry g = random_blob_grid(r);
     const int j = static_cast<int>(r.integer(0, 2));
     const Vec3 axis = g.direction.column(j), e = g.direction.column((j + 1) % 3),
                f = cross(axis, e);

@@ -140,7 +140,6 @@ template <int W, typename T>
                                                     double weight, long bin_a, long bin_b, T* out,
                                                     T* mirror, bool half_line) {
   if (std::abs(k2) > s.k2_limit) return;
-  const int w = taps_width<W>(taps);
   const Vec3 base = static_cast<double>(k2) * s.step2;
   const long n1 = s.L1 / 2;
   const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
@@ -172,7 +171,6 @@ template <int W, typename T>
   const long last[2] = {std::min({p1, s.k1_limit, bin_b - 1}),
                         std::min({m1, s.k1_limit, s.L1 - std::max(bin_a, n1)})};
   const int runs = half_line ? 1 : 2;
-  constexpr long ahead = 8;
 #pragma GCC unroll 1
   for (int r = 0; r < runs; ++r) {
     if (first[r] > last[r]) continue;
@@ -181,11 +179,6 @@ template <int W, typename T>
     check_run_in_box(base + static_cast<double>(first[r]) * step,
                      base + static_cast<double>(last[r]) * step);
     for (long k = first[r]; k <= last[r]; ++k) {
-      if (k + ahead <= last[r]) {
-        const Vec3 next = base + static_cast<double>(k + ahead) * step;
-        prefetch_hartley(G, w, next);
-        prefetch_hartley(G, w, -next);
-      }
       sample(sign * k);
     }
   }
@@ -405,11 +398,30 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   constexpr long tile = 32;
   const long rows = s.L2 / 2 + 1;
   const long tiles1 = (s.L1 + tile - 1) / tile, tiles2 = (rows + tile - 1) / tile;
+  // Their grid rows asked for a tile ahead, at kappa and -kappa, as the Fourier path's are
+  // (slice.cpp, resample_slice)
+  const int w = kernel.width();
+  constexpr long step = 3, coarse = (tile + step - 1) / step;
+  const auto prefetch_coarse_row = [&](long t, long r) {
+    const long j = (t / tiles1) * tile + step * r + step / 2, b0 = (t % tiles1) * tile;
+    if (j >= rows) return;
+    const Vec3 base = static_cast<double>(j) * s.step2;
+    for (long b = b0 + step / 2; b < std::min(b0 + tile, static_cast<long>(s.L1)); b += step) {
+      const Vec3 kappa = base + static_cast<double>(b <= s.L1 / 2 ? b : b - s.L1) * s.step1;
+      if (std::abs(kappa.x) <= 0.5 && std::abs(kappa.y) <= 0.5 && std::abs(kappa.z) <= 0.5) {
+        prefetch_hartley(G, w, kappa);
+        prefetch_hartley(G, w, -kappa);
+      }
+    }
+  };
   parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
+    for (long r = 0; r < coarse; ++r) prefetch_coarse_row(t0, r);
     for (long t = t0; t < t1; ++t) {
       const long j0 = (t / tiles1) * tile, b0 = (t % tiles1) * tile;
-      for (long j = j0; j < std::min(j0 + tile, rows); ++j)
+      for (long j = j0; j < std::min(j0 + tile, rows); ++j) {
+        if ((j - j0) % step == 0 && t + 1 < t1) prefetch_coarse_row(t + 1, (j - j0) / step);
         tile_fn(G, taps, s, j, b0, std::min(b0 + tile, static_cast<long>(s.L1)), slice);
+      }
     }
   });
 

@@ -68,9 +68,7 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   const double taper2 = s.weighted ? s.taper2[j] : 1;
   [[maybe_unused]] long skipped = 0;
   [[maybe_unused]] double skipped_bound = 0;
-  constexpr long ahead = 8;
   for (long k1 = b; k1 < e; ++k1) {
-    if (k1 + ahead < e) prefetch_taps(G, w, base + static_cast<double>(k1 + ahead) * s.step1);
     Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     const bool mirrored = kappa.x < 0;
     if (mirrored) kappa = -kappa;
@@ -167,11 +165,32 @@ void resample_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const SliceG
   // tile's samples, whose kernel footprints overlap, are gathered.
   constexpr long tile = 32;
   const long tiles1 = (half + tile - 1) / tile, tiles2 = (s.L2 + tile - 1) / tile;
+  const int w = kernel.width();
+  // The tiles' grid rows are asked for a tile ahead (the access pattern, w x w short rows
+  // jumping between planes, is one the hardware prefetchers do not follow): one sample in every
+  // 3 x 3 of the next tile (3 steps are about 2 grid cells, less than a footprint, so their
+  // rows cover the tile's), a coarse row every 3 rows of the tile before it, and the first
+  // tile of a thread's run all at once. Against asking for each sample's rows 8 samples ahead,
+  // one request per row instead of 50 per sample (docs/performance.md).
+  constexpr long step = 3, coarse = (tile + step - 1) / step;
+  const auto prefetch_coarse_row = [&](long t, long r) {
+    const long j = (t / tiles1) * tile + step * r + step / 2, k0 = (t % tiles1) * tile;
+    if (j >= s.L2) return;
+    const Vec3 base = static_cast<double>(j < s.L2 / 2 ? j : j - s.L2) * s.step2;
+    for (long k1 = k0 + step / 2; k1 < std::min(k0 + tile, half); k1 += step) {
+      const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
+      if (std::abs(kappa.x) <= 0.5 && std::abs(kappa.y) <= 0.5 && std::abs(kappa.z) <= 0.5)
+        prefetch_taps(G, w, kappa);
+    }
+  };
   parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
+    for (long r = 0; r < coarse; ++r) prefetch_coarse_row(t0, r);
     for (long t = t0; t < t1; ++t) {
       const long j0 = (t / tiles1) * tile, k0 = (t % tiles1) * tile;
-      for (long j = j0; j < std::min(j0 + tile, static_cast<long>(s.L2)); ++j)
+      for (long j = j0; j < std::min(j0 + tile, static_cast<long>(s.L2)); ++j) {
+        if ((j - j0) % step == 0 && t + 1 < t1) prefetch_coarse_row(t + 1, (j - j0) / step);
         transform_row(row, G, taps, s, energy, j, k0, std::min(k0 + tile, half), slice + j * half);
+      }
     }
   });
 }
