@@ -170,8 +170,9 @@ void resample_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const SliceG
   // jumping between planes, is one the hardware prefetchers do not follow): one sample in every
   // 3 x 3 of the next tile (3 steps are about 2 grid cells, less than a footprint, so their
   // rows cover the tile's), a coarse row every 3 rows of the tile before it, and the first
-  // tile of a thread's run all at once. Against asking for each sample's rows 8 samples ahead,
-  // one request per row instead of 50 per sample (docs/performance.md).
+  // tile of a thread's run all at once. Against asking for each sample's rows 8 samples ahead:
+  // about 6 prefetches per sample instead of 50, and none missing at the rows' starts
+  // (docs/performance.md).
   constexpr long step = 3, coarse = (tile + step - 1) / step;
   const auto prefetch_coarse_row = [&](long t, long r) {
     const long j = (t / tiles1) * tile + step * r + step / 2, k0 = (t % tiles1) * tile;
