@@ -119,10 +119,11 @@ Profiled with `perf record` on `fvr bench`; each step below removed a measured c
   default width 5 unchanged. The three resampler files then compile in 250 s of CPU instead of
   750 s (the Hartley row also inlines its line code once instead of three times).
 - **Memory**: the spectrum lives on 2 MiB transparent huge pages (without them the m² rows of a
-  sample jump across pages); the taps of the sample 8 ahead are prefetched (the
-  pattern is one the hardware prefetchers do not follow; this alone took 4.3 ms to 3.5 ms at
-  256³); the slice is walked in 32 × 32 tiles; Hermitian "ghost" columns remove all branches on
-  the x index and y/z indices wrap without division.
+  sample jump across pages); the rows of the next tile are prefetched at one sample in 3 × 3
+  while a tile is gathered (the pattern is one the hardware prefetchers do not follow; the
+  sample 8 ahead prefetched took 4.3 ms to 3.5 ms at 256³, the tile ahead another 12 %, "Rows
+  asked for a tile ahead" below); the slice is walked in 32 × 32 tiles; Hermitian "ghost"
+  columns remove all branches on the x index and y/z indices wrap without division.
 - **No allocation per view**: per-thread slice and image buffers are kept; on this machine a
   first touch of fresh memory costs about 10 µs per 4 KiB page, so a 1 MiB buffer allocated per
   view would cost 2.5 ms.
