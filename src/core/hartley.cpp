@@ -145,16 +145,22 @@ template <int W, typename T>
   const bool any_face = s.halve_face[0] || s.halve_face[1] || s.halve_face[2];
   // (the factors 1/2 of F's parts below folded into the line's)
   const std::complex<T> line_factor(row_phase * (0.5 * s.scale * weight));
-  const auto sample = [&](long k1) __attribute__((always_inline)) {
+  // A sample's transform from its pair of gathers, then its factor (the centring phases, the
+  // scale and weight, the Nyquist column's half, the face and filter weights where a view has
+  // them) and its two bins: the gathers of a chunk of a run first, the factors after them (the
+  // gathers' loop ends at the sums, as in the Fourier path, slice.cpp)
+  const auto transform = [&](long k1) __attribute__((always_inline)) {
     const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
     T hp, hm;
     gather_pair<W>(G, taps, kappa, hp, hm);
-    const std::complex<T> F(hp + hm, hm - hp);
+    return std::complex<T>(hp + hm, hm - hp);
+  };
+  const auto finish = [&](long k1, std::complex<T> F) __attribute__((always_inline)) {
     const long a = std::abs(k1);
     const std::complex<T> phase(s.phase1[a]);
     std::complex<T> f = multiply(line_factor, k1 >= 0 ? phase : std::conj(phase));
     if (a == n1) f *= T(0.5);
-    if (any_face) f *= static_cast<T>(face_weight(s, kappa));
+    if (any_face) f *= static_cast<T>(face_weight(s, base + static_cast<double>(k1) * s.step1));
     if (s.weighted)
       f *= static_cast<T>(s.taper1[a] * s.taper2[j] *
                           s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
@@ -178,8 +184,12 @@ template <int W, typename T>
     const Vec3 step = static_cast<double>(sign) * s.step1;
     check_run_in_box(base + static_cast<double>(first[r]) * step,
                      base + static_cast<double>(last[r]) * step);
-    for (long k = first[r]; k <= last[r]; ++k) {
-      sample(sign * k);
+    constexpr long kChunk = 32;
+    std::complex<T> sums[kChunk];
+    for (long c0 = first[r]; c0 <= last[r]; c0 += kChunk) {
+      const long c1 = std::min(last[r] + 1, c0 + kChunk);
+      for (long k = c0; k < c1; ++k) sums[k - c0] = transform(sign * k);
+      for (long k = c0; k < c1; ++k) finish(sign * k, sums[k - c0]);
     }
   }
 }

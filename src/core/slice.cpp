@@ -68,50 +68,71 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   const double taper2 = s.weighted ? s.taper2[j] : 1;
   [[maybe_unused]] long skipped = 0;
   [[maybe_unused]] double skipped_bound = 0;
-  for (long k1 = b; k1 < e; ++k1) {
-    Vec3 kappa = base + static_cast<double>(k1) * s.step1;
-    const bool mirrored = kappa.x < 0;
-    if (mirrored) kappa = -kappa;
-    if constexpr (Energy) {
-      // Is the sample's brick among the skipped ones?
-      const EnergyMap& map = *energy->map;
-      const long bx = std::lround(kappa.x * G.padded[0]);
-      long by = std::lround(kappa.y * G.padded[1]), bz = std::lround(kappa.z * G.padded[2]);
-      by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
-      bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
-      const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
-      if (map.energy[brick] <= energy->level) {
-        double bound = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
-        if (s.weighted)
-          bound *=
-              std::abs(s.taper1[k1] * taper2 * s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
-        skipped_bound += 2 * bound;  // the sample and its Hermitian partner
-        ++skipped;
-        if (!add) out[k1] = 0;
-        continue;
+  // The gathers of a chunk of the run first, then each sample's factor (the centring phases, the
+  // scale and weight, and the face and filter weights where a view has them) in a loop of its
+  // own: the gathers' loop ends at the sum (measured 5 % faster, docs/performance.md: the view
+  // costs its work per sample, the memory is hidden).
+  constexpr long kChunk = 32;
+  std::complex<T> sums[kChunk];
+  for (long c0 = b; c0 < e; c0 += kChunk) {
+    const long c1 = std::min(e, c0 + kChunk);
+    for (long k1 = c0; k1 < c1; ++k1) {
+      Vec3 kappa = base + static_cast<double>(k1) * s.step1;
+      const bool mirrored = kappa.x < 0;
+      if (mirrored) kappa = -kappa;
+      if constexpr (Energy) {
+        // Is the sample's brick among the skipped ones?
+        const EnergyMap& map = *energy->map;
+        const long bx = std::lround(kappa.x * G.padded[0]);
+        long by = std::lround(kappa.y * G.padded[1]), bz = std::lround(kappa.z * G.padded[2]);
+        by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
+        bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
+        const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
+        if (map.energy[brick] <= energy->level) {
+          double bound = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
+          if (s.weighted)
+            bound *= std::abs(s.taper1[k1] * taper2 *
+                              s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
+          skipped_bound += 2 * bound;  // the sample and its Hermitian partner
+          ++skipped;
+          sums[k1 - c0] = 0;
+          continue;
+        }
       }
+      std::complex<T> v, dv = 0;
+      if constexpr (Cue)
+        v = interpolate_dw<W>(G, taps, kappa, s.light.delta, dv);
+      else
+        v = interpolate_w<W>(G, taps, kappa);
+      if (mirrored) {
+        // Phi(-kappa) = conj Phi(kappa) for a real volume, so its derivative flips sign too
+        v = std::conj(v);
+        dv = -std::conj(dv);
+      }
+      if (s.light.active) v = s.light.combine(v, dv, k1, k2);
+      sums[k1 - c0] = v;
     }
-    std::complex<T> v, dv = 0;
-    if constexpr (Cue)
-      v = interpolate_dw<W>(G, taps, kappa, s.light.delta, dv);
-    else
-      v = interpolate_w<W>(G, taps, kappa);
-    if (mirrored) {
-      // Phi(-kappa) = conj Phi(kappa) for a real volume, so its derivative flips sign too
-      v = std::conj(v);
-      dv = -std::conj(dv);
+    if (!any_face && !s.weighted) {
+      if (add)
+        for (long k1 = c0; k1 < c1; ++k1)
+          out[k1] += multiply(sums[k1 - c0], multiply(row_factor, std::complex<T>(s.phase1[k1])));
+      else
+        for (long k1 = c0; k1 < c1; ++k1)
+          out[k1] = multiply(sums[k1 - c0], multiply(row_factor, std::complex<T>(s.phase1[k1])));
+      continue;
     }
-    if (s.light.active) v = s.light.combine(v, dv, k1, k2);
-    std::complex<T> f = multiply(row_factor, std::complex<T>(s.phase1[k1]));
-    if (any_face) f *= static_cast<T>(face_weight(s, kappa));
-    if (s.weighted) {
-      const double e1 = k1 * s.d1, e2 = k2 * s.d2;
-      f *= static_cast<T>(s.taper1[k1] * taper2 * s.filter.response(std::hypot(e1, e2)));
+    for (long k1 = c0; k1 < c1; ++k1) {
+      std::complex<T> f = multiply(row_factor, std::complex<T>(s.phase1[k1]));
+      if (any_face) f *= static_cast<T>(face_weight(s, base + static_cast<double>(k1) * s.step1));
+      if (s.weighted) {
+        const double e1 = k1 * s.d1, e2 = k2 * s.d2;
+        f *= static_cast<T>(s.taper1[k1] * taper2 * s.filter.response(std::hypot(e1, e2)));
+      }
+      if (add)
+        out[k1] += multiply(sums[k1 - c0], f);
+      else
+        out[k1] = multiply(sums[k1 - c0], f);
     }
-    if (add)
-      out[k1] += multiply(v, f);
-    else
-      out[k1] = multiply(v, f);
   }
   if constexpr (Energy) {
     energy->sampled[j] += e - b;
