@@ -111,6 +111,9 @@ Profiled with `perf record` on `fvr bench`; each step below removed a measured c
   written with fixed-size SIMD vectors: each of the m² rows of a sample is one vector load and
   one fused multiply-add; the x weights are applied once at the end. The resampler is compiled
   for AVX-512, AVX2+FMA and baseline x86-64 and the CPU picks at load time.
+- **Factors after the sums**: each run of a row is gathered in chunks of 32 samples into a
+  buffer, then its samples' factors (centring phases, scale, face and filter weights) are
+  applied in a loop of their own (5 % at width 5, "Where a view's time goes" below).
 - **Compiled widths** (`src/core/width_dispatch.h`): a function per width for the widths the
   accuracy table and the kernels' defaults choose (1–8 and 10); widths 9 and 11–16, reached
   only by `--kernel-width`, share one that reads the width at run time on 16-lane vectors.
