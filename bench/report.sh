@@ -105,15 +105,19 @@ Profiled with `perf record` on `fvr bench`; each step below removed a measured c
   the margin. The 2-D inverse transform is one FFTW complex-to-real plan per size, made once
   and reused.
 - **Weights from polynomials**: each tap's weight is a Chebyshev-fitted polynomial in the
-  sample's fractional position (degree 8 for float work, 12 for double), all taps of an axis at
-  once with vector Horner steps.
+  sample's fractional position (degree 8 for float work, 12 for double), all taps at once with
+  vector Horner steps; at the widths compiled one by one the three axes' taps share one
+  vector and one chain (15 of 16 lanes at width 5), which gives the same weights to the bit.
 - **Inner loops templated on the kernel width** (runtime width dispatched once per view) and
   written with fixed-size SIMD vectors: each of the m² rows of a sample is one vector load and
   one fused multiply-add; the x weights are applied once at the end. The resampler is compiled
   for AVX-512, AVX2+FMA and baseline x86-64 and the CPU picks at load time.
-- **Factors after the sums**: each run of a row is gathered in chunks of 32 samples into a
-  buffer, then its samples' factors (centring phases, scale, face and filter weights) are
-  applied in a loop of their own (5 % at width 5, "Where a view's time goes" below).
+- **The gathers in passes**: each run of a row is taken in chunks of 32 samples: the samples'
+  grid coordinates, first taps and polynomial arguments eight at a time (vectors of doubles),
+  then each sample's weights and first row, then the loads and multiply-adds alone into a
+  buffer, then the samples' factors (centring phases, scale, face and filter weights) in a
+  loop of their own ("The gathers in passes" and "Where a view's time goes" below); the
+  Hartley path's pairs of gathers the same way.
 - **Compiled widths** (`src/core/width_dispatch.h`): a function per width for the widths the
   accuracy table and the kernels' defaults choose (1–8 and 10); widths 9 and 11–16, reached
   only by `--kernel-width`, share one that reads the width at run time on 16-lane vectors.

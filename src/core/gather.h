@@ -35,9 +35,21 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   const int degree = taps.degree, w = taps_width<W>(taps);
   long mx, my, mz;
   const double ux = kappa.x * G.padded[0], uy = kappa.y * G.padded[1], uz = kappa.z * G.padded[2];
-  const auto wxx = tap_weights<2 * WP>(taps.x.data(), degree, ux, w, mx);
-  const Row wy = tap_weights<WP>(taps.yz.data(), degree, uy, w, my);
-  const Row wz = tap_weights<WP>(taps.yz.data(), degree, uz, w, mz);
+  Acc wxx;
+  Row wy, wz;
+  if constexpr (W > 0) {
+    // One Horner chain for the three axes
+    long m[3];
+    const auto packed = packed_tap_weights<W>(taps, {ux, uy, uz}, m);
+    mx = m[0], my = m[1], mz = m[2];
+    wxx = interleaved_x_taps<W, 2 * WP>(packed);
+    wy = axis_taps<W, WP, 1>(packed);
+    wz = axis_taps<W, WP, 2>(packed);
+  } else {
+    wxx = tap_weights<2 * WP>(taps.x.data(), degree, ux, w, mx);
+    wy = tap_weights<WP>(taps.yz.data(), degree, uy, w, my);
+    wz = tap_weights<WP>(taps.yz.data(), degree, uz, w, mz);
+  }
   [[maybe_unused]] Row ey{}, ez{};
   if constexpr (Deriv) {
     ey = static_cast<T>(delta.y) * tap_weights<WP>(taps.dyz.data(), taps.ddegree, uy, w, my);
@@ -86,6 +98,60 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
     *deriv = sum_pairs(acc * exx + dacc * wxx);
   }
   return sum_pairs(acc * wxx);
+}
+
+// A sample's gather worked out ahead of its loads (prepare_gather, then gather_prepared): the x
+// weights (each twice, for re and im), the three axes' packed weights (packed_tap_weights) and
+// the first row's offset in the grid's data.
+template <int W, typename T>
+struct PreparedGather {
+  static constexpr int WP = padded_width(W), N = packed_lanes(W);
+  alignas(64) T wxx[2 * WP];
+  alignas(64) T packed[N];
+  long offset;
+};
+
+// The samples kappa_i = base + (k0 + i) step, i < n <= Chunk (a multiple of 8), of a resampler
+// compiled for W > 0, prepared for gather_prepared: each flipped to kappa_x >= 0 where it is
+// negative (flip[i]); ready[i] false, with nothing prepared, where gather takes its other
+// branches (taps that wrap in y or z, another slab's sample): those are gathered one by one.
+template <int W, typename T, int Chunk>
+[[gnu::always_inline]] inline void prepare_run(const SpectrumGrid<T>& G, const TapTables<T>& taps,
+                                               Vec3 base, Vec3 step, long k0, long n,
+                                               PreparedGather<W, T>* out, bool* ready, bool* flip) {
+  constexpr int WP = padded_width(W);
+  alignas(64) T s[3][Chunk];
+  alignas(64) int m[3][Chunk];
+  run_taps<W, T, Chunk>(G.padded, base, step, k0, n, s, m, flip);
+  const long My = G.padded[1], Mz = G.padded[2];
+  for (long i = 0; i < n; ++i) {
+    const long my = m[1][i] < 0 ? m[1][i] + My : m[1][i];
+    const long mz = (m[2][i] < 0 ? m[2][i] + Mz : m[2][i]) - G.z_first;
+    ready[i] = my + W <= My && mz >= 0 && mz + W <= G.z_stored && !(G.slab() && mz >= G.owned);
+    if (!ready[i]) continue;
+    const auto packed = packed_taps_at<W>(taps, s[0][i], s[1][i], s[2][i]);
+    store(out[i].wxx, interleaved_x_taps<W, 2 * WP>(packed));
+    store(out[i].packed, packed);
+    out[i].offset = G.ghost + m[0][i] + (mz * My + my) * G.row;
+  }
+}
+
+// The kernel-weighted sum of a prepared sample (see gather's contiguous branch).
+template <int W, typename T>
+[[gnu::always_inline]] inline std::complex<T> gather_prepared(const SpectrumGrid<T>& G,
+                                                              const PreparedGather<W, T>& s) {
+  constexpr int WP = padded_width(W);
+  using Acc = simd<T, 2 * WP>;
+  const long row = G.row, plane = G.padded[1] * row;
+  const std::complex<T>* pz = G.data.data() + s.offset;
+  Acc acc = {};
+  for (int tz = 0; tz < W; ++tz, pz += plane) {
+    const std::complex<T>* p = pz;
+    Acc inner = s.packed[W] * load<Acc>(p);
+    for (int ty = 1; ty < W; ++ty) inner += s.packed[W + ty] * load<Acc>(p += row);
+    acc += s.packed[2 * W + tz] * inner;
+  }
+  return sum_pairs(acc * load<Acc>(s.wxx));
 }
 
 // The kernel-weighted sum alone (see gather).

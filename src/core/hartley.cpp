@@ -43,9 +43,10 @@ template <typename V>
 
 // Kernel-weighted sum of the real grid over the w^3 taps from (mx, my, mz) (wrapped in y and
 // z; the periodic tail covers the x taps past M_x).
-template <int W, typename T, int WP = padded_width(W)>
+// The y and z weights are anything indexed by the tap (vectors, pointers, Reversed).
+template <int W, typename T, typename Wy, typename Wz, int WP = padded_width(W)>
 [[gnu::always_inline]] inline T gather_at(const HartleyGrid<T>& G, int w, long mx, long my, long mz,
-                                          simd<T, WP> wx, simd<T, WP> wy, simd<T, WP> wz) {
+                                          simd<T, WP> wx, Wy wy, Wz wz) {
   using Acc = simd<T, WP>;
   const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2], plane = My * G.row;
   mx = mx < 0 ? mx + Mx : mx;
@@ -79,6 +80,62 @@ template <int W, typename T, int WP = padded_width(W)>
   return sum;
 }
 
+// Weights read backwards from `last` (the reflected taps' weights, the kernels being even).
+template <typename T>
+struct Reversed {
+  const T* last;
+  T operator[](int t) const { return last[-t]; }
+};
+
+// A sample's pair of gathers worked out ahead of their loads (prepare_pairs, then
+// gather_prepared_pair): the x weights and their reversal (zero past the width), the three axes'
+// packed weights (packed_taps_at), the first taps, and whether kappa was flipped to kappa_x >= 0.
+template <int W, typename T>
+struct PreparedPair {
+  static constexpr int WP = padded_width(W), N = packed_lanes(W);
+  alignas(32) T wx[WP];
+  alignas(32) T rwx[WP];
+  alignas(64) T packed[N];
+  long m[3];
+  bool flipped;
+};
+
+// The samples base + (k0 + i) step, i < n <= Chunk, of a resampler compiled for W > 0, prepared
+// (coordinates eight at a time, then each sample's weights).
+template <int W, typename T, int Chunk>
+[[gnu::always_inline]] inline void prepare_pairs(const HartleyGrid<T>& G, const TapTables<T>& taps,
+                                                 Vec3 base, Vec3 step, long k0, long n,
+                                                 PreparedPair<W, T>* out) {
+  constexpr int WP = padded_width(W);
+  alignas(64) T s[3][Chunk];
+  alignas(64) int m[3][Chunk];
+  bool flip[Chunk];
+  run_taps<W, T, Chunk>(G.padded, base, step, k0, n, s, m, flip);
+  for (long i = 0; i < n; ++i) {
+    const auto packed = packed_taps_at<W>(taps, s[0][i], s[1][i], s[2][i]);
+    store(out[i].wx, axis_taps<W, WP, 0>(packed));
+    store(out[i].rwx, reversed_axis_taps<W, WP, 0>(packed));
+    store(out[i].packed, packed);
+    for (int a = 0; a < 3; ++a) out[i].m[a] = m[a][i];
+    out[i].flipped = flip[i];
+  }
+}
+
+// The pair of gathers of a prepared sample (see gather_pair).
+template <int W, typename T>
+[[gnu::always_inline]] inline void gather_prepared_pair(const HartleyGrid<T>& G,
+                                                        const PreparedPair<W, T>& p, T& plus,
+                                                        T& minus) {
+  using Row = simd<T, padded_width(W)>;
+  const long mx = p.m[0], my = p.m[1], mz = p.m[2];
+  const T at = gather_at<W>(G, W, mx, my, mz, load<Row>(p.wx), p.packed + W, p.packed + 2 * W);
+  const T reflected =
+      gather_at<W>(G, W, -mx - (W - 1), -my - (W - 1), -mz - (W - 1), load<Row>(p.rwx),
+                   Reversed<T>{p.packed + 2 * W - 1}, Reversed<T>{p.packed + 3 * W - 1});
+  plus = p.flipped ? reflected : at;
+  minus = p.flipped ? at : reflected;
+}
+
 // Kernel-weighted sums of the real Hartley grid around index frequencies kappa and -kappa (any
 // sign): the taps of -kappa are those of kappa reflected, m -> -m, with the same weights in
 // reverse order (the kernels are even), so the tap polynomials are evaluated once. The taps are
@@ -91,12 +148,12 @@ template <int W, typename T, int WP = padded_width(W)>
   if (flipped) kappa = -kappa;
   const int w = taps_width<W>(taps);
   long mx, my, mz;
-  const auto wx = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], w, mx);
-  const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], w, my);
-  const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], w, mz);
   // (after its wrap, the reflected first x tap is at most M_x - 1, and WP lanes from there stay
   // within the periodic tail)
   static_assert(padded_width(0) - 1 <= HartleyGrid<T>::kTail);
+  const auto wx = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.x * G.padded[0], w, mx);
+  const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * G.padded[1], w, my);
+  const auto wz = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.z * G.padded[2], w, mz);
   const T at = gather_at<W>(G, w, mx, my, mz, wx, wy, wz);
   const T reflected = gather_at<W>(G, w, -mx - (w - 1), -my - (w - 1), -mz - (w - 1),
                                    reversed(wx, w), reversed(wy, w), reversed(wz, w));
@@ -188,7 +245,18 @@ template <int W, typename T>
     std::complex<T> sums[kChunk];
     for (long c0 = first[r]; c0 <= last[r]; c0 += kChunk) {
       const long c1 = std::min(last[r] + 1, c0 + kChunk);
-      for (long k = c0; k < c1; ++k) sums[k - c0] = transform(sign * k);
+      if constexpr (W > 0) {
+        // The chunk's weights first, then the loads and multiply-adds alone (as slice.cpp)
+        PreparedPair<W, T> prepared[kChunk];
+        prepare_pairs<W, T, kChunk>(G, taps, base, step, c0, c1 - c0, prepared);
+        for (long k = c0; k < c1; ++k) {
+          T hp, hm;
+          gather_prepared_pair<W>(G, prepared[k - c0], hp, hm);
+          sums[k - c0] = std::complex<T>(hp + hm, hm - hp);
+        }
+      } else {
+        for (long k = c0; k < c1; ++k) sums[k - c0] = transform(sign * k);
+      }
       for (long k = c0; k < c1; ++k) finish(sign * k, sums[k - c0]);
     }
   }

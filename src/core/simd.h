@@ -23,6 +23,11 @@ template <typename V>
   return v;
 }
 
+template <typename V>
+[[gnu::always_inline]] inline void store(void* p, V v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
 // (sum of even lanes, sum of odd lanes) of a vector of 2^k lanes, by halving.
 template <typename V>
 [[gnu::always_inline]] inline auto sum_pairs(V v) {

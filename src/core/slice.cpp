@@ -37,6 +37,32 @@ struct EnergySkip {
   std::vector<double> skipped_bound;
 };
 
+// The samples [c0, c1) of row k2 (c1 - c0 <= Chunk) into sums, for a plain view and a width
+// compiled one by one: the chunk's weights and rows first (prepare_run), then their loads and
+// multiply-adds alone, so that the samples' tap polynomials neither wait on nor hold up the
+// loads of the sample before (docs/performance.md, "The gathers in passes").
+template <int W, int Chunk, typename T>
+[[gnu::always_inline]] inline void gather_chunk(const SpectrumGrid<T>& G, const TapTables<T>& taps,
+                                                const SliceGrid& s, Vec3 base, long k2, long c0,
+                                                long c1, std::complex<T>* sums) {
+  PreparedGather<W, T> prepared[Chunk];
+  bool ready[Chunk], flip[Chunk];
+  prepare_run<W, T, Chunk>(G, taps, base, s.step1, c0, c1 - c0, prepared, ready, flip);
+  for (long k1 = c0; k1 < c1; ++k1) {
+    std::complex<T> v;
+    if (ready[k1 - c0]) {
+      v = gather_prepared<W>(G, prepared[k1 - c0]);
+    } else {
+      Vec3 kappa = base + static_cast<double>(k1) * s.step1;
+      if (flip[k1 - c0]) kappa = -kappa;
+      v = interpolate_w<W>(G, taps, kappa);
+    }
+    if (flip[k1 - c0]) v = std::conj(v);  // Phi(-kappa) = conj Phi(kappa): the volume is real
+    if (s.light.active) v = s.light.combine(v, std::complex<T>(0), k1, k2);
+    sums[k1 - c0] = v;
+  }
+}
+
 // One run of row k2 of the slice: samples [k1a, k1b), those outside the Nyquist box zero, each
 // multiplied by `weight` and written to out[k1] (or added to it). `j` is the row's index in
 // the transform, `row_phase` its centring phase. With `Energy`, the samples in skipped bricks
@@ -77,41 +103,45 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   std::complex<T> sums[kChunk];
   for (long c0 = b; c0 < e; c0 += kChunk) {
     const long c1 = std::min(e, c0 + kChunk);
-    for (long k1 = c0; k1 < c1; ++k1) {
-      Vec3 kappa = base + static_cast<double>(k1) * s.step1;
-      const bool mirrored = kappa.x < 0;
-      if (mirrored) kappa = -kappa;
-      if constexpr (Energy) {
-        // Is the sample's brick among the skipped ones?
-        const EnergyMap& map = *energy->map;
-        const long bx = std::lround(kappa.x * G.padded[0]);
-        long by = std::lround(kappa.y * G.padded[1]), bz = std::lround(kappa.z * G.padded[2]);
-        by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
-        bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
-        const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
-        if (map.energy[brick] <= energy->level) {
-          double bound = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
-          if (s.weighted)
-            bound *= std::abs(s.taper1[k1] * taper2 *
-                              s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
-          skipped_bound += 2 * bound;  // the sample and its Hermitian partner
-          ++skipped;
-          sums[k1 - c0] = 0;
-          continue;
+    if constexpr (W > 0 && !Energy && !Cue) {
+      gather_chunk<W, kChunk>(G, taps, s, base, k2, c0, c1, sums);
+    } else {
+      for (long k1 = c0; k1 < c1; ++k1) {
+        Vec3 kappa = base + static_cast<double>(k1) * s.step1;
+        const bool mirrored = kappa.x < 0;
+        if (mirrored) kappa = -kappa;
+        if constexpr (Energy) {
+          // Is the sample's brick among the skipped ones?
+          const EnergyMap& map = *energy->map;
+          const long bx = std::lround(kappa.x * G.padded[0]);
+          long by = std::lround(kappa.y * G.padded[1]), bz = std::lround(kappa.z * G.padded[2]);
+          by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
+          bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
+          const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
+          if (map.energy[brick] <= energy->level) {
+            double bound = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
+            if (s.weighted)
+              bound *= std::abs(s.taper1[k1] * taper2 *
+                                s.filter.response(std::hypot(k1 * s.d1, k2 * s.d2)));
+            skipped_bound += 2 * bound;  // the sample and its Hermitian partner
+            ++skipped;
+            sums[k1 - c0] = 0;
+            continue;
+          }
         }
+        std::complex<T> v, dv = 0;
+        if constexpr (Cue)
+          v = interpolate_dw<W>(G, taps, kappa, s.light.delta, dv);
+        else
+          v = interpolate_w<W>(G, taps, kappa);
+        if (mirrored) {
+          // Phi(-kappa) = conj Phi(kappa) for a real volume, so its derivative flips sign too
+          v = std::conj(v);
+          dv = -std::conj(dv);
+        }
+        if (s.light.active) v = s.light.combine(v, dv, k1, k2);
+        sums[k1 - c0] = v;
       }
-      std::complex<T> v, dv = 0;
-      if constexpr (Cue)
-        v = interpolate_dw<W>(G, taps, kappa, s.light.delta, dv);
-      else
-        v = interpolate_w<W>(G, taps, kappa);
-      if (mirrored) {
-        // Phi(-kappa) = conj Phi(kappa) for a real volume, so its derivative flips sign too
-        v = std::conj(v);
-        dv = -std::conj(dv);
-      }
-      if (s.light.active) v = s.light.combine(v, dv, k1, k2);
-      sums[k1 - c0] = v;
     }
     if (!any_face && !s.weighted) {
       if (add)

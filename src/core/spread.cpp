@@ -75,11 +75,6 @@ using SpreadFn = void (*)(SpectrumGrid<T>&, SpectrumGrid<T>*, const TapTables<T>
                           const SliceSample*, const std::complex<T>*, const T*, std::size_t, long,
                           long);
 
-template <typename V>
-[[gnu::always_inline]] inline void store(void* p, V v) {
-  std::memcpy(p, &v, sizeof v);
-}
-
 // Each tap row of W x samples is one vector of 2 WP reals (interleaved re, im; the lanes past
 // W weigh 0 and add 0 to columns of the same row, inside its ghost and tail columns): the row's
 // weights times the value, times the row's y and z weights, added in place. With `second`,

@@ -3,10 +3,13 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
+#include "fvr/geometry.h"
 #include "fvr/kernel.h"
 #include "simd.h"
 
@@ -26,10 +29,24 @@ constexpr int padded_width(int w) {
 // vectors; `x` holds every tap twice (interleaved re, im) to weight complex samples directly.
 // `dyz` and `dx` are the same for the weights' derivatives d/du (degree `ddegree`), for the
 // gathers of a spectrum's derivative (depth cueing).
+// Lanes of the packed tap weights of a width compiled one by one (W > 0): the x, y and z taps
+// side by side (3 W lanes) and at least one lane that is zero, rounded up to a power of two.
+constexpr int packed_lanes(int w) {
+  int n = 1;
+  while (n < 3 * w + 1) n *= 2;
+  return n;
+}
+
+// Lanes per power in TapTables::packed: the packed lanes of the widest width compiled one by one
+// (width_dispatch.h checks it).
+constexpr int kPackedStride = 32;
+
 template <typename T>
 struct TapTables {
   int width = 0, degree = 0, ddegree = 0;
-  std::vector<T> yz, x, dyz, dx;
+  // `packed`: per power, the coefficients of taps 0 .. w-1 at lanes 0, w and 2 w (x, y, z),
+  // kPackedStride lanes, zero elsewhere; empty for widths wider than it holds.
+  std::vector<T> yz, x, dyz, dx, packed;
   TapTables(const Kernel& kernel) {
     const auto& poly = kernel.polynomials(std::is_same_v<T, float>);
     const int w = kernel.width(), wp = padded_width(w);
@@ -47,6 +64,14 @@ struct TapTables {
         }
     };
     fill(yz, x, degree, [&](int p, int t) { return poly.by_power[p * w + t]; });
+    // The three axes' taps side by side (packed_tap_weights), for the widths compiled one by one
+    if (3 * w + 1 <= kPackedStride) {
+      packed.assign(static_cast<std::size_t>(degree + 1) * kPackedStride, T(0));
+      for (int p = 0; p <= degree; ++p)
+        for (int a = 0; a < 3; ++a)
+          for (int t = 0; t < w; ++t)
+            packed[p * kPackedStride + a * w + t] = static_cast<T>(poly.by_power[p * w + t]);
+    }
     // The weights are polynomials in s = 2 (u - m0 - (W/2 - 1)) - 1: d/du = 2 d/ds
     fill(dyz, dx, ddegree, [&](int p, int t) {
       return p < degree ? 2.0 * (p + 1) * poly.by_power[(p + 1) * w + t] : 0.0;
@@ -74,6 +99,104 @@ template <int N, typename T>
 #pragma GCC unroll 16
   for (int p = degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * N);
   return w;
+}
+
+// The tap weights of all three axes from each axis's polynomial argument s (tap_weights's s),
+// one Horner chain (a resampler compiled for width W > 0): lanes a W + t hold axis a's tap t, the
+// lanes from 3 W are zero.
+template <int W, typename T>
+[[gnu::always_inline]] inline simd<T, packed_lanes(W)> packed_taps_at(const TapTables<T>& taps,
+                                                                      T sx, T sy, T sz) {
+  static_assert(W > 0 && packed_lanes(W) <= kPackedStride);
+  constexpr int N = packed_lanes(W);
+  // Each axis's s across its W lanes, zero beyond
+  const auto lanes = [](int a) {
+    return [a]<int... I>(std::integer_sequence<int, I...>) {
+      return simd<T, N>{(I / W == a ? T(1) : T(0))...};
+    }
+    (std::make_integer_sequence<int, N>{});
+  };
+  const simd<T, N> s = sx * lanes(0) + sy * lanes(1) + sz * lanes(2);
+  const T* coef = taps.packed.data();
+  auto w = load<simd<T, N>>(coef + taps.degree * kPackedStride);
+#pragma GCC unroll 16
+  for (int p = taps.degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * kPackedStride);
+  return w;
+}
+
+// The packed tap weights (packed_taps_at) at grid coordinates u = (ux, uy, uz); m0 receives each
+// axis's first tap (see tap_weights).
+template <int W, typename T>
+[[gnu::always_inline]] inline simd<T, packed_lanes(W)> packed_tap_weights(const TapTables<T>& taps,
+                                                                          const double (&u)[3],
+                                                                          long (&m0)[3]) {
+  T s3[3];
+  for (int a = 0; a < 3; ++a) {
+    m0[a] = static_cast<long>(std::ceil(u[a] - 0.5 * W));
+    s3[a] = static_cast<T>(2 * (u[a] - static_cast<double>(m0[a]) - (0.5 * W - 1)) - 1);
+  }
+  return packed_taps_at<W>(taps, s3[0], s3[1], s3[2]);
+}
+
+// Axis a's taps (lanes 0 .. W-1, zero beyond) of packed tap weights, in a vector of L lanes.
+template <int W, int L, int A, typename V>
+[[gnu::always_inline]] inline auto axis_taps(V packed) {
+  constexpr int N = packed_lanes(W);
+  return [&]<int... I>(std::integer_sequence<int, I...>) {
+    return __builtin_shufflevector(packed, packed, (I < W ? A * W + I : N - 1)...);
+  }
+  (std::make_integer_sequence<int, L>{});
+}
+
+// Axis a's taps of packed tap weights in reverse order (tap W-1-t in lane t < W, zero beyond): the
+// weights of the reflected taps (the kernels are even).
+template <int W, int L, int A, typename V>
+[[gnu::always_inline]] inline auto reversed_axis_taps(V packed) {
+  constexpr int N = packed_lanes(W);
+  return [&]<int... I>(std::integer_sequence<int, I...>) {
+    return __builtin_shufflevector(packed, packed, (I < W ? A * W + W - 1 - I : N - 1)...);
+  }
+  (std::make_integer_sequence<int, L>{});
+}
+
+// The x taps of packed tap weights, each twice (for interleaved re, im), in L lanes.
+template <int W, int L, typename V>
+[[gnu::always_inline]] inline auto interleaved_x_taps(V packed) {
+  constexpr int N = packed_lanes(W);
+  return [&]<int... I>(std::integer_sequence<int, I...>) {
+    return __builtin_shufflevector(packed, packed, (I / 2 < W ? I / 2 : N - 1)...);
+  }
+  (std::make_integer_sequence<int, L>{});
+}
+
+// The grid coordinates of the samples kappa_i = base + (k0 + i) step, i < n <= Chunk (a multiple
+// of 8), of a resampler compiled for W > 0, eight at a time (vectors of doubles): each flipped to
+// kappa_x >= 0 where it is negative (flip[i]), then per axis a its first tap first[a][i] and
+// the argument s[a][i] of its tap polynomials (see tap_weights).
+template <int W, typename T, int Chunk>
+[[gnu::always_inline]] inline void run_taps(const std::array<long, 3>& padded, Vec3 base, Vec3 step,
+                                            long k0, long n, T (&s)[3][Chunk],
+                                            int (&first)[3][Chunk], bool* flip) {
+  static_assert(Chunk % 8 == 0);
+  using D = simd<double, 8>;
+  using I = simd<int, 8>;
+  const double b[3] = {base.x, base.y, base.z}, d[3] = {step.x, step.y, step.z};
+  for (long g = 0; g < n; g += 8) {
+    const D k = static_cast<double>(k0 + g) + D{0, 1, 2, 3, 4, 5, 6, 7};
+    const auto negative = b[0] + k * d[0] < 0;  // lanes all ones (-1) where kappa_x < 0
+    const D sign = 1 + 2 * __builtin_convertvector(negative, D);
+    for (int i = 0; i < 8; ++i) flip[g + i] = sign[i] < 0;
+    for (int a = 0; a < 3; ++a) {
+      const D kappa = (b[a] + k * d[a]) * sign;
+      const D u = kappa * static_cast<double>(padded[a]), v = u - 0.5 * W;
+      // ceil(v): its truncation, plus one where that is below it
+      I m = __builtin_convertvector(v, I);
+      m -= __builtin_convertvector(__builtin_convertvector(m, D) < v, I);
+      const D arg = 2 * (u - __builtin_convertvector(m, D) - (0.5 * W - 1)) - 1;
+      store(&s[a][g], __builtin_convertvector(arg, simd<T, 8>));
+      store(&first[a][g], m);
+    }
+  }
 }
 
 // Indices m0 .. m0 + width - 1 wrapped into [0, M); m0 is within M/2 + width of 0

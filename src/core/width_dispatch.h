@@ -50,6 +50,11 @@ static_assert([]<int... Ws>(std::integer_sequence<int, Ws...>) {
   return true;
 }(CompiledWidths{}));
 
+// The packed tap tables hold every width compiled one by one.
+static_assert([]<int... Ws>(std::integer_sequence<int, Ws...>) {
+  return ((packed_lanes(Ws) <= kPackedStride) && ...);
+}(CompiledWidths{}));
+
 // make(std::integral_constant<int, W>{}) for W = width if it is one of CompiledWidths, else for
 // W = 0.
 template <typename Make>
