@@ -17,8 +17,9 @@ namespace fvr::detail {
 
 // Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the w x w rows
 // (w the width, taps_width) of WP consecutive x samples are accumulated as one vector of 2 WP
-// reals, then weighted along x by the interleaved x weights (coef_x holds each tap's coefficients
-// twice, for re and im). Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or
+// reals, then weighted along x by the interleaved x weights (each tap's weight twice, for re and
+// im; at the widths compiled one by one all three axes' weights come from one Horner chain,
+// packed_tap_weights). Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or
 // |kappa_z M_z| below w/2, the origin's among them) take the wrapped branch. On a slab of a
 // distributed grid the samples whose first z tap is another slab's are zero (the slabs' sums are
 // the image); its own samples' z taps are stored planes in a row. With `Deriv`, also the sum's
@@ -100,7 +101,7 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   return sum_pairs(acc * wxx);
 }
 
-// A sample's gather worked out ahead of its loads (prepare_gather, then gather_prepared): the x
+// A sample's gather worked out ahead of its loads (prepare_run, then gather_prepared): the x
 // weights (each twice, for re and im), the three axes' packed weights (packed_tap_weights) and
 // the first row's offset in the grid's data.
 template <int W, typename T>
@@ -111,15 +112,17 @@ struct PreparedGather {
   long offset;
 };
 
-// The samples kappa_i = base + (k0 + i) step, i < n <= Chunk (a multiple of 8), of a resampler
-// compiled for W > 0, prepared for gather_prepared: each flipped to kappa_x >= 0 where it is
-// negative (flip[i]); ready[i] false, with nothing prepared, where gather takes its other
+// The samples kappa_i = base + (k0 + i) step, i < n <= Chunk (Chunk a multiple of 8), of a
+// resampler compiled for W > 0, prepared for gather_prepared: each flipped to kappa_x >= 0 where it
+// is negative (flip[i]); ready[i] false, with nothing prepared, where gather takes its other
 // branches (taps that wrap in y or z, another slab's sample): those are gathered one by one.
 template <int W, typename T, int Chunk>
 [[gnu::always_inline]] inline void prepare_run(const SpectrumGrid<T>& G, const TapTables<T>& taps,
                                                Vec3 base, Vec3 step, long k0, long n,
                                                PreparedGather<W, T>* out, bool* ready, bool* flip) {
   constexpr int WP = padded_width(W);
+  FVR_CHECK(taps.width == W && !taps.packed.empty(),
+            "tap tables of width " << taps.width << " for a resampler of width " << W);
   alignas(64) T s[3][Chunk];
   alignas(64) int m[3][Chunk];
   run_taps<W, T, Chunk>(G.padded, base, step, k0, n, s, m, flip);

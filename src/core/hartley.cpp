@@ -12,6 +12,7 @@
 #include <mutex>
 #include <numbers>
 
+#include "check.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
 #include "simd.h"
@@ -100,13 +101,15 @@ struct PreparedPair {
   bool flipped;
 };
 
-// The samples base + (k0 + i) step, i < n <= Chunk, of a resampler compiled for W > 0, prepared
-// (coordinates eight at a time, then each sample's weights).
+// The samples base + (k0 + i) step, i < n <= Chunk (Chunk a multiple of 8), of a resampler
+// compiled for W > 0, prepared (coordinates eight at a time, then each sample's weights).
 template <int W, typename T, int Chunk>
 [[gnu::always_inline]] inline void prepare_pairs(const HartleyGrid<T>& G, const TapTables<T>& taps,
                                                  Vec3 base, Vec3 step, long k0, long n,
                                                  PreparedPair<W, T>* out) {
   constexpr int WP = padded_width(W);
+  FVR_CHECK(taps.width == W && !taps.packed.empty(),
+            "tap tables of width " << taps.width << " for a resampler of width " << W);
   alignas(64) T s[3][Chunk];
   alignas(64) int m[3][Chunk];
   bool flip[Chunk];

@@ -37,10 +37,11 @@ struct EnergySkip {
   std::vector<double> skipped_bound;
 };
 
-// The samples [c0, c1) of row k2 (c1 - c0 <= Chunk) into sums, for a plain view and a width
-// compiled one by one: the chunk's weights and rows first (prepare_run), then their loads and
-// multiply-adds alone, so that the samples' tap polynomials neither wait on nor hold up the
-// loads of the sample before (docs/performance.md, "The gathers in passes").
+// The samples [c0, c1) of row k2 (c1 - c0 <= Chunk) into sums, for views without energy
+// thresholding or depth cueing and a width compiled one by one: the chunk's weights and rows first
+// (prepare_run), then their loads and multiply-adds alone, so that the samples' tap polynomials
+// neither wait on nor hold up the loads of the sample before (docs/performance.md, "The gathers in
+// passes").
 template <int W, int Chunk, typename T>
 [[gnu::always_inline]] inline void gather_chunk(const SpectrumGrid<T>& G, const TapTables<T>& taps,
                                                 const SliceGrid& s, Vec3 base, long k2, long c0,
@@ -50,15 +51,23 @@ template <int W, int Chunk, typename T>
   prepare_run<W, T, Chunk>(G, taps, base, s.step1, c0, c1 - c0, prepared, ready, flip);
   for (long k1 = c0; k1 < c1; ++k1) {
     std::complex<T> v;
+    bool mirrored = flip[k1 - c0];
     if (ready[k1 - c0]) {
       v = gather_prepared<W>(G, prepared[k1 - c0]);
     } else {
       Vec3 kappa = base + static_cast<double>(k1) * s.step1;
-      if (flip[k1 - c0]) kappa = -kappa;
+      mirrored = kappa.x < 0;
+      if (mirrored) kappa = -kappa;
       v = interpolate_w<W>(G, taps, kappa);
     }
-    if (flip[k1 - c0]) v = std::conj(v);  // Phi(-kappa) = conj Phi(kappa): the volume is real
-    if (s.light.active) v = s.light.combine(v, std::complex<T>(0), k1, k2);
+    // Phi(-kappa) = conj Phi(kappa) for a real volume (and its zero derivative -conj 0, as
+    // resample_row's own loop has it)
+    std::complex<T> dv = 0;
+    if (mirrored) {
+      v = std::conj(v);
+      dv = -std::conj(dv);
+    }
+    if (s.light.active) v = s.light.combine(v, dv, k1, k2);
     sums[k1 - c0] = v;
   }
 }

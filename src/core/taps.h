@@ -25,10 +25,6 @@ constexpr int padded_width(int w) {
   return w == 0 ? padded_width(kMaxWidth) : (w + 7) / 8 * 8;
 }
 
-// The kernel's tap polynomials in the working precision T, by power, taps padded to whole
-// vectors; `x` holds every tap twice (interleaved re, im) to weight complex samples directly.
-// `dyz` and `dx` are the same for the weights' derivatives d/du (degree `ddegree`), for the
-// gathers of a spectrum's derivative (depth cueing).
 // Lanes of the packed tap weights of a width compiled one by one (W > 0): the x, y and z taps
 // side by side (3 W lanes) and at least one lane that is zero, rounded up to a power of two.
 constexpr int packed_lanes(int w) {
@@ -41,6 +37,10 @@ constexpr int packed_lanes(int w) {
 // (width_dispatch.h checks it).
 constexpr int kPackedStride = 32;
 
+// The kernel's tap polynomials in the working precision T, by power, taps padded to whole
+// vectors; `x` holds every tap twice (interleaved re, im) to weight complex samples directly.
+// `dyz` and `dx` are the same for the weights' derivatives d/du (degree `ddegree`), for the
+// gathers of a spectrum's derivative (depth cueing).
 template <typename T>
 struct TapTables {
   int width = 0, degree = 0, ddegree = 0;
@@ -88,13 +88,19 @@ template <int W, typename T>
     return W;
 }
 
+// The first tap m0 = ceil(u - width/2) of a sample at grid coordinate u, and the argument s in
+// [-1, 1] of the tap polynomials there (Kernel::taps).
+[[gnu::always_inline]] inline double tap_argument(double u, int width, long& m0) {
+  m0 = static_cast<long>(std::ceil(u - 0.5 * width));
+  return 2 * (u - static_cast<double>(m0) - (0.5 * width - 1)) - 1;
+}
+
 // Tap weights of a kernel of `width` taps at grid coordinate u, all taps at once: Horner over
 // coefficient vectors (one per power, N lanes); returns the first tap m0 (see Kernel::taps).
 template <int N, typename T>
 [[gnu::always_inline]] inline simd<T, N> tap_weights(const T* coef, int degree, double u, int width,
                                                      long& m0) {
-  m0 = static_cast<long>(std::ceil(u - 0.5 * width));
-  const T s = static_cast<T>(2 * (u - static_cast<double>(m0) - (0.5 * width - 1)) - 1);
+  const T s = static_cast<T>(tap_argument(u, width, m0));
   auto w = load<simd<T, N>>(coef + degree * N);
 #pragma GCC unroll 16
   for (int p = degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * N);
@@ -110,8 +116,8 @@ template <int W, typename T>
   static_assert(W > 0 && packed_lanes(W) <= kPackedStride);
   constexpr int N = packed_lanes(W);
   // Each axis's s across its W lanes, zero beyond
-  const auto lanes = [](int a) {
-    return [a]<int... I>(std::integer_sequence<int, I...>) {
+  const auto lanes = [](int a) __attribute__((always_inline)) {
+    return [a]<int... I>(std::integer_sequence<int, I...>) __attribute__((always_inline)) {
       return simd<T, N>{(I / W == a ? T(1) : T(0))...};
     }
     (std::make_integer_sequence<int, N>{});
@@ -131,10 +137,7 @@ template <int W, typename T>
                                                                           const double (&u)[3],
                                                                           long (&m0)[3]) {
   T s3[3];
-  for (int a = 0; a < 3; ++a) {
-    m0[a] = static_cast<long>(std::ceil(u[a] - 0.5 * W));
-    s3[a] = static_cast<T>(2 * (u[a] - static_cast<double>(m0[a]) - (0.5 * W - 1)) - 1);
-  }
+  for (int a = 0; a < 3; ++a) s3[a] = static_cast<T>(tap_argument(u[a], W, m0[a]));
   return packed_taps_at<W>(taps, s3[0], s3[1], s3[2]);
 }
 
@@ -142,7 +145,7 @@ template <int W, typename T>
 template <int W, int L, int A, typename V>
 [[gnu::always_inline]] inline auto axis_taps(V packed) {
   constexpr int N = packed_lanes(W);
-  return [&]<int... I>(std::integer_sequence<int, I...>) {
+  return [&]<int... I>(std::integer_sequence<int, I...>) __attribute__((always_inline)) {
     return __builtin_shufflevector(packed, packed, (I < W ? A * W + I : N - 1)...);
   }
   (std::make_integer_sequence<int, L>{});
@@ -153,7 +156,7 @@ template <int W, int L, int A, typename V>
 template <int W, int L, int A, typename V>
 [[gnu::always_inline]] inline auto reversed_axis_taps(V packed) {
   constexpr int N = packed_lanes(W);
-  return [&]<int... I>(std::integer_sequence<int, I...>) {
+  return [&]<int... I>(std::integer_sequence<int, I...>) __attribute__((always_inline)) {
     return __builtin_shufflevector(packed, packed, (I < W ? A * W + W - 1 - I : N - 1)...);
   }
   (std::make_integer_sequence<int, L>{});
@@ -163,16 +166,16 @@ template <int W, int L, int A, typename V>
 template <int W, int L, typename V>
 [[gnu::always_inline]] inline auto interleaved_x_taps(V packed) {
   constexpr int N = packed_lanes(W);
-  return [&]<int... I>(std::integer_sequence<int, I...>) {
+  return [&]<int... I>(std::integer_sequence<int, I...>) __attribute__((always_inline)) {
     return __builtin_shufflevector(packed, packed, (I / 2 < W ? I / 2 : N - 1)...);
   }
   (std::make_integer_sequence<int, L>{});
 }
 
-// The grid coordinates of the samples kappa_i = base + (k0 + i) step, i < n <= Chunk (a multiple
-// of 8), of a resampler compiled for W > 0, eight at a time (vectors of doubles): each flipped to
-// kappa_x >= 0 where it is negative (flip[i]), then per axis a its first tap first[a][i] and
-// the argument s[a][i] of its tap polynomials (see tap_weights).
+// The grid coordinates of the samples kappa_i = base + (k0 + i) step, i < n <= Chunk (Chunk a
+// multiple of 8), of a resampler compiled for W > 0, eight at a time (vectors of doubles): each
+// flipped to kappa_x >= 0 where it is negative (flip[i]), then per axis a its first tap
+// first[a][i] and the argument s[a][i] of its tap polynomials (tap_argument, in vectors).
 template <int W, typename T, int Chunk>
 [[gnu::always_inline]] inline void run_taps(const std::array<long, 3>& padded, Vec3 base, Vec3 step,
                                             long k0, long n, T (&s)[3][Chunk],
