@@ -18,7 +18,7 @@ namespace fvr::detail {
 // Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the w x w rows
 // (w the width, taps_width) of WP consecutive x samples are accumulated as one vector of 2 WP
 // reals, then weighted along x by the interleaved x weights (each tap's weight twice, for re and
-// im; at the widths compiled one by one all three axes' weights come from one Horner chain,
+// im; at the widths compiled one by one all three axes' weights come from one polynomial,
 // packed_tap_weights). Taps whose y or z indices leave [0, M) (every sample with |kappa_y M_y| or
 // |kappa_z M_z| below w/2, the origin's among them) take the wrapped branch. On a slab of a
 // distributed grid the samples whose first z tap is another slab's are zero (the slabs' sums are
@@ -39,7 +39,7 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   Acc wxx;
   Row wy, wz;
   if constexpr (W > 0) {
-    // One Horner chain for the three axes
+    // One polynomial for the three axes
     long m[3];
     const auto packed = packed_tap_weights<W>(taps, {ux, uy, uz}, m);
     mx = m[0], my = m[1], mz = m[2];

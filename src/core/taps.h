@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <type_traits>
 #include <utility>
@@ -107,8 +108,26 @@ template <int N, typename T>
   return w;
 }
 
+// The highest degree evaluated by Estrin's scheme (estrin); higher ones by Horner's.
+constexpr int kEstrinDegree = 15;
+
+// The polynomial sum_{p <= D} c(First + p) s^p by Estrin's scheme: its terms below s^k plus s^k
+// times the rest, k the largest power of two <= D, each half the same way; powers[i] = s^(2^i).
+// The chain is about log2 D multiply-adds deep instead of Horner's D, with a few more of them.
+template <int First, int D, typename V, typename C>
+[[gnu::always_inline]] inline V estrin(const C& c, const V (&powers)[4]) {
+  static_assert(D >= 0 && D <= kEstrinDegree);
+  if constexpr (D == 0) {
+    return c(First);
+  } else {
+    constexpr int k = std::bit_floor(static_cast<unsigned>(D)),
+                  m = std::countr_zero(static_cast<unsigned>(k));
+    return estrin<First, k - 1>(c, powers) + estrin<First + k, D - k>(c, powers) * powers[m];
+  }
+}
+
 // The tap weights of all three axes from each axis's polynomial argument s (tap_weights's s),
-// one Horner chain (a resampler compiled for width W > 0): lanes a W + t hold axis a's tap t, the
+// one polynomial (a resampler compiled for width W > 0): lanes a W + t hold axis a's tap t, the
 // lanes from 3 W are zero.
 template <int W, typename T>
 [[gnu::always_inline]] inline simd<T, packed_lanes(W)> packed_taps_at(const TapTables<T>& taps,
@@ -124,7 +143,19 @@ template <int W, typename T>
   };
   const simd<T, N> s = sx * lanes(0) + sy * lanes(1) + sz * lanes(2);
   const T* coef = taps.packed.data();
-  auto w = load<simd<T, N>>(coef + taps.degree * kPackedStride);
+  simd<T, N> w;
+  if (taps.degree <= kEstrinDegree) {
+    const auto c = [coef](int p) __attribute__((always_inline)) {
+      return load<simd<T, N>>(coef + p * kPackedStride);
+    };
+    const simd<T, N> s2 = s * s, s4 = s2 * s2;
+    const simd<T, N> powers[4] = {s, s2, s4, s4 * s4};
+    if ([&]<int... D>(std::integer_sequence<int, D...>) __attribute__((always_inline)) {
+          return ((taps.degree == D && (w = estrin<0, D>(c, powers), true)) || ...);
+        }(std::make_integer_sequence<int, kEstrinDegree + 1>{}))
+      return w;
+  }
+  w = load<simd<T, N>>(coef + taps.degree * kPackedStride);
 #pragma GCC unroll 16
   for (int p = taps.degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * kPackedStride);
   return w;
