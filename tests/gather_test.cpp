@@ -23,8 +23,9 @@ namespace fvr {
 namespace {
 
 using test_support::env_or;
-using test_support::random_frame;
+using test_support::random_noise_volume;
 using test_support::Rng;
+using test_support::with_random_precision;
 
 constexpr long kChunk = 32;
 
@@ -141,21 +142,12 @@ TEST(GatherPasses, MatchTheOneSampleGatherAndTheScalarReference) {
   constexpr int widths[] = {2, 3, 4, 5, 6, 7, 8, 10};
   for (long c = 0; c < cases; ++c) {
     Rng r(static_cast<unsigned long>(seed * 7919 + c));
-    const std::array<std::int64_t, 3> n{r.integer(3, 24), r.integer(3, 24), r.integer(3, 24)};
-    Volume v(n, {r.uniform(0.5, 2), r.uniform(0.5, 2), r.uniform(0.5, 2)},
-             {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)}, random_frame(r));
-    for (float& x : v.data) x = static_cast<float>(r.uniform(-1, 1));
+    const Volume v = random_noise_volume(r, {r.integer(3, 24), r.integer(3, 24), r.integer(3, 24)});
     SpectrumOptions o;
     o.threads = 1;
     o.kernel_width = widths[r.integer(0, 7)];
     o.oversampling = r.chance(0.5) ? 1.5 : 2.0;
-    if (r.chance(0.5)) {
-      o.precision = Precision::single;
-      check_case<float>(r, v, o, c);
-    } else {
-      o.precision = Precision::double_;
-      check_case<double>(r, v, o, c);
-    }
+    with_random_precision(r, o, [&](auto t) { check_case<decltype(t)>(r, v, o, c); });
   }
 }
 

@@ -1,13 +1,18 @@
 // Seeded random geometry for the property tests: the environment knobs, a generator with the
-// draws the tests share, random orthonormal frames (reflected half of the time), random views.
+// draws the tests share, random orthonormal frames (reflected half of the time), random views,
+// random noise volumes and a random choice of precision.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <random>
 
 #include "fvr/geometry.h"
+#include "fvr/spectrum.h"
 #include "fvr/view.h"
+#include "fvr/volume.h"
 
 namespace fvr::test_support {
 
@@ -49,6 +54,28 @@ inline Mat3 random_frame(Rng& r) {
     m.m[i][2] = c[i];
   }
   return m;
+}
+
+// A volume of n voxels with random spacing (0.5 to 2 per axis), origin and frame, its voxels
+// uniform in [-1, 1].
+inline Volume random_noise_volume(Rng& r, const std::array<std::int64_t, 3>& n) {
+  Volume v(n, {r.uniform(0.5, 2), r.uniform(0.5, 2), r.uniform(0.5, 2)},
+           {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)}, random_frame(r));
+  for (float& x : v.data) x = static_cast<float>(r.uniform(-1, 1));
+  return v;
+}
+
+// Sets o's precision to float or double, each half of the time, and calls check with a value
+// of that type (check(float{}) or check(double{})).
+template <typename Check>
+void with_random_precision(Rng& r, SpectrumOptions& o, Check&& check) {
+  if (r.chance(0.5)) {
+    o.precision = Precision::single;
+    check(float{});
+  } else {
+    o.precision = Precision::double_;
+    check(double{});
+  }
 }
 
 // A view request with a random direction and a random up orthogonal to it (any roll).

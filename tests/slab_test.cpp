@@ -25,7 +25,6 @@ namespace fvr {
 namespace {
 
 using test_support::env_or;
-using test_support::random_frame;
 using test_support::random_view;
 using test_support::Rng;
 
@@ -103,20 +102,11 @@ TEST(Slabs, HalfSlicesOfTheSlabsSumToTheWholeGridsExactly) {
   const long seed = env_or("FVR_SLAB_SEED", 1), cases = env_or("FVR_SLAB_CASES", 12);
   for (long c = 0; c < cases; ++c) {
     Rng r(static_cast<unsigned long>(seed * 104729 + c));
-    const std::array<std::int64_t, 3> n{r.integer(5, 22), r.integer(5, 22), r.integer(3, 24)};
-    Volume v(n, {r.uniform(0.5, 2), r.uniform(0.5, 2), r.uniform(0.5, 2)},
-             {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)}, random_frame(r));
-    for (float& x : v.data) x = static_cast<float>(r.uniform(-1, 1));
+    const Volume v = random_noise_volume(r, {r.integer(5, 22), r.integer(5, 22), r.integer(3, 24)});
     SpectrumOptions o;
     o.threads = 1;
     if (r.chance(0.6)) o.kernel_width = static_cast<int>(r.integer(2, 16));  // 9, 11-16: run time
-    if (r.chance(0.5)) {
-      o.precision = Precision::single;
-      check_case<float>(r, v, o, c);
-    } else {
-      o.precision = Precision::double_;
-      check_case<double>(r, v, o, c);
-    }
+    with_random_precision(r, o, [&](auto t) { check_case<decltype(t)>(r, v, o, c); });
   }
 }
 
