@@ -4,14 +4,17 @@
 // Property test over random grids (anisotropic, odd and even sizes, paddings 1.5 and 2), every
 // width compiled one by one, both precisions, and random runs of 1 to 32 samples of any sign of
 // kappa_x, crossing kappa_x = 0 and the wrap of the y and z taps. A wrong first tap, row or
-// flip is off by a fraction of the sample itself; the bounds are rounding. Seeded and
-// repeatable: FVR_GATHER_SEED, FVR_GATHER_CASES.
+// flip is off by a fraction of the sample itself; the bounds are rounding. Then the tap
+// polynomials' evaluation at every degree against a direct sum, and the packed weights against
+// the per-axis ones, to the bit. Seeded and repeatable: FVR_GATHER_SEED, FVR_GATHER_CASES.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <type_traits>
+#include <utility>
+#include <vector>
 
 #include "core/gather.h"
 #include "core/spectrum_grid.h"
@@ -80,7 +83,7 @@ using CheckFn = RunResult (*)(const detail::SpectrumGrid<T>&, const detail::TapT
                               const Kernel&, Vec3, Vec3, long, long, double);
 
 template <typename T>
-void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
+void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c, RunResult& total) {
   Settings settings;
   const Kernel kernel = detail::resolve_kernel(o, settings);
   const auto G = detail::build_spectrum_grid<T, float>(v, v.data.data(), kernel, settings, 1, o);
@@ -135,11 +138,15 @@ void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
   EXPECT_LE(all.worst_one, single ? 1e-6 : 1e-14) << "case " << c;
   EXPECT_LE(all.worst_reference, single ? 2e-6 : 1e-12) << "case " << c;
   EXPECT_GT(all.ready, 0) << "case " << c;
+  total.samples += all.samples;
+  total.ready += all.ready;
+  total.flipped += all.flipped;
 }
 
 TEST(GatherPasses, MatchTheOneSampleGatherAndTheScalarReference) {
   const long seed = env_or("FVR_GATHER_SEED", 1), cases = env_or("FVR_GATHER_CASES", 24);
   constexpr int widths[] = {2, 3, 4, 5, 6, 7, 8, 10};
+  RunResult total;
   for (long c = 0; c < cases; ++c) {
     Rng r(static_cast<unsigned long>(seed * 7919 + c));
     const Volume v = random_noise_volume(r, {r.integer(3, 24), r.integer(3, 24), r.integer(3, 24)});
@@ -147,8 +154,73 @@ TEST(GatherPasses, MatchTheOneSampleGatherAndTheScalarReference) {
     o.threads = 1;
     o.kernel_width = widths[r.integer(0, 7)];
     o.oversampling = r.chance(0.5) ? 1.5 : 2.0;
-    with_random_precision(r, o, [&](auto t) { check_case<decltype(t)>(r, v, o, c); });
+    with_random_precision(r, o, [&](auto t) { check_case<decltype(t)>(r, v, o, c, total); });
   }
+  // The runs crossed kappa_x = 0 and the wrap of the y and z taps (the other branches)
+  EXPECT_GT(total.flipped, 0);
+  EXPECT_LT(total.flipped, total.samples);
+  EXPECT_LT(total.ready, total.samples);
+}
+
+// The polynomial evaluation (Estrin's scheme to degree 15, Horner's beyond) against a direct
+// sum of c_p s^p in long double, every degree to 24, random coefficients and s in [-1, 1];
+// each lane its own polynomial.
+TEST(GatherPasses, PolynomialsOfEveryDegree) {
+  const long seed = env_or("FVR_GATHER_SEED", 1);
+  Rng r(static_cast<unsigned long>(seed * 7907));
+  using V = detail::simd<double, 4>;
+  for (int degree = 0; degree <= 24; ++degree)
+    for (int k = 0; k < 20; ++k) {
+      std::vector<double> coef(static_cast<std::size_t>(degree + 1) * 4);
+      for (double& x : coef) x = r.uniform(-1, 1);
+      V s;
+      for (int l = 0; l < 4; ++l) s[l] = r.uniform(-1, 1);
+      const V got = detail::polynomial(coef.data(), 4, degree, s);
+      for (int l = 0; l < 4; ++l) {
+        long double want = 0, size = 0, power = 1;
+        for (int p = 0; p <= degree; ++p, power *= s[l]) {
+          want += coef[p * 4 + l] * power;
+          size += std::abs(coef[p * 4 + l] * power);
+        }
+        // Each term takes at most 2 degree roundings by either scheme
+        EXPECT_LE(std::abs(static_cast<long double>(got[l]) - want),
+                  2.0L * (degree + 1) * 1.2e-16L * size)
+            << "degree " << degree << ", lane " << l;
+      }
+    }
+}
+
+// The packed weights of the passes (one polynomial for the three axes) equal the per-axis
+// weights of the other paths (the spread, the runtime widths, the Hartley gathers) to the bit.
+template <int W, typename T>
+void check_packed_weights(Rng& r) {
+  const Kernel kernel(KernelType::kaiser_bessel, W, r.chance(0.5) ? 1.5 : 2.0);
+  const detail::TapTables<T> taps(kernel);
+  for (int k = 0; k < 50; ++k) {
+    double u[3];
+    long m[3];
+    for (double& x : u) x = r.uniform(-100, 100);
+    const auto packed = detail::packed_tap_weights<W>(taps, u, m);
+    for (int a = 0; a < 3; ++a) {
+      long ma;
+      const auto axis =
+          detail::tap_weights<detail::padded_width(W)>(taps.yz.data(), taps.degree, u[a], W, ma);
+      EXPECT_EQ(ma, m[a]);
+      for (int t = 0; t < W; ++t)
+        EXPECT_EQ(packed[a * W + t], axis[t]) << "width " << W << ", axis " << a << ", tap " << t;
+    }
+  }
+}
+
+TEST(GatherPasses, PackedWeightsEqualThePerAxisWeights) {
+  const long seed = env_or("FVR_GATHER_SEED", 1);
+  Rng r(static_cast<unsigned long>(seed * 7901));
+  [&]<int... W>(std::integer_sequence<int, W...>) {
+    ((check_packed_weights<W + 2, float>(r), check_packed_weights<W + 2, double>(r)), ...);
+  }
+  (std::make_integer_sequence<int, 7>{});  // widths 2 to 8
+  check_packed_weights<10, float>(r);
+  check_packed_weights<10, double>(r);
 }
 
 }  // namespace

@@ -59,8 +59,11 @@ inline Mat3 random_frame(Rng& r) {
 // A volume of n voxels with random spacing (0.5 to 2 per axis), origin and frame, its voxels
 // uniform in [-1, 1].
 inline Volume random_noise_volume(Rng& r, const std::array<std::int64_t, 3>& n) {
-  Volume v(n, {r.uniform(0.5, 2), r.uniform(0.5, 2), r.uniform(0.5, 2)},
-           {r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)}, random_frame(r));
+  // Drawn one statement at a time: the order of a call's arguments is unspecified
+  const Vec3 spacing{r.uniform(0.5, 2), r.uniform(0.5, 2), r.uniform(0.5, 2)};
+  const Vec3 origin{r.uniform(-5, 5), r.uniform(-5, 5), r.uniform(-5, 5)};
+  const Mat3 frame = random_frame(r);
+  Volume v(n, spacing, origin, frame);
   for (float& x : v.data) x = static_cast<float>(r.uniform(-1, 1));
   return v;
 }

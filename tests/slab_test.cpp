@@ -25,8 +25,10 @@ namespace fvr {
 namespace {
 
 using test_support::env_or;
+using test_support::random_noise_volume;
 using test_support::random_view;
 using test_support::Rng;
+using test_support::with_random_precision;
 
 // A slab of `whole`: its planes first .. first + owned - 1 and the ghost planes after them.
 template <typename T>

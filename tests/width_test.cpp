@@ -67,8 +67,9 @@ std::vector<ViewRequest> test_views() {
 
 // What the resampler's tap weights may differ from the kernel's closed form by, per tap: the
 // tap polynomial's distance from the kernel (measured against the closed form on a grid 20
-// times finer than the fit's own check, with 2x for what lies between), its Horner
-// evaluation's rounding in T (gamma_2d sum |c_p|, |s| <= 1), and the kernel's slope times the
+// times finer than the fit's own check, with 2x for what lies between), its evaluation's
+// rounding in T (gamma_2d sum |c_p| for |s| <= 1 bounds Horner's scheme and Estrin's, whose
+// terms each take at most 2 log2(d) + 3 roundings), and the kernel's slope times the
 // rounding of the argument (s is rounded to T; kappa differs by a few ulps between the paths).
 template <typename T>
 double tap_error(const Kernel& k, double largest_u) {

@@ -96,20 +96,9 @@ template <int W, typename T>
   return 2 * (u - static_cast<double>(m0) - (0.5 * width - 1)) - 1;
 }
 
-// Tap weights of a kernel of `width` taps at grid coordinate u, all taps at once: Horner over
-// coefficient vectors (one per power, N lanes); returns the first tap m0 (see Kernel::taps).
-template <int N, typename T>
-[[gnu::always_inline]] inline simd<T, N> tap_weights(const T* coef, int degree, double u, int width,
-                                                     long& m0) {
-  const T s = static_cast<T>(tap_argument(u, width, m0));
-  auto w = load<simd<T, N>>(coef + degree * N);
-#pragma GCC unroll 16
-  for (int p = degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * N);
-  return w;
-}
-
 // The highest degree evaluated by Estrin's scheme (estrin); higher ones by Horner's.
 constexpr int kEstrinDegree = 15;
+static_assert(kEstrinDegree < 16, "estrin's powers reach s^8");
 
 // The polynomial sum_{p <= D} c(First + p) s^p by Estrin's scheme: its terms below s^k plus s^k
 // times the rest, k the largest power of two <= D, each half the same way; powers[i] = s^(2^i).
@@ -124,6 +113,41 @@ template <int First, int D, typename V, typename C>
                   m = std::countr_zero(static_cast<unsigned>(k));
     return estrin<First, k - 1>(c, powers) + estrin<First + k, D - k>(c, powers) * powers[m];
   }
+}
+
+// The polynomial sum_{p <= degree} c_p s^p lane by lane, its coefficient vectors c_p at
+// coef + p * stride: Estrin's scheme up to kEstrinDegree, Horner's beyond. The vector paths'
+// tap weights all come from here (the gathers in passes and one by one, the spread, the
+// Hartley gathers), so that they weigh with the same numbers; Kernel::taps is the scalar
+// double reference.
+template <typename V, typename T>
+[[gnu::always_inline]] inline V polynomial(const T* coef, long stride, int degree, V s) {
+  const auto c = [ coef, stride ](int p) __attribute__((always_inline)) {
+    return load<V>(coef + p * stride);
+  };
+  if (degree <= kEstrinDegree) {
+    const V s2 = s * s, s4 = s2 * s2;
+    const V powers[4] = {s, s2, s4, s4 * s4};
+    V w;
+    if ([&]<int... D>(std::integer_sequence<int, D...>) __attribute__((always_inline)) {
+          return ((degree == D && (w = estrin<0, D>(c, powers), true)) || ...);
+        }(std::make_integer_sequence<int, kEstrinDegree + 1>{}))
+      return w;
+  }
+  V w = c(degree);
+#pragma GCC unroll 16
+  for (int p = degree - 1; p >= 0; --p) w = w * s + c(p);
+  return w;
+}
+
+// Tap weights of a kernel of `width` taps at grid coordinate u, all taps at once (polynomial,
+// over coefficient vectors of N lanes, one per power); returns the first tap m0 (see
+// Kernel::taps).
+template <int N, typename T>
+[[gnu::always_inline]] inline simd<T, N> tap_weights(const T* coef, int degree, double u, int width,
+                                                     long& m0) {
+  const T s = static_cast<T>(tap_argument(u, width, m0));
+  return polynomial(coef, N, degree, simd<T, N>{} + s);
 }
 
 // The tap weights of all three axes from each axis's polynomial argument s (tap_weights's s),
@@ -142,23 +166,7 @@ template <int W, typename T>
     (std::make_integer_sequence<int, N>{});
   };
   const simd<T, N> s = sx * lanes(0) + sy * lanes(1) + sz * lanes(2);
-  const T* coef = taps.packed.data();
-  simd<T, N> w;
-  if (taps.degree <= kEstrinDegree) {
-    const auto c = [coef](int p) __attribute__((always_inline)) {
-      return load<simd<T, N>>(coef + p * kPackedStride);
-    };
-    const simd<T, N> s2 = s * s, s4 = s2 * s2;
-    const simd<T, N> powers[4] = {s, s2, s4, s4 * s4};
-    if ([&]<int... D>(std::integer_sequence<int, D...>) __attribute__((always_inline)) {
-          return ((taps.degree == D && (w = estrin<0, D>(c, powers), true)) || ...);
-        }(std::make_integer_sequence<int, kEstrinDegree + 1>{}))
-      return w;
-  }
-  w = load<simd<T, N>>(coef + taps.degree * kPackedStride);
-#pragma GCC unroll 16
-  for (int p = taps.degree - 1; p >= 0; --p) w = w * s + load<simd<T, N>>(coef + p * kPackedStride);
-  return w;
+  return polynomial(taps.packed.data(), kPackedStride, taps.degree, s);
 }
 
 // The packed tap weights (packed_taps_at) at grid coordinates u = (ux, uy, uz); m0 receives each
