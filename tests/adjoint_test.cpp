@@ -112,11 +112,13 @@ TEST(Adjoint, DotProductTestOverRandomGeometry) {
   for (long i = 0; i < cases; ++i) {
     const Case c = random_case(r);
     SCOPED_TRACE("case " + std::to_string(i) + " (seed " + std::to_string(seed) + "): " + c.text);
-    // Float: 1e-6 (17 ulps) up to width 8; beyond it the premultiplication's range grows with
-    // the kernel and amplifies float rounding (measured up to 1.9e-5 at width 15), so 1e-4 there,
-    // still far below what a wrong tap or window gives (the kernel's weights, 1e-3 and more).
-    // Double holds every width to 1e-12.
-    const double float_bound = c.options.kernel_width <= 8 ? 1e-6 : 1e-4;
+    // Float: 1e-6 (17 ulps) up to width 7. The premultiplication's range grows with the kernel
+    // and amplifies float rounding: over 2550 cases of 17 seeds the worst was 8.5e-7 up to width
+    // 7, 2.0e-6 at widths 8 to 10 (1.4e-6 in the first case of seed 20261221, width 8) and
+    // 2.5e-5 beyond, so 5e-6 and 1e-4 there: still far below what a wrong tap or window gives
+    // (the kernel's weights, 1e-3 and more). Double holds every width to 1e-12.
+    const int w = c.options.kernel_width;
+    const double float_bound = w <= 7 ? 1e-6 : (w <= 10 ? 5e-6 : 1e-4);
     const auto [ef, efs] = dot_errors<float>(c, Precision::single, r);
     const auto [ed, eds] = dot_errors<double>(c, Precision::double_, r);
     EXPECT_LE(ef, float_bound);
