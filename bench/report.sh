@@ -106,8 +106,9 @@ Profiled with `perf record` on `fvr bench`; each step below removed a measured c
   and reused.
 - **Weights from polynomials**: each tap's weight is a Chebyshev-fitted polynomial in the
   sample's fractional position (degree 8 for float work, 12 for double), all taps at once in
-  vectors, by Estrin's scheme (4 multiply-adds deep instead of Horner's 8 to 12; views 5 %
-  faster, "The speed targets" below); at the widths compiled one by one the three axes' taps
+  vectors, at the default kernels' degrees by Estrin's scheme (4 multiply-adds deep instead
+  of Horner's 8 to 12; views 5 % faster, "The speed targets" below; the other degrees by
+  Horner's, since each degree compiled doubles as code at every call site); at the widths compiled one by one the three axes' taps
   share one vector (15 of 16 lanes at width 5) and one polynomial, whose weights equal the
   per-axis ones of the other paths to the bit (`tests/gather_test.cpp`).
 - **Inner loops templated on the kernel width** (runtime width dispatched once per view) and

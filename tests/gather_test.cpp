@@ -162,8 +162,8 @@ TEST(GatherPasses, MatchTheOneSampleGatherAndTheScalarReference) {
   EXPECT_LT(total.ready, total.samples);
 }
 
-// The polynomial evaluation (Estrin's scheme to degree 15, Horner's beyond) against a direct
-// sum of c_p s^p in long double, every degree to 24, random coefficients and s in [-1, 1];
+// The polynomial evaluation (Estrin's scheme at degrees 8 and 12, Horner's at the others) against a
+// direct sum of c_p s^p in long double, every degree to 24, random coefficients and s in [-1, 1];
 // each lane its own polynomial.
 TEST(GatherPasses, PolynomialsOfEveryDegree) {
   const long seed = env_or("FVR_GATHER_SEED", 1);

@@ -96,7 +96,7 @@ template <int W, typename T>
   return 2 * (u - static_cast<double>(m0) - (0.5 * width - 1)) - 1;
 }
 
-// The highest degree evaluated by Estrin's scheme (estrin); higher ones by Horner's.
+// The highest degree estrin evaluates.
 constexpr int kEstrinDegree = 15;
 static_assert(kEstrinDegree < 16, "estrin's powers reach s^8");
 
@@ -116,23 +116,25 @@ template <int First, int D, typename V, typename C>
 }
 
 // The polynomial sum_{p <= degree} c_p s^p lane by lane, its coefficient vectors c_p at
-// coef + p * stride: Estrin's scheme up to kEstrinDegree, Horner's beyond. The vector paths'
-// tap weights all come from here (the gathers in passes and one by one, the spread, the
-// Hartley gathers), so that they weigh with the same numbers; Kernel::taps is the scalar
-// double reference.
+// coef + p * stride: Estrin's scheme at degrees 8 and 12 (the float and double fits of the
+// default kernels; each degree compiled is code at every call site, and all sixteen doubled
+// the resamplers' compile time), Horner's at the others. The vector paths' tap weights all
+// come from here (the gathers in passes and one by one, the spread, the Hartley gathers), so
+// that they weigh with the same numbers; Kernel::taps is the scalar double reference.
 template <typename V, typename T>
 [[gnu::always_inline]] inline V polynomial(const T* coef, long stride, int degree, V s) {
   const auto c = [ coef, stride ](int p) __attribute__((always_inline)) {
     return load<V>(coef + p * stride);
   };
-  if (degree <= kEstrinDegree) {
+  if (degree == 8) {
     const V s2 = s * s, s4 = s2 * s2;
     const V powers[4] = {s, s2, s4, s4 * s4};
-    V w;
-    if ([&]<int... D>(std::integer_sequence<int, D...>) __attribute__((always_inline)) {
-          return ((degree == D && (w = estrin<0, D>(c, powers), true)) || ...);
-        }(std::make_integer_sequence<int, kEstrinDegree + 1>{}))
-      return w;
+    return estrin<0, 8>(c, powers);
+  }
+  if (degree == 12) {
+    const V s2 = s * s, s4 = s2 * s2;
+    const V powers[4] = {s, s2, s4, s4 * s4};
+    return estrin<0, 12>(c, powers);
   }
   V w = c(degree);
 #pragma GCC unroll 16
