@@ -1,5 +1,6 @@
 // Real volumes (CT, MRI, simulation, DICOM) from the shared data folder: axis-aligned views
-// equal exact voxel sums, and every file format renders to the same image.
+// equal exact voxel sums, every file format renders to the same image, and oblique views, chosen
+// and random, hold their tolerance against the independent reference.
 #include <gtest/gtest.h>
 
 #include <cctype>
@@ -12,6 +13,7 @@
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
 #include "oblique_cases.h"
+#include "random_geometry.h"
 #include "reference_projection.h"
 
 namespace fs = std::filesystem;
@@ -147,3 +149,43 @@ INSTANTIATE_TEST_SUITE_P(Shared, ObliqueRealVolume, ::testing::ValuesIn(cases::k
                              if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
                            return n;
                          });
+
+// Random views of a real volume at the default settings (any direction and roll, sides 32 to 320
+// pixels, pixels 0.8 to 1.6 voxels, centred up to 10 voxels off the volume's centre) meet the
+// tolerance by their fold estimate and against the independent reference (at 8 times the largest
+// side). The first case is the view whose period once grew a single step and stopped with its
+// estimate at 2.8e-3 (tooth, azimuth 120, 256 x 256). Knobs: FVR_REAL_SEED, FVR_REAL_CASES.
+TEST(RandomRealViews, MeetTheToleranceByTheirEstimateAndAgainstTheReference) {
+  REQUIRE_DATA("tooth/tooth.nhdr");
+  const Volume vol = load("tooth/tooth.nhdr");
+  const VolumeGeometry g = vol.geometry();
+  const Spectrum sp(vol);
+  const long seed = test_support::env_or("FVR_REAL_SEED", 1);
+  const long n = test_support::env_or("FVR_REAL_CASES", 5);
+  test_support::Rng r(static_cast<unsigned long>(seed));
+  for (long i = 0; i <= n; ++i) {
+    ViewRequest q;
+    if (i == 0) {
+      q.azimuth = 120;
+      q.width = q.height = 256;
+    } else {
+      q = test_support::random_orientation(r);
+      q.width = static_cast<int>(r.integer(32, 320));
+      q.height = static_cast<int>(r.integer(32, 320));
+      q.pixel_spacing = g.min_spacing() * r.uniform(0.8, 1.6);
+      q.center = g.center() + r.uniform(0, 10) * g.min_spacing() * r.direction();
+    }
+    const View view = resolve_view(q, g);
+    ProjectStats st;
+    const Image img = sp.project(view, {}, &st);
+    const double err =
+        reference::relative_error(img, reference::band_limited_projection(vol, view, 8));
+    const std::string where = "seed " + std::to_string(seed) + " case " + std::to_string(i) + ": " +
+                              std::to_string(q.width) + " x " + std::to_string(q.height) +
+                              ", period " + std::to_string(st.period / vol.spacing.x) +
+                              ", fold estimate " + std::to_string(st.fold_estimate);
+    EXPECT_TRUE(st.tolerance_met) << where;
+    EXPECT_LE(st.fold_estimate, 1e-3) << where;
+    EXPECT_LE(err, 1e-3) << where;
+  }
+}

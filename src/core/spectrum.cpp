@@ -386,8 +386,13 @@ Image project_for_tolerance(const ViewRender& render, const View& view,
       !options.filter.active() && options.level == 0 && options.energy_threshold == 0;
   // A shorter margin than the settings' that the slice's boundary turned out not to allow
   if (plain && first < factor && !(st.fold_estimate <= target)) img = render(factor, st);
-  if (target > 0 && plain && st.fold_estimate > target) {
-    // Grown with the square root of the excess, within the period budget (slice memory)
+  // Grown with the square root of the excess, within the period budget (slice memory), and
+  // again while the estimate stays above the target: the boundary's largest sample rises with
+  // the period, as the finer frequency lattice comes closer to the boundary's peaks (tooth at
+  // azimuth 120, 256 x 256: 1.1e-3 of the sample at 0 at 2.2 sides, 4.0e-3 at 5.6, 4.6e-3 at
+  // 34), so one step of the square root can fall short.
+  for (int round = 0; round < kPeriodRounds && target > 0 && plain && st.fold_estimate > target;
+       ++round) {
     const double samples = std::pow(st.period / view.pixel_spacing, 2);
     const double per_sample = precision == Precision::single ? 12 : 24;
     const double budget = std::min(
@@ -395,21 +400,24 @@ Image project_for_tolerance(const ViewRender& render, const View& view,
         static_cast<double>(options.memory_limit ? options.memory_limit
                             : memory_limit       ? memory_limit
                                            : (available ? available : available_memory()) / 2));
-    // (in units of the largest side: the period it had, q, may exceed the factor asked for)
+    // (in units of the largest side: the period it has, q, may exceed the factor asked for)
     const double q = st.period / largest_side(geom);
     const double affordable = q * std::sqrt(budget / (samples * per_sample));
     const double wanted =
         std::min({kMaxPeriodFactor, affordable, q * std::sqrt(st.fold_estimate / target) * 1.05});
-    for (double f = wanted; f > factor * 1.01; f = factor + (f - factor) / 2) {
+    bool grown = false;
+    for (double f = wanted; f > q * 1.01; f = q + (f - q) / 2) {
       try {
         ProjectStats again;
         img = render(f, again);
         st = again;
+        grown = true;
         break;
       } catch (const MemoryError&) {
         // Not within the memory limit: a shorter period
       }
     }
+    if (!grown) break;  // at the cap, the budget or the memory limit
   }
   st.tolerance_met = target <= 0 || !plain || st.fold_estimate <= target;
   return img;

@@ -37,6 +37,8 @@ inline double largest_side(const VolumeGeometry& geom) {
 constexpr double kMaxPeriodFactor = 64;
 // Most memory a view's slice may take when its period grows for the tolerance.
 constexpr double kPeriodBudgetBytes = 4.0 * 1024 * 1024 * 1024;
+// Most times a view renders again with a longer period for its fold estimate.
+constexpr int kPeriodRounds = 4;
 
 // The memory a view's slice needs is beyond the limit (an fvr::Error for the user; the
 // period search catches it and takes a shorter period).
