@@ -67,7 +67,8 @@ struct ProjectStats {
   double boundary_ratio = 0;
   double period = 0;  // of the 2-D transform (the shorter axis), world units
   // Estimated max |fold of the projection's tails| / max |image| at that period, and whether it
-  // is within the spectrum's tolerance (false: the memory limit capped the period).
+  // is within the spectrum's tolerance (false: the period stopped growing short of it, at the
+  // memory limit, the slice budget, 64 sides or after four steps).
   double fold_estimate = 0;
   bool tolerance_met = true;
 };

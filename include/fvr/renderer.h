@@ -35,7 +35,7 @@ struct RenderReport {
   double skipped_fraction = 0;  // energy thresholding: mean over the projections
   double error_bound = 0;       // energy thresholding: the largest
   double fold_estimate = 0;     // the largest estimated fold of the projections' tails
-  bool tolerance_met = true;    // false if any view's period was capped by the memory limit
+  bool tolerance_met = true;    // false if any view's period stopped short of the tolerance
   void add(const ProjectStats& stats);
 };
 
