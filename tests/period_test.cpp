@@ -221,3 +221,58 @@ TEST(Period, AFoldAboveTheTargetRendersAgainAtTheSettingsFactor) {
     }
   }
 }
+
+// The growth renders again while the estimate stays above the target, each time at a longer
+// period than the last, and stops short (tolerance_met false) at 64 sides, where every longer
+// period is beyond the memory limit, or after four steps. The estimates below fall more slowly
+// than the square of the period that one step assumes, like a boundary sample that rises with
+// the period (docs/math.md, "The period").
+TEST(Period, TheGrowthRendersAgainWhileTheEstimateStaysAboveTheTarget) {
+  VolumeGeometry g;
+  g.size = {32, 32, 32};
+  View view;
+  view.width = view.height = 40;
+  struct Case {
+    const char* name;
+    double power;       // the estimate is 1e-2 (2 / factor)^power
+    double memory_cap;  // factors beyond it throw MemoryError
+    std::size_t renders;
+    bool met;
+  };
+  for (const Case c : {Case{"falls as the 1.5th power", 1.5, 1e9, 4, true},
+                       Case{"never falls: stops at 64 sides", 0, 1e9, 4, false},
+                       Case{"falls as the square root: four steps", 0.5, 1e9, 5, false},
+                       Case{"beyond 5 sides no memory", 2, 5, 0, false}}) {
+    SCOPED_TRACE(c.name);
+    std::vector<double> done;  // the factors rendered
+    const detail::ViewRender render = [&](double factor, ProjectStats& st) {
+      if (factor > c.memory_cap) throw detail::MemoryError("beyond the test's memory");
+      done.push_back(factor);
+      st = ProjectStats{};
+      st.period = factor * 32;
+      st.fold_estimate = 1e-2 * std::pow(2 / factor, c.power);
+      Image img(view.width, view.height, 1);
+      img.pixels[0] = static_cast<float>(factor);
+      return img;
+    };
+    ProjectStats st;
+    const Image img =
+        detail::project_for_tolerance(render, view, {}, 2, 2, 1e-3, Precision::single, 0, g, st);
+    ASSERT_FALSE(done.empty());
+    for (std::size_t i = 1; i < done.size(); ++i) EXPECT_GT(done[i], done[i - 1] * 1.01) << i;
+    if (c.renders > 0) {
+      EXPECT_EQ(done.size(), c.renders);
+    }
+    EXPECT_EQ(st.tolerance_met, c.met);
+    EXPECT_EQ(st.tolerance_met, st.fold_estimate <= 1e-3);
+    EXPECT_DOUBLE_EQ(st.period, done.back() * 32);  // the stats are the image's
+    EXPECT_EQ(img.pixels[0], static_cast<float>(done.back()));
+    if (c.power == 0) {
+      EXPECT_DOUBLE_EQ(done.back(), 64);
+    }
+    if (c.memory_cap < 64) {
+      EXPECT_LE(done.back(), c.memory_cap);
+      EXPECT_GT(done.back(), 4.9);  // halved towards the last period, not dropped
+    }
+  }
+}
