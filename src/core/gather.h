@@ -15,6 +15,33 @@
 
 namespace fvr::detail {
 
+// The w x w rows of a sample's taps where they are contiguous in y and z (from p, rows `row`
+// and planes `plane` elements apart), each a vector of 2 WP reals, weighted by wy[ty] along y
+// and wz[tz] along z and summed; with Deriv, also weighted by the y and z weights' derivatives
+// ey and ez (sum of wz ey + ez wy) into dacc, the rows loaded once.
+template <typename Acc, bool Deriv, typename T, typename Wy, typename Wz>
+[[gnu::always_inline]] inline Acc sum_rows(const std::complex<T>* p, long row, long plane, int w,
+                                           const Wy& wy, const Wz& wz,
+                                           [[maybe_unused]] const Wy& ey,
+                                           [[maybe_unused]] const Wz& ez,
+                                           [[maybe_unused]] Acc& dacc) {
+  Acc acc = {};
+  for (int tz = 0; tz < w; ++tz, p += plane) {
+    const std::complex<T>* q = p;
+    Acc r = load<Acc>(q);
+    Acc inner = wy[0] * r, dinner = {};
+    if constexpr (Deriv) dinner = ey[0] * r;
+    for (int ty = 1; ty < w; ++ty) {
+      r = load<Acc>(q += row);
+      inner += wy[ty] * r;
+      if constexpr (Deriv) dinner += ey[ty] * r;
+    }
+    acc += wz[tz] * inner;
+    if constexpr (Deriv) dacc += wz[tz] * dinner + ez[tz] * inner;
+  }
+  return acc;
+}
+
 // Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the w x w rows
 // (w the width, taps_width) of WP consecutive x samples are accumulated as one vector of 2 WP
 // reals, then weighted along x by the interleaved x weights (each tap's weight twice, for re and
@@ -68,20 +95,7 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   }
   if (my + w <= My && mz + w <= G.z_stored) {
     // Taps contiguous in y and z (all but a sliver of samples): constant strides
-    const std::complex<T>* pz = base + mz * plane + my * row;
-    for (int tz = 0; tz < w; ++tz, pz += plane) {
-      const std::complex<T>* p = pz;
-      Acc r = load<Acc>(p);
-      Acc inner = wy[0] * r, dinner = {};
-      if constexpr (Deriv) dinner = ey[0] * r;
-      for (int ty = 1; ty < w; ++ty) {
-        r = load<Acc>(p += row);
-        inner += wy[ty] * r;
-        if constexpr (Deriv) dinner += ey[ty] * r;
-      }
-      acc += wz[tz] * inner;
-      if constexpr (Deriv) dacc += wz[tz] * dinner + ez[tz] * inner;
-    }
+    acc = sum_rows<Acc, Deriv>(base + mz * plane + my * row, row, plane, w, wy, wz, ey, ez, dacc);
   } else {
     long iy[WP], iz[WP];
     wrapped(w, my, My, iy);
@@ -139,21 +153,17 @@ template <int W, typename T, int Chunk>
   }
 }
 
-// The kernel-weighted sum of a prepared sample (see gather's contiguous branch).
+// The kernel-weighted sum of a prepared sample (gather's contiguous branch).
 template <int W, typename T>
 [[gnu::always_inline]] inline std::complex<T> gather_prepared(const SpectrumGrid<T>& G,
                                                               const PreparedGather<W, T>& s) {
   constexpr int WP = padded_width(W);
   using Acc = simd<T, 2 * WP>;
   const long row = G.row, plane = G.padded[1] * row;
-  const std::complex<T>* pz = G.data.data() + s.offset;
-  Acc acc = {};
-  for (int tz = 0; tz < W; ++tz, pz += plane) {
-    const std::complex<T>* p = pz;
-    Acc inner = s.packed[W] * load<Acc>(p);
-    for (int ty = 1; ty < W; ++ty) inner += s.packed[W + ty] * load<Acc>(p += row);
-    acc += s.packed[2 * W + tz] * inner;
-  }
+  const T *wy = s.packed + W, *wz = s.packed + 2 * W;
+  Acc unused = {};
+  const Acc acc =
+      sum_rows<Acc, false>(G.data.data() + s.offset, row, plane, W, wy, wz, wy, wz, unused);
   return sum_pairs(acc * load<Acc>(s.wxx));
 }
 

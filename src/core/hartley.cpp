@@ -16,6 +16,7 @@
 #include "fvr/memory.h"
 #include "fvr/threads.h"
 #include "simd.h"
+#include "slice_tiles.h"
 #include "taps.h"
 #include "view_slice.h"
 #include "width_dispatch.h"
@@ -474,37 +475,20 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   parallel_for(s.L2, threads, [&](std::int64_t j0, std::int64_t j1) {
     std::fill(slice + j0 * s.L1, slice + j1 * s.L1, T(0));
   });
-  // Tiles of rows 0 .. L2/2 and bins, like the Fourier path's (slice.cpp): compact patches of
-  // the grid around kappa and -kappa, which stay in cache while the tile's samples are gathered
-  constexpr long tile = 32;
-  const long rows = s.L2 / 2 + 1;
-  const long tiles1 = (s.L1 + tile - 1) / tile, tiles2 = (rows + tile - 1) / tile;
-  // Their grid rows asked for a tile ahead, at kappa and -kappa, as the Fourier path's are
-  // (slice.cpp, resample_slice)
+  // Rows 0 .. L2/2 and all bins in tiles, like the Fourier path's (slice_tiles.h): compact
+  // patches of the grid around kappa and -kappa, both asked for a tile ahead
   const int w = kernel.width();
-  constexpr long step = 3, coarse = (tile + step - 1) / step;
-  const auto prefetch_coarse_row = [&](long t, long r) {
-    const long j = (t / tiles1) * tile + step * r + step / 2, b0 = (t % tiles1) * tile;
-    if (j >= rows) return;
-    const Vec3 base = static_cast<double>(j) * s.step2;
-    for (long b = b0 + step / 2; b < std::min(b0 + tile, static_cast<long>(s.L1)); b += step) {
-      const Vec3 kappa = base + static_cast<double>(b <= s.L1 / 2 ? b : b - s.L1) * s.step1;
-      if (std::abs(kappa.x) <= 0.5 && std::abs(kappa.y) <= 0.5 && std::abs(kappa.z) <= 0.5) {
-        prefetch_hartley(G, w, kappa);
-        prefetch_hartley(G, w, -kappa);
-      }
-    }
-  };
-  parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
-    for (long r = 0; r < coarse; ++r) prefetch_coarse_row(t0, r);
-    for (long t = t0; t < t1; ++t) {
-      const long j0 = (t / tiles1) * tile, b0 = (t % tiles1) * tile;
-      for (long j = j0; j < std::min(j0 + tile, rows); ++j) {
-        if ((j - j0) % step == 0 && t + 1 < t1) prefetch_coarse_row(t + 1, (j - j0) / step);
-        tile_fn(G, taps, s, j, b0, std::min(b0 + tile, static_cast<long>(s.L1)), slice);
-      }
-    }
-  });
+  for_each_tile_row(
+      s.L2 / 2 + 1, s.L1, threads,
+      [&](long j, long b) {
+        const Vec3 base = static_cast<double>(j) * s.step2;
+        const Vec3 kappa = base + static_cast<double>(b <= s.L1 / 2 ? b : b - s.L1) * s.step1;
+        if (std::abs(kappa.x) <= 0.5 && std::abs(kappa.y) <= 0.5 && std::abs(kappa.z) <= 0.5) {
+          prefetch_hartley(G, w, kappa);
+          prefetch_hartley(G, w, -kappa);
+        }
+      },
+      [&](long j, long b0, long b1) { tile_fn(G, taps, s, j, b0, b1, slice); });
 
   const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
   const double f0 = std::abs(static_cast<double>(slice[0])) / (s.d1 * s.d2);

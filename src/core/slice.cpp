@@ -18,6 +18,7 @@
 #include "fvr/threads.h"
 #include "gather.h"
 #include "slice_probe.h"
+#include "slice_tiles.h"
 #include "spectrum_grid.h"
 #include "taps.h"
 #include "view_slice.h"
@@ -107,7 +108,7 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   // scale and weight, and the face and filter weights where a view has them) in a loop of its
   // own: a plain view's gathers loop ends at the sum (measured 5 % faster at width 5,
   // docs/performance.md: the view costs its work per sample, the memory is hidden). A chunk
-  // is a tile's row (resample_slice), but runs of any length are split.
+  // is a tile's row (slice_tiles.h), but runs of any length are split.
   constexpr long kChunk = 32;
   std::complex<T> sums[kChunk];
   for (long c0 = b; c0 < e; c0 += kChunk) {
@@ -215,46 +216,25 @@ RowFn<T> row_function(int width, bool energy, bool cue) {
 }
 
 // Resamples the central plane of a view, row by row (k2), over the Hermitian half k1 >= 0,
-// into `slice` (L2 rows of L1/2 + 1 samples).
+// into `slice` (L2 rows of L1/2 + 1 samples), in tiles (slice_tiles.h).
 template <typename T>
 void resample_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const SliceGrid& s,
                     EnergySkip* energy, int threads, std::complex<T>* slice) {
   const TapTables<T> taps(kernel);
   const RowFn<T> row = row_function<T>(kernel.width(), energy != nullptr, s.light.cued);
   const long half = s.L1 / 2 + 1;
-  // Tiles of the slice map to compact patches of the spectrum, which stay in cache while the
-  // tile's samples, whose kernel footprints overlap, are gathered.
-  constexpr long tile = 32;
-  const long tiles1 = (half + tile - 1) / tile, tiles2 = (s.L2 + tile - 1) / tile;
   const int w = kernel.width();
-  // The tiles' grid rows are asked for a tile ahead (the access pattern, w x w short rows
-  // jumping between planes, is one the hardware prefetchers do not follow): one sample in every
-  // 3 x 3 of the next tile (3 steps are about 2 grid cells, less than a footprint, so their
-  // rows cover the tile's), a coarse row every 3 rows of the tile before it, and the first
-  // tile of a thread's run all at once. Against asking for each sample's rows 8 samples ahead:
-  // about 6 prefetches per sample instead of 50, and none missing at the rows' starts
-  // (docs/performance.md).
-  constexpr long step = 3, coarse = (tile + step - 1) / step;
-  const auto prefetch_coarse_row = [&](long t, long r) {
-    const long j = (t / tiles1) * tile + step * r + step / 2, k0 = (t % tiles1) * tile;
-    if (j >= s.L2) return;
-    const Vec3 base = static_cast<double>(j < s.L2 / 2 ? j : j - s.L2) * s.step2;
-    for (long k1 = k0 + step / 2; k1 < std::min(k0 + tile, half); k1 += step) {
-      const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
-      if (std::abs(kappa.x) <= 0.5 && std::abs(kappa.y) <= 0.5 && std::abs(kappa.z) <= 0.5)
-        prefetch_taps(G, w, kappa);
-    }
-  };
-  parallel_for(tiles1 * tiles2, threads, [&](std::int64_t t0, std::int64_t t1) {
-    for (long r = 0; r < coarse; ++r) prefetch_coarse_row(t0, r);
-    for (long t = t0; t < t1; ++t) {
-      const long j0 = (t / tiles1) * tile, k0 = (t % tiles1) * tile;
-      for (long j = j0; j < std::min(j0 + tile, static_cast<long>(s.L2)); ++j) {
-        if ((j - j0) % step == 0 && t + 1 < t1) prefetch_coarse_row(t + 1, (j - j0) / step);
-        transform_row(row, G, taps, s, energy, j, k0, std::min(k0 + tile, half), slice + j * half);
-      }
-    }
-  });
+  for_each_tile_row(
+      s.L2, half, threads,
+      [&](long j, long k1) {
+        const Vec3 base = static_cast<double>(j < s.L2 / 2 ? j : j - s.L2) * s.step2;
+        const Vec3 kappa = base + static_cast<double>(k1) * s.step1;
+        if (std::abs(kappa.x) <= 0.5 && std::abs(kappa.y) <= 0.5 && std::abs(kappa.z) <= 0.5)
+          prefetch_taps(G, w, kappa);
+      },
+      [&](long j, long k0, long k1) {
+        transform_row(row, G, taps, s, energy, j, k0, k1, slice + j * half);
+      });
 }
 
 // The front end of a Fourier view: the request checked and its half slice and real plane
