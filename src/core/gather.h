@@ -153,7 +153,7 @@ template <int W, typename T, int Chunk>
   }
 }
 
-// The kernel-weighted sum of a prepared sample (gather's contiguous branch).
+// The kernel-weighted sum of a prepared sample (sum_rows, as in gather's contiguous branch).
 template <int W, typename T>
 [[gnu::always_inline]] inline std::complex<T> gather_prepared(const SpectrumGrid<T>& G,
                                                               const PreparedGather<W, T>& s) {
