@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <new>
 #include <vector>
 
 #include "blob_cases.h"
@@ -224,9 +225,9 @@ TEST(Period, AFoldAboveTheTargetRendersAgainAtTheSettingsFactor) {
 
 // The growth renders again while the estimate stays above the target, each time at a longer
 // period than the last, and stops short (tolerance_met false) at 64 sides, where every longer
-// period is beyond the memory limit, or after four steps. The estimates below fall more slowly
-// than the square of the period that one step assumes, like a boundary sample that rises with
-// the period (docs/math.md, "The period").
+// period is beyond the memory limit or fails to allocate, or after four steps. The estimates below
+// fall more slowly than the square of the period that one step assumes, like a boundary sample that
+// rises with the period (docs/math.md, "The period").
 TEST(Period, TheGrowthRendersAgainWhileTheEstimateStaysAboveTheTarget) {
   VolumeGeometry g;
   g.size = {32, 32, 32};
@@ -235,18 +236,23 @@ TEST(Period, TheGrowthRendersAgainWhileTheEstimateStaysAboveTheTarget) {
   struct Case {
     const char* name;
     double power;       // the estimate is 1e-2 (2 / factor)^power
-    double memory_cap;  // factors beyond it throw MemoryError
+    double memory_cap;  // factors beyond it throw MemoryError (or, with bad_alloc, that)
     std::size_t renders;
     bool met;
+    bool bad_alloc;
   };
-  for (const Case c : {Case{"falls as the 1.5th power", 1.5, 1e9, 4, true},
-                       Case{"never falls: stops at 64 sides", 0, 1e9, 4, false},
-                       Case{"falls as the square root: four steps", 0.5, 1e9, 5, false},
-                       Case{"beyond 5 sides no memory", 2, 5, 0, false}}) {
+  for (const Case c : {Case{"falls as the 1.5th power", 1.5, 1e9, 4, true, false},
+                       Case{"never falls: stops at 64 sides", 0, 1e9, 4, false, false},
+                       Case{"falls as the square root: four steps", 0.5, 1e9, 5, false, false},
+                       Case{"beyond 5 sides no memory", 2, 5, 0, false, false},
+                       Case{"beyond 5 sides the allocation fails", 2, 5, 0, false, true}}) {
     SCOPED_TRACE(c.name);
     std::vector<double> done;  // the factors rendered
     const detail::ViewRender render = [&](double factor, ProjectStats& st) {
-      if (factor > c.memory_cap) throw detail::MemoryError("beyond the test's memory");
+      if (factor > c.memory_cap) {
+        if (c.bad_alloc) throw std::bad_alloc();
+        throw detail::MemoryError("beyond the test's memory");
+      }
       done.push_back(factor);
       st = ProjectStats{};
       st.period = factor * 32;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <new>
 #include <numbers>
 #include <type_traits>
 #include <variant>
@@ -415,6 +416,8 @@ Image project_for_tolerance(const ViewRender& render, const View& view,
         break;
       } catch (const MemoryError&) {
         // Not within the memory limit: a shorter period
+      } catch (const std::bad_alloc&) {
+        // Within the limit, but the allocation failed: a shorter period too
       }
     }
     if (!grown) break;  // at the cap, the budget or the memory limit

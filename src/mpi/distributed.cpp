@@ -372,7 +372,7 @@ void collective(MPI_Comm comm, const std::function<void()>& f) {
     kind = usage;
     message = e.what();
   } catch (const std::bad_alloc&) {
-    kind = error;
+    kind = memory;  // (on every rank: a period search takes a shorter period)
     message = "out of memory";
   } catch (const std::exception& e) {
     kind = error;
