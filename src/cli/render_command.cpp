@@ -330,9 +330,9 @@ void warn_unless_tolerance_met(const RenderReport& report) {
   if (!report.tolerance_met)
     std::fprintf(stderr,
                  "fvr: warning: the slice period stopped growing (the memory limit, the slice "
-                 "budget, the longest period or the steps allowed); the fold of the projection's "
-                 "tails is estimated at up to %.1e of the "
-                 "image maximum, above the tolerance\n",
+                 "budget, the longest period or the steps allowed); the fold of the "
+                 "projection's tails is estimated at up to %.1e of the image maximum, above "
+                 "the tolerance\n",
                  report.fold_estimate);
 }
 

@@ -392,15 +392,17 @@ Image project_for_tolerance(const ViewRender& render, const View& view,
   // the period, as the finer frequency lattice comes closer to the boundary's peaks (tooth at
   // azimuth 120, 256 x 256: 1.1e-3 of the sample at 0 at 2.2 sides, 4.0e-3 at 5.6, 4.6e-3 at
   // 34), so one step of the square root can fall short.
-  for (int round = 0; round < kPeriodRounds && target > 0 && plain && st.fold_estimate > target;
-       ++round) {
+  const bool grows = target > 0 && plain && st.fold_estimate > target;
+  const double per_sample = precision == Precision::single ? 12 : 24;
+  double budget = 0;  // the period budget (slice memory), once, for a view that grows
+  if (grows) {
+    const std::size_t limit = options.memory_limit ? options.memory_limit
+                              : memory_limit       ? memory_limit
+                                             : (available ? available : available_memory()) / 2;
+    budget = std::min(kPeriodBudgetBytes, static_cast<double>(limit));
+  }
+  for (int round = 0; round < kPeriodRounds && grows && st.fold_estimate > target; ++round) {
     const double samples = std::pow(st.period / view.pixel_spacing, 2);
-    const double per_sample = precision == Precision::single ? 12 : 24;
-    const double budget = std::min(
-        kPeriodBudgetBytes,
-        static_cast<double>(options.memory_limit ? options.memory_limit
-                            : memory_limit       ? memory_limit
-                                           : (available ? available : available_memory()) / 2));
     // (in units of the largest side: the period it has, q, may exceed the factor asked for)
     const double q = st.period / largest_side(geom);
     const double affordable = q * std::sqrt(budget / (samples * per_sample));
