@@ -16,18 +16,18 @@
 namespace fvr::detail {
 
 // The w x w rows of a sample's taps where they are contiguous in y and z (from p, rows `row`
-// and planes `plane` elements apart), each a vector of 2 WP reals, weighted by wy[ty] along y
-// and wz[tz] along z and summed; with Deriv, also weighted by the y and z weights' derivatives
-// ey and ez (sum of wz ey + ez wy) into dacc, the rows loaded once.
-template <typename Acc, bool Deriv, typename T, typename Wy, typename Wz>
-[[gnu::always_inline]] inline Acc sum_rows(const std::complex<T>* p, long row, long plane, int w,
-                                           const Wy& wy, const Wz& wz,
-                                           [[maybe_unused]] const Wy& ey,
+// and planes `plane` elements apart), each a vector Acc (2 WP reals of a complex grid, WP of the
+// Hartley path's real one), weighted by wy[ty] along y and wz[tz] along z and summed; with Deriv,
+// also weighted by the y and z weights' derivatives ey and ez (sum of wz ey + ez wy) into dacc,
+// the rows loaded once.
+template <typename Acc, bool Deriv, typename E, typename Wy, typename Wz>
+[[gnu::always_inline]] inline Acc sum_rows(const E* p, long row, long plane, int w, const Wy& wy,
+                                           const Wz& wz, [[maybe_unused]] const Wy& ey,
                                            [[maybe_unused]] const Wz& ez,
                                            [[maybe_unused]] Acc& dacc) {
   Acc acc = {};
   for (int tz = 0; tz < w; ++tz, p += plane) {
-    const std::complex<T>* q = p;
+    const E* q = p;
     Acc r = load<Acc>(q);
     Acc inner = wy[0] * r, dinner = {};
     if constexpr (Deriv) dinner = ey[0] * r;

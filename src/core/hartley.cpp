@@ -15,6 +15,7 @@
 #include "check.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
+#include "gather.h"
 #include "simd.h"
 #include "slice_tiles.h"
 #include "taps.h"
@@ -58,13 +59,9 @@ template <int W, typename T, typename Wy, typename Wz, int WP = padded_width(W)>
   const T* base = G.data.data() + mx;
   if (my + w <= My && mz + w <= Mz) {
     // Taps contiguous in y and z: constant strides
-    const T* pz = base + mz * plane + my * G.row;
-    for (int tz = 0; tz < w; ++tz, pz += plane) {
-      const T* p = pz;
-      Acc inner = wy[0] * load<Acc>(p);
-      for (int ty = 1; ty < w; ++ty) inner += wy[ty] * load<Acc>(p += G.row);
-      acc += wz[tz] * inner;
-    }
+    Acc unused = {};
+    acc = sum_rows<Acc, false>(base + mz * plane + my * G.row, G.row, plane, w, wy, wz, wy, wz,
+                               unused);
   } else {
     long iy[WP], iz[WP];
     wrapped(w, my, My, iy);
