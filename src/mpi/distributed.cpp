@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <utility>
@@ -531,15 +532,19 @@ Image render_once(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
 }
 
 // The memory every rank resamples under, agreed (the ranks must choose the same periods): the
-// least any rank has available now, and the limit of a view's slice (the request's, the
-// spectrum's, or that).
+// least any rank that can tell has available now (0 where none can), and the limit of a view's
+// slice (the request's, the spectrum's, or that). A rank that cannot tell (available_memory()
+// 0) does not count: were the agreed figure 0, each rank would fall back to its own.
 struct Limits {
   std::size_t available = 0, slice = 0;
 };
 
 Limits agreed_limits(const DistributedSpectrum::Impl& I, const ProjectOptions& options) {
+  constexpr unsigned long unknown = std::numeric_limits<unsigned long>::max();
   unsigned long available = available_memory();
+  if (available == 0) available = unknown;
   MPI_Allreduce(MPI_IN_PLACE, &available, 1, MPI_UNSIGNED_LONG, MPI_MIN, I.comm);
+  if (available == unknown) available = 0;
   return {available, options.memory_limit ? options.memory_limit
                      : I.memory_limit     ? I.memory_limit
                                           : available};
