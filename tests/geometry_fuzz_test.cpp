@@ -72,7 +72,12 @@ Case random_case(Rng& r, bool blobs) {
   c.view.roll = r.chance(0.5) ? r.uniform(-180, 180) : 0;
   c.view.width = static_cast<int>(r.small(1, 300));
   c.view.height = static_cast<int>(r.small(1, 300));
-  if (r.chance(0.3)) c.view.center = c.grid.center() + r.uniform(0, 20) * r.direction();
+  if (r.chance(0.3)) {
+    // The direction first, then the distance, in statements of their own (as GCC evaluated the
+    // one expression they were, whose order is unspecified: the cases stay)
+    const Vec3 offset = r.direction();
+    c.view.center = c.grid.center() + r.uniform(0, 20) * offset;
+  }
   d << "; view " << c.view.direction.x << "," << c.view.direction.y << "," << c.view.direction.z
     << " az " << c.view.azimuth << " el " << c.view.elevation << " roll " << c.view.roll << " ps "
     << c.view.pixel_spacing << " size " << c.view.width << "x" << c.view.height;

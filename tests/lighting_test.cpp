@@ -229,8 +229,12 @@ TEST(Lighting, RandomGeometryMatchesClosedForm) {
       g.size[a] = static_cast<long>(std::ceil(13 * 2.2 * smax / g.spacing[a])) + r.integer(1, 12);
     g.origin = {r.uniform(-20, 20), r.uniform(-20, 20), r.uniform(-20, 20)};
     g.direction = test_support::random_frame(r);
-    const auto blobs = random_blobs(g, static_cast<int>(r.integer(1, 5)),
-                                    static_cast<unsigned>(r.integer(1, 1 << 30)), r.chance(0.7));
+    // Drawn in statements of their own, last argument first (as GCC evaluated them when they
+    // were the call's arguments, whose order is unspecified: the cases stay)
+    const bool anisotropic = r.chance(0.7);
+    const auto seed = static_cast<unsigned>(r.integer(1, 1 << 30));
+    const auto count = static_cast<int>(r.integer(1, 5));
+    const auto blobs = random_blobs(g, count, seed, anisotropic);
     SpectrumOptions opt;
     opt.tolerance = r.chance(0.5) ? 1e-3 : 1e-4;
     const bool dbl = r.chance(0.3);

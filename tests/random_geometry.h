@@ -98,7 +98,10 @@ inline View random_view(Rng& r, const VolumeGeometry& g, int max_side) {
   q.width = static_cast<int>(r.integer(4, max_side));
   q.height = static_cast<int>(r.integer(4, max_side));
   q.pixel_spacing = g.min_spacing() * r.uniform(0.6, 1.8);
-  q.center = g.center() + r.uniform(0, 3) * r.direction();
+  // The offset's direction drawn before its length, in statements of their own (in one
+  // expression their order was unspecified; GCC drew the direction first, so the cases stay)
+  const Vec3 offset = r.direction();
+  q.center = g.center() + r.uniform(0, 3) * offset;
   return resolve_view(q, g);
 }
 
