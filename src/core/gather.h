@@ -42,6 +42,14 @@ template <typename Acc, bool Deriv, typename E, typename Wy, typename Wz>
   return acc;
 }
 
+// The sum of sum_rows alone (no derivative).
+template <typename Acc, typename E, typename Wy, typename Wz>
+[[gnu::always_inline]] inline Acc sum_rows(const E* p, long row, long plane, int w, const Wy& wy,
+                                           const Wz& wz) {
+  Acc unused = {};
+  return sum_rows<Acc, false>(p, row, plane, w, wy, wz, wy, wz, unused);
+}
+
 // Kernel-weighted sum of the grid around index frequency kappa (kappa_x >= 0): the w x w rows
 // (w the width, taps_width) of WP consecutive x samples are accumulated as one vector of 2 WP
 // reals, then weighted along x by the interleaved x weights (each tap's weight twice, for re and
@@ -160,10 +168,8 @@ template <int W, typename T>
   constexpr int WP = padded_width(W);
   using Acc = simd<T, 2 * WP>;
   const long row = G.row, plane = G.padded[1] * row;
-  const T *wy = s.packed + W, *wz = s.packed + 2 * W;
-  Acc unused = {};
   const Acc acc =
-      sum_rows<Acc, false>(G.data.data() + s.offset, row, plane, W, wy, wz, wy, wz, unused);
+      sum_rows<Acc>(G.data.data() + s.offset, row, plane, W, s.packed + W, s.packed + 2 * W);
   return sum_pairs(acc * load<Acc>(s.wxx));
 }
 

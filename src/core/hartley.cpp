@@ -59,9 +59,7 @@ template <int W, typename T, typename Wy, typename Wz, int WP = padded_width(W)>
   const T* base = G.data.data() + mx;
   if (my + w <= My && mz + w <= Mz) {
     // Taps contiguous in y and z: constant strides
-    Acc unused = {};
-    acc = sum_rows<Acc, false>(base + mz * plane + my * G.row, G.row, plane, w, wy, wz, wy, wz,
-                               unused);
+    acc = sum_rows<Acc>(base + mz * plane + my * G.row, G.row, plane, w, wy, wz);
   } else {
     long iy[WP], iz[WP];
     wrapped(w, my, My, iy);
