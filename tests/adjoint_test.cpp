@@ -4,6 +4,7 @@
 // FVR_ADJOINT_SEED, FVR_ADJOINT_CASES.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <random>
@@ -72,7 +73,11 @@ Case random_case(Rng& r) {
 // <A x, y> and <x, A^T y> for random x >= 0 and y >= 0, relative to sum |(A x)_i y_i| (the
 // scale of the sum's own rounding: |<A x, y>| itself when A x >= 0, and no smaller than that
 // where a view sees only the volume's ringing tails, whose signs cancel in the sum), and for
-// signed x and y relative to |A x| |y| (the bound of both by Cauchy-Schwarz).
+// signed x and y relative to the larger of |A x| |y| and |x| |A^T y|. The transforms' rounding
+// is bounded by norms, |A| |x| |y| for either side (|A| the operator norm), and both
+// Cauchy-Schwarz bounds are at most that. Either alone can be far below it: a view of a pixel
+// or two, whose A x of a signed x cancels while A^T y does not (|A x| |y| = 0.12 against
+// |x| |A^T y| = 43 in case 12 of seed 8349).
 template <typename T>
 std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r) {
   SpectrumOptions opt = c.options;
@@ -94,9 +99,15 @@ std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r)
       nax += static_cast<long double>(ax[i]) * ax[i];
       ny += static_cast<long double>(y[i]) * y[i];
     }
-    for (std::size_t i = 0; i < x.size(); ++i) rhs += static_cast<long double>(x[i]) * aty[i];
-    const double scale =
-        signed_values ? std::sqrt(static_cast<double>(nax * ny)) : static_cast<double>(abs_sum);
+    long double nx = 0, naty = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      rhs += static_cast<long double>(x[i]) * aty[i];
+      nx += static_cast<long double>(x[i]) * x[i];
+      naty += static_cast<long double>(aty[i]) * aty[i];
+    }
+    const double scale = signed_values
+                             ? std::sqrt(static_cast<double>(std::max(nax * ny, nx * naty)))
+                             : static_cast<double>(abs_sum);
     worst[signed_values] = scale > 0 ? static_cast<double>(std::abs(lhs - rhs)) / scale : 0;
   }
   return {worst[0], worst[1]};

@@ -53,9 +53,10 @@ def dot_errors(case, dtype, rng):
         rhs = np.sum(x.astype(np.longdouble) * aty)
         if lo == 0:
             scale = abs(lhs)
-        else:
-            scale = np.sqrt(np.sum(ax.astype(np.longdouble) ** 2) *
-                            np.sum(y.astype(np.longdouble) ** 2))
+        else:  # the larger Cauchy-Schwarz bound (tests/adjoint_test.cpp says why)
+            def sq(a):
+                return np.sum(a.astype(np.longdouble) ** 2)
+            scale = np.sqrt(max(sq(ax) * sq(y), sq(x) * sq(aty)))
         worst.append(float(abs(lhs - rhs) / scale))
     return worst
 
