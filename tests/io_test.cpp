@@ -106,7 +106,9 @@ TEST_P(VolumeRoundTrip, GeometryAndVoxels) {
   const std::string ext = GetParam();
   const std::string path = tmp.file("vol" + ext);
   const Volume v = random_volume({7, 5, 4});
+  const std::vector<float> voxels = v.data;
   fvr::io::write_volume(v, path);
+  EXPECT_EQ(v.data, voxels) << "written from the volume's own voxels, which must stay as they were";
   const Volume r = fvr::io::read_volume(path, kGiB);
   // Legacy VTK (STRUCTURED_POINTS) has no direction: ITK writes size, spacing and origin only
   // and reads identity. NIfTI keeps direction as a float quaternion, origin and spacing as

@@ -444,6 +444,33 @@ TEST(Stack, NonFinitePixelsAreCountedAndNothingIsWritten) {
                   "1 NaN or infinite pixels");
 }
 
+// A render's --stack: the images set as they arrive, in any order, then written once.
+TEST(Stack, BufferFilledOutOfOrderIsWrittenInViewOrder) {
+  TempDir tmp;
+  const std::vector<Image> images = test_images(5, 6, 3, 0.8);
+  fvr::io::StackBuffer stack(6, 3, 0.8, images.size());
+  for (std::size_t i : {3u, 0u, 4u, 1u}) stack.set(i, images[i]);
+  EXPECT_CONTAINS(error_of<fvr::UsageError>([&] { stack.write(tmp.file("s.nrrd")); }),
+                  "1 of 5 stack images were not set");
+  EXPECT_EQ(tmp.count(), 0u);
+  stack.set(2, images[0]);
+  stack.set(2, images[2]);  // set again: the last image counts
+  EXPECT_CONTAINS(error_of<fvr::UsageError>([&] { stack.set(5, images[0]); }), "image 5");
+  EXPECT_CONTAINS(error_of<fvr::UsageError>([&] { stack.set(1, Image(6, 3, 0.9)); }), "image 1");
+  EXPECT_CONTAINS(error_of<fvr::UsageError>([&] { stack.set(1, Image(3, 6, 0.8)); }), "image 1");
+  Image nan = images[1];
+  nan.at(2, 1) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_CONTAINS(error_of([&] { stack.set(1, nan); }), "1 NaN or infinite pixels");
+  stack.write(tmp.file("s.nrrd"));
+  const std::vector<Image> back = fvr::io::read_stack(tmp.file("s.nrrd"), kGiB);
+  ASSERT_EQ(back.size(), images.size());
+  for (std::size_t i = 0; i < images.size(); ++i)
+    EXPECT_EQ(back[i].pixels, images[i].pixels) << "view " << i;
+  EXPECT_CONTAINS(error_of<fvr::UsageError>([] { fvr::io::StackBuffer(0, 3, 1, 2); }), "pixel");
+  EXPECT_CONTAINS(error_of<fvr::UsageError>([] { fvr::io::StackBuffer(2, 3, 1, 0); }), "0 views");
+  EXPECT_CONTAINS(error_of([] { fvr::io::StackBuffer(100000, 100000, 1, 100000); }), "memory");
+}
+
 TEST(Stack, BadStacksAreRefusedBeforeWritingOrAllocating) {
   TempDir tmp;
   std::vector<Image> images = test_images(2, 4, 4, 1);

@@ -19,4 +19,9 @@ void require_memory(double bytes, std::size_t limit, const std::string& what);
 // Peak resident set size of this process so far.
 std::size_t peak_rss();
 
+// Uninitialised memory for a large array, 2 MiB-aligned and advised to use transparent huge
+// pages: its first touch then faults once per 2 MiB instead of once per 4 KiB page, and its
+// scattered loads miss the TLB less. Release it with std::free; throws std::bad_alloc.
+void* allocate_huge_pages(std::size_t bytes);
+
 }  // namespace fvr

@@ -250,10 +250,11 @@ io::SourceOptions source_options(const RenderArgs& a) {
   return o;
 }
 
-// The images a --stack keeps until it is written, and its copy, against the memory available.
+// The buffer a --stack fills until it is written (io::StackBuffer), against the memory
+// available, before any view is rendered.
 void check_stack_memory(const std::vector<View>& views) {
   const View& base = views.front();
-  const double bytes = 3.0 * sizeof(float) * base.width * base.height * views.size();
+  const double bytes = 1.0 * sizeof(float) * base.width * base.height * views.size();
   if (bytes > static_cast<double>(available_memory()))
     throw Error("--stack: " + std::to_string(views.size()) + " views of " +
                 std::to_string(base.width) + "x" + std::to_string(base.height) + " need " +
@@ -274,7 +275,8 @@ std::string energy_note(double threshold, const RenderReport& report) {
 
 // Where a render's images go: each view's files as it is done (several views written on a
 // thread of their own while the next ones render: a frame's file takes longer to write than
-// its view to render), the --stack kept until the end, the --geometry view list.
+// its view to render), the --stack filled as the views arrive and written at the end, the
+// --geometry view list.
 class Outputs {
  public:
   Outputs(const RenderArgs& a, std::optional<io::ImageSink>& sink, bool write_images,
@@ -294,7 +296,9 @@ class Outputs {
     }
     if (!a_.stack.empty()) {
       io::check_finite(images[0]);
-      stack_.push_back(images[0]);
+      if (!stack_)
+        stack_.emplace(images[0].width, images[0].height, images[0].pixel_spacing, count);
+      stack_->set(i, images[0]);
     }
     if (writer_)
       writer_->push(i, std::move(images));
@@ -305,7 +309,7 @@ class Outputs {
 
   void finish(const std::vector<View>& views) {
     if (writer_) writer_->finish();
-    if (!a_.stack.empty()) io::write_stack(stack_, a_.stack);
+    if (stack_) stack_->write(a_.stack);
     if (write_geometry_) io::write_view_list(views, a_.geometry);
   }
 
@@ -322,7 +326,7 @@ class Outputs {
   std::optional<io::ImageSink>& sink_;
   bool write_images_, write_geometry_;
   Progress& progress_;
-  std::vector<Image> stack_;
+  std::optional<io::StackBuffer> stack_;
   std::optional<FrameWriter> writer_;
 };
 

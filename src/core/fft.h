@@ -4,8 +4,6 @@
 
 #include <fftw3.h>
 
-#include <sys/mman.h>
-
 #include <complex>
 #include <cstdint>
 #include <cstdlib>
@@ -15,6 +13,7 @@
 #include <utility>
 
 #include "fvr/error.h"
+#include "fvr/memory.h"
 
 namespace fvr::detail {
 
@@ -278,19 +277,10 @@ class FftwArray {
 template <typename T>
 class HugeArray {
  public:
-  static constexpr std::size_t kPage = 2u << 20;
   HugeArray() = default;
-  explicit HugeArray(std::size_t n) : n_(n) {
-    const std::size_t bytes = (n * sizeof(T) + kPage - 1) / kPage * kPage;
-    p_ = static_cast<T*>(std::aligned_alloc(kPage, bytes));
-    if (!p_) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-    madvise(p_, bytes, MADV_HUGEPAGE);
-#endif
-  }
-  ~HugeArray() {
-    std::free(p_);
-  }
+  explicit HugeArray(std::size_t n)
+      : p_(static_cast<T*>(allocate_huge_pages(n * sizeof(T)))), n_(n) {}
+  ~HugeArray() { std::free(p_); }
   HugeArray(HugeArray&& o) noexcept : p_(o.p_), n_(o.n_) {
     o.p_ = nullptr;
     o.n_ = 0;
@@ -305,15 +295,9 @@ class HugeArray {
     }
     return *this;
   }
-  T* data() const {
-    return p_;
-  }
-  std::size_t size() const {
-    return n_;
-  }
-  T& operator[](std::size_t i) const {
-    return p_[i];
-  }
+  T* data() const { return p_; }
+  std::size_t size() const { return n_; }
+  T& operator[](std::size_t i) const { return p_[i]; }
 
  private:
   T* p_ = nullptr;

@@ -1,9 +1,13 @@
 #include "fvr/memory.h"
 
+#include <sys/mman.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <new>
 #include <sstream>
 
 #include "fvr/error.h"
@@ -55,6 +59,17 @@ std::size_t peak_rss() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   return static_cast<std::size_t>(ru.ru_maxrss) * 1024;
+}
+
+void* allocate_huge_pages(std::size_t bytes) {
+  constexpr std::size_t kPage = 2u << 20;
+  const std::size_t rounded = (std::max<std::size_t>(bytes, 1) + kPage - 1) / kPage * kPage;
+  void* p = std::aligned_alloc(kPage, rounded);
+  if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  madvise(p, rounded, MADV_HUGEPAGE);
+#endif
+  return p;
 }
 
 }  // namespace fvr

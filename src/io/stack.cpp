@@ -3,8 +3,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 
@@ -52,7 +54,7 @@ void check_stack_output(const std::string& path) {
 }
 
 void write_stack(const std::vector<Image>& images, const std::string& path) {
-  // Step 1: one size and spacing, finite pixels, room for the copy.
+  // Step 1: one size and spacing, finite pixels.
   check_stack_output(path);
   if (images.empty()) throw UsageError("cannot write '" + path + "': a stack needs one image");
   const Image& first = images.front();
@@ -70,17 +72,54 @@ void write_stack(const std::vector<Image>& images, const std::string& path) {
   if (bad > 0)
     throw Error("cannot write '" + path + "': the stack has " + std::to_string(bad) +
                 " NaN or infinite pixels; nothing was written");
-  const double bytes = 2.0 * sizeof(float) * static_cast<double>(first.pixels.size()) *
-                       static_cast<double>(images.size());  // the volume and ITK's copy
-  if (bytes > static_cast<double>(available_memory()))
-    throw Error("cannot write '" + path + "': needs " + format_bytes(bytes) + ", only " +
-                format_bytes(static_cast<double>(available_memory())) + " available");
-  // Step 2: the images as the slices of a volume, row 0 first, spacing (ps, ps, 1).
-  Volume v({first.width, first.height, static_cast<std::int64_t>(images.size())},
-           {first.pixel_spacing, first.pixel_spacing, 1.0});
-  auto out = v.data.begin();
-  for (const Image& img : images) out = std::copy(img.pixels.begin(), img.pixels.end(), out);
-  write_volume(v, path);
+  // Step 2: the images as the slices of one buffer, row 0 first, spacing (ps, ps, 1).
+  StackBuffer stack(first.width, first.height, first.pixel_spacing, images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) stack.set(i, images[i]);
+  stack.write(path);
+}
+
+void StackBuffer::Free::operator()(float* p) const {
+  std::free(p);
+}
+
+StackBuffer::StackBuffer(int width, int height, double pixel_spacing, std::size_t views)
+    : width_(width), height_(height), pixel_spacing_(pixel_spacing), views_(views) {
+  if (width < 1 || height < 1 || views < 1)
+    throw UsageError("a stack needs one image of at least one pixel (" + std::to_string(width) +
+                     " x " + std::to_string(height) + ", " + std::to_string(views) + " views)");
+  const double bytes = sizeof(float) * static_cast<double>(width) * height * views;
+  require_memory(bytes, 0,
+                 "a stack of " + std::to_string(views) + " views of " + std::to_string(width) +
+                     " x " + std::to_string(height));
+  data_.reset(static_cast<float*>(allocate_huge_pages(static_cast<std::size_t>(bytes))));
+  set_.assign(views, false);
+}
+
+void StackBuffer::set(std::size_t view, const Image& image) {
+  if (view >= views_ || image.width != width_ || image.height != height_ ||
+      image.pixel_spacing != pixel_spacing_ ||
+      image.pixels.size() != static_cast<std::size_t>(width_) * height_)
+    throw UsageError("stack image " + std::to_string(view) +
+                     " is out of range or differs in size or pixel spacing from the stack's");
+  std::int64_t bad = 0;
+  for (float p : image.pixels) bad += !std::isfinite(p);
+  if (bad > 0)
+    throw Error("stack image " + std::to_string(view) + " has " + std::to_string(bad) +
+                " NaN or infinite pixels");
+  std::copy(image.pixels.begin(), image.pixels.end(), data_.get() + view * image.pixels.size());
+  if (!set_[view]) ++filled_;
+  set_[view] = true;
+}
+
+void StackBuffer::write(const std::string& path) const {
+  check_stack_output(path);
+  if (filled_ != views_)
+    throw UsageError("cannot write '" + path + "': " + std::to_string(views_ - filled_) + " of " +
+                     std::to_string(views_) + " stack images were not set");
+  VolumeGeometry g;
+  g.size = {width_, height_, static_cast<std::int64_t>(views_)};
+  g.spacing = {pixel_spacing_, pixel_spacing_, 1.0};
+  write_volume_data(g, data_.get(), path);
 }
 
 StackInfo read_stack_info(const std::string& path) {

@@ -671,28 +671,34 @@ void check_volume_output(const VolumeGeometry& geometry, const std::string& path
 }
 
 void write_volume(const Volume& v, const std::string& path) {
-  ensure_itk_ready();
   validate(v);
+  write_volume_data(v.geometry(), v.data.data(), path);
+}
+
+void write_volume_data(const VolumeGeometry& geometry, const float* data, const std::string& path) {
+  ensure_itk_ready();
+  validate_geometry(geometry);
   check_writable_extension(path, kWritableVolumeExtensions);
-  check_format_holds(v, path);
-  // Step 1: an ITK image with the volume's geometry.
+  check_format_holds(geometry, path);
+  // Step 1: an ITK image with the volume's geometry over the caller's voxels (not copied; the
+  // writers only read them).
   auto image = FloatImage3::New();
   FloatImage3::SizeType size;
   FloatImage3::SpacingType spacing;
   FloatImage3::PointType origin;
   FloatImage3::DirectionType direction;
   for (unsigned a = 0; a < 3; ++a) {
-    size[a] = static_cast<itk::SizeValueType>(v.size[a]);
-    spacing[a] = v.spacing[a];
-    origin[a] = v.origin[a];
-    for (unsigned c = 0; c < 3; ++c) direction(a, c) = v.direction.m[a][c];
+    size[a] = static_cast<itk::SizeValueType>(geometry.size[a]);
+    spacing[a] = geometry.spacing[a];
+    origin[a] = geometry.origin[a];
+    for (unsigned c = 0; c < 3; ++c) direction(a, c) = geometry.direction.m[a][c];
   }
   image->SetRegions(FloatImage3::RegionType(size));
   image->SetSpacing(spacing);
   image->SetOrigin(origin);
   image->SetDirection(direction);
-  image->Allocate();
-  std::copy(v.data.begin(), v.data.end(), image->GetBufferPointer());
+  image->GetPixelContainer()->SetImportPointer(
+      const_cast<float*>(data), static_cast<itk::SizeValueType>(geometry.voxel_count()), false);
   // Step 2: write through a temporary folder.
   write_atomically(path, [&](const std::string& tmp) {
     CaptureCerr printed;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,35 @@ void check_stack_output(const std::string& path);
 // no images or images of different sizes or pixel spacings; fvr::Error naming the count of
 // NaN or infinite pixels (nothing written) or a failed write.
 void write_stack(const std::vector<Image>& images, const std::string& path);
+
+// A stack filled image by image as a render's views arrive, in one W x H x V buffer (huge
+// pages, nothing but it kept), then written as write_stack writes it.
+class StackBuffer {
+ public:
+  // fvr::UsageError for an empty image size or no views; fvr::Error when the buffer does not
+  // fit in the memory available, before allocating it.
+  StackBuffer(int width, int height, double pixel_spacing, std::size_t views);
+  StackBuffer(StackBuffer&&) noexcept = default;
+  StackBuffer& operator=(StackBuffer&&) noexcept = default;
+
+  // Image `view` of the stack: fvr::UsageError for a view out of range or an image of another
+  // size or pixel spacing; fvr::Error naming the count of NaN or infinite pixels (not kept).
+  void set(std::size_t view, const Image& image);
+
+  // Writes the stack to `path`, atomically: fvr::UsageError unless every view was set, and as
+  // check_stack_output refuses.
+  void write(const std::string& path) const;
+
+ private:
+  struct Free {
+    void operator()(float* p) const;
+  };
+  int width_, height_;
+  double pixel_spacing_;
+  std::size_t views_, filled_ = 0;
+  std::vector<bool> set_;
+  std::unique_ptr<float[], Free> data_;
+};
 
 // The header of a stack file: fvr::Error for a missing or unreadable file, one that is not a
 // scalar 2-D or 3-D image, or unequal x and y spacing.

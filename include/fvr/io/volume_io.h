@@ -60,6 +60,9 @@ std::vector<Volume> read_volume_channels(const std::string& path, std::size_t ma
 // fvr::UsageError for a volume whose geometry the format cannot hold (a direction other than
 // the identity; for TIFF also an origin other than 0 or a z spacing other than 1).
 void write_volume(const Volume& v, const std::string& path);
+// The same for voxels held elsewhere: geometry.voxel_count() floats, x fastest, written from
+// where they are (no copy).
+void write_volume_data(const VolumeGeometry& geometry, const float* data, const std::string& path);
 
 // Checks, before any work, that write_volume could write a volume of this geometry to `path`:
 // fvr::UsageError for an unsupported extension, a geometry the format cannot hold or a
