@@ -272,6 +272,60 @@ TEST(Distributed, ASinkErrorEndsTheBatchOnEveryRank) {
   EXPECT_EQ(img.width, rank() == 0 ? views[2].width : 0);
 }
 
+// A view whose period grows for the tolerance renders its longer period in a slice of its own,
+// beside the slices a batch holds: its first render's and, pipelined, the next view's. Under a
+// memory limit of 2.5 first slices, white noise (its fold estimate far above the default
+// tolerance) grows one view at a time into the 1.5 slices left, and pipelined not at all but
+// for the last view.
+TEST(Distributed, AGrowingViewLeavesRoomForTheSlicesTheBatchHolds) {
+  Volume v({16, 16, 16}, {1, 1, 1});
+  Rng r(11);
+  for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
+  SpectrumOptions fixed;
+  fixed.threads = 1;
+  fixed.period = 2;
+  const SlabPlanes planes = DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, fixed);
+  const DistributedSpectrum at2(MPI_COMM_WORLD, slab_of(v, planes), fixed);
+  std::vector<View> views;
+  for (double az : {0, 90, 180, 270}) {
+    ViewRequest q;
+    q.azimuth = az;
+    views.push_back(resolve_view(q, v.geometry()));
+  }
+  const double ps = views[0].pixel_spacing;
+  // A square slice of period L: its half (complex) and the real plane, in float
+  const auto bytes = [&](double period) {
+    const double L = std::round(period / ps);
+    return L * (L / 2 + 1) * 8 + L * L * 4;
+  };
+  ProjectStats first;
+  at2.project(views[0], {}, &first);  // (the statistics reach every rank)
+  SpectrumOptions o;
+  o.threads = 1;
+  const DistributedSpectrum d(MPI_COMM_WORLD, slab_of(v, planes), o);
+  ProjectOptions limited;
+  limited.memory_limit = static_cast<std::size_t>(2.5 * bytes(first.period));
+  for (bool pipelined : {false, true}) {
+    std::vector<ProjectStats> stats(views.size());
+    d.project(
+        views, [&](std::size_t i, Image&&, const ProjectStats& st) { stats[i] = st; }, limited,
+        pipelined);
+    if (rank() != 0) continue;  // (the sink runs on rank 0)
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      const std::string where = std::string(pipelined ? "pipelined" : "one at a time") + ", view " +
+                                std::to_string(i) + ": period " + std::to_string(stats[i].period) +
+                                " against " + std::to_string(first.period) + " at 2 sides";
+      EXPECT_FALSE(stats[i].tolerance_met) << where;
+      if (pipelined && i + 1 < views.size()) {  // (the last has no next view beside it)
+        EXPECT_EQ(stats[i].period, first.period) << where;
+      } else {
+        EXPECT_GT(stats[i].period, first.period) << where;
+        EXPECT_LE(bytes(stats[i].period), 1.5 * bytes(first.period)) << where;
+      }
+    }
+  }
+}
+
 TEST(Distributed, EnergyThresholdingIsRefused) {
   Volume v({9, 8, 7}, {1, 1, 1});
   SpectrumOptions o;

@@ -617,7 +617,14 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
     std::vector<MPI_Request> requests;
   };
   std::optional<Pending> pending;
-  const auto finish = [&](Pending& p) {
+  // A view's slice and real plane (counted on every rank, so that all agree), in bytes
+  const auto slice_bytes = [](const detail::SliceGrid& s) {
+    return static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1) * sizeof(std::complex<T>) +
+           static_cast<std::size_t>(s.L2) * s.L1 * sizeof(T);
+  };
+  // Finishes view p; `held`: the bytes of the next view's slice, in memory while p finishes
+  // (pipelined), which a longer period for p must leave room for beside p's own.
+  const auto finish = [&](Pending& p, std::size_t held) {
     MPI_Waitall(static_cast<int>(p.requests.size()), p.requests.data(), MPI_STATUSES_IGNORE);
     const std::size_t count = static_cast<std::size_t>(p.s.L2) * (p.s.L1 / 2 + 1);
     I.sent += static_cast<double>(I.ranks - 1) * count * sizeof(std::complex<T>);
@@ -631,6 +638,14 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
                                     I.threads, &st);
     });
     MPI_Bcast(&st, sizeof st, MPI_BYTE, 0, I.comm);
+    // The slices held while a longer period is rendered (in a workspace of its own): p's and,
+    // pipelined, the next view's
+    held += slice_bytes(p.s);
+    const auto less_held = [&](std::size_t bytes) {
+      return bytes == 0 ? bytes : (bytes > held ? bytes - held : 1);
+    };
+    ProjectOptions grown = options;
+    grown.memory_limit = less_held(options.memory_limit);
     bool fresh = true;
     const auto render = [&](double factor, ProjectStats& s) {
       if (fresh) {  // the first render, at p.first, is the one just reduced
@@ -638,12 +653,12 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
         s = st;
         return std::move(first);
       }
-      return render_once(I, G, view, options, factor, limits.slice, s);
+      return render_once(I, G, view, options, factor, less_held(limits.slice), s);
     };
     ++I.views;
-    Image img = detail::project_for_tolerance(render, view, options, p.first, I.settings.period,
-                                              I.target, I.settings.precision, I.memory_limit,
-                                              I.geometry, st, limits.available);
+    Image img = detail::project_for_tolerance(
+        render, view, grown, p.first, I.settings.period, I.target, I.settings.precision,
+        less_held(I.memory_limit), I.geometry, st, less_held(limits.available));
     collective(I.comm, [&] {
       if (I.rank == 0) sink(p.index, std::move(img), st);
     });
@@ -670,14 +685,14 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
           start_reduce(I.comm, w.slice.data(),
                        static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1), pipelined);
       if (!pipelined) {
-        finish(next);
+        finish(next, 0);
         continue;
       }
-      if (pending) finish(*pending);
+      if (pending) finish(*pending, slice_bytes(next.s));
       pending = std::move(next);
       next = Pending{};
     }
-    if (pending) finish(*pending);
+    if (pending) finish(*pending, 0);
   } catch (...) {
     // Every rank threw at the same step (collective): the reductions they all started end
     // before their buffers go
