@@ -214,6 +214,7 @@ TEST_F(Cli, MalformedNumbers) {
                                                        {"--kernel gauss", "gauss"},
                                                        {"--method magic", "--method"},
                                                        {"--background abc", "--background"},
+                                                       {"--reduction blocking", "under mpiexec"},
                                                        {"--frobnicate", "frobnicate"}};
   for (const auto& [flag, text] : cases) {
     const Result r = run(base + flag);

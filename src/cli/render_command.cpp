@@ -71,7 +71,7 @@ struct RenderArgs {
   bool quiet = false;
   std::string colormap, tf;  // colour: a scalar volume through a map or transfer function
   // Stacks and view lists
-  bool output_given = false;
+  bool output_given = false, reduction_given = false;
   std::string stack, geometry, tilt_axis;
   double arc = 360;
   int random_views = 0;
@@ -373,7 +373,14 @@ void run(const RenderArgs& a) {
   if (!a.stack.empty() && io::has_colour(source_opts))
     throw UsageError("--stack holds scalar projections; a colour render has three channels");
 #ifdef FVR_HAVE_MPI
-  if (mpi_launched()) {
+  const bool distributed = mpi_launched();
+#else
+  const bool distributed = false;
+#endif
+  if (a.reduction_given && !distributed)
+    throw UsageError("--reduction sums the ranks' slices under mpiexec; this is one process");
+#ifdef FVR_HAVE_MPI
+  if (distributed) {
     // Under mpiexec: the spectrum distributed over the ranks, the images made and written by
     // rank 0 (docs/scaling.md)
     if (a.method == "raysum")
@@ -545,7 +552,8 @@ void add_render_command(CLI::App& app) {
                   "(default: pipelined when the ranks span more than one node, else blocking), "
                   "blocking (each view's reduction ends first) or pipelined (under way while the "
                   "next view is resampled)")
-      ->check(CLI::IsMember({"auto", "blocking", "pipelined"}));
+      ->check(CLI::IsMember({"auto", "blocking", "pipelined"}))
+      ->each([args](const std::string&) { args->reduction_given = true; });
   cmd->add_flag("-q,--quiet", args->quiet, "No progress or summary on stderr");
   auto* colour_map = cmd->add_option(
       "--colormap", args->colormap,
