@@ -290,6 +290,7 @@ TEST(Distributed, AGrowingViewLeavesRoomForTheSlicesTheBatchHolds) {
   for (double az : {0, 90, 180, 270}) {
     ViewRequest q;
     q.azimuth = az;
+    q.center = v.geometry().center() + Vec3{0.5, 0.5, 0.5};  // (off the voxel grid: it folds)
     views.push_back(resolve_view(q, v.geometry()));
   }
   const double ps = views[0].pixel_spacing;

@@ -189,6 +189,42 @@ TEST(Period, CutBordersCropsAndGivenPeriodsKeepTheirMargin) {
   }
 }
 
+// Views whose pixels sit on the voxel grid along both image axes (a volume's own axis views)
+// fold nothing onto the image: every copy the period makes lies on voxel positions outside the
+// volume, where the projection is zero. So white noise cut at its borders, whose boundary
+// estimate grows every other view, keeps its first period there at every tolerance, within the
+// tolerance of the exact voxel sums. The same views half a voxel off the grid, and depth cued,
+// do fold.
+TEST(Period, ViewsOnTheVoxelGridKeepTheirFirstPeriodAndTheVoxelSums) {
+  const cases::NoiseCase c = cases::noise_case();
+  const double side = side_of(c.volume.geometry());
+  for (const double tol : {1e-3, 1e-4, 1e-5}) {
+    SpectrumOptions opt;
+    opt.tolerance = tol;
+    const Spectrum spectrum(c.volume, opt);
+    for (std::size_t i = 0; i < c.views.size(); ++i) {
+      SCOPED_TRACE("tolerance " + std::to_string(tol) + ", axis view " + std::to_string(i));
+      EXPECT_FALSE(detail::period_folds(c.volume.geometry(), c.views[i], false));
+      ProjectStats st;
+      const Image img = spectrum.project(c.views[i], {}, &st);
+      EXPECT_EQ(st.fold_estimate, 0);
+      EXPECT_TRUE(st.tolerance_met);
+      EXPECT_LE(st.period, 2.5 * side);
+      EXPECT_LE(cases::relative_error(img, c.truth[i]), tol <= 1e-5 ? 2e-5 : tol);  // CONVENTIONS
+      View off = c.views[i];
+      off.center = off.center + 0.5 * c.volume.spacing.x * off.right;
+      EXPECT_TRUE(detail::period_folds(c.volume.geometry(), off, false));
+      spectrum.project(off, {}, &st);
+      EXPECT_GT(st.fold_estimate, 0);
+      EXPECT_TRUE(detail::period_folds(c.volume.geometry(), c.views[i], true));  // lit
+      View rolled = c.views[i];
+      rolled.right = normalized(rolled.right + 1e-3 * rolled.up);
+      rolled.up = normalized(cross(rolled.right, rolled.direction));
+      EXPECT_TRUE(detail::period_folds(c.volume.geometry(), rolled, false));
+    }
+  }
+}
+
 // The period search: a first render at a shorter period whose slice shows a fold above the
 // target renders again at the settings' factor (and grows from there); one within the target
 // is kept; filtered views keep the period they start at.

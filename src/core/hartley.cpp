@@ -486,7 +486,8 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
       [&](long j, long b0, long b1) { tile_fn(G, taps, s, j, b0, b1, slice); });
 
   const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
-  const double f0 = std::abs(static_cast<double>(slice[0])) / (s.d1 * s.d2);
+  const double f0 =
+      period_folds(geom, view, false) ? std::abs(static_cast<double>(slice[0])) / (s.d1 * s.d2) : 0;
 
   // True 2-D cas transform: Re - Im of the plane's discrete Fourier transform, whose columns
   // beyond L1/2 are the conjugates of those at -k (Hermitian: the plane is real)

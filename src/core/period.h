@@ -79,6 +79,31 @@ inline double axis_period_needed(const VolumeGeometry& geom, const View& view, V
   return period_needed(lo, hi, size, factor * side / ps, std::max(2.0, (factor - 1) * side / ps));
 }
 
+// Whether a view's pixels along image axis e (right, or down = -up) sit on voxel planes: e
+// along a voxel axis, the pixel spacing that axis' spacing, pixel 0's centre on one of its
+// planes. Along such an axis the band-limited projection of an unlit volume is the voxels'
+// sinc interpolant in that coordinate, zero on every voxel plane outside the volume.
+inline bool on_voxel_planes(const VolumeGeometry& geom, const View& view, Vec3 e) {
+  for (int a = 0; a < 3; ++a) {
+    const Vec3 d = geom.direction.column(a);
+    if (!(std::abs(std::abs(dot(e, d)) - 1) <= 1e-12)) continue;
+    const double s = geom.spacing[a];
+    if (!(std::abs(view.pixel_spacing - s) <= 1e-9 * s)) return false;
+    const double t = dot(view.pixel_center(0, 0) - geom.origin, d) / s;
+    return std::abs(t - std::round(t)) <= 1e-6;
+  }
+  return false;
+}
+
+// Whether the period folds anything onto a view's pixels: not where both image axes sit on
+// voxel planes (an unlit view along a voxel axis at the voxels' spacing, the radiographs of a
+// CT volume's own axes), whose copies all fall on voxel positions outside the volume, where
+// the projection is zero, so that the image is the voxel sums at any period that keeps the
+// copies of the volume off it (docs/math.md, "The period").
+inline bool period_folds(const VolumeGeometry& geom, const View& view, bool lit) {
+  return lit || !on_voxel_planes(geom, view, view.right) || !on_voxel_planes(geom, view, -view.up);
+}
+
 // Periods {L1, L2} of a view's slice along right and down, as doubles (see period_needed).
 inline std::array<double, 2> slice_period_needed(const VolumeGeometry& geom, const View& view,
                                                  double factor) {

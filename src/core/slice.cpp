@@ -325,7 +325,8 @@ Image finish_view(const SpectrumGrid<T>& G, const VolumeGeometry& geom, const Vi
   const double boundary_abs = stats ? boundary_peak(slice, s.L1, s.L2) : 0;
   const double dc = std::abs(std::complex<double>(slice[0]));
   const double boundary = dc > 0 ? boundary_abs / dc : 0;
-  const double boundary_f0 = boundary_abs / (s.d1 * s.d2);
+  const double boundary_f0 =
+      period_folds(geom, view, s.light.active) ? boundary_abs / (s.d1 * s.d2) : 0;
 
   // Inverse 2-D transform and crop to the image
   c2r_plan(G, s.L1, s.L2).execute_c2r(slice, plane, threads);
