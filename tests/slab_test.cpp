@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/spectrum_grid.h"
+#include "core/taps.h"
 #include "core/view_slice.h"
 #include "fvr/spectrum.h"
 #include "random_geometry.h"
@@ -59,6 +60,10 @@ void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
   const auto whole =
       detail::build_spectrum_grid<T, float>(v, v.data.data(), kernel, settings, 1, o);
   const long Mz = whole->padded[2], W = kernel.width();
+  double terms = 0;  // the bound of a sample's terms
+  for (std::size_t i = 0; i < whole->data.size(); ++i)
+    terms = std::max(terms, double(std::abs(whole->data[i])));
+  terms *= std::pow(detail::kernel_l1(kernel), 3);
   // A random partition of the M_z planes into 1 to 6 slabs, some of them empty
   const long ranks = r.integer(1, 6);
   std::vector<long> cuts{0, Mz};
@@ -90,10 +95,13 @@ void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
       worst = std::max(worst, double(std::abs(sum[i] - expected[i])));
     }
     // Rounding of sums taken in another order: bounds set at widths up to 8, grown beyond with
-    // the w^3 terms of each sum (measured up to 2.2 times the width-8 bound at width 14)
+    // the w^3 terms of each sum (measured up to 2.2 times the width-8 bound at width 14), of the
+    // sums' scale: the slice's peak, or where the sums cancel far below their terms, the
+    // terms' bound, the grid's largest |G| times the kernel's L1 norm cubed (seed 19074, case
+    // 82: width 16, a slice peak of 0.05)
     const double allowed =
         (std::is_same_v<T, float> ? 2e-6 : 1e-14) * std::max(1.0, std::pow(W / 8.0, 3));
-    EXPECT_LE(worst, allowed * peak)
+    EXPECT_LE(worst, allowed * std::max(peak, terms))
         << "case " << c << " view " << k << ": " << v.size[0] << "x" << v.size[1] << "x"
         << v.size[2] << ", M_z " << Mz << ", width " << W << ", " << slabs.size() << " slabs, "
         << count << " samples";
