@@ -107,14 +107,13 @@ void StackBuffer::set(std::size_t view, const Image& image) {
     throw Error("stack image " + std::to_string(view) + " has " + std::to_string(bad) +
                 " NaN or infinite pixels");
   std::copy(image.pixels.begin(), image.pixels.end(), data_.get() + view * image.pixels.size());
-  if (!set_[view]) ++filled_;
   set_[view] = true;
 }
 
 void StackBuffer::write(const std::string& path) const {
   check_stack_output(path);
-  if (filled_ != views_)
-    throw UsageError("cannot write '" + path + "': " + std::to_string(views_ - filled_) + " of " +
+  if (const auto unset = std::count(set_.begin(), set_.end(), false); unset > 0)
+    throw UsageError("cannot write '" + path + "': " + std::to_string(unset) + " of " +
                      std::to_string(views_) + " stack images were not set");
   VolumeGeometry g;
   g.size = {width_, height_, static_cast<std::int64_t>(views_)};

@@ -55,7 +55,7 @@ class StackBuffer {
   };
   int width_, height_;
   double pixel_spacing_;
-  std::size_t views_, filled_ = 0;
+  std::size_t views_;
   std::vector<bool> set_;
   std::unique_ptr<float[], Free> data_;
 };
