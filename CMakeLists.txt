@@ -56,7 +56,12 @@ add_library(fvr_core SHARED
   src/core/spread.cpp
   src/core/preconditioner.cpp
   src/core/reconstruction.cpp
-  src/core/tilt_series.cpp)
+  src/core/tilt_series.cpp
+  src/core/quadrature/gauss_legendre.cpp
+  src/core/quadrature/slice_region.cpp
+  src/core/quadrature/slice_rule.cpp
+  src/core/quadrature/image_transform.cpp
+  src/core/quadrature/quadrature_view.cpp)
 target_include_directories(fvr_core PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                     PRIVATE src/core)
@@ -64,7 +69,7 @@ set_target_properties(fvr_core PROPERTIES EXPORT_NAME core VERSION ${PROJECT_VER
                                           SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 add_library(fvr::core ALIAS fvr_core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
-set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp src/core/spread.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp src/core/spread.cpp src/core/quadrature/quadrature_view.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 
 # The spectrum distributed over MPI ranks (OpenMPI, FFTW-MPI): optional, on when both are found.

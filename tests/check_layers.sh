@@ -12,7 +12,8 @@ fail() {
   echo "layer violation: $1" >&2
   status=1
 }
-core_files=$(ls src/core/*.{h,cpp} include/fvr/*.h | grep -v '^include/fvr/distributed\.h$')
+core_files=$(ls src/core/*.{h,cpp} src/core/*/*.{h,cpp} include/fvr/*.h 2>/dev/null |
+  grep -v '^include/fvr/distributed\.h$')
 for f in $core_files; do
   while IFS= read -r line; do
     inc=$(sed -E 's/^#include[[:space:]]*[<"]([^>"]+)[>"].*/\1/' <<< "$line")

@@ -71,6 +71,7 @@ struct ProjectStats {
   // memory limit, the slice budget, 64 sides or after four steps).
   double fold_estimate = 0;
   bool tolerance_met = true;
+  std::size_t nodes = 0;  // Gauss quadrature (Quadrature::gauss): the view's nodes
 };
 
 }  // namespace fvr

@@ -35,6 +35,15 @@ std::string to_string(Precision p);  // "float", "double"
 enum class Transform { fourier, hartley };
 std::string to_string(Transform t);  // "fourier", "hartley"
 
+// How a view integrates its slice (docs/math.md). `lattice`: the samples k / (L ps) of a 2-D
+// transform whose period L grows, view by view, until the estimated fold of the projection's
+// tails is within the tolerance. `gauss`: Gauss-Legendre nodes over the slice's region with
+// counts derived from the tolerance and the view's geometry, the image formed by a non-uniform
+// transform: exact to the tolerance whatever the volume holds, at a cost that depends on the
+// geometry alone, one linear map (plain Fourier views so far).
+enum class Quadrature { lattice, gauss };
+std::string to_string(Quadrature q);  // "lattice", "gauss"
+
 // The numerical settings of a spectrum, fully resolved.
 struct Settings {
   KernelType kernel = KernelType::kaiser_bessel;
@@ -42,6 +51,7 @@ struct Settings {
   double oversampling = 2;  // padded size / volume size, per axis (at least)
   Precision precision = Precision::single;
   Transform transform = Transform::fourier;
+  Quadrature quadrature = Quadrature::lattice;
   // Period of the views' 2-D transforms, in units of the volume's largest side (at least 2:
   // the paper's twice-dense slice). Larger keeps more of the projection's tails off the image
   // (docs/math.md, "The period"); the cost per view grows with its square. Unless it was given,
@@ -61,6 +71,7 @@ struct SpectrumOptions {
   std::optional<Precision> precision;
   double period = 0;  // 0: chosen view by view for the tolerance (Settings::period)
   Transform transform = Transform::fourier;
+  Quadrature quadrature = Quadrature::lattice;
   double tolerance = 0;
   // A kernel made elsewhere (a designed filter read from a file) instead of kernel/width.
   std::optional<Kernel> custom_kernel;

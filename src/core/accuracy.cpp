@@ -77,6 +77,9 @@ Settings choose_settings(const SpectrumOptions& opt) {
     s.period = opt.period;
   }
   s.transform = opt.transform;
+  s.quadrature = opt.quadrature;
+  if (s.quadrature == Quadrature::gauss && s.transform == Transform::hartley)
+    throw UsageError("the Gauss quadrature has no Hartley path yet; use the Fourier transform");
   return s;
 }
 

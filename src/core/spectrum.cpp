@@ -13,6 +13,7 @@
 #include "fvr/memory.h"
 #include "fvr/threads.h"
 #include "period.h"
+#include "quadrature/quadrature_view.h"
 #include "slice_probe.h"
 #include "spectrum_grid.h"
 #include "taps.h"
@@ -88,6 +89,10 @@ std::string to_string(Precision p) {
 
 std::string to_string(Transform t) {
   return t == Transform::fourier ? "fourier" : "hartley";
+}
+
+std::string to_string(Quadrature q) {
+  return q == Quadrature::lattice ? "lattice" : "gauss";
 }
 
 std::int64_t fft_size(std::int64_t n) {
@@ -507,6 +512,17 @@ Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
 
 Image Spectrum::project(const View& view, const ProjectOptions& options,
                         ProjectStats* stats) const {
+  if (impl_->settings.quadrature == Quadrature::gauss) {
+    // The tolerance asked for, else the default's
+    const double tolerance = impl_->target_error > 0 ? impl_->target_error : 1e-3;
+    const auto* single = std::get_if<std::unique_ptr<SpectrumGrid<float>>>(&impl_->grid);
+    if (single)
+      return detail::project_by_quadrature(**single, impl_->kernel, impl_->geometry, view, options,
+                                           tolerance, impl_->threads, impl_->memory_limit, stats);
+    return detail::project_by_quadrature(
+        *std::get<std::unique_ptr<SpectrumGrid<double>>>(impl_->grid), impl_->kernel,
+        impl_->geometry, view, options, tolerance, impl_->threads, impl_->memory_limit, stats);
+  }
   const auto render = [&](double factor, ProjectStats& st) {
     return std::visit(
         [&](const auto& grid) {
