@@ -11,6 +11,8 @@
 #include <numbers>
 #include <vector>
 
+#include "fvr/backprojection.h"
+#include "fvr/projector.h"
 #include "fvr/spectrum.h"
 #include "quadrature/gauss_legendre.h"
 #include "quadrature/image_transform.h"
@@ -235,6 +237,66 @@ TEST(QuadratureView, AxisViewsAreTheVoxelSums) {
       }
     EXPECT_LE(worst / peak, tol) << tol;
   }
+}
+
+// The projection on the Gauss nodes is one linear map and Projector's adjoint (the back-
+// projection on the same nodes) its transpose: <A x, y> = <x, A^T y> for random noise x, y over
+// random grids (anisotropic, rotated, reflected), views, sizes and tolerances.
+TEST(QuadratureView, DotProductTestOverRandomGeometry) {
+  const long cases = env_or("FVR_QUADRATURE_CASES", 24);
+  Rng r(env_or("FVR_QUADRATURE_SEED", 20261223) + 3);
+  for (long c = 0; c < cases; ++c) {
+    const std::array<std::int64_t, 3> n{r.integer(2, 14), r.integer(2, 14), r.integer(2, 14)};
+    const Volume v = test_support::random_noise_volume(r, n);
+    std::vector<View> views;
+    const long count = r.integer(1, 3);
+    for (long i = 0; i < count; ++i) views.push_back(test_support::random_view(r, v, 20));
+    SpectrumOptions o;
+    o.quadrature = Quadrature::gauss;
+    o.tolerance = std::pow(10.0, -r.uniform(2, 5));
+    const bool single = r.chance(0.5);
+    o.precision = single ? Precision::single : Precision::double_;
+    const Projector A(v.geometry(), views, o);
+    std::vector<double> x(A.volume_size()), y(A.stack_size());
+    for (double& e : x) e = r.uniform(-1, 1);
+    for (double& e : y) e = r.uniform(-1, 1);
+    std::vector<double> Ax(y.size()), Aty(x.size());
+    A.forward(x.data(), Ax.data());
+    A.adjoint(y.data(), Aty.data());
+    double lhs = 0, rhs = 0, nAx = 0, ny = 0, nx = 0, nAty = 0;
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      lhs += Ax[i] * y[i];
+      nAx += Ax[i] * Ax[i];
+      ny += y[i] * y[i];
+    }
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      rhs += x[i] * Aty[i];
+      nx += x[i] * x[i];
+      nAty += Aty[i] * Aty[i];
+    }
+    // The transforms' rounding is bounded by norms: the larger Cauchy-Schwarz bound
+    const double scale = std::max(std::sqrt(nAx * ny), std::sqrt(nx * nAty));
+    EXPECT_LE(std::abs(lhs - rhs) / scale, single ? 1e-6 : 1e-12)
+        << "case " << c << (single ? " float" : " double") << " grid " << n[0] << "x" << n[1] << "x"
+        << n[2] << " tolerance " << o.tolerance << " width " << A.settings().width << " pad "
+        << A.settings().oversampling << " view " << views[0].width << "x" << views[0].height
+        << " views " << views.size();
+    EXPECT_GT(nAx, 0);
+  }
+}
+
+// Projector's forward on the Gauss nodes is Spectrum::project's image.
+TEST(QuadratureView, ProjectorForwardIsTheRenderedImage) {
+  Rng r(11);
+  const Volume v = test_support::random_noise_volume(r, {9, 12, 7});
+  const View view = test_support::random_view(r, v, 24);
+  SpectrumOptions o;
+  o.quadrature = Quadrature::gauss;
+  const Image img = Spectrum(v, o).project(view);
+  const Projector A(v.geometry(), {view}, o);
+  std::vector<float> stack(A.stack_size());
+  A.forward(v.data.data(), stack.data());
+  for (std::size_t i = 0; i < stack.size(); ++i) ASSERT_EQ(stack[i], img.pixels[i]) << i;
 }
 
 }  // namespace

@@ -18,6 +18,8 @@
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
+#include "quadrature/image_transform.h"
+#include "quadrature/quadrature_view.h"
 #include "spread.h"
 
 namespace fvr {
@@ -112,6 +114,24 @@ void AdjointGrid<T>::spread_all(const std::vector<SliceSample>& samples,
 template <typename T>
 template <typename S>
 void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
+  if (settings.quadrature == Quadrature::gauss) {
+    // The transpose of quadrature_image on the same nodes
+    const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
+    const ViewNodes nodes =
+        view_nodes(geom, grid.centre, view, budget, sizeof(std::complex<T>) + sizeof(SliceSample),
+                   ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
+                   memory_limit, threads);
+    std::vector<std::complex<T>> values;
+    quadrature_adjoint<T>(nodes, view, budget, pixels, threads, values);
+    std::vector<SliceSample> samples(nodes.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const bool mirrored = nodes.kappa[i].x < 0;
+      samples[i] = SliceSample{
+          mirrored ? -nodes.kappa[i] : nodes.kappa[i], mirrored, 0, 0, 0, nodes.factor[i], 1, 1};
+    }
+    spread_all(samples, values);
+    return;
+  }
   const SliceGrid s = slice(view);
   FftwArray<std::complex<T>> half;
   image_spectrum(s, view, pixels, half);
@@ -226,6 +246,7 @@ Backprojection::Backprojection(const VolumeGeometry& grid, const SpectrumOptions
   else
     impl_->grid = std::make_unique<detail::AdjointGrid<double>>(
         g, settings, kernel, threads, options.memory_limit, options.premultiply);
+  std::visit([&](auto& a) { a->tolerance = detail::quadrature_tolerance(options); }, impl_->grid);
 }
 
 Backprojection::~Backprojection() = default;

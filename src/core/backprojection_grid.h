@@ -58,6 +58,8 @@ struct AdjointGrid {
   std::size_t memory_limit;
   bool premultiply;
   double output_scale = 1;
+  // Settings::quadrature gauss: the tolerance its views' rules are made for (the forward's)
+  double tolerance = 1e-3;
   SpectrumGrid<T> grid;
   std::mutex plan_mutex;
   std::map<std::array<int, 2>, Plan<T>> r2c_plans;

@@ -8,6 +8,7 @@
 #include "backprojection_grid.h"
 #include "fvr/error.h"
 #include "fvr/threads.h"
+#include "quadrature/quadrature_view.h"
 
 namespace fvr {
 
@@ -79,15 +80,22 @@ void forward_in(const Projector::Impl& p, const S* volume, S* stack) {
                  "the " + to_string(p.settings.precision) + " spectrum");
   const auto grid = detail::build_spectrum_grid<T, S>(p.geometry, volume, p.kernel, p.settings,
                                                       p.threads, p.options);
-  for (std::size_t i = 0; i < p.views.size(); ++i)
-    detail::project_linear<T, S>(*grid, p.kernel, p.geometry, p.views[i], p.settings.period,
-                                 p.threads, p.options.memory_limit, stack + p.offsets[i]);
+  for (std::size_t i = 0; i < p.views.size(); ++i) {
+    if (p.settings.quadrature == Quadrature::gauss)
+      detail::quadrature_image(*grid, p.kernel, p.geometry, p.views[i], ProjectOptions{},
+                               detail::quadrature_tolerance(p.options), p.threads,
+                               p.options.memory_limit, stack + p.offsets[i]);
+    else
+      detail::project_linear<T, S>(*grid, p.kernel, p.geometry, p.views[i], p.settings.period,
+                                   p.threads, p.options.memory_limit, stack + p.offsets[i]);
+  }
 }
 
 template <typename T, typename S>
 void adjoint_in(const Projector::Impl& p, const S* stack, S* volume) {
   detail::AdjointGrid<T> grid(p.geometry, p.settings, p.kernel, p.threads, p.options.memory_limit,
                               p.options.premultiply);
+  grid.tolerance = detail::quadrature_tolerance(p.options);
   for (std::size_t i = 0; i < p.views.size(); ++i)
     grid.add_adjoint(p.views[i], stack + p.offsets[i]);
   grid.finish(volume, true);

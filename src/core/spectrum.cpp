@@ -451,6 +451,7 @@ struct Spectrum::Impl {
                std::unique_ptr<detail::HartleyGrid<float>>,
                std::unique_ptr<detail::HartleyGrid<double>>>
       grid;
+  double quadrature_tolerance = 1e-3;  // Quadrature::gauss: the views' rules are made for it
 };
 
 double Spectrum::estimate_bytes(std::array<std::int64_t, 3> size, const Settings& s) {
@@ -503,6 +504,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                                              settings, impl_->threads, options);
   }
   impl_->target_error = detail::period_target(options);
+  impl_->quadrature_tolerance = detail::quadrature_tolerance(options);
   impl_->kernel_l1_cubed = std::pow(detail::kernel_l1(kernel), 3);
 }
 
@@ -513,8 +515,7 @@ Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
 Image Spectrum::project(const View& view, const ProjectOptions& options,
                         ProjectStats* stats) const {
   if (impl_->settings.quadrature == Quadrature::gauss) {
-    // The tolerance asked for, else the default's
-    const double tolerance = impl_->target_error > 0 ? impl_->target_error : 1e-3;
+    const double tolerance = impl_->quadrature_tolerance;
     const auto* single = std::get_if<std::unique_ptr<SpectrumGrid<float>>>(&impl_->grid);
     if (single)
       return detail::project_by_quadrature(**single, impl_->kernel, impl_->geometry, view, options,

@@ -101,23 +101,28 @@ void ImageTransform<T>::forward(const double* t1, const double* t2, const std::c
       std::fill(G, G + cells, std::complex<T>(0));
       const std::size_t j0 = n * s / slots, j1 = n * (s + 1) / slots;
       double p1[16], p2[16];
-      // One node's kernel spread onto the stored half l1 in [0, n1/2] of the periodic grid
-      const auto spread = [&](std::complex<T> z, double u1, double u2) {
-        const long a0 = footprint(u1, w_, k, p1), b0 = footprint(u2, w_, k, p2);
+      long d1[16], m1[16], d2[16], m2[16];
+      for (std::size_t j = j0; j < j1; ++j) {
+        // The node at t (value c) and its mirror at -t (value conj c) on the same taps negated,
+        // so that the periodic grid is exactly Hermitian; each kept where it falls in the stored
+        // half l1 in [0, n1/2]
+        const long a0 = footprint(t1[j] * n1_, w_, k, p1), b0 = footprint(t2[j] * n2_, w_, k, p2);
+        for (int i = 0; i < w_; ++i) {
+          d1[i] = wrap(a0 + i, n1_);
+          m1[i] = wrap(-(a0 + i), n1_);
+          d2[i] = wrap(b0 + i, n2_);
+          m2[i] = wrap(-(b0 + i), n2_);
+        }
+        const std::complex<T> z = c[j], zc = std::conj(c[j]);
         for (int i2 = 0; i2 < w_; ++i2) {
-          std::complex<T>* row = G + wrap(b0 + i2, n2_) * half;
-          const std::complex<T> zr = z * static_cast<T>(p2[i2]);
+          std::complex<T>* row = G + d2[i2] * half;
+          std::complex<T>* mirror = G + m2[i2] * half;
+          const std::complex<T> zr = z * static_cast<T>(p2[i2]), zm = zc * static_cast<T>(p2[i2]);
           for (int i1 = 0; i1 < w_; ++i1) {
-            const long l1 = wrap(a0 + i1, n1_);
-            if (l1 < half) row[l1] += zr * static_cast<T>(p1[i1]);
+            if (d1[i1] < half) row[d1[i1]] += zr * static_cast<T>(p1[i1]);
+            if (m1[i1] < half) mirror[m1[i1]] += zm * static_cast<T>(p1[i1]);
           }
         }
-      };
-      for (std::size_t j = j0; j < j1; ++j) {
-        const double u1 = t1[j] * n1_, u2 = t2[j] * n2_;
-        spread(c[j], u1, u2);
-        // The mirrored node -t (value conj c) reaches the stored half near t1 = 0 and 1/2
-        if (u1 < 0.5 * w_ + 1 || u1 > n1_ / 2 - 0.5 * w_ - 1) spread(std::conj(c[j]), -u1, -u2);
       }
     }
   });
@@ -187,6 +192,7 @@ template class ImageTransform<double>;
   template void ImageTransform<T>::adjoint(const P*, const double*, const double*, std::size_t,  \
                                            std::complex<T>*, int) const;
 FVR_IMAGE_TRANSFORM(float, float)
+FVR_IMAGE_TRANSFORM(float, double)
 FVR_IMAGE_TRANSFORM(double, float)
 FVR_IMAGE_TRANSFORM(double, double)
 #undef FVR_IMAGE_TRANSFORM

@@ -5,11 +5,15 @@
 // exact to the tolerance at any view of any volume. Internal.
 #pragma once
 
+#include <array>
+#include <complex>
 #include <cstddef>
+#include <vector>
 
 #include "fvr/filter.h"
 #include "fvr/image.h"
 #include "fvr/kernel.h"
+#include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "spectrum_grid.h"
@@ -22,6 +26,38 @@ struct QuadratureBudget {
   double rule = 0, image = 0;
 };
 QuadratureBudget quadrature_budget(double tolerance, bool single);
+
+// The tolerance a spectrum, projector or back-projection made with these options integrates its
+// views to: the one asked for, else the default's 1e-3.
+double quadrature_tolerance(const SpectrumOptions& options);
+
+// A view's nodes with what the forward multiplies the spectrum gathered at each by: its weight,
+// the voxel volume and the phase that moves the transform's origin from the centre voxel to the
+// image's centre pixel. Checks the memory `bytes_per_node` more per node would take (and the
+// image transform's) against `memory_limit` before making them.
+struct ViewNodes {
+  std::vector<Vec3> kappa;                   // index frequency, either sign of kappa_x
+  std::vector<double> t1, t2;                // cycles per pixel along e1, e2
+  std::vector<std::complex<double>> factor;  // weight x voxel volume x centring phase
+  std::size_t size() const { return factor.size(); }
+};
+ViewNodes view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre,
+                     const View& view, const QuadratureBudget& budget, double bytes_per_node,
+                     double transform_bytes, std::size_t memory_limit, int threads);
+
+// The projection of a view into `pixels` (height rows of width, float or double); returns the
+// number of nodes. Throws fvr::UsageError for options the rule does not have yet.
+template <typename T, typename P>
+std::size_t quadrature_image(const SpectrumGrid<T>& grid, const Kernel& kernel,
+                             const VolumeGeometry& geom, const View& view,
+                             const ProjectOptions& options, double tolerance, int threads,
+                             std::size_t memory_limit, P* pixels);
+
+// Its transpose: adds to `values` (one per node, to be spread at |kappa|) conj(factor) times the
+// image transform's adjoint, conjugated for mirrored nodes.
+template <typename T, typename P>
+void quadrature_adjoint(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
+                        const P* pixels, int threads, std::vector<std::complex<T>>& values);
 
 template <typename T>
 Image project_by_quadrature(const SpectrumGrid<T>& grid, const Kernel& kernel,
