@@ -1,6 +1,8 @@
 #include "quadrature/gauss_legendre.h"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -54,11 +56,17 @@ GaussLegendre compute(int n) {
 
 const GaussLegendre& gauss_legendre(int n) {
   FVR_CHECK(n >= 1, "Gauss-Legendre rule of " << n << " nodes");
+  // Looked up once per row of every view: the rules made so far are read without the lock
+  constexpr int kFast = 1 << 14;
+  static std::array<std::atomic<const GaussLegendre*>, kFast> fast{};
+  if (n < kFast)
+    if (const GaussLegendre* g = fast[n].load(std::memory_order_acquire)) return *g;
   static std::mutex mutex;
   static std::map<int, std::unique_ptr<GaussLegendre>> rules;
   std::lock_guard lock(mutex);
   auto& rule = rules[n];
   if (!rule) rule = std::make_unique<GaussLegendre>(compute(n));
+  if (n < kFast) fast[n].store(rule.get(), std::memory_order_release);
   return *rule;
 }
 

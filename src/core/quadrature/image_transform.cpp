@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <utility>
 
 #include "fvr/error.h"
 #include "fvr/spectrum.h"
@@ -12,6 +14,8 @@
 namespace fvr::detail {
 
 namespace {
+
+constexpr int kLanes = 16;  // the widest kernel's taps
 
 // Spreading width for a tolerance on a twice-fine grid: one more than its digits and a half
 // (FINUFFT's rule, error about 10^(1 - w) at beta = 2.30 w, is up to 2.5 times above eps
@@ -60,6 +64,32 @@ ImageTransform<T>::ImageTransform(int width, int height, double eps)
   for (int a = 0; a < width; ++a) deconv1_[a] = 1 / transform(double(a - width / 2) / n1_);
   deconv2_.resize(height);
   for (int b = 0; b < height; ++b) deconv2_[b] = 1 / transform(double(b - height / 2) / n2_);
+  // Tap i at offset sigma in [0, 1) weighs phi(i - w/2 + sigma): a polynomial of degree w + 1
+  // in y = 2 sigma - 1 (within a twentieth of 10^(1 - w) of the kernel), interpolated at the
+  // Chebyshev points and kept in powers of y for Horner's scheme, as FINUFFT evaluates its kernel
+  const int m = w_ + 2;
+  coef_.assign(static_cast<std::size_t>(m) * kLanes, 0);
+  for (int i = 0; i < w_; ++i) {
+    std::vector<double> cheb(m, 0), tk(m, 0), tk1(m, 0), tk2(m, 0);
+    for (int j = 0; j < m; ++j) {
+      const double y = std::cos(std::numbers::pi * (j + 0.5) / m);
+      const double f = kernel(i - 0.5 * w_ + 0.5 * (y + 1));
+      for (int k = 0; k < m; ++k)
+        cheb[k] += (k == 0 ? 1.0 : 2.0) / m * f * std::cos(std::numbers::pi * k * (j + 0.5) / m);
+    }
+    // sum_k cheb_k T_k(y) in powers of y (T_k by its recurrence)
+    tk2[0] = 1;             // T_0
+    if (m > 1) tk1[1] = 1;  // T_1
+    for (int p = 0; p < m; ++p) coef_[p * kLanes + i] += cheb[0] * tk2[p];
+    if (m > 1)
+      for (int p = 0; p < m; ++p) coef_[p * kLanes + i] += cheb[1] * tk1[p];
+    for (int k = 2; k < m; ++k) {
+      for (int p = 0; p < m; ++p) tk[p] = (p > 0 ? 2 * tk1[p - 1] : 0) - tk2[p];
+      for (int p = 0; p < m; ++p) coef_[p * kLanes + i] += cheb[k] * tk[p];
+      tk2 = tk1;
+      tk1 = tk;
+    }
+  }
   FftwArray<std::complex<T>> half(static_cast<std::size_t>(n2_) * (n1_ / 2 + 1));
   FftwArray<T> real(static_cast<std::size_t>(n2_) * n1_);
   c2r_ = Plan<T>("the image's transform",
@@ -68,19 +98,147 @@ ImageTransform<T>::ImageTransform(int width, int height, double eps)
                  [&] { return Fftw<T>::r2c_2d(int(n2_), int(n1_), real.data(), half.data()); });
 }
 
-namespace {
-
-// The footprint of a node at fine-grid position u along one axis: first index and weights.
-template <typename K>
-long footprint(double u, int w, const K& kernel, double* phi) {
-  const long l0 = static_cast<long>(std::ceil(u - 0.5 * w));
-  for (int i = 0; i < w; ++i) phi[i] = kernel(l0 + i - u);
-  return l0;
+template <typename T>
+std::unique_ptr<typename ImageTransform<T>::Buffers> ImageTransform<T>::take(int slots) const {
+  std::unique_ptr<Buffers> b;
+  {
+    std::lock_guard lock(pool_mutex_);
+    if (!pool_.empty()) {
+      b = std::move(pool_.back());
+      pool_.pop_back();
+    }
+  }
+  if (!b) {
+    b = std::make_unique<Buffers>();
+    b->real = FftwArray<T>(static_cast<std::size_t>(n2_) * n1_);
+  }
+  while (static_cast<int>(b->grids.size()) < slots)
+    b->grids.emplace_back(static_cast<std::size_t>(n2_) * (n1_ / 2 + 1));
+  return b;
 }
+
+template <typename T>
+void ImageTransform<T>::give(std::unique_ptr<Buffers> b) const {
+  std::lock_guard lock(pool_mutex_);
+  if (pool_.size() < 2) pool_.push_back(std::move(b));
+}
+
+namespace {
 
 inline long wrap(long l, long n) {
   l %= n;
   return l < 0 ? l + n : l;
+}
+
+// The kernel's W weights at grid position u (Horner's scheme on all lanes at once): the first
+// tap l0 = ceil(u - W/2), then phi(l0 + i - u).
+template <int W>
+[[gnu::always_inline]] inline long kernel_weights(const double* coef, double u, double* phi) {
+  const long l0 = static_cast<long>(std::ceil(u - 0.5 * W));
+  const double y = 2 * (static_cast<double>(l0) - u + 0.5 * W) - 1;
+  double acc[W];
+  for (int i = 0; i < W; ++i) acc[i] = coef[(W + 1) * kLanes + i];
+  for (int k = W; k >= 0; --k)
+    for (int i = 0; i < W; ++i) acc[i] = acc[i] * y + coef[k * kLanes + i];
+  for (int i = 0; i < W; ++i) phi[i] = acc[i];
+  return l0;
+}
+
+// Nodes [j0, j1) spread onto the stored half (n2 rows of n1/2 + 1) of the periodic grid: each
+// node at t (value c) and its mirror at -t (value conj c) on the node's taps negated, so that
+// the grid is exactly Hermitian; each kept where it falls in the stored half. A row's nodes
+// share their t2 and its weights.
+template <int W, typename T>
+void spread_nodes(const double* coef, long n1, long n2, const double* t1, const double* t2,
+                  const std::complex<T>* c, std::size_t j0, std::size_t j1, std::complex<T>* G) {
+  const long half = n1 / 2 + 1;
+  double p1[W], p2[W] = {};
+  long b0 = 0, rows[W] = {};
+  double last_t2 = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t j = j0; j < j1; ++j) {
+    if (!(t2[j] == last_t2)) {
+      last_t2 = t2[j];
+      b0 = kernel_weights<W>(coef, t2[j] * n2, p2);
+      for (int i = 0; i < W; ++i) rows[i] = wrap(b0 + i, n2) * half;
+    }
+    const long a0 = kernel_weights<W>(coef, t1[j] * n1, p1);
+    const std::complex<T> z = c[j];
+    if (a0 >= 1 && a0 + W < half - 1) {
+      // Inside the stored half, its mirror outside it: one contiguous run per row
+      T q1[2 * W];
+      for (int i = 0; i < W; ++i) q1[2 * i] = q1[2 * i + 1] = static_cast<T>(p1[i]);
+      for (int i2 = 0; i2 < W; ++i2) {
+        T* row = reinterpret_cast<T*>(G + rows[i2] + a0);
+        const T re = z.real() * static_cast<T>(p2[i2]), im = z.imag() * static_cast<T>(p2[i2]);
+        for (int i = 0; i < 2 * W; i += 2) {
+          row[i] += re * q1[i];
+          row[i + 1] += im * q1[i + 1];
+        }
+      }
+      continue;
+    }
+    long d1[W], m1[W], m2[W];
+    for (int i = 0; i < W; ++i) {
+      d1[i] = wrap(a0 + i, n1);
+      m1[i] = wrap(-(a0 + i), n1);
+      m2[i] = wrap(-(b0 + i), n2) * half;
+    }
+    const std::complex<T> zc = std::conj(z);
+    for (int i2 = 0; i2 < W; ++i2) {
+      std::complex<T>* row = G + rows[i2];
+      std::complex<T>* mirror = G + m2[i2];
+      const std::complex<T> zr = z * static_cast<T>(p2[i2]), zm = zc * static_cast<T>(p2[i2]);
+      for (int i1 = 0; i1 < W; ++i1) {
+        if (d1[i1] < half) row[d1[i1]] += zr * static_cast<T>(p1[i1]);
+        if (m1[i1] < half) mirror[m1[i1]] += zm * static_cast<T>(p1[i1]);
+      }
+    }
+  }
+}
+
+// The transpose: each node's kernel-weighted sum of Y over its taps, Y(l) for l1 beyond the
+// stored half read as conj Y(-l) (the image is real), times 2.
+template <int W, typename T>
+void interpolate_nodes(const double* coef, long n1, long n2, const double* t1, const double* t2,
+                       const std::complex<T>* Y, std::size_t j0, std::size_t j1,
+                       std::complex<T>* out) {
+  const long half = n1 / 2 + 1;
+  double p1[W], p2[W];
+  for (std::size_t j = j0; j < j1; ++j) {
+    const long a0 = kernel_weights<W>(coef, t1[j] * n1, p1);
+    const long b0 = kernel_weights<W>(coef, t2[j] * n2, p2);
+    std::complex<double> sum = 0;
+    for (int i2 = 0; i2 < W; ++i2) {
+      const long l2 = wrap(b0 + i2, n2);
+      std::complex<double> rs = 0;
+      for (int i1 = 0; i1 < W; ++i1) {
+        const long l1 = wrap(a0 + i1, n1);
+        const std::complex<double> y =
+            l1 < half ? std::complex<double>(Y[l2 * half + l1])
+                      : std::conj(std::complex<double>(Y[wrap(-l2, n2) * half + (n1 - l1)]));
+        rs += p1[i1] * y;
+      }
+      sum += p2[i2] * rs;
+    }
+    out[j] = std::complex<T>(2.0 * sum);
+  }
+}
+
+template <typename T>
+using SpreadNodes = void (*)(const double*, long, long, const double*, const double*,
+                             const std::complex<T>*, std::size_t, std::size_t, std::complex<T>*);
+template <typename T>
+using InterpolateNodes = SpreadNodes<T>;
+
+// The functions compiled for width w (2 to 16).
+template <typename T>
+std::pair<SpreadNodes<T>, InterpolateNodes<T>> node_functions(int w) {
+  std::pair<SpreadNodes<T>, InterpolateNodes<T>> f{nullptr, nullptr};
+  [&]<int... Ws>(std::integer_sequence<int, Ws...>) {
+    ((w == Ws + 2 ? (f = {&spread_nodes<Ws + 2, T>, &interpolate_nodes<Ws + 2, T>}, 0) : 0), ...);
+  }
+  (std::make_integer_sequence<int, 15>{});
+  return f;
 }
 
 }  // namespace
@@ -92,43 +250,19 @@ void ImageTransform<T>::forward(const double* t1, const double* t2, const std::c
   threads = threads > 0 ? threads : hardware_threads();
   const long half = n1_ / 2 + 1, cells = n2_ * half;
   const int slots = static_cast<int>(std::min<std::size_t>(threads, std::max<std::size_t>(n, 1)));
-  std::vector<FftwArray<std::complex<T>>> grids;
-  for (int s = 0; s < slots; ++s) grids.emplace_back(static_cast<std::size_t>(cells));
-  const auto k = [this](double z) { return kernel(z); };
+  std::unique_ptr<Buffers> buffers = take(slots);
+  auto& grids = buffers->grids;
   parallel_for(slots, slots, [&](std::int64_t s0, std::int64_t s1) {
     for (std::int64_t s = s0; s < s1; ++s) {
       std::complex<T>* G = grids[s].data();
       std::fill(G, G + cells, std::complex<T>(0));
       const std::size_t j0 = n * s / slots, j1 = n * (s + 1) / slots;
-      double p1[16], p2[16];
-      long d1[16], m1[16], d2[16], m2[16];
-      for (std::size_t j = j0; j < j1; ++j) {
-        // The node at t (value c) and its mirror at -t (value conj c) on the same taps negated,
-        // so that the periodic grid is exactly Hermitian; each kept where it falls in the stored
-        // half l1 in [0, n1/2]
-        const long a0 = footprint(t1[j] * n1_, w_, k, p1), b0 = footprint(t2[j] * n2_, w_, k, p2);
-        for (int i = 0; i < w_; ++i) {
-          d1[i] = wrap(a0 + i, n1_);
-          m1[i] = wrap(-(a0 + i), n1_);
-          d2[i] = wrap(b0 + i, n2_);
-          m2[i] = wrap(-(b0 + i), n2_);
-        }
-        const std::complex<T> z = c[j], zc = std::conj(c[j]);
-        for (int i2 = 0; i2 < w_; ++i2) {
-          std::complex<T>* row = G + d2[i2] * half;
-          std::complex<T>* mirror = G + m2[i2] * half;
-          const std::complex<T> zr = z * static_cast<T>(p2[i2]), zm = zc * static_cast<T>(p2[i2]);
-          for (int i1 = 0; i1 < w_; ++i1) {
-            if (d1[i1] < half) row[d1[i1]] += zr * static_cast<T>(p1[i1]);
-            if (m1[i1] < half) mirror[m1[i1]] += zm * static_cast<T>(p1[i1]);
-          }
-        }
-      }
+      node_functions<T>(w_).first(coef_.data(), n1_, n2_, t1, t2, c, j0, j1, G);
     }
   });
   for (int s = 1; s < slots; ++s)
     for (long i = 0; i < cells; ++i) grids[0][i] += grids[s][i];
-  FftwArray<T> real(static_cast<std::size_t>(n2_) * n1_);
+  FftwArray<T>& real = buffers->real;
   {
     FftwThreads ft(threads);
     Fftw<T>::execute_c2r(c2r_.get(), grids[0].data(), real.data());
@@ -139,6 +273,7 @@ void ImageTransform<T>::forward(const double* t1, const double* t2, const std::c
       pixels[static_cast<std::size_t>(b) * width_ + a] =
           static_cast<P>(row[wrap(a - width_ / 2, n1_)] * deconv1_[a] * deconv2_[b]);
   }
+  give(std::move(buffers));
 }
 
 template <typename T>
@@ -160,27 +295,10 @@ void ImageTransform<T>::adjoint(const P* pixels, const double* t1, const double*
     FftwThreads ft(threads);
     Fftw<T>::execute_r2c(r2c_.get(), real.data(), Y.data());
   }
-  const auto k = [this](double z) { return kernel(z); };
+  const auto interpolate = node_functions<T>(w_).second;
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
-    double p1[16], p2[16];
-    for (std::int64_t j = j0; j < j1; ++j) {
-      const long a0 = footprint(t1[j] * n1_, w_, k, p1), b0 = footprint(t2[j] * n2_, w_, k, p2);
-      std::complex<double> sum = 0;
-      for (int i2 = 0; i2 < w_; ++i2) {
-        const long l2 = wrap(b0 + i2, n2_);
-        std::complex<double> rs = 0;
-        for (int i1 = 0; i1 < w_; ++i1) {
-          const long l1 = wrap(a0 + i1, n1_);
-          // Y(l) for l1 beyond the stored half is conj Y(-l) (the image is real)
-          const std::complex<double> y =
-              l1 < half ? std::complex<double>(Y[l2 * half + l1])
-                        : std::conj(std::complex<double>(Y[wrap(-l2, n2_) * half + (n1_ - l1)]));
-          rs += p1[i1] * y;
-        }
-        sum += p2[i2] * rs;
-      }
-      c[j] = std::complex<T>(2.0 * sum);
-    }
+    interpolate(coef_.data(), n1_, n2_, t1, t2, Y.data(), static_cast<std::size_t>(j0),
+                static_cast<std::size_t>(j1), c);
   });
 }
 

@@ -12,6 +12,8 @@
 #include <array>
 #include <complex>
 #include <cstddef>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include "fft.h"
@@ -39,12 +41,22 @@ class ImageTransform {
   static double bytes(int width, int height, double eps, int threads);
 
  private:
+  // The grids of one application, reused: fresh pages cost more than the spreading
+  struct Buffers {
+    std::vector<FftwArray<std::complex<T>>> grids;  // one per thread
+    FftwArray<T> real;
+  };
+  std::unique_ptr<Buffers> take(int slots) const;
+  void give(std::unique_ptr<Buffers> b) const;
   double kernel(double z) const;
   int width_, height_, w_;
   double beta_;
   long n1_, n2_;
   std::vector<double> deconv1_, deconv2_;  // 1 / the kernel's transform at each pixel offset
+  std::vector<double> coef_;  // (w + 2) powers x 16 lanes: each tap's polynomial (kernel_weights)
   Plan<T> c2r_, r2c_;
+  mutable std::mutex pool_mutex_;
+  mutable std::vector<std::unique_ptr<Buffers>> pool_;
 };
 
 }  // namespace fvr::detail
