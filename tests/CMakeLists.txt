@@ -22,6 +22,12 @@ function(fvr_test name)
                        ENVIRONMENT "FVR_CACHE_DIR=${CMAKE_BINARY_DIR}/no-fftw-cache")
 endfunction()
 
+# A suite that holds for both quadratures runs a second time under the Gauss rule ("gauss.")
+function(fvr_also_gauss name)
+  gtest_discover_tests(${name} TEST_PREFIX "gauss." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "FVR_CACHE_DIR=${CMAKE_BINARY_DIR}/no-fftw-cache;FVR_TEST_QUADRATURE=gauss")
+endfunction()
+
 include(GoogleTest)
 # The core includes nothing but the standard library and FFTW; io and the server never the CLI.
 add_test(NAME Layers COMMAND bash ${CMAKE_SOURCE_DIR}/tests/check_layers.sh ${CMAKE_SOURCE_DIR})
@@ -37,6 +43,9 @@ fvr_test(slab_test slab_test.cpp)
 target_link_libraries(slab_test PRIVATE PkgConfig::FFTW3)
 fvr_test(gather_test gather_test.cpp)
 fvr_test(quadrature_test quadrature_test.cpp)
+foreach(t projection_test filter_test energy_test lighting_test)
+  fvr_also_gauss(${t})
+endforeach()
 target_link_libraries(quadrature_test PRIVATE PkgConfig::FFTW3)
 target_include_directories(quadrature_test PRIVATE ${CMAKE_SOURCE_DIR}/src/core)
 set_source_files_properties(quadrature_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)

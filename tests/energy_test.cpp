@@ -5,12 +5,13 @@
 #include "blob_cases.h"
 #include "fvr/error.h"
 #include "fvr/spectrum.h"
+#include "random_geometry.h"
 
 using namespace fvr;
 
 TEST(EnergyThreshold, ZeroIsExact) {
   const auto c = cases::blob_cases()[0];
-  const Spectrum sp(sample_blobs(c.blobs, c.grid));
+  const Spectrum sp(sample_blobs(c.blobs, c.grid), fvr::test_support::test_spectrum_options());
   const View view = resolve_view(c.views[1], c.grid);
   ProjectOptions opt;
   opt.energy_threshold = 0;
@@ -25,7 +26,7 @@ namespace {
 
 void check_thresholds(int width) {
   const auto c = cases::blob_cases()[0];
-  SpectrumOptions so;
+  SpectrumOptions so = fvr::test_support::test_spectrum_options();
   so.kernel_width = width;
   const Spectrum sp(sample_blobs(c.blobs, c.grid), so);
   const View view = resolve_view(c.views[1], c.grid);
@@ -58,7 +59,7 @@ TEST(EnergyThreshold, SkipsMoreAndErrsMoreWithinTheBound) {
 }
 
 TEST(EnergyThreshold, RejectsBadFractions) {
-  const Spectrum sp(blob_phantom(32));
+  const Spectrum sp(blob_phantom(32), fvr::test_support::test_spectrum_options());
   const View view = resolve_view({}, sp.geometry());
   for (double t : {-0.1, 1.0, 2.0}) {
     ProjectOptions opt;

@@ -86,7 +86,7 @@ TEST(Lighting, DepthCueMatchesClosedForm) {
 }
 
 TEST(Lighting, DepthCueMatchesClosedFormAtTolerance1e4) {
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.tolerance = 1e-4;
   const double e = worst_lit_error(opt, cue(1));
   EXPECT_LE(e, 1e-4);
@@ -97,7 +97,7 @@ TEST(Lighting, DepthCueAtARunTimeWidth) {
   // Width 12: the derivative's gathers of the resampler that reads the width at run time
   // (width_dispatch.h), in both precisions
   for (Precision p : {Precision::single, Precision::double_}) {
-    SpectrumOptions opt;
+    SpectrumOptions opt = fvr::test_support::test_spectrum_options();
     opt.kernel_width = 12;
     opt.precision = p;
     const double e = worst_lit_error(opt, cue(1));
@@ -109,7 +109,7 @@ TEST(Lighting, DepthCueAtARunTimeWidth) {
 TEST(Lighting, ShadingMatchesClosedForm) {
   EXPECT_LE(worst_lit_error({}, shade({1, -2, 0.5}, 0.3)), 1e-3);
   EXPECT_LE(worst_lit_error({}, shade({-0.2, 0.4, 1}, 0, 0.8)), 1e-3);
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.tolerance = 1e-4;
   const double e = worst_lit_error(opt, shade({0.3, 1, -1}, 0.25, 1));
   EXPECT_LE(e, 1e-4);
@@ -117,7 +117,7 @@ TEST(Lighting, ShadingMatchesClosedForm) {
 }
 
 TEST(Lighting, DoublePrecision) {
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.precision = Precision::double_;
   opt.tolerance = 1e-5;
   EXPECT_LE(worst_lit_error(opt, shade({1, 1, 1}, 0.5, 0.7)), 2e-5);
@@ -135,7 +135,7 @@ TEST(Lighting, AxisViewsAreExactWeightedVoxelSums) {
   const double D = 0.5 * std::sqrt(20.0 * 20 + 15.0 * 15 + 25.5 * 25.5);
   for (auto [tolerance, bound] : {std::pair{1e-3, 1e-3}, std::pair{1e-4, 3e-4}})
     for (int sign : {1, -1}) {
-      SpectrumOptions opt;
+      SpectrumOptions opt = fvr::test_support::test_spectrum_options();
       opt.tolerance = tolerance;
       const Spectrum sp(v, opt);
       const View view = cases::axis_view(v, 2, sign);
@@ -164,6 +164,8 @@ TEST(Lighting, ShadedAxisViewsAreTheDerivativeOfTheVoxelSums) {
   // the shaded view is A P - (1 - A) h d_l P with d_l the band-limited derivative of P over the
   // period L (a direct DFT of P zero-extended to L; on the Nyquist lines the two sides' factors
   // average, so their derivative terms cancel). The light lies in the image plane.
+  if (fvr::test_support::quadrature_under_test() == Quadrature::gauss)
+    GTEST_SKIP() << "the lattice's period: the truth is the voxel sums' DFT over it";
   Volume v({12, 12, 12}, {1, 1, 1}, {1, -2, 3});
   Rng r(9);
   for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
@@ -235,7 +237,7 @@ TEST(Lighting, RandomGeometryMatchesClosedForm) {
     const auto seed = static_cast<unsigned>(r.integer(1, 1 << 30));
     const auto count = static_cast<int>(r.integer(1, 5));
     const auto blobs = random_blobs(g, count, seed, anisotropic);
-    SpectrumOptions opt;
+    SpectrumOptions opt = fvr::test_support::test_spectrum_options();
     opt.tolerance = r.chance(0.5) ? 1e-3 : 1e-4;
     const bool dbl = r.chance(0.3);
     if (dbl) opt.precision = Precision::double_;
@@ -272,7 +274,7 @@ TEST(Lighting, RandomGeometryMatchesClosedForm) {
 
 TEST(Lighting, BadRequestsAreUsageErrors) {
   const auto c = cases::blob_cases()[0];
-  const Spectrum sp(sample_blobs(c.blobs, c.grid));
+  const Spectrum sp(sample_blobs(c.blobs, c.grid), fvr::test_support::test_spectrum_options());
   const View view = resolve_view(c.views[0], c.grid);
   ProjectOptions po;
   po.lighting.depth_cue = 1.5;
@@ -284,7 +286,7 @@ TEST(Lighting, BadRequestsAreUsageErrors) {
   po.lighting = cue(0.5);
   po.energy_threshold = 0.01;
   EXPECT_THROW(sp.project(view, po), UsageError);
-  SpectrumOptions hartley;
+  SpectrumOptions hartley;  // the lattice's (the quadrature has no Hartley path)
   hartley.transform = Transform::hartley;
   const Spectrum hs(sample_blobs(c.blobs, c.grid), hartley);
   ProjectOptions lit;
@@ -293,7 +295,7 @@ TEST(Lighting, BadRequestsAreUsageErrors) {
   po.lighting = shade({1e-200, 0, 0}, 0.5);  // a length that squares to zero
   po.energy_threshold = 0;
   EXPECT_THROW(sp.project(view, po), UsageError);
-  SpectrumOptions nearest;
+  SpectrumOptions nearest = fvr::test_support::test_spectrum_options();
   nearest.kernel = KernelType::nearest;
   const Spectrum ns(sample_blobs(c.blobs, c.grid), nearest);
   EXPECT_THROW(ns.project(view, lit), UsageError);  // no derivative to gather

@@ -8,6 +8,7 @@
 #include "blob_cases.h"
 #include "fvr/error.h"
 #include "fvr/spectrum.h"
+#include "random_geometry.h"
 
 using namespace fvr;
 
@@ -41,19 +42,19 @@ TEST(Projection, BlobsDefaultSettings) {
 }
 
 TEST(Projection, BlobsTolerance1e4) {
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.tolerance = 1e-4;
   EXPECT_LE(worst_blob_error(opt), 1e-4);
 }
 
 TEST(Projection, BlobsTolerance1e5) {
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.tolerance = 1e-5;
   EXPECT_LE(worst_blob_error(opt), 2e-5);
 }
 
 TEST(Projection, BlobsDoublePrecisionReachesFloatVoxelLimit) {
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.kernel_width = 9;
   opt.precision = Precision::double_;
   EXPECT_LE(worst_blob_error(opt), 5e-7);
@@ -61,7 +62,7 @@ TEST(Projection, BlobsDoublePrecisionReachesFloatVoxelLimit) {
 
 TEST(Projection, TrilinearIsWorseThanKaiserBessel) {
   // The paper's section 5.2.4 example kernel, premultiplied: usable but not below a grey level.
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.kernel = KernelType::trilinear;
   const double e = worst_blob_error(opt);
   EXPECT_LE(e, 2e-2);
@@ -72,11 +73,11 @@ TEST(Projection, AxisAlignedViewsAreExactVoxelSums) {
   // Not band-limited, non-zero borders: exact only because the period is whole pixels and
   // pixel centres sit on voxel centres.
   const Volume v = random_volume({19, 24, 13}, {1, 1, 1}, 3);
-  const Spectrum def(v);
-  SpectrumOptions coarse;
+  const Spectrum def(v, fvr::test_support::test_spectrum_options());
+  SpectrumOptions coarse = fvr::test_support::test_spectrum_options();
   coarse.tolerance = 1e-3;
   const Spectrum tol3(v, coarse);
-  SpectrumOptions fine;
+  SpectrumOptions fine = fvr::test_support::test_spectrum_options();
   fine.tolerance = 1e-5;
   const Spectrum tight(v, fine);
   for (int axis = 0; axis < 3; ++axis)
@@ -93,7 +94,7 @@ TEST(Projection, AxisAlignedViewsAreExactVoxelSums) {
 TEST(Projection, AnisotropicVoxelsAlongTheRay) {
   // Spacing 2.5 along y: the voxel sum is scaled by the spacing along the ray.
   const Volume v = random_volume({16, 11, 14}, {1, 2.5, 1}, 8);
-  const Spectrum sp(v);
+  const Spectrum sp(v, fvr::test_support::test_spectrum_options());
   EXPECT_LE(axis_error(sp, v, 1, 1), 1e-3);
 }
 
@@ -103,7 +104,7 @@ TEST(Projection, EvenImageCentreLiesBetweenPixels) {
   GaussianBlob b;
   b.mean = g.center();
   b.covariance.m = {{{9, 0, 0}, {0, 9, 0}, {0, 0, 9}}};
-  const Spectrum sp(sample_blobs({b}, g));
+  const Spectrum sp(sample_blobs({b}, g), fvr::test_support::test_spectrum_options());
   ViewRequest req;
   req.width = 20;
   req.height = 20;
@@ -120,7 +121,7 @@ TEST(Projection, RowsGoDownTheUpVector) {
   up.mean = g.center() + Vec3{0, 0, 10};
   right.mean = g.center() + Vec3{10, 0, 0};
   up.covariance.m = right.covariance.m = {{{6, 0, 0}, {0, 6, 0}, {0, 0, 6}}};
-  const Spectrum sp(sample_blobs({up, right}, g));
+  const Spectrum sp(sample_blobs({up, right}, g), fvr::test_support::test_spectrum_options());
   const Image img = sp.project(resolve_view({}, g));
   // Pixel centres: column a at x = a - 19.5 + 19.5, row b at z = 19.5 - b + ... (default view).
   EXPECT_GT(img.at(20, 10), 10 * img.at(20, 29));  // top row band bright
@@ -128,14 +129,14 @@ TEST(Projection, RowsGoDownTheUpVector) {
 }
 
 TEST(Projection, RejectsEmptyImage) {
-  const Spectrum sp(blob_phantom(32));
+  const Spectrum sp(blob_phantom(32), fvr::test_support::test_spectrum_options());
   View v = resolve_view({}, sp.geometry());
   v.width = 0;
   EXPECT_THROW(sp.project(v), UsageError);
 }
 
 TEST(Projection, RefusesHugeImageBeforeAllocating) {
-  const Spectrum sp(blob_phantom(32));
+  const Spectrum sp(blob_phantom(32), fvr::test_support::test_spectrum_options());
   View v = resolve_view({}, sp.geometry());
   v.width = 2000000;
   v.height = 2000000;
@@ -161,7 +162,7 @@ TEST(Projection, CoarsePixelsLowPassInsteadOfAliasing) {
         v.at(i, j, k) = static_cast<float>(std::cos(2 * M_PI * 0.4 * (i - c)) *
                                            std::exp(-r2 / (2 * sigma * sigma)));
       }
-  const Spectrum sp(v);
+  const Spectrum sp(v, fvr::test_support::test_spectrum_options());
   ViewRequest req;
   req.pixel_spacing = 1;
   const Image fine = sp.project(resolve_view(req, g));

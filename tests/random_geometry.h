@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <random>
+#include <string>
 
 #include "fvr/geometry.h"
 #include "fvr/spectrum.h"
@@ -19,6 +20,18 @@ namespace fvr::test_support {
 inline long env_or(const char* name, long fallback) {
   const char* v = std::getenv(name);
   return v && *v ? std::strtol(v, nullptr, 10) : fallback;
+}
+
+// The quadrature the suites that hold for both run under: FVR_TEST_QUADRATURE=gauss (ctest
+// runs them once each way, the second time with the prefix "gauss."), else the lattice.
+inline Quadrature quadrature_under_test() {
+  const char* q = std::getenv("FVR_TEST_QUADRATURE");
+  return q && std::string(q) == "gauss" ? Quadrature::gauss : Quadrature::lattice;
+}
+inline SpectrumOptions test_spectrum_options() {
+  SpectrumOptions o;
+  o.quadrature = quadrature_under_test();
+  return o;
 }
 
 struct Rng {

@@ -117,6 +117,41 @@ TEST_F(TomographyCli, BackprojectIsTheAdjointOfRenderThroughFiles) {
   }
 }
 
+// The same through files for a noise volume (energy up to the Nyquist faces, where the lattice's
+// period grows with the data and its stacks are no linear map) under the Gauss quadrature, with
+// its default tolerance: one linear map and its adjoint, to the float files' rounding.
+TEST_F(TomographyCli, GaussBackprojectIsTheAdjointOfRenderOfNoise) {
+  const Volume x = random_volume({21, 18, 23}, {1, 1.25, 0.8}, 5);
+  fvr::io::write_volume(x, path("noise.nrrd"));
+  const Result ax = run("render -q " + path("noise.nrrd") +
+                        " --quadrature gauss --random-views 3 --seed 4 --size 19x23 --stack " +
+                        path("ax.nrrd") + " --geometry " + path("v.json"));
+  ASSERT_EQ(ax.status, 0) << ax.output;
+  const auto y = random_stack(3, 19, 23, 0.8, 6);
+  fvr::io::write_stack(y, path("y.nrrd"));
+  const Result aty =
+      run("backproject -q " + path("y.nrrd") + " --geometry " + path("v.json") + " --like " +
+          path("noise.nrrd") + " --quadrature gauss -o " + path("aty.nrrd"));
+  ASSERT_EQ(aty.status, 0) << aty.output;
+  const auto axs = fvr::io::read_stack(path("ax.nrrd"), kGiB);
+  const Volume atys = fvr::io::read_volume(path("aty.nrrd"), kGiB);
+  double lhs = 0, rhs = 0, nax = 0, ny = 0;
+  for (std::size_t v = 0; v < y.size(); ++v)
+    for (std::size_t i = 0; i < y[v].pixels.size(); ++i) {
+      lhs += double(axs[v].pixels[i]) * y[v].pixels[i];
+      nax += double(axs[v].pixels[i]) * axs[v].pixels[i];
+      ny += double(y[v].pixels[i]) * y[v].pixels[i];
+    }
+  double nx = 0, naty = 0;
+  for (std::size_t i = 0; i < x.data.size(); ++i) {
+    rhs += double(x.data[i]) * atys.data[i];
+    nx += double(x.data[i]) * x.data[i];
+    naty += double(atys.data[i]) * atys.data[i];
+  }
+  const double scale = std::max(std::sqrt(nax * ny), std::sqrt(nx * naty));
+  EXPECT_LT(std::abs(lhs - rhs) / scale, 1e-6) << lhs << " " << rhs;
+}
+
 TEST_F(TomographyCli, BackprojectNeedsAGrid) {
   fvr::io::write_stack(random_stack(1, 4, 4, 1, 1), path("y.nrrd"));
   std::ofstream(path("v.json"))

@@ -500,7 +500,7 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--quadrature", args->quadrature,
                   "lattice (default: a period grown for the tolerance) or gauss (Gauss-Legendre "
                   "nodes over the slice, exact to the tolerance at a cost set by the geometry; "
-                  "plain Fourier views)")
+                  "Fourier views)")
       ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd->add_option("--view-dir", args->view_dir, "Direction rays travel, X,Y,Z (default 0,1,0)");
   cmd->add_option("--up", args->up, "Up vector X,Y,Z (default 0,0,1)");

@@ -118,7 +118,7 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
     // The transpose of quadrature_image on the same nodes
     const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
     const ViewNodes nodes =
-        view_nodes(geom, grid.centre, view, budget, sizeof(std::complex<T>) + sizeof(SliceSample),
+        view_nodes(geom, grid.centre, view, ProjectOptions{}, budget, sizeof(std::complex<T>) + sizeof(SliceSample),
                    ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
                    memory_limit, threads);
     std::vector<std::complex<T>> values;

@@ -26,11 +26,11 @@ struct SliceLighting {
   double ambient = 1, g1 = 0, g2 = 0;
 
   template <typename T>
-  std::complex<T> combine(std::complex<T> phi, std::complex<T> dphi, long k1, long k2) const {
+  std::complex<T> combine(std::complex<T> phi, std::complex<T> dphi, double k1, double k2) const {
     std::complex<T> v(static_cast<T>(a0) * phi.real() - static_cast<T>(a1) * dphi.imag(),
                       static_cast<T>(a0) * phi.imag() + static_cast<T>(a1) * dphi.real());
     if (shaded) {
-      const T g = static_cast<T>(g1 * static_cast<double>(k1) + g2 * static_cast<double>(k2));
+      const T g = static_cast<T>(g1 * k1 + g2 * k2);
       const T a = static_cast<T>(ambient);
       v = {a * v.real() - g * v.imag(), a * v.imag() + g * v.real()};
     }

@@ -6,11 +6,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <numbers>
 #include <string>
 #include <tuple>
 #include <vector>
 
 #include "fvr/error.h"
+#include "fvr/filter.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
 #include "gather.h"
@@ -18,6 +20,8 @@
 #include "quadrature/slice_region.h"
 #include "quadrature/slice_rule.h"
 #include "slice_geometry.h"
+#include "slice_lighting.h"
+#include "slice_options.h"
 #include "taps.h"
 #include "width_dispatch.h"
 
@@ -35,19 +39,45 @@ QuadratureBudget quadrature_budget(double tolerance, bool single) {
 
 namespace {
 
-template <typename T>
-using NodeFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const Vec3*, std::size_t,
-                        std::complex<T>*);
+// What the gather of a view's nodes reads besides the spectrum.
+struct NodeQuery {
+  const Vec3* kappa;
+  const double *k1, *k2;       // world frequency (the shading's gradient term)
+  const unsigned char* skip;   // energy thresholding: nodes left zero; null: none
+  const SliceLighting* light;  // depth cueing and shading; null: none
+};
 
-// The spectrum at nodes of index frequency kappa (either sign of kappa_x: the mirrored half is
-// the conjugate of the stored one).
-template <int W, typename T>
+template <typename T>
+using NodeFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const NodeQuery&, std::size_t,
+                        std::size_t, std::complex<T>*);
+
+// The spectrum at nodes [j0, j1) of index frequency kappa (either sign of kappa_x: the mirrored
+// half is the conjugate of the stored one, its derivative the negated conjugate), lit where
+// asked: the same combination of value and derivative as the lattice's samples.
+template <int W, typename T, bool Lit>
 FVR_TARGET_CLONES void gather_nodes(const SpectrumGrid<T>& G, const TapTables<T>& taps,
-                                    const Vec3* kappa, std::size_t n, std::complex<T>* out) {
-  for (std::size_t j = 0; j < n; ++j) {
-    const bool mirrored = kappa[j].x < 0;
-    const std::complex<T> v = interpolate_w<W>(G, taps, mirrored ? -kappa[j] : kappa[j]);
-    out[j] = mirrored ? std::conj(v) : v;
+                                    const NodeQuery& q, std::size_t j0, std::size_t j1,
+                                    std::complex<T>* out) {
+  for (std::size_t j = j0; j < j1; ++j) {
+    if (q.skip && q.skip[j]) {
+      out[j] = 0;
+      continue;
+    }
+    const bool mirrored = q.kappa[j].x < 0;
+    const Vec3 kappa = mirrored ? -q.kappa[j] : q.kappa[j];
+    if constexpr (Lit) {
+      std::complex<T> dv = 0;
+      std::complex<T> v = q.light->cued ? interpolate_dw<W>(G, taps, kappa, q.light->delta, dv)
+                                        : interpolate_w<W>(G, taps, kappa);
+      if (mirrored) {
+        v = std::conj(v);
+        dv = -std::conj(dv);
+      }
+      out[j] = q.light->combine(v, dv, q.k1[j], q.k2[j]);
+    } else {
+      const std::complex<T> v = interpolate_w<W>(G, taps, kappa);
+      out[j] = mirrored ? std::conj(v) : v;
+    }
   }
 }
 
@@ -65,85 +95,164 @@ const ImageTransform<T>& image_transform(int width, int height, double eps) {
 }  // namespace
 
 double quadrature_tolerance(const SpectrumOptions& options) {
-  return options.tolerance > 0 ? options.tolerance : 1e-3;
+  if (options.tolerance > 0) return options.tolerance;
+  // Explicit kernel settings leave the kernel's error alone: the rule then keeps well below it
+  const bool explicit_settings = options.kernel || options.kernel_width > 0 ||
+                                 options.oversampling != 0 || options.custom_kernel ||
+                                 options.period != 0 || !options.premultiply;
+  if (!explicit_settings) return 1e-3;
+  return options.precision == Precision::double_ ? 1e-10 : 1e-6;
 }
 
 ViewNodes view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre,
-                     const View& view, const QuadratureBudget& budget, double bytes_per_node,
-                     double transform_bytes, std::size_t memory_limit, int threads) {
-  if (view.width < 1 || view.height < 1)
-    throw UsageError("the view's size must be at least 1x1 pixels");
-  // The region, its rule and what they cost, before anything is allocated
-  const SliceRegion region = slice_region(geom, view);
-  const std::size_t n = slice_rule_size(region, budget.rule);
-  const double node_bytes = 3.0 * sizeof(double) + sizeof(Vec3) + 3 * sizeof(double) +
-                            sizeof(std::complex<double>) + bytes_per_node;
-  require_memory(n * node_bytes + transform_bytes, memory_limit,
-                 "the quadrature of this " + std::to_string(view.width) + "x" +
-                     std::to_string(view.height) + " view (" + std::to_string(n) + " nodes)");
-  const SliceRule rule = slice_rule(region, budget.rule);
+                     const View& view, const ProjectOptions& options,
+                     const QuadratureBudget& budget, double bytes_per_node, double transform_bytes,
+                     std::size_t memory_limit, int threads) {
+  check_request(view, options);
   const double ps = view.pixel_spacing;
+  const bool level = options.level > 0;
+  const double band = level ? 1.0 / (2 * ps * std::ldexp(1.0, options.level)) : 0.5 / ps;
+  SliceRegion region = slice_region(geom, view, band);
+  // What the options' weights add to the integrand's bandwidths: the taper's cosine,
+  // cos(pi (k / band - 0.6) / 0.4), and the filter's Gaussians, whose spatial kernels reach
+  // sqrt(ln 2 ln(1 / eps)) / (pi F) before they fall below eps
+  double extra = level ? 1.25 / band : 0;
+  const FrequencyFilter& f = options.filter;
+  if (f.active()) {
+    const double cut = f.kind == FrequencyFilter::Kind::bandpass ? std::min(f.f1, f.f2) : f.f1;
+    extra += std::sqrt(std::log(2.0) * std::log(1 / budget.rule)) / (std::numbers::pi * cut);
+  }
+  region.band1 += extra;
+  region.band2 += extra;
+  // A level's taper bends at 0.6 of the band: pieces on which the integrand is smooth
+  std::vector<SliceRegion> pieces{region};
+  if (level) {
+    const double c = 0.6 * band;
+    std::vector<SliceRegion> split;
+    for (const SliceRegion& a : {clip_region(region, 1, 0, c), clip_region(region, -1, 0, -c)}) {
+      const SliceRegion middle = clip_region(clip_region(a, 0, 1, c), 0, -1, c);
+      for (const SliceRegion& q : {clip_region(a, 0, 1, -c), middle, clip_region(a, 0, -1, -c)})
+        if (!q.vertices.empty()) split.push_back(q);
+    }
+    pieces = std::move(split);
+  }
+
+  // What the rule costs at most, before anything is computed or allocated
+  double bound = 0;
+  for (const SliceRegion& r : pieces) bound += slice_rule_bound(r, budget.rule);
+  const double node_bytes = 5.0 * sizeof(double) + sizeof(Vec3) + 3 * sizeof(double) +
+                            sizeof(std::complex<double>) + bytes_per_node;
+  const double image_bytes = static_cast<double>(view.width) * view.height * sizeof(double);
+  require_memory(bound * node_bytes + transform_bytes + image_bytes, memory_limit,
+                 "the quadrature of this " + std::to_string(view.width) + "x" +
+                     std::to_string(view.height) + " view (up to " +
+                     std::to_string(static_cast<long long>(bound)) + " nodes)");
+  std::size_t n = 0;
+  for (const SliceRegion& r : pieces) n += slice_rule_size(r, budget.rule);
+  SliceRule rule;
+  for (const SliceRegion& r : pieces) {
+    const SliceRule p = slice_rule(r, budget.rule);
+    rule.k1.insert(rule.k1.end(), p.k1.begin(), p.k1.end());
+    rule.k2.insert(rule.k2.end(), p.k2.begin(), p.k2.end());
+    rule.weight.insert(rule.weight.end(), p.weight.begin(), p.weight.end());
+  }
+
   const Vec3 e1 = view.right, e2 = -view.up;
   const Vec3 r = view.pixel_center(view.width / 2, view.height / 2) - centre_world(geom, centre);
   const double volume = voxel_volume(geom), r1 = dot(e1, r), r2 = dot(e2, r);
   const Vec3 u = index_frequency(geom, e1), v = index_frequency(geom, e2);
   ViewNodes nodes;
   nodes.kappa.resize(n);
+  nodes.k1 = std::move(rule.k1);
+  nodes.k2 = std::move(rule.k2);
   nodes.t1.resize(n);
   nodes.t2.resize(n);
   nodes.factor.resize(n);
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
     for (std::int64_t j = j0; j < j1; ++j) {
-      nodes.kappa[j] = rule.k1[j] * u + rule.k2[j] * v;
-      nodes.t1[j] = rule.k1[j] * ps;
-      nodes.t2[j] = rule.k2[j] * ps;
-      nodes.factor[j] =
-          std::polar(rule.weight[j] * volume, kTwoPi * (rule.k1[j] * r1 + rule.k2[j] * r2));
+      const double k1 = nodes.k1[j], k2 = nodes.k2[j];
+      nodes.kappa[j] = k1 * u + k2 * v;
+      nodes.t1[j] = k1 * ps;
+      nodes.t2[j] = k2 * ps;
+      double w = rule.weight[j] * volume;
+      if (level) w *= level_taper(k1 / band) * level_taper(k2 / band);
+      if (f.active()) w *= f.response(std::hypot(k1, k2));
+      nodes.factor[j] = std::polar(w, kTwoPi * (k1 * r1 + k2 * r2));
     }
   });
   return nodes;
 }
 
-namespace {
-
-void check_plain(const ProjectOptions& options) {
-  if (options.filter.active() || options.level > 0 || options.energy_threshold > 0 ||
-      options.lighting.active())
-    throw UsageError(
-        "the Gauss quadrature renders plain views only so far; filters, levels, energy "
-        "thresholds and lighting use the lattice (--quadrature lattice)");
-}
-
-}  // namespace
-
 template <typename T, typename P>
-std::size_t quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel,
-                             const VolumeGeometry& geom, const View& view,
-                             const ProjectOptions& options, double tolerance, int threads,
-                             std::size_t memory_limit, P* pixels) {
-  check_plain(options);
+void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
+                      const View& view, const ProjectOptions& options, double tolerance,
+                      int threads, std::size_t memory_limit, P* pixels, ProjectStats* stats) {
+  if (options.lighting.cued() && kernel.degree() == 0)
+    throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
   threads = threads > 0 ? threads : hardware_threads();
   const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
   const ViewNodes nodes =
-      view_nodes(geom, G.centre, view, budget, sizeof(std::complex<T>),
+      view_nodes(geom, G.centre, view, options, budget, sizeof(std::complex<T>) + 1,
                  ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
                  options.memory_limit ? options.memory_limit : memory_limit, threads);
   const std::size_t n = nodes.size();
 
-  // The spectrum at the nodes, times their factors
+  // Energy thresholding: the nodes in the bricks skipped, and the most they could have held
+  std::vector<unsigned char> skip;
+  std::size_t skipped = 0;
+  double skipped_bound = 0;
+  if (options.energy_threshold > 0) {
+    const EnergyMap& map = G.energy_map();
+    const float level = map.level(options.energy_threshold);
+    const double l1_cubed = std::pow(kernel_l1(kernel), 3);
+    skip.assign(n, 0);
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec3 k = nodes.kappa[j].x < 0 ? -nodes.kappa[j] : nodes.kappa[j];
+      const long bx = std::lround(k.x * G.padded[0]);
+      long by = std::lround(k.y * G.padded[1]), bz = std::lround(k.z * G.padded[2]);
+      by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
+      bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
+      const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
+      if (map.energy[brick] <= level) {
+        skip[j] = 1;
+        ++skipped;
+        skipped_bound += 2 * std::abs(nodes.factor[j]) * l1_cubed * map.bound[brick];
+      }
+    }
+  }
+
+  // The spectrum at the nodes, lit where asked, times their factors
+  SliceLighting light;
+  if (options.lighting.active())
+    light = slice_lighting(options.lighting, geom, G.centre, G.padded, view, 1, 1);
+  const NodeQuery query{nodes.kappa.data(), nodes.k1.data(), nodes.k2.data(),
+                        skip.empty() ? nullptr : skip.data(), light.active ? &light : nullptr};
   std::vector<std::complex<T>> c(n);
   const TapTables<T> taps(kernel);
-  const NodeFn<T> gather = dispatch_resampler_width(
-      kernel.width(), [](auto w) -> NodeFn<T> { return &gather_nodes<decltype(w)::value, T>; });
+  const bool lit = light.active;
+  const NodeFn<T> gather = dispatch_resampler_width(kernel.width(), [lit](auto w) -> NodeFn<T> {
+    constexpr int W = decltype(w)::value;
+    return lit ? &gather_nodes<W, T, true> : &gather_nodes<W, T, false>;
+  });
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
-    gather(G, taps, nodes.kappa.data() + j0, static_cast<std::size_t>(j1 - j0), c.data() + j0);
+    gather(G, taps, query, static_cast<std::size_t>(j0), static_cast<std::size_t>(j1), c.data());
     for (std::int64_t j = j0; j < j1; ++j) c[j] *= std::complex<T>(nodes.factor[j]);
   });
 
   // The image from the nodes
   image_transform<T>(view.width, view.height, budget.image)
       .forward(nodes.t1.data(), nodes.t2.data(), c.data(), n, pixels, threads);
-  return n;
+  if (stats) {
+    *stats = ProjectStats{};
+    stats->nodes = n;
+    if (options.energy_threshold > 0) {
+      double peak = 0;
+      for (std::size_t i = 0; i < static_cast<std::size_t>(view.width) * view.height; ++i)
+        peak = std::max(peak, std::abs(static_cast<double>(pixels[i])));
+      stats->skipped_fraction = n > 0 ? static_cast<double>(skipped) / n : 0;
+      stats->error_bound = peak > 0 ? skipped_bound / peak : (skipped_bound > 0 ? INFINITY : 0);
+    }
+  }
 }
 
 template <typename T, typename P>
@@ -167,22 +276,21 @@ Image project_by_quadrature(const SpectrumGrid<T>& G, const Kernel& kernel,
                             const VolumeGeometry& geom, const View& view,
                             const ProjectOptions& options, double tolerance, int threads,
                             std::size_t memory_limit, ProjectStats* stats) {
-  if (view.width < 1 || view.height < 1)
-    throw UsageError("the view's size must be at least 1x1 pixels");
+  check_request(view, options);
+  require_memory(
+      static_cast<double>(view.width) * view.height * sizeof(float),
+      options.memory_limit ? options.memory_limit : memory_limit,
+      "the " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
   Image img(view.width, view.height, view.pixel_spacing);
-  const std::size_t n = quadrature_image(G, kernel, geom, view, options, tolerance, threads,
-                                         memory_limit, img.pixels.data());
-  if (stats) {
-    *stats = ProjectStats{};
-    stats->nodes = n;
-  }
+  quadrature_image(G, kernel, geom, view, options, tolerance, threads, memory_limit,
+                   img.pixels.data(), stats);
   return img;
 }
 
 #define FVR_QUADRATURE(T, P)                                                                       \
-  template std::size_t quadrature_image(const SpectrumGrid<T>&, const Kernel&,                     \
-                                        const VolumeGeometry&, const View&, const ProjectOptions&, \
-                                        double, int, std::size_t, P*);                             \
+  template void quadrature_image(const SpectrumGrid<T>&, const Kernel&, const VolumeGeometry&,     \
+                                 const View&, const ProjectOptions&, double, int, std::size_t, P*, \
+                                 ProjectStats*);                                                   \
   template void quadrature_adjoint(const ViewNodes&, const View&, const QuadratureBudget&,         \
                                    const P*, int, std::vector<std::complex<T>>&);
 FVR_QUADRATURE(float, float)

@@ -32,26 +32,33 @@ QuadratureBudget quadrature_budget(double tolerance, bool single);
 double quadrature_tolerance(const SpectrumOptions& options);
 
 // A view's nodes with what the forward multiplies the spectrum gathered at each by: its weight,
-// the voxel volume and the phase that moves the transform's origin from the centre voxel to the
-// image's centre pixel. Checks the memory `bytes_per_node` more per node would take (and the
-// image transform's) against `memory_limit` before making them.
+// the voxel volume, the phase that moves the transform's origin from the centre voxel to the
+// image's centre pixel, and the options' weights (a level's taper, a filter's response). A
+// level keeps the core of the band, in pieces split where its taper bends (the integrand is
+// smooth in each); a filter or taper widens the projection, so the bandwidths grow by the
+// reach of its spatial kernel. Checks the memory `bytes_per_node` more per node would take (and
+// the image transform's) against `memory_limit` before making them.
 struct ViewNodes {
   std::vector<Vec3> kappa;                   // index frequency, either sign of kappa_x
+  std::vector<double> k1, k2;                // world frequency along e1, e2
   std::vector<double> t1, t2;                // cycles per pixel along e1, e2
-  std::vector<std::complex<double>> factor;  // weight x voxel volume x centring phase
+  std::vector<std::complex<double>> factor;  // weights x voxel volume x centring phase
   std::size_t size() const { return factor.size(); }
 };
 ViewNodes view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre,
-                     const View& view, const QuadratureBudget& budget, double bytes_per_node,
-                     double transform_bytes, std::size_t memory_limit, int threads);
+                     const View& view, const ProjectOptions& options,
+                     const QuadratureBudget& budget, double bytes_per_node, double transform_bytes,
+                     std::size_t memory_limit, int threads);
 
-// The projection of a view into `pixels` (height rows of width, float or double); returns the
-// number of nodes. Throws fvr::UsageError for options the rule does not have yet.
+// The projection of a view into `pixels` (height rows of width, float or double), with every
+// option of ProjectOptions (filters, levels, energy thresholds, depth cueing and shading on the
+// same nodes); fills `stats` (the nodes, and for energy thresholds the share skipped and the
+// bound of what they held) when given.
 template <typename T, typename P>
-std::size_t quadrature_image(const SpectrumGrid<T>& grid, const Kernel& kernel,
-                             const VolumeGeometry& geom, const View& view,
-                             const ProjectOptions& options, double tolerance, int threads,
-                             std::size_t memory_limit, P* pixels);
+void quadrature_image(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
+                      const View& view, const ProjectOptions& options, double tolerance,
+                      int threads, std::size_t memory_limit, P* pixels,
+                      ProjectStats* stats = nullptr);
 
 // Its transpose: adds to `values` (one per node, to be spread at |kappa|) conj(factor) times the
 // image transform's adjoint, conjugated for mirrored nodes.

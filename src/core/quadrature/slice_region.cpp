@@ -36,8 +36,16 @@ double SliceRegion::area() const {
   return 0.5 * a;
 }
 
-SliceRegion slice_region(const VolumeGeometry& geom, const View& view) {
-  const double ps = view.pixel_spacing, h = 0.5 / ps;
+SliceRegion clip_region(const SliceRegion& region, double a, double b, double c) {
+  SliceRegion r = region;
+  r.vertices = clip(region.vertices, a, b, c);
+  const double full = region.area();
+  if (r.vertices.size() < 3 || !(r.area() > 1e-12 * full)) r.vertices.clear();
+  return r;
+}
+
+SliceRegion slice_region(const VolumeGeometry& geom, const View& view, double band) {
+  const double ps = view.pixel_spacing, h = band > 0 ? band : 0.5 / ps;
   const Vec3 e1 = view.right, e2 = -view.up;
   // The image's band, counter-clockwise, then each Nyquist face |kappa_a| <= 1/2 of the volume
   std::vector<Point2> poly{{-h, -h}, {h, -h}, {h, h}, {-h, h}};

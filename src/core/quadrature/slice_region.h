@@ -24,6 +24,11 @@ struct SliceRegion {
   double area() const;
 };
 
-SliceRegion slice_region(const VolumeGeometry& geom, const View& view);
+// `band`: the half-width of the square of image frequencies kept (0: the image's band,
+// 1 / (2 ps); progressive refinement keeps a smaller core).
+SliceRegion slice_region(const VolumeGeometry& geom, const View& view, double band = 0);
+
+// The part of a region where a k1 + b k2 <= c (its bandwidths kept).
+SliceRegion clip_region(const SliceRegion& region, double a, double b, double c);
 
 }  // namespace fvr::detail

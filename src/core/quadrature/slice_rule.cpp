@@ -77,6 +77,30 @@ SliceRule slice_rule(const SliceRegion& region, double eps) {
   return rule;
 }
 
+double slice_rule_bound(const SliceRegion& region, double eps) {
+  const auto& poly = region.vertices;
+  if (poly.empty()) return 0;
+  std::vector<double> heights;
+  for (const Point2& p : poly) heights.push_back(p.k2);
+  std::sort(heights.begin(), heights.end());
+  const double span = heights.back() - heights.front();
+  double n = 0;
+  for (std::size_t b = 0; b + 1 < heights.size(); ++b) {
+    const double h0 = heights[b], h1 = heights[b + 1];
+    if (!(h1 - h0 > 1e-13 * span)) continue;
+    // A band's row length is linear in k2: longest at an end (just inside)
+    const double d = 1e-9 * (h1 - h0);
+    const auto [l0, r0] = row_ends(poly, h0 + d);
+    const auto [l1, r1] = row_ends(poly, h1 - d);
+    const double slope = std::max(std::abs(l1 - l0), std::abs(r1 - r0)) / (h1 - h0 - 2 * d);
+    const double longest = std::max(r0 - l0, r1 - l1);
+    n += static_cast<double>(gauss_count(
+             std::numbers::pi * (region.band2 + slope * region.band1) * (h1 - h0), eps)) *
+         gauss_count(std::numbers::pi * region.band1 * longest, eps);
+  }
+  return n;
+}
+
 std::size_t slice_rule_size(const SliceRegion& region, double eps) {
   std::size_t n = 0;
   for_each_row(

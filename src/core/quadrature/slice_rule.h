@@ -26,7 +26,11 @@ struct SliceRule {
 // region's area times max |S|.
 SliceRule slice_rule(const SliceRegion& region, double eps);
 
-// The number of nodes slice_rule would make, without making them (for a memory estimate).
+// The number of nodes slice_rule would make, without making them.
 std::size_t slice_rule_size(const SliceRegion& region, double eps);
+
+// An upper bound of it from each band's longest row, without any Gauss-Legendre rule (for the
+// memory check of a view before anything is computed: a huge image's rules are costly too).
+double slice_rule_bound(const SliceRegion& region, double eps);
 
 }  // namespace fvr::detail
