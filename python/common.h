@@ -75,7 +75,7 @@ const View& check_view(const View& view, const std::string& what);
 // The numerical keyword arguments every plan takes, as spectrum options, checked.
 SpectrumOptions spectrum_options(double tolerance, const py::object& kernel, int kernel_width,
                                  double oversampling, const py::object& precision, double period,
-                                 int threads);
+                                 int threads, const std::string& quadrature);
 
 // Views from a list of fvr.View, a view list in the views.json format (a dict) or a list of
 // such entries (dicts, with `size` and `pixel_spacing` then given apart), resolved against

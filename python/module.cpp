@@ -141,8 +141,12 @@ py::dict geometry_dict(const VolumeGeometry& g) {
 
 SpectrumOptions spectrum_options(double tolerance, const py::object& kernel, int kernel_width,
                                  double oversampling, const py::object& precision, double period,
-                                 int threads) {
+                                 int threads, const std::string& quadrature) {
   SpectrumOptions o;
+  if (quadrature == "gauss")
+    o.quadrature = Quadrature::gauss;
+  else if (quadrature != "lattice")
+    throw UsageError("quadrature: 'lattice' or 'gauss', not '" + quadrature + "'");
   if (!(tolerance >= 0) || !std::isfinite(tolerance))
     throw UsageError("tolerance: must be a finite number >= 0");
   if (!kernel.is_none()) {

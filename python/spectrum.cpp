@@ -40,6 +40,7 @@ py::dict settings_dict(const Settings& s) {
   d["oversampling"] = s.oversampling;
   d["precision"] = to_string(s.precision);
   d["transform"] = to_string(s.transform);
+  d["quadrature"] = to_string(s.quadrature);
   d["period"] = s.period;
   return d;
 }
@@ -139,20 +140,23 @@ void add_spectrum(py::module_& m) {
                        R"(The plan: a volume padded, premultiplied and transformed once.
 
 Spectrum(volume, spacing=(1, 1, 1), origin=(0, 0, 0), direction=identity, tolerance=1e-4,
-         kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0)
+         kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0, quadrature='lattice')
 
 volume: 3-D float32 or float64 array in [z, y, x] order (numpy's C order, as SimpleITK's
 GetArrayFromImage gives it), C-contiguous, finite; copied once to float32. spacing and origin are
 (x, y, z) as ITK reports them; direction is 3 x 3 (or 9 numbers, row-major), column a the world
 direction of index axis a. tolerance picks kernel, width, padding and precision (give kernel=
-instead to choose them yourself). threads: 0 for all cores.)")
+instead to choose them yourself). threads: 0 for all cores. quadrature: 'lattice' (a period grown
+view by view for the tolerance) or 'gauss' (Gauss-Legendre nodes over the slice: exact to the
+tolerance at any view, one linear map; docs/math.md).)")
       .def(py::init([](const py::array& volume, const py::object& spacing, const py::object& origin,
                        const py::object& direction, double tolerance, const py::object& kernel,
                        int kernel_width, double oversampling, const py::object& precision,
-                       double period, int threads) {
+                       double period, int threads, const std::string& quadrature) {
              const VolumeGeometry g = geometry_from(xyz_size(volume), spacing, origin, direction);
-             const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width,
-                                                        oversampling, precision, period, threads);
+             const SpectrumOptions o =
+                 spectrum_options(tolerance, kernel, kernel_width, oversampling, precision, period,
+                                  threads, quadrature);
              const Dtype dtype = check_array(volume, 3, "volume");
              const void* data = volume.data();
              py::gil_scoped_release release;
@@ -162,7 +166,7 @@ instead to choose them yourself). threads: 0 for all cores.)")
            py::arg("origin") = py::none(), py::arg("direction") = py::none(),
            py::arg("tolerance") = 1e-4, py::arg("kernel") = py::none(), py::arg("kernel_width") = 0,
            py::arg("oversampling") = 0.0, py::arg("precision") = py::none(),
-           py::arg("period") = 0.0, py::arg("threads") = 0)
+           py::arg("period") = 0.0, py::arg("threads") = 0, py::arg("quadrature") = "lattice")
       .def(
           "view",
           [](const Spectrum& s, const py::object& view_dir, const py::object& up,

@@ -58,7 +58,7 @@ std::vector<Image> images_from(const void* data, Dtype dtype, const std::vector<
 #define FVR_SPECTRUM_ARGS                                                                    \
   py::arg("tolerance") = 0.0, py::arg("kernel") = py::none(), py::arg("kernel_width") = 0,   \
   py::arg("oversampling") = 0.0, py::arg("precision") = py::none(), py::arg("period") = 0.0, \
-  py::arg("threads") = 0
+  py::arg("threads") = 0, py::arg("quadrature") = "lattice"
 #define FVR_GRID_ARGS                                                                          \
   py::arg("like") = py::none(), py::arg("grid") = py::none(), py::arg("spacing") = py::none(), \
   py::arg("origin") = py::none(), py::arg("direction") = py::none()
@@ -125,12 +125,13 @@ Spectrum.project), so A is linear.)")
                        const py::object& spacing, const py::object& origin,
                        const py::object& direction, double tolerance, const py::object& kernel,
                        int kernel_width, double oversampling, const py::object& precision,
-                       double period, int threads) {
+                       double period, int threads, const std::string& quadrature) {
              const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
              std::vector<View> list = views_from(views, &g);
              const auto [w, h] = common_size(list);
-             const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width,
-                                                        oversampling, precision, period, threads);
+             const SpectrumOptions o =
+                 spectrum_options(tolerance, kernel, kernel_width, oversampling, precision, period,
+                                  threads, quadrature);
              PyProjector p;
              p.width = w;
              p.height = h;
@@ -170,12 +171,13 @@ Spectrum.project), so A is linear.)")
       [](const py::array& images, const py::object& views, const py::object& like,
          const py::object& grid, const py::object& spacing, const py::object& origin,
          const py::object& direction, double tolerance, const py::object& kernel, int kernel_width,
-         double oversampling, const py::object& precision, double period, int threads) {
+         double oversampling, const py::object& precision, double period, int threads,
+         const std::string& quadrature) {
         const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
         const std::vector<View> list = views_from(views, &g);
         const Dtype dtype = check_stack(images, list);
         const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width, oversampling,
-                                                   precision, period, threads);
+                                                   precision, period, threads, quadrature);
         const void* data = images.data();
         Volume volume;
         {
@@ -213,8 +215,8 @@ volume, as fvr backproject writes it.)");
          const py::object& direction, const std::string& method, const py::object& iterations,
          const py::object& tikhonov, bool nonneg, bool precondition, const std::string& gridding,
          bool report, double tolerance, const py::object& kernel, int kernel_width,
-         double oversampling, const py::object& precision, double period,
-         int threads) -> py::object {
+         double oversampling, const py::object& precision, double period, int threads,
+         const std::string& quadrature) -> py::object {
         const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
         const std::vector<View> list = views_from(views, &g);
         const Dtype dtype = check_stack(images, list);
@@ -245,7 +247,7 @@ volume, as fvr backproject writes it.)");
         o.precondition = precondition;
         o.gridding = parse_fourier_gridding(gridding);
         o.spectrum = spectrum_options(tolerance, kernel, kernel_width, oversampling, precision,
-                                      period, threads);
+                                      period, threads, quadrature);
         const void* data = images.data();
         Volume volume;
         ReconstructionReport r;

@@ -34,13 +34,15 @@ def random_case(rng):
         views.append(fvr.View(view_dir=d, up=up, size=(w, h), pixel_spacing=ps,
                               center=centre + rng.uniform(-0.1, 0.1, 3) * extent))
     kernel = [None, "kaiser-bessel", "trilinear", "hamming-sinc"][int(rng.integers(0, 4))]
-    return dict(grid=size, spacing=spacing, origin=origin, views=views, kernel=kernel)
+    return dict(grid=size, spacing=spacing, origin=origin, views=views, kernel=kernel,
+                quadrature="lattice")
 
 
 def dot_errors(case, dtype, rng):
     precision = "float" if dtype == np.float32 else "double"
     A = fvr.Projector(case["views"], grid=case["grid"], spacing=case["spacing"],
-                      origin=case["origin"], kernel=case["kernel"], precision=precision)
+                      origin=case["origin"], kernel=case["kernel"], precision=precision,
+                      quadrature=case["quadrature"])
     worst = []
     for lo in (0.0, -1.0):  # x, y >= 0 (sums without cancellation), then signed
         x = rng.uniform(lo, 1, A.volume_shape).astype(dtype)
@@ -69,6 +71,30 @@ def test_dot_product(index):
         assert e <= 1e-6, case
     for e in dot_errors(case, np.float64, rng):
         assert e <= 1e-12, case
+
+
+@pytest.mark.parametrize("index", range(CASES))
+def test_dot_product_on_the_gauss_nodes(index):
+    rng = np.random.default_rng(SEED + 1000 + index)
+    case = random_case(rng)
+    case["quadrature"] = "gauss"
+    for e in dot_errors(case, np.float32, rng):
+        assert e <= 1e-6, case
+    for e in dot_errors(case, np.float64, rng):
+        assert e <= 1e-12, case
+
+
+def test_gauss_spectrum_projects_the_voxel_sums_of_an_axis_view():
+    rng = np.random.default_rng(8)
+    x = rng.uniform(-1, 1, (8, 9, 10))  # z, y, x: noise, energy up to the Nyquist faces
+    s = fvr.Spectrum(x, quadrature="gauss", tolerance=1e-5)
+    assert s.settings["quadrature"] == "gauss"
+    view = fvr.View(view_dir=(0, 0, 1), up=(0, 1, 0), size=(10, 9), pixel_spacing=1.0,
+                    center=(4.5, 4, 3.5))
+    truth = x.sum(axis=0)[::-1, ::-1]
+    assert np.max(np.abs(s.project(view) - truth)) / np.abs(truth).max() <= 2e-5
+    with pytest.raises(ValueError):
+        fvr.Spectrum(x, quadrature="simpson")
 
 
 def test_projector_forward_is_the_projection():

@@ -74,7 +74,11 @@ int gauss_count(double omega, double eps) {
   const double digits = std::max(1.0, -std::log10(eps));
   omega = std::max(0.0, omega);
   const double n = omega / 2 + (0.6 + 0.32 * digits) * std::cbrt(omega) + 2 + digits / 4;
-  return std::max(1, static_cast<int>(std::ceil(n)));
+  // Rounded up to a multiple of 2^(floor(log2 n) - 5), at most 3 % more nodes: views share a few
+  // hundred rules (each costs O(n^2) to make once) instead of one per count
+  int count = std::max(1, static_cast<int>(std::ceil(n)));
+  const int step = count >= 64 ? 1 << (static_cast<int>(std::log2(count)) - 5) : 1;
+  return (count + step - 1) / step * step;
 }
 
 }  // namespace fvr::detail

@@ -18,7 +18,8 @@ const GaussLegendre& gauss_legendre(int n);
 // of the interval's length for every |w| <= omega. Gauss-Legendre resolves w = 2n exactly in
 // the limit; the margin above omega / 2 grows like omega^(1/3) with a coefficient that grows
 // with the digits asked for. Checked against the rules themselves for omega up to 4000 and eps
-// from 1e-2 to 1e-14 (quadrature_test.cpp).
+// from 1e-2 to 1e-14 (quadrature_test.cpp). Rounded up to one of a few hundred counts below
+// 2^16 (at most 3 % more nodes), so that the rules made once serve every view.
 int gauss_count(double omega, double eps);
 
 }  // namespace fvr::detail
