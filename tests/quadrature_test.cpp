@@ -7,6 +7,7 @@
 
 #include <boost/math/special_functions/legendre.hpp>
 #include <cmath>
+#include <cstdio>
 #include <complex>
 #include <numbers>
 #include <vector>
@@ -201,14 +202,19 @@ TEST(QuadratureView, RandomViewsOfNoiseMeetEveryToleranceAgainstTheExactProjecti
                           {1e-4, 1e-4, Precision::single},
                           {1e-5, 2e-5, Precision::single},
                           {1e-6, 2e-6, Precision::double_}};
+  double worst[4] = {};
   for (long c = 0; c < cases; ++c) {
     const Case k = random_case(r, 14, 28);
     const Level& l = levels[c % 4];
     const double e = view_error(k, l.tolerance, l.precision);
+    worst[c % 4] = std::max(worst[c % 4], e);
     EXPECT_LE(e, l.bound) << "case " << c << " tolerance " << l.tolerance << " volume "
                           << k.volume.size[0] << "x" << k.volume.size[1] << "x" << k.volume.size[2]
                           << " view " << k.view.width << "x" << k.view.height;
   }
+  for (int i = 0; i < 4; ++i)
+    std::printf("tolerance %g: worst %.2e of %ld cases\n", levels[i].tolerance, worst[i],
+                (cases + 3 - i) / 4);
 }
 
 // An axis view with pixels on the voxel centres is the exact voxel sums times the spacing.
