@@ -80,8 +80,8 @@ TEST_P(QuadratureRealVolume, CropsMeetEveryToleranceAgainstTheExactProjection) {
         worst = std::max(worst, std::abs(img.pixels[i] - truth[i]));
       EXPECT_LE(worst / peak, l.bound) << GetParam() << " view " << d.x << "," << d.y << "," << d.z
                                        << " tolerance " << l.tolerance;
-      std::printf("%s view %g,%g,%g tolerance %g: %.2e\n", GetParam(), d.x, d.y, d.z,
-                  l.tolerance, worst / peak);
+      std::printf("%s view %g,%g,%g tolerance %g: %.2e\n", GetParam(), d.x, d.y, d.z, l.tolerance,
+                  worst / peak);
     }
   }
 }

@@ -7,8 +7,8 @@
 
 #include <boost/math/special_functions/legendre.hpp>
 #include <cmath>
-#include <cstdio>
 #include <complex>
+#include <cstdio>
 #include <numbers>
 #include <vector>
 

@@ -111,6 +111,7 @@ std::size_t default_memory_budget() {
 Renderer::Renderer(const Volume& volume, const ViewServerOptions& options)
     : volume_(volume),
       threads_(options.threads),
+      quadrature_(options.quadrature),
       max_size_(options.max_size),
       budget_(options.memory_budget > 0 ? options.memory_budget : default_memory_budget()) {
   base_ = std::make_shared<const fvr::Renderer>(volume, options_at(0));
@@ -200,6 +201,7 @@ RenderOptions Renderer::options_at(double tolerance) const {
   RenderOptions o;
   o.spectrum.threads = threads_;
   o.spectrum.tolerance = tolerance;
+  o.spectrum.quadrature = quadrature_;
   return o;
 }
 

@@ -5,6 +5,8 @@
 #include <stop_token>
 #include <string>
 
+#include "fvr/spectrum.h"
+
 #include "fvr/volume.h"
 
 namespace fvr::server {
@@ -19,6 +21,7 @@ struct ViewServerOptions {
   bool labels = false;
   bool quiet = false;
   int threads = 0;
+  Quadrature quadrature = Quadrature::lattice;  // how the views integrate their slices
   // Seconds a connection has to send its request, and that a viewer may leave a ping
   // unanswered, before it is closed.
   double idle_timeout = 10;
