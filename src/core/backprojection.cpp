@@ -117,10 +117,11 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
   if (settings.quadrature == Quadrature::gauss) {
     // The transpose of quadrature_image on the same nodes
     const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
-    const ViewNodes nodes =
-        view_nodes(geom, grid.centre, view, ProjectOptions{}, budget, sizeof(std::complex<T>) + sizeof(SliceSample),
-                   ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
-                   memory_limit, threads);
+    ViewNodes nodes;
+    view_nodes(geom, grid.centre, view, ProjectOptions{}, budget,
+               sizeof(std::complex<T>) + sizeof(SliceSample),
+               ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
+               memory_limit, threads, nodes);
     std::vector<std::complex<T>> values;
     quadrature_adjoint<T>(nodes, view, budget, pixels, threads, values);
     std::vector<SliceSample> samples(nodes.size());

@@ -144,83 +144,97 @@ template <int W>
   return l0;
 }
 
+// The run of nodes from j that share its row (its t2; the rule makes a row's nodes in turn).
+inline std::size_t row_end(const double* t2, std::size_t j, std::size_t j1) {
+  std::size_t e = j + 1;
+  while (e < j1 && t2[e] == t2[j]) ++e;
+  return e;
+}
+
 // Nodes [j0, j1) spread onto the stored half (n2 rows of n1/2 + 1) of the periodic grid: each
 // node at t (value c) and its mirror at -t (value conj c) on the node's taps negated, so that
 // the grid is exactly Hermitian; each kept where it falls in the stored half. A row's nodes
-// share their t2 and its weights.
+// share their t2: they are spread along it into a line first (w taps each), and the line into
+// the grid's w rows (w^2 taps a grid cell, not a node: a row holds more nodes than cells).
 template <int W, typename T>
 void spread_nodes(const double* coef, long n1, long n2, const double* t1, const double* t2,
                   const std::complex<T>* c, std::size_t j0, std::size_t j1, std::complex<T>* G) {
   const long half = n1 / 2 + 1;
-  double p1[W], p2[W] = {};
-  long b0 = 0, rows[W] = {};
-  double last_t2 = std::numeric_limits<double>::quiet_NaN();
-  for (std::size_t j = j0; j < j1; ++j) {
-    if (!(t2[j] == last_t2)) {
-      last_t2 = t2[j];
-      b0 = kernel_weights<W>(coef, t2[j] * n2, p2);
-      for (int i = 0; i < W; ++i) rows[i] = wrap(b0 + i, n2) * half;
+  std::vector<std::complex<T>> line;
+  double p1[W], p2[W];
+  for (std::size_t j = j0; j < j1;) {
+    const std::size_t e = row_end(t2, j, j1);
+    const long b0 = kernel_weights<W>(coef, t2[j] * n2, p2);
+    // The row's nodes along the line [lo, hi] (t1 ascending along a row)
+    const long lo = static_cast<long>(std::ceil(t1[j] * n1 - 0.5 * W));
+    const long hi = static_cast<long>(std::ceil(t1[e - 1] * n1 - 0.5 * W)) + W - 1;
+    line.assign(static_cast<std::size_t>(hi - lo + 1), std::complex<T>(0));
+    for (std::size_t k = j; k < e; ++k) {
+      const long a0 = kernel_weights<W>(coef, t1[k] * n1, p1);
+      std::complex<T>* l = line.data() + (a0 - lo);
+      for (int i = 0; i < W; ++i) l[i] += c[k] * static_cast<T>(p1[i]);
     }
-    const long a0 = kernel_weights<W>(coef, t1[j] * n1, p1);
-    const std::complex<T> z = c[j];
-    if (a0 >= 1 && a0 + W < half - 1) {
-      // Inside the stored half, its mirror outside it: one contiguous run per row
-      T q1[2 * W];
-      for (int i = 0; i < W; ++i) q1[2 * i] = q1[2 * i + 1] = static_cast<T>(p1[i]);
-      for (int i2 = 0; i2 < W; ++i2) {
-        T* row = reinterpret_cast<T*>(G + rows[i2] + a0);
-        const T re = z.real() * static_cast<T>(p2[i2]), im = z.imag() * static_cast<T>(p2[i2]);
-        for (int i = 0; i < 2 * W; i += 2) {
-          row[i] += re * q1[i];
-          row[i + 1] += im * q1[i + 1];
-        }
-      }
-      continue;
-    }
-    long d1[W], m1[W], m2[W];
-    for (int i = 0; i < W; ++i) {
-      d1[i] = wrap(a0 + i, n1);
-      m1[i] = wrap(-(a0 + i), n1);
-      m2[i] = wrap(-(b0 + i), n2) * half;
-    }
-    const std::complex<T> zc = std::conj(z);
+    // The line into the grid's rows, and its mirror into the mirrored rows where it falls in
+    // the stored half
     for (int i2 = 0; i2 < W; ++i2) {
-      std::complex<T>* row = G + rows[i2];
-      std::complex<T>* mirror = G + m2[i2];
-      const std::complex<T> zr = z * static_cast<T>(p2[i2]), zm = zc * static_cast<T>(p2[i2]);
-      for (int i1 = 0; i1 < W; ++i1) {
-        if (d1[i1] < half) row[d1[i1]] += zr * static_cast<T>(p1[i1]);
-        if (m1[i1] < half) mirror[m1[i1]] += zm * static_cast<T>(p1[i1]);
+      const T w2 = static_cast<T>(p2[i2]);
+      std::complex<T>* row = G + wrap(b0 + i2, n2) * half;
+      std::complex<T>* mirror = G + wrap(-(b0 + i2), n2) * half;
+      // The cells 1 .. half - 2 take the line alone (their mirrors lie beyond the half)
+      const long f0 = std::max(lo, 1L), f1 = std::min(hi, half - 2);
+      for (long x = lo; x <= hi; ++x) {
+        if (x == f0 && f0 <= f1) {
+          const std::complex<T>* l = line.data() + (f0 - lo);
+          std::complex<T>* g = row + f0;
+          for (long k = 0; k <= f1 - f0; ++k) g[k] += w2 * l[k];
+          x = f1;
+          continue;
+        }
+        const std::complex<T> v = w2 * line[x - lo];
+        const long d = wrap(x, n1), m = wrap(-x, n1);
+        if (d < half) row[d] += v;
+        if (m < half) mirror[m] += std::conj(v);
       }
     }
+    j = e;
   }
 }
 
 // The transpose: each node's kernel-weighted sum of Y over its taps, Y(l) for l1 beyond the
-// stored half read as conj Y(-l) (the image is real), times 2.
+// stored half read as conj Y(-l) (the image is real), times 2; a row's nodes from one line,
+// the w grid rows weighed into it first.
 template <int W, typename T>
 void interpolate_nodes(const double* coef, long n1, long n2, const double* t1, const double* t2,
                        const std::complex<T>* Y, std::size_t j0, std::size_t j1,
                        std::complex<T>* out) {
   const long half = n1 / 2 + 1;
+  std::vector<std::complex<double>> line;
   double p1[W], p2[W];
-  for (std::size_t j = j0; j < j1; ++j) {
-    const long a0 = kernel_weights<W>(coef, t1[j] * n1, p1);
+  for (std::size_t j = j0; j < j1;) {
+    const std::size_t e = row_end(t2, j, j1);
     const long b0 = kernel_weights<W>(coef, t2[j] * n2, p2);
-    std::complex<double> sum = 0;
+    const long lo = static_cast<long>(std::ceil(t1[j] * n1 - 0.5 * W));
+    const long hi = static_cast<long>(std::ceil(t1[e - 1] * n1 - 0.5 * W)) + W - 1;
+    line.assign(static_cast<std::size_t>(hi - lo + 1), std::complex<double>(0));
     for (int i2 = 0; i2 < W; ++i2) {
-      const long l2 = wrap(b0 + i2, n2);
-      std::complex<double> rs = 0;
-      for (int i1 = 0; i1 < W; ++i1) {
-        const long l1 = wrap(a0 + i1, n1);
-        const std::complex<double> y =
-            l1 < half ? std::complex<double>(Y[l2 * half + l1])
-                      : std::conj(std::complex<double>(Y[wrap(-l2, n2) * half + (n1 - l1)]));
-        rs += p1[i1] * y;
+      const long l2 = wrap(b0 + i2, n2), m2 = wrap(-l2, n2);
+      const std::complex<T>* row = Y + l2 * half;
+      const std::complex<T>* mirror = Y + m2 * half;
+      for (long x = lo; x <= hi; ++x) {
+        const long l1 = wrap(x, n1);
+        const std::complex<double> y = l1 < half ? std::complex<double>(row[l1])
+                                                 : std::conj(std::complex<double>(mirror[n1 - l1]));
+        line[x - lo] += p2[i2] * y;
       }
-      sum += p2[i2] * rs;
     }
-    out[j] = std::complex<T>(2.0 * sum);
+    for (std::size_t k = j; k < e; ++k) {
+      const long a0 = kernel_weights<W>(coef, t1[k] * n1, p1);
+      const std::complex<double>* l = line.data() + (a0 - lo);
+      std::complex<double> sum = 0;
+      for (int i = 0; i < W; ++i) sum += p1[i] * l[i];
+      out[k] = std::complex<T>(2.0 * sum);
+    }
+    j = e;
   }
 }
 

@@ -58,7 +58,11 @@ template <int W, typename T, bool Lit>
 FVR_TARGET_CLONES void gather_nodes(const SpectrumGrid<T>& G, const TapTables<T>& taps,
                                     const NodeQuery& q, std::size_t j0, std::size_t j1,
                                     std::complex<T>* out) {
+  // The hardware does not follow a gather's w x w short rows: its rows asked for a few nodes
+  // ahead (a row's nodes are neighbours in the spectrum)
+  constexpr std::size_t kAhead = 8;
   for (std::size_t j = j0; j < j1; ++j) {
+    if (j + kAhead < j1) prefetch_taps(G, taps_width<W>(taps), q.kappa[j + kAhead]);
     if (q.skip && q.skip[j]) {
       out[j] = 0;
       continue;
@@ -104,10 +108,10 @@ double quadrature_tolerance(const SpectrumOptions& options) {
   return options.precision == Precision::double_ ? 1e-10 : 1e-6;
 }
 
-ViewNodes view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre,
-                     const View& view, const ProjectOptions& options,
-                     const QuadratureBudget& budget, double bytes_per_node, double transform_bytes,
-                     std::size_t memory_limit, int threads) {
+void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, const View& view,
+                const ProjectOptions& options, const QuadratureBudget& budget,
+                double bytes_per_node, double transform_bytes, std::size_t memory_limit,
+                int threads, ViewNodes& nodes) {
   check_request(view, options);
   const double ps = view.pixel_spacing;
   const bool level = options.level > 0;
@@ -161,10 +165,9 @@ ViewNodes view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& cent
   const Vec3 r = view.pixel_center(view.width / 2, view.height / 2) - centre_world(geom, centre);
   const double volume = voxel_volume(geom), r1 = dot(e1, r), r2 = dot(e2, r);
   const Vec3 u = index_frequency(geom, e1), v = index_frequency(geom, e2);
-  ViewNodes nodes;
   nodes.kappa.resize(n);
-  nodes.k1 = std::move(rule.k1);
-  nodes.k2 = std::move(rule.k2);
+  nodes.k1.swap(rule.k1);
+  nodes.k2.swap(rule.k2);
   nodes.t1.resize(n);
   nodes.t2.resize(n);
   nodes.factor.resize(n);
@@ -180,7 +183,6 @@ ViewNodes view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& cent
       nodes.factor[j] = std::polar(w, kTwoPi * (k1 * r1 + k2 * r2));
     }
   });
-  return nodes;
 }
 
 template <typename T, typename P>
@@ -191,10 +193,16 @@ void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const Volu
     throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
   threads = threads > 0 ? threads : hardware_threads();
   const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
-  const ViewNodes nodes =
-      view_nodes(geom, G.centre, view, options, budget, sizeof(std::complex<T>) + 1,
-                 ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
-                 options.memory_limit ? options.memory_limit : memory_limit, threads);
+  // The nodes and their values kept by each thread that renders (their pages, fresh for every
+  // view, cost more than filling them); named by reference, since a lambda run by another
+  // thread would find that thread's own
+  thread_local ViewNodes kept_nodes;
+  thread_local std::vector<std::complex<T>> kept_values;
+  ViewNodes& nodes = kept_nodes;
+  std::vector<std::complex<T>>& c = kept_values;
+  view_nodes(geom, G.centre, view, options, budget, sizeof(std::complex<T>) + 1,
+             ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
+             options.memory_limit ? options.memory_limit : memory_limit, threads, nodes);
   const std::size_t n = nodes.size();
 
   // Energy thresholding: the nodes in the bricks skipped, and the most they could have held
@@ -227,7 +235,7 @@ void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const Volu
     light = slice_lighting(options.lighting, geom, G.centre, G.padded, view, 1, 1);
   const NodeQuery query{nodes.kappa.data(), nodes.k1.data(), nodes.k2.data(),
                         skip.empty() ? nullptr : skip.data(), light.active ? &light : nullptr};
-  std::vector<std::complex<T>> c(n);
+  c.resize(n);
   const TapTables<T> taps(kernel);
   const bool lit = light.active;
   const NodeFn<T> gather = dispatch_resampler_width(kernel.width(), [lit](auto w) -> NodeFn<T> {
@@ -242,6 +250,11 @@ void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const Volu
   // The image from the nodes
   image_transform<T>(view.width, view.height, budget.image)
       .forward(nodes.t1.data(), nodes.t2.data(), c.data(), n, pixels, threads);
+  // A thread that rendered a large view once keeps no more than 64 MiB of it
+  if (n * (sizeof(Vec3) + 5 * sizeof(double) + sizeof(std::complex<T>) + 16) > (64u << 20)) {
+    nodes = ViewNodes{};
+    c = std::vector<std::complex<T>>{};
+  }
   if (stats) {
     *stats = ProjectStats{};
     stats->nodes = n;

@@ -45,10 +45,11 @@ struct ViewNodes {
   std::vector<std::complex<double>> factor;  // weights x voxel volume x centring phase
   std::size_t size() const { return factor.size(); }
 };
-ViewNodes view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre,
-                     const View& view, const ProjectOptions& options,
-                     const QuadratureBudget& budget, double bytes_per_node, double transform_bytes,
-                     std::size_t memory_limit, int threads);
+// (`nodes` is filled in place: a caller that keeps it between views keeps its memory.)
+void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, const View& view,
+                const ProjectOptions& options, const QuadratureBudget& budget,
+                double bytes_per_node, double transform_bytes, std::size_t memory_limit,
+                int threads, ViewNodes& nodes);
 
 // The projection of a view into `pixels` (height rows of width, float or double), with every
 // option of ProjectOptions (filters, levels, energy thresholds, depth cueing and shading on the
