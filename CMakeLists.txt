@@ -171,6 +171,12 @@ if(FVR_BUILD_IO)
   target_link_libraries(oblique_table PRIVATE fvr_reference fvr_io fvr_core)
   target_compile_definitions(oblique_table PRIVATE
                              FVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+  # The same volumes against the exact projection (docs/accuracy-exact.md)
+  add_executable(exact_table tools/exact_table.cpp)
+  target_include_directories(exact_table PRIVATE tests)
+  target_link_libraries(exact_table PRIVATE fvr_reference fvr_io fvr_core)
+  target_compile_definitions(exact_table PRIVATE
+                             FVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 
   # The filter-performance study (docs/filters.md; scripts/plot_filters.sh draws its figures).
   add_executable(filter_report tools/filter_report.cpp)

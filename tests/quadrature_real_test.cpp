@@ -14,6 +14,7 @@
 #include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
 #include "fvr/spectrum.h"
+#include "fvr/threads.h"
 #include "truth/exact_projection.h"
 
 namespace fs = std::filesystem;
@@ -83,6 +84,59 @@ TEST_P(QuadratureRealVolume, CropsMeetEveryToleranceAgainstTheExactProjection) {
       std::printf("%s view %g,%g,%g tolerance %g: %.2e\n", GetParam(), d.x, d.y, d.z, l.tolerance,
                   worst / peak);
     }
+  }
+}
+
+// The whole volume at an elevation-0 view (where the lattice's reference did not converge to
+// 1e-4) against the exact projection at six pixels, at 1e-5 (build/exact_table has every view
+// and tolerance: docs/accuracy-exact.md).
+TEST_P(QuadratureRealVolume, WholeVolumeMeetsTheToleranceAtSomePixels) {
+  const std::string path = kData + "/" + GetParam();
+  if (!fs::exists(path))
+    GTEST_SKIP() << "shared data not found: " << path
+                 << " (the real-volume tests need the shared data folder beside the checkout)";
+  const Volume v = io::read_volume(path, available_memory());
+  ViewRequest q;
+  q.azimuth = 50;
+  q.width = q.height = 160;
+  const View view = resolve_view(q, v.geometry());
+  SpectrumOptions o;
+  o.quadrature = Quadrature::gauss;
+  o.tolerance = 1e-5;
+  const Image img = Spectrum(v, o).project(view);
+  double peak = 0;
+  for (float p : img.pixels) peak = std::max(peak, std::abs(double(p)));
+  ASSERT_GT(peak, 0);
+  const int at[6][2] = {{40, 50}, {80, 80}, {120, 60}, {60, 120}, {100, 110}, {79, 30}};
+  for (const auto& [a, b] : at) {
+    // The exact projection at one pixel: every voxel's polygon kernel
+    const VolumeGeometry g = v.geometry();
+    const auto omega = truth::view_region(g, view);
+    const double radius = truth::polygon_radius(omega);
+    const Vec3 e1 = view.right, e2 = -view.up, x = view.pixel_center(a, b);
+    const Mat3& D = g.direction;
+    const double voxel = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) * g.spacing.x *
+                         g.spacing.y * g.spacing.z;
+    const long nz = v.size[2];
+    std::vector<double> part(static_cast<std::size_t>(nz), 0);
+    parallel_for(nz, 0, [&](std::int64_t k0, std::int64_t k1) {
+      for (std::int64_t k = k0; k < k1; ++k) {
+        double s = 0;
+        for (long j = 0; j < v.size[1]; ++j)
+          for (long i = 0; i < v.size[0]; ++i) {
+            const double val = v.data[(k * v.size[1] + j) * v.size[0] + i];
+            if (val == 0) continue;
+            const Vec3 r = x - g.world({double(i), double(j), double(k)});
+            s += val * truth::polygon_transform(omega, dot(r, e1), dot(r, e2), radius).real();
+          }
+        part[k] = s;
+      }
+    });
+    double truth = 0;
+    for (double p : part) truth += p;
+    truth *= voxel;
+    EXPECT_LE(std::abs(img.at(a, b) - truth) / peak, 2e-5)
+        << GetParam() << " pixel " << a << "," << b;
   }
 }
 
