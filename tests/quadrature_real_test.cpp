@@ -44,21 +44,17 @@ Volume crop(const Volume& v, std::array<double, 3> at) {
 
 class QuadratureRealVolume : public ::testing::TestWithParam<const char*> {};
 
+#define REQUIRE_SHARED(path)                          \
+  if (!fs::exists(path))                              \
+  GTEST_SKIP() << "shared data not found: " << (path) \
+               << " (the real-volume tests need the shared data folder beside the checkout)"
+
 TEST_P(QuadratureRealVolume, CropsMeetEveryToleranceAgainstTheExactProjection) {
   const std::string path = kData + "/" + GetParam();
-  if (!fs::exists(path))
-    GTEST_SKIP() << "shared data not found: " << path
-                 << " (the real-volume tests need the shared data folder beside the checkout)";
+  REQUIRE_SHARED(path);
   const Volume full = io::read_volume(path, available_memory());
   const Volume v = crop(full, {0.5, 0.45, 0.55});
-  struct Level {
-    double tolerance, bound;
-    Precision precision;
-  };
-  const Level levels[] = {{1e-3, 1e-3, Precision::single},
-                          {1e-4, 1e-4, Precision::single},
-                          {1e-5, 2e-5, Precision::single},
-                          {1e-6, 2e-6, Precision::double_}};
+  const auto& levels = truth::kToleranceLevels;
   const Vec3 dirs[] = {{1, 1, -0.3}, {-0.4, 0.7, 0.6}, {1, 2, 0}};
   for (const Vec3& d : dirs) {
     ViewRequest q;
@@ -70,7 +66,7 @@ TEST_P(QuadratureRealVolume, CropsMeetEveryToleranceAgainstTheExactProjection) {
     double peak = 0;
     for (double t : truth) peak = std::max(peak, std::abs(t));
     ASSERT_GT(peak, 0);
-    for (const Level& l : levels) {
+    for (const truth::ToleranceLevel& l : levels) {
       SpectrumOptions o;
       o.quadrature = Quadrature::gauss;
       o.tolerance = l.tolerance;
@@ -92,9 +88,7 @@ TEST_P(QuadratureRealVolume, CropsMeetEveryToleranceAgainstTheExactProjection) {
 // and tolerance: docs/accuracy-exact.md).
 TEST_P(QuadratureRealVolume, WholeVolumeMeetsTheToleranceAtSomePixels) {
   const std::string path = kData + "/" + GetParam();
-  if (!fs::exists(path))
-    GTEST_SKIP() << "shared data not found: " << path
-                 << " (the real-volume tests need the shared data folder beside the checkout)";
+  REQUIRE_SHARED(path);
   const Volume v = io::read_volume(path, available_memory());
   ViewRequest q;
   q.azimuth = 50;
@@ -107,34 +101,10 @@ TEST_P(QuadratureRealVolume, WholeVolumeMeetsTheToleranceAtSomePixels) {
   double peak = 0;
   for (float p : img.pixels) peak = std::max(peak, std::abs(double(p)));
   ASSERT_GT(peak, 0);
+  const truth::ExactProjection exact(v, view);
   const int at[6][2] = {{40, 50}, {80, 80}, {120, 60}, {60, 120}, {100, 110}, {79, 30}};
   for (const auto& [a, b] : at) {
-    // The exact projection at one pixel: every voxel's polygon kernel
-    const VolumeGeometry g = v.geometry();
-    const auto omega = truth::view_region(g, view);
-    const double radius = truth::polygon_radius(omega);
-    const Vec3 e1 = view.right, e2 = -view.up, x = view.pixel_center(a, b);
-    const Mat3& D = g.direction;
-    const double voxel = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) * g.spacing.x *
-                         g.spacing.y * g.spacing.z;
-    const long nz = v.size[2];
-    std::vector<double> part(static_cast<std::size_t>(nz), 0);
-    parallel_for(nz, 0, [&](std::int64_t k0, std::int64_t k1) {
-      for (std::int64_t k = k0; k < k1; ++k) {
-        double s = 0;
-        for (long j = 0; j < v.size[1]; ++j)
-          for (long i = 0; i < v.size[0]; ++i) {
-            const double val = v.data[(k * v.size[1] + j) * v.size[0] + i];
-            if (val == 0) continue;
-            const Vec3 r = x - g.world({double(i), double(j), double(k)});
-            s += val * truth::polygon_transform(omega, dot(r, e1), dot(r, e2), radius).real();
-          }
-        part[k] = s;
-      }
-    });
-    double truth = 0;
-    for (double p : part) truth += p;
-    truth *= voxel;
+    const double truth = exact.at_parallel(a, b);
     EXPECT_LE(std::abs(img.at(a, b) - truth) / peak, 2e-5)
         << GetParam() << " pixel " << a << "," << b;
   }

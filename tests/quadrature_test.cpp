@@ -194,18 +194,11 @@ double view_error(const Case& k, double tolerance, Precision precision) {
 TEST(QuadratureView, RandomViewsOfNoiseMeetEveryToleranceAgainstTheExactProjection) {
   const long cases = env_or("FVR_QUADRATURE_CASES", 24);
   Rng r(env_or("FVR_QUADRATURE_SEED", 20261223) + 2);
-  struct Level {
-    double tolerance, bound;
-    Precision precision;
-  };
-  const Level levels[] = {{1e-3, 1e-3, Precision::single},
-                          {1e-4, 1e-4, Precision::single},
-                          {1e-5, 2e-5, Precision::single},
-                          {1e-6, 2e-6, Precision::double_}};
+  const auto& levels = truth::kToleranceLevels;
   double worst[4] = {};
   for (long c = 0; c < cases; ++c) {
     const Case k = random_case(r, 14, 28);
-    const Level& l = levels[c % 4];
+    const truth::ToleranceLevel& l = levels[c % 4];
     const double e = view_error(k, l.tolerance, l.precision);
     worst[c % 4] = std::max(worst[c % 4], e);
     EXPECT_LE(e, l.bound) << "case " << c << " tolerance " << l.tolerance << " volume "

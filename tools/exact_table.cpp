@@ -27,44 +27,9 @@ struct Pixel {
 
 // The exact projection at some pixels (in double), every voxel counted.
 std::vector<double> exact_at(const Volume& vol, const View& view, const std::vector<Pixel>& px) {
-  const VolumeGeometry g = vol.geometry();
-  const auto omega = truth::view_region(g, view);
-  const double radius = truth::polygon_radius(omega);
-  const Mat3& D = g.direction;
-  const double voxel = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) * g.spacing.x *
-                       g.spacing.y * g.spacing.z;
-  const Vec3 e1 = view.right, e2 = -view.up;
-  std::vector<double> p1, p2, value;
-  for (long k = 0; k < vol.size[2]; ++k)
-    for (long j = 0; j < vol.size[1]; ++j)
-      for (long i = 0; i < vol.size[0]; ++i) {
-        const double v = vol.data[(k * vol.size[1] + j) * vol.size[0] + i];
-        if (v == 0) continue;
-        const Vec3 x = g.world({double(i), double(j), double(k)});
-        p1.push_back(dot(x, e1));
-        p2.push_back(dot(x, e2));
-        value.push_back(v);
-      }
-  // Each pixel's sum split over the threads by voxels (a few pixels, many voxels)
-  std::vector<double> out(px.size());
-  for (std::size_t q = 0; q < px.size(); ++q) {
-    const Vec3 x = view.pixel_center(px[q].a, px[q].b);
-    const double x1 = dot(x, e1), x2 = dot(x, e2);
-    const int chunks = 64;
-    std::vector<double> part(chunks, 0);
-    parallel_for(chunks, 0, [&](std::int64_t c0, std::int64_t c1) {
-      for (std::int64_t c = c0; c < c1; ++c) {
-        const std::size_t n0 = value.size() * c / chunks, n1 = value.size() * (c + 1) / chunks;
-        double s = 0;
-        for (std::size_t n = n0; n < n1; ++n)
-          s += value[n] * truth::polygon_transform(omega, x1 - p1[n], x2 - p2[n], radius).real();
-        part[c] = s;
-      }
-    });
-    double s = 0;
-    for (double p : part) s += p;
-    out[q] = voxel * s;
-  }
+  const truth::ExactProjection exact(vol, view);
+  std::vector<double> out;
+  for (const Pixel& p : px) out.push_back(exact.at_parallel(p.a, p.b));
   return out;
 }
 

@@ -13,10 +13,12 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <numbers>
 #include <vector>
 
 #include "fvr/image.h"
+#include "fvr/spectrum.h"
 #include "fvr/threads.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
@@ -104,39 +106,82 @@ inline std::complex<double> polygon_transform(const std::vector<P2>& poly, doubl
   return sum / std::complex<double>(0, QQ);
 }
 
-// The exact band-limited projection of a view, in double.
+// The exact band-limited projection of one view, in double: the region and the voxels'
+// projected positions, made once; any pixel from them.
+class ExactProjection {
+ public:
+  ExactProjection(const Volume& vol, const View& view) : view_(view) {
+    const VolumeGeometry g = vol.geometry();
+    omega_ = view_region(g, view);
+    radius_ = polygon_radius(omega_);
+    const Mat3& D = g.direction;
+    voxel_ = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) * g.spacing.x *
+             g.spacing.y * g.spacing.z;
+    for (long k = 0; k < vol.size[2]; ++k)
+      for (long j = 0; j < vol.size[1]; ++j)
+        for (long i = 0; i < vol.size[0]; ++i) {
+          const double v = vol.data[(k * vol.size[1] + j) * vol.size[0] + i];
+          if (v == 0) continue;
+          const Vec3 x = g.world({double(i), double(j), double(k)});
+          p1_.push_back(dot(x, view.right));
+          p2_.push_back(dot(x, -view.up));
+          value_.push_back(v);
+        }
+  }
+
+  // Pixel (a, b), its sum over the voxels [n0, n1) (all of them by default).
+  double at(int a, int b, std::size_t n0 = 0, std::size_t n1 = SIZE_MAX) const {
+    const Vec3 x = view_.pixel_center(a, b);
+    const double x1 = dot(x, view_.right), x2 = dot(x, -view_.up);
+    double s = 0;
+    for (std::size_t n = n0; n < std::min(n1, value_.size()); ++n)
+      s += value_[n] * polygon_transform(omega_, x1 - p1_[n], x2 - p2_[n], radius_).real();
+    return voxel_ * s;
+  }
+
+  // One pixel with the voxels split over all threads (a few pixels of a large volume).
+  double at_parallel(int a, int b) const {
+    constexpr int kChunks = 64;
+    std::vector<double> part(kChunks, 0);
+    parallel_for(kChunks, 0, [&](std::int64_t c0, std::int64_t c1) {
+      for (std::int64_t c = c0; c < c1; ++c)
+        part[c] = at(a, b, value_.size() * c / kChunks, value_.size() * (c + 1) / kChunks);
+    });
+    double s = 0;
+    for (double p : part) s += p;
+    return s;
+  }
+
+  // Every pixel, the pixels split over all threads.
+  std::vector<double> image() const {
+    std::vector<double> out(static_cast<std::size_t>(view_.width) * view_.height);
+    parallel_for(static_cast<std::int64_t>(out.size()), 0, [&](std::int64_t b, std::int64_t e) {
+      for (std::int64_t px = b; px < e; ++px)
+        out[px] = at(static_cast<int>(px % view_.width), static_cast<int>(px / view_.width));
+    });
+    return out;
+  }
+
+ private:
+  View view_;
+  std::vector<P2> omega_;
+  double radius_ = 0, voxel_ = 0;
+  std::vector<double> p1_, p2_, value_;
+};
+
 inline std::vector<double> exact_projection(const Volume& vol, const View& view) {
-  const VolumeGeometry g = vol.geometry();
-  const std::vector<P2> omega = view_region(g, view);
-  const double radius = polygon_radius(omega);
-  const Mat3& D = g.direction;
-  const double voxel = std::abs(dot(D.column(0), cross(D.column(1), D.column(2)))) * g.spacing.x *
-                       g.spacing.y * g.spacing.z;
-  const Vec3 e1 = view.right, e2 = -view.up;
-  // The voxels' projected positions and values
-  std::vector<double> p1, p2, value;
-  for (long k = 0; k < vol.size[2]; ++k)
-    for (long j = 0; j < vol.size[1]; ++j)
-      for (long i = 0; i < vol.size[0]; ++i) {
-        const double v = vol.data[(k * vol.size[1] + j) * vol.size[0] + i];
-        if (v == 0) continue;
-        const Vec3 x = g.world({double(i), double(j), double(k)});
-        p1.push_back(dot(x, e1));
-        p2.push_back(dot(x, e2));
-        value.push_back(v);
-      }
-  std::vector<double> out(static_cast<std::size_t>(view.width) * view.height);
-  parallel_for(static_cast<std::int64_t>(out.size()), 0, [&](std::int64_t b, std::int64_t e) {
-    for (std::int64_t px = b; px < e; ++px) {
-      const Vec3 x = view.pixel_center(double(px % view.width), double(px / view.width));
-      const double x1 = dot(x, e1), x2 = dot(x, e2);
-      double s = 0;
-      for (std::size_t n = 0; n < value.size(); ++n)
-        s += value[n] * polygon_transform(omega, x1 - p1[n], x2 - p2[n], radius).real();
-      out[px] = voxel * s;
-    }
-  });
-  return out;
+  return ExactProjection(vol, view).image();
 }
+
+// The accuracy contract the tests hold the Gauss quadrature to: each tolerance, the error it
+// may reach (CONVENTIONS: 1e-5 may reach 2e-5, 1e-6 in double 2e-6), the precision it asks for.
+struct ToleranceLevel {
+  double tolerance, bound;
+  Precision precision;
+};
+inline constexpr ToleranceLevel kToleranceLevels[] = {{1e-3, 1e-3, Precision::single},
+                                                      {1e-4, 1e-4, Precision::single},
+                                                      {1e-5, 2e-5, Precision::single},
+                                                      {1e-6, 2e-6, Precision::double_}};
 
 }  // namespace fvr::truth

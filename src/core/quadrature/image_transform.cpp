@@ -144,11 +144,25 @@ template <int W>
   return l0;
 }
 
-// The run of nodes from j that share its row (its t2; the rule makes a row's nodes in turn).
-inline std::size_t row_end(const double* t2, std::size_t j, std::size_t j1) {
-  std::size_t e = j + 1;
-  while (e < j1 && t2[e] == t2[j]) ++e;
-  return e;
+// The run of nodes [j, end) that share node j's row (its t2: the rule makes a row's nodes in
+// turn, t1 ascending): the row's weights across (first tap b0) and the span [lo, hi] of its
+// nodes' taps along it.
+template <int W>
+struct RowSpan {
+  std::size_t end;
+  long b0, lo, hi;
+  double p2[W];
+};
+template <int W>
+RowSpan<W> row_span(const double* coef, long n1, long n2, const double* t1, const double* t2,
+                    std::size_t j, std::size_t j1) {
+  RowSpan<W> r;
+  r.end = j + 1;
+  while (r.end < j1 && t2[r.end] == t2[j]) ++r.end;
+  r.b0 = kernel_weights<W>(coef, t2[j] * n2, r.p2);
+  r.lo = static_cast<long>(std::ceil(t1[j] * n1 - 0.5 * W));
+  r.hi = static_cast<long>(std::ceil(t1[r.end - 1] * n1 - 0.5 * W)) + W - 1;
+  return r;
 }
 
 // Nodes [j0, j1) spread onto the stored half (n2 rows of n1/2 + 1) of the periodic grid: each
@@ -161,13 +175,13 @@ void spread_nodes(const double* coef, long n1, long n2, const double* t1, const 
                   const std::complex<T>* c, std::size_t j0, std::size_t j1, std::complex<T>* G) {
   const long half = n1 / 2 + 1;
   std::vector<std::complex<T>> line;
-  double p1[W], p2[W];
+  double p1[W];
   for (std::size_t j = j0; j < j1;) {
-    const std::size_t e = row_end(t2, j, j1);
-    const long b0 = kernel_weights<W>(coef, t2[j] * n2, p2);
-    // The row's nodes along the line [lo, hi] (t1 ascending along a row)
-    const long lo = static_cast<long>(std::ceil(t1[j] * n1 - 0.5 * W));
-    const long hi = static_cast<long>(std::ceil(t1[e - 1] * n1 - 0.5 * W)) + W - 1;
+    const RowSpan<W> r = row_span<W>(coef, n1, n2, t1, t2, j, j1);
+    const std::size_t e = r.end;
+    const long b0 = r.b0, lo = r.lo, hi = r.hi;
+    const double* p2 = r.p2;
+    // The row's nodes along the line [lo, hi]
     line.assign(static_cast<std::size_t>(hi - lo + 1), std::complex<T>(0));
     for (std::size_t k = j; k < e; ++k) {
       const long a0 = kernel_weights<W>(coef, t1[k] * n1, p1);
@@ -209,12 +223,12 @@ void interpolate_nodes(const double* coef, long n1, long n2, const double* t1, c
                        std::complex<T>* out) {
   const long half = n1 / 2 + 1;
   std::vector<std::complex<double>> line;
-  double p1[W], p2[W];
+  double p1[W];
   for (std::size_t j = j0; j < j1;) {
-    const std::size_t e = row_end(t2, j, j1);
-    const long b0 = kernel_weights<W>(coef, t2[j] * n2, p2);
-    const long lo = static_cast<long>(std::ceil(t1[j] * n1 - 0.5 * W));
-    const long hi = static_cast<long>(std::ceil(t1[e - 1] * n1 - 0.5 * W)) + W - 1;
+    const RowSpan<W> r = row_span<W>(coef, n1, n2, t1, t2, j, j1);
+    const std::size_t e = r.end;
+    const long b0 = r.b0, lo = r.lo, hi = r.hi;
+    const double* p2 = r.p2;
     line.assign(static_cast<std::size_t>(hi - lo + 1), std::complex<double>(0));
     for (int i2 = 0; i2 < W; ++i2) {
       const long l2 = wrap(b0 + i2, n2), m2 = wrap(-l2, n2);
