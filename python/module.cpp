@@ -145,8 +145,10 @@ SpectrumOptions spectrum_options(double tolerance, const py::object& kernel, int
   SpectrumOptions o;
   if (quadrature == "gauss")
     o.quadrature = Quadrature::gauss;
-  else if (quadrature != "lattice")
-    throw UsageError("quadrature: 'lattice' or 'gauss', not '" + quadrature + "'");
+  else if (quadrature == "lattice")
+    o.quadrature = Quadrature::lattice;
+  else if (!quadrature.empty())
+    throw UsageError("quadrature: 'gauss' or 'lattice', not '" + quadrature + "'");
   if (!(tolerance >= 0) || !std::isfinite(tolerance))
     throw UsageError("tolerance: must be a finite number >= 0");
   if (!kernel.is_none()) {

@@ -140,15 +140,15 @@ void add_spectrum(py::module_& m) {
                        R"(The plan: a volume padded, premultiplied and transformed once.
 
 Spectrum(volume, spacing=(1, 1, 1), origin=(0, 0, 0), direction=identity, tolerance=1e-4,
-         kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0, quadrature='lattice')
+         kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0, quadrature='')
 
 volume: 3-D float32 or float64 array in [z, y, x] order (numpy's C order, as SimpleITK's
 GetArrayFromImage gives it), C-contiguous, finite; copied once to float32. spacing and origin are
 (x, y, z) as ITK reports them; direction is 3 x 3 (or 9 numbers, row-major), column a the world
 direction of index axis a. tolerance picks kernel, width, padding and precision (give kernel=
-instead to choose them yourself). threads: 0 for all cores. quadrature: 'lattice' (a period grown
-view by view for the tolerance) or 'gauss' (Gauss-Legendre nodes over the slice: exact to the
-tolerance at any view, one linear map; docs/math.md).)")
+instead to choose them yourself). threads: 0 for all cores. quadrature: 'gauss' (the default:
+Gauss-Legendre nodes over the slice, exact to the tolerance at any view, one linear map) or
+'lattice' (a period grown view by view for the tolerance; docs/math.md).)")
       .def(py::init([](const py::array& volume, const py::object& spacing, const py::object& origin,
                        const py::object& direction, double tolerance, const py::object& kernel,
                        int kernel_width, double oversampling, const py::object& precision,
@@ -166,7 +166,7 @@ tolerance at any view, one linear map; docs/math.md).)")
            py::arg("origin") = py::none(), py::arg("direction") = py::none(),
            py::arg("tolerance") = 1e-4, py::arg("kernel") = py::none(), py::arg("kernel_width") = 0,
            py::arg("oversampling") = 0.0, py::arg("precision") = py::none(),
-           py::arg("period") = 0.0, py::arg("threads") = 0, py::arg("quadrature") = "lattice")
+           py::arg("period") = 0.0, py::arg("threads") = 0, py::arg("quadrature") = "")
       .def(
           "view",
           [](const Spectrum& s, const py::object& view_dir, const py::object& up,

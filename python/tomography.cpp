@@ -58,7 +58,7 @@ std::vector<Image> images_from(const void* data, Dtype dtype, const std::vector<
 #define FVR_SPECTRUM_ARGS                                                                    \
   py::arg("tolerance") = 0.0, py::arg("kernel") = py::none(), py::arg("kernel_width") = 0,   \
   py::arg("oversampling") = 0.0, py::arg("precision") = py::none(), py::arg("period") = 0.0, \
-  py::arg("threads") = 0, py::arg("quadrature") = "lattice"
+  py::arg("threads") = 0, py::arg("quadrature") = ""
 #define FVR_GRID_ARGS                                                                          \
   py::arg("like") = py::none(), py::arg("grid") = py::none(), py::arg("spacing") = py::none(), \
   py::arg("origin") = py::none(), py::arg("direction") = py::none()

@@ -22,10 +22,10 @@ function(fvr_test name)
                        ENVIRONMENT "FVR_CACHE_DIR=${CMAKE_BINARY_DIR}/no-fftw-cache")
 endfunction()
 
-# A suite that holds for both quadratures runs a second time under the Gauss rule ("gauss.")
-function(fvr_also_gauss name)
-  gtest_discover_tests(${name} TEST_PREFIX "gauss." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
-                       ENVIRONMENT "FVR_CACHE_DIR=${CMAKE_BINARY_DIR}/no-fftw-cache;FVR_TEST_QUADRATURE=gauss")
+# A suite that holds for both quadratures runs a second time under the lattice ("lattice.")
+function(fvr_also_lattice name)
+  gtest_discover_tests(${name} TEST_PREFIX "lattice." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "FVR_CACHE_DIR=${CMAKE_BINARY_DIR}/no-fftw-cache;FVR_TEST_QUADRATURE=lattice")
 endfunction()
 
 include(GoogleTest)
@@ -44,7 +44,7 @@ target_link_libraries(slab_test PRIVATE PkgConfig::FFTW3)
 fvr_test(gather_test gather_test.cpp)
 fvr_test(quadrature_test quadrature_test.cpp)
 foreach(t projection_test filter_test energy_test lighting_test)
-  fvr_also_gauss(${t})
+  fvr_also_lattice(${t})
 endforeach()
 target_link_libraries(quadrature_test PRIVATE PkgConfig::FFTW3)
 target_include_directories(quadrature_test PRIVATE ${CMAKE_SOURCE_DIR}/src/core)

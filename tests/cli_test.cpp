@@ -464,15 +464,20 @@ TEST_F(Cli, BoundsOnOrbitsThreadsAndPixelSpacing) {
   r = run("render --size-3d 16 --threads 10000 -o " + path("t.png"));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_MESSAGE(r, "--threads");
-  // Pixels so small that the slice could not fit anywhere: a clear error, no output
+  // Pixels so small that the lattice's slice could not fit anywhere: a clear error, no output
   for (const char* ps : {"1e-30", "1e-12", "1e-6"}) {
-    r = run("render --size-3d 16 --pixel-spacing " + std::string(ps) + " --size 4x4 -o " +
-            path("x.nrrd"));
+    r = run("render --size-3d 16 --quadrature lattice --pixel-spacing " + std::string(ps) +
+            " --size 4x4 -o " + path("x.nrrd"));
     EXPECT_EQ(r.status, 1) << ps << "\n" << r.output;
     EXPECT_TRUE(r.err.find("period") != std::string::npos ||
                 r.err.find("memory") != std::string::npos)
         << r.err;
     EXPECT_FALSE(fs::exists(path("x.nrrd")));
+    // The Gauss rule's nodes follow the image and the volume, not a period: it renders them
+    r = run("render --size-3d 16 --pixel-spacing " + std::string(ps) + " --size 4x4 -q -o " +
+            path("g.nrrd"));
+    EXPECT_EQ(r.status, 0) << ps << "\n" << r.output;
+    fs::remove(path("g.nrrd"));
   }
 }
 

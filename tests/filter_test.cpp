@@ -69,7 +69,10 @@ TEST(Filter, MatchesIndependent2dFiltering) {
     const Image filtered = f.spectrum.project(f.view, opt);
     const Image truth = filter_by_fft(
         plain, [&](double e1, double e2) { return opt.filter.response(std::hypot(e1, e2)); });
-    EXPECT_LE(cases::relative_error(filtered, truth), 1e-4) << spec;
+    // The lattice filters the very samples of the plain image; the Gauss rule's filtered and
+    // plain images each lie within the rule's and transform's shares (2e-4) of their integrals
+    const bool gauss = fvr::test_support::quadrature_under_test() == Quadrature::gauss;
+    EXPECT_LE(cases::relative_error(filtered, truth), gauss ? 3e-4 : 1e-4) << spec;
     EXPECT_GT(cases::relative_error(plain, truth), 1e-2) << spec;  // the filter did something
   }
 }

@@ -164,12 +164,11 @@ TEST(Lighting, ShadedAxisViewsAreTheDerivativeOfTheVoxelSums) {
   // the shaded view is A P - (1 - A) h d_l P with d_l the band-limited derivative of P over the
   // period L (a direct DFT of P zero-extended to L; on the Nyquist lines the two sides' factors
   // average, so their derivative terms cancel). The light lies in the image plane.
-  if (fvr::test_support::quadrature_under_test() == Quadrature::gauss)
-    GTEST_SKIP() << "the lattice's period: the truth is the voxel sums' DFT over it";
   Volume v({12, 12, 12}, {1, 1, 1}, {1, -2, 3});
   Rng r(9);
   for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
-  SpectrumOptions opt;   // a wide kernel (noise's aliasing) at a fixed period: the exactness
+  SpectrumOptions opt;  // the lattice: the truth is the voxel sums' DFT over its period
+  opt.quadrature = Quadrature::lattice;  // a wide kernel (noise's aliasing) at a fixed period: the exactness
   opt.kernel_width = 8;  // holds at any whole-pixel period (and the DFT stays small)
   opt.period = 2;
   const Spectrum sp(v, opt);

@@ -63,7 +63,10 @@ DistributedSpectrum distributed(const Volume& v, const SpectrumOptions& o) {
   return DistributedSpectrum(MPI_COMM_WORLD,
                              slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
 }
-std::optional<Spectrum> whole_on_root(const Volume& v, const SpectrumOptions& o) {
+// The single-process spectrum a distributed one must equal: the lattice's, the only quadrature a
+// distributed spectrum has.
+std::optional<Spectrum> whole_on_root(const Volume& v, SpectrumOptions o) {
+  if (!o.quadrature) o.quadrature = Quadrature::lattice;
   std::optional<Spectrum> whole;
   if (rank() == 0) whole.emplace(v, o);
   return whole;

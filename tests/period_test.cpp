@@ -110,7 +110,7 @@ TEST(Period, BandLimitedBlobsRenderAtAShortPeriodWithinTheTolerance) {
     SCOPED_TRACE("seed " + std::to_string(seed) + ", case " + std::to_string(c));
     const VolumeGeometry g = random_grid(r);
     const std::vector<GaussianBlob> blobs = resolved_blobs(r, g);
-    SpectrumOptions opt;
+    SpectrumOptions opt = fvr::test_support::lattice_options();
     opt.tolerance = r.chance(0.5) ? 0 : (r.chance(0.5) ? 1e-3 : 1e-4);
     if (opt.tolerance == 0 && r.chance(0.5)) opt.precision = Precision::double_;
     opt.threads = static_cast<int>(r.integer(1, 2));
@@ -141,7 +141,7 @@ TEST(Period, BandLimitedBlobsRenderAtAShortPeriodWithinTheTolerance) {
 }
 
 // The factor a view starts at, from the spectrum grid the default options build for `v`.
-double first_factor(const Volume& v, const View& view, const SpectrumOptions& opt = {}) {
+double first_factor(const Volume& v, const View& view, const SpectrumOptions& opt = fvr::test_support::lattice_options()) {
   Settings settings;
   const Kernel kernel = detail::resolve_kernel(opt, settings);
   const auto grid = detail::build_spectrum_grid<float, float>(v.geometry(), v.data.data(), kernel,
@@ -163,7 +163,7 @@ TEST(Period, CutBordersCropsAndGivenPeriodsKeepTheirMargin) {
     Volume noise(g.size, g.spacing, g.origin, g.direction);
     for (float& x : noise.data) x = static_cast<float>(r.uniform(0, 1));
     const Volume blobs = sample_blobs(resolved_blobs(r, g), g);
-    const Spectrum spectrum(noise);
+    const Spectrum spectrum(noise, fvr::test_support::lattice_options());
     const View view = whole_view(r, g);
     EXPECT_LT(first_factor(blobs, view), 2);  // the same view of blobs starts below
     EXPECT_EQ(first_factor(noise, view), 2);
@@ -175,7 +175,7 @@ TEST(Period, CutBordersCropsAndGivenPeriodsKeepTheirMargin) {
     cropped.width = cropped.height = 12;
     EXPECT_EQ(first_factor(blobs, cropped), 2);
 
-    SpectrumOptions given;
+    SpectrumOptions given = fvr::test_support::lattice_options();
     given.period = 3;
     given.tolerance = 1e-3;
     Spectrum(blobs, given).project(view, {}, &st);
@@ -199,7 +199,7 @@ TEST(Period, ViewsOnTheVoxelGridKeepTheirFirstPeriodAndTheVoxelSums) {
   const cases::NoiseCase c = cases::noise_case();
   const double side = side_of(c.volume.geometry());
   for (const double tol : {1e-3, 1e-4, 1e-5}) {
-    SpectrumOptions opt;
+    SpectrumOptions opt = fvr::test_support::lattice_options();
     opt.tolerance = tol;
     const Spectrum spectrum(c.volume, opt);
     for (std::size_t i = 0; i < c.views.size(); ++i) {

@@ -22,11 +22,19 @@ inline long env_or(const char* name, long fallback) {
   return v && *v ? std::strtol(v, nullptr, 10) : fallback;
 }
 
-// The quadrature the suites that hold for both run under: FVR_TEST_QUADRATURE=gauss (ctest
-// runs them once each way, the second time with the prefix "gauss."), else the lattice.
+// The quadrature the suites that hold for both run under: the default's (gauss), or the
+// lattice with FVR_TEST_QUADRATURE=lattice (ctest runs them once each way, the second time with
+// the prefix "lattice.").
 inline Quadrature quadrature_under_test() {
   const char* q = std::getenv("FVR_TEST_QUADRATURE");
-  return q && std::string(q) == "gauss" ? Quadrature::gauss : Quadrature::lattice;
+  return q && std::string(q) == "lattice" ? Quadrature::lattice : Quadrature::gauss;
+}
+// For the suites of the lattice's own machinery (its period, its samples, the paths that have no
+// other quadrature: Hartley, distributed spectra).
+inline SpectrumOptions lattice_options() {
+  SpectrumOptions o;
+  o.quadrature = Quadrature::lattice;
+  return o;
 }
 inline SpectrumOptions test_spectrum_options() {
   SpectrumOptions o;

@@ -659,7 +659,9 @@ TEST(Server, WarnsForANonLoopbackHostAndBracketsIPv6) {
 // --- Memory ------------------------------------------------------------------------------
 
 TEST(Server, RefusesAViewTooLargeForMemoryAtOnce) {
-  Server server;
+  // The lattice: its slice's period holds the projection (the Gauss rule's nodes follow the
+  // image, so no request within --max-size takes terabytes)
+  Server server({"--quadrature", "lattice"});
   ASSERT_GT(server.port, 0);
   Client a(server), b(server);
   const auto budget = a.info["memory_budget"].get<double>();

@@ -22,6 +22,7 @@
 
 #include "core/slice_probe.h"
 #include "fvr/spectrum.h"
+#include "random_geometry.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 
@@ -290,7 +291,7 @@ class Width : public testing::TestWithParam<WidthCase> {};
 
 template <typename T>
 void check_width(int width) {
-  SpectrumOptions opt;
+  SpectrumOptions opt = fvr::test_support::lattice_options();
   opt.kernel = width == 1 ? KernelType::nearest : KernelType::kaiser_bessel;
   opt.kernel_width = width;
   opt.oversampling = 2;

@@ -47,6 +47,7 @@ std::vector<Row> measure(bool quick) {
         for (int w = 2; w <= (quick ? 3 : 8); ++w) {
           if (k == KernelType::trilinear && w != 2) continue;
           SpectrumOptions opt;
+          opt.quadrature = Quadrature::lattice;  // the study's figures are the lattice's
           opt.kernel = k;
           opt.kernel_width = w;
           opt.oversampling = 1 + pad;

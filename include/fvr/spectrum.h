@@ -35,12 +35,13 @@ std::string to_string(Precision p);  // "float", "double"
 enum class Transform { fourier, hartley };
 std::string to_string(Transform t);  // "fourier", "hartley"
 
-// How a view integrates its slice (docs/math.md). `lattice`: the samples k / (L ps) of a 2-D
-// transform whose period L grows, view by view, until the estimated fold of the projection's
-// tails is within the tolerance. `gauss`: Gauss-Legendre nodes over the slice's region with
-// counts derived from the tolerance and the view's geometry, the image formed by a non-uniform
-// transform: exact to the tolerance whatever the volume holds, at a cost that depends on the
-// geometry alone, one linear map (plain Fourier views so far).
+// How a view integrates its slice (docs/math.md). `gauss` (the Fourier spectrum's default):
+// Gauss-Legendre nodes over the slice's region with counts derived from the tolerance and the
+// view's geometry, the image formed by a non-uniform transform: exact to the tolerance whatever
+// the volume holds, at a cost that depends on the geometry alone, one linear map. `lattice`
+// (the Hartley path's and a distributed spectrum's, which have no other): the samples
+// k / (L ps) of a 2-D transform whose period L grows, view by view, until the estimated fold
+// of the projection's tails is within the tolerance.
 enum class Quadrature { lattice, gauss };
 std::string to_string(Quadrature q);  // "lattice", "gauss"
 
@@ -51,7 +52,7 @@ struct Settings {
   double oversampling = 2;  // padded size / volume size, per axis (at least)
   Precision precision = Precision::single;
   Transform transform = Transform::fourier;
-  Quadrature quadrature = Quadrature::lattice;
+  Quadrature quadrature = Quadrature::gauss;
   // Period of the views' 2-D transforms, in units of the volume's largest side (at least 2:
   // the paper's twice-dense slice). Larger keeps more of the projection's tails off the image
   // (docs/math.md, "The period"); the cost per view grows with its square. Unless it was given,
@@ -71,7 +72,8 @@ struct SpectrumOptions {
   std::optional<Precision> precision;
   double period = 0;  // 0: chosen view by view for the tolerance (Settings::period)
   Transform transform = Transform::fourier;
-  Quadrature quadrature = Quadrature::lattice;
+  // Unset: gauss for the Fourier spectrum, lattice for the Hartley path and a distributed one
+  std::optional<Quadrature> quadrature;
   double tolerance = 0;
   // A kernel made elsewhere (a designed filter read from a file) instead of kernel/width.
   std::optional<Kernel> custom_kernel;

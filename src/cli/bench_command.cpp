@@ -50,7 +50,7 @@ struct BenchArgs {
   bool json = false;
   bool batch = false;
   bool hartley = false;
-  std::string quadrature = "lattice";
+  std::string quadrature;  // empty: the spectrum's default
 };
 
 struct Stats {
@@ -278,7 +278,8 @@ void run(const BenchArgs& a) {
   if (a.precision == "double") opt.precision = Precision::double_;
   opt.threads = a.threads;
   opt.measure_plans = a.plan == "measure";
-  opt.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
+  if (!a.quadrature.empty())
+    opt.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
   choose_settings(opt);
   int width = 0, height = 0;
   if (!a.size.empty()) std::tie(width, height) = parse_size(a.size, "--size");
@@ -459,7 +460,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->add_flag("--batch", args->batch, "Also time the batch path (as --orbit uses it)");
   cmd->add_flag("--hartley", args->hartley, "Also time the Hartley path on the same views");
-  cmd->add_option("--quadrature", args->quadrature, "lattice (default) or gauss (as render)")
+  cmd->add_option("--quadrature", args->quadrature, "gauss (default) or lattice (as render)")
       ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd->callback([args] { run(*args); });
 }

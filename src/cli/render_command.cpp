@@ -54,7 +54,7 @@ struct RenderArgs {
   std::string plan = "estimate";
   std::string reduction = "auto";
   std::string transform = "fourier";
-  std::string quadrature = "lattice";
+  std::string quadrature;  // empty: the spectrum's default
   std::string kernel_file;
   std::string view_dir, up, center, size;
   double azimuth = 0, elevation = 0, roll = 0, pixel_spacing = 0;
@@ -177,7 +177,8 @@ ViewRequest view_request(const RenderArgs& a) {
 SpectrumOptions spectrum_options(const RenderArgs& a) {
   SpectrumOptions o = spectrum_flags(a);
   o.transform = a.transform == "hartley" ? Transform::hartley : Transform::fourier;
-  o.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
+  if (!a.quadrature.empty())
+    o.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
   choose_settings(o);  // reject bad combinations before any work
   return o;
 }
@@ -498,9 +499,9 @@ void add_render_command(CLI::App& app) {
                   "fourier (default) or hartley (the real Hartley transform, section 5.1)")
       ->check(CLI::IsMember({"fourier", "hartley"}));
   cmd->add_option("--quadrature", args->quadrature,
-                  "lattice (default: a period grown for the tolerance) or gauss (Gauss-Legendre "
-                  "nodes over the slice, exact to the tolerance at a cost set by the geometry; "
-                  "Fourier views)")
+                  "gauss (default: Gauss-Legendre nodes over the slice, exact to the tolerance at a "
+                  "cost set by the geometry) or lattice (a period grown for the tolerance; the "
+                  "Hartley path's and mpiexec's)")
       ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd->add_option("--view-dir", args->view_dir, "Direction rays travel, X,Y,Z (default 0,1,0)");
   cmd->add_option("--up", args->up, "Up vector X,Y,Z (default 0,0,1)");

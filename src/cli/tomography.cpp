@@ -109,7 +109,7 @@ void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
   cmd.add_option("--precision", a.precision, "float or double")
       ->check(CLI::IsMember({"float", "double"}));
   cmd.add_option("--quadrature", a.quadrature,
-                 "lattice (default) or gauss: the views' quadrature, as render's (backproject, "
+                 "gauss (default) or lattice: the views' quadrature, as render's (backproject, "
                  "reconstruct --method cg)")
       ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd.add_option("--threads", a.threads, "Threads (default: all cores)");
@@ -118,7 +118,8 @@ void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
 
 SpectrumOptions tomography_spectrum_options(const TomographyArgs& a) {
   SpectrumOptions o = spectrum_flags(a);
-  o.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
+  if (!a.quadrature.empty())
+    o.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
   check_threads(a.threads);
   choose_settings(o);  // reject bad combinations before any work
   return o;

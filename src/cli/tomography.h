@@ -20,7 +20,7 @@ struct TomographyArgs {
   std::string stack, geometry, output;
   std::string like, grid, spacing, origin;
   std::string kernel, precision, kernel_file;
-  std::string quadrature = "lattice";
+  std::string quadrature;  // empty: the spectrum's default
   int kernel_width = 0;
   double pad = 0, tolerance = 0;
   int threads = 0;

@@ -24,7 +24,7 @@ struct ViewArgs {
   int port = 8080;
   int max_size = 2048;
   int threads = 0;
-  std::string quadrature = "lattice";
+  std::string quadrature;  // empty: the spectrum's default
   double idle_timeout = 10;
   double view_memory_mib = 0;
   bool quiet = false;
@@ -110,9 +110,10 @@ void run(const ViewArgs& a) {
   opt.quiet = a.quiet;
   opt.idle_timeout = a.idle_timeout;
   opt.memory_budget = static_cast<std::size_t>(a.view_memory_mib * 1024 * 1024);
-  opt.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
+  if (!a.quadrature.empty())
+    opt.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
   // "Copy command" names the quadrature with the volume
-  opt.source_args = source_args(a.source) + (a.quadrature == "gauss" ? " --quadrature gauss" : "");
+  opt.source_args = source_args(a.source) + (a.quadrature.empty() ? "" : " --quadrature " + a.quadrature);
   opt.labels = !a.source.input.empty();  // a file's world is a patient's (LPS); the phantom's not
   progress.summary("serving " + what);
   const int status = server::run_view_server(vol, opt, stop.token());
@@ -132,7 +133,7 @@ void add_view_command(CLI::App& app) {
   cmd->add_option("--max-size", args->max_size, "Largest image side a viewer may request")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
-  cmd->add_option("--quadrature", args->quadrature, "lattice (default) or gauss (as render)")
+  cmd->add_option("--quadrature", args->quadrature, "gauss (default) or lattice (as render)")
       ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd->add_option("--idle-timeout", args->idle_timeout,
                   "Seconds a connection may take to send its request, or a viewer to answer a "

@@ -77,9 +77,10 @@ Settings choose_settings(const SpectrumOptions& opt) {
     s.period = opt.period;
   }
   s.transform = opt.transform;
-  s.quadrature = opt.quadrature;
-  if (s.quadrature == Quadrature::gauss && s.transform == Transform::hartley)
+  if (opt.quadrature == Quadrature::gauss && s.transform == Transform::hartley)
     throw UsageError("the Gauss quadrature has no Hartley path yet; use the Fourier transform");
+  s.quadrature = opt.quadrature.value_or(s.transform == Transform::hartley ? Quadrature::lattice
+                                                                            : Quadrature::gauss);
   return s;
 }
 

@@ -94,7 +94,7 @@ class Renderer {
 
   const Volume& volume_;
   int threads_;
-  Quadrature quadrature_;
+  std::optional<Quadrature> quadrature_;
   int max_size_;
   std::size_t budget_;
   std::shared_ptr<const fvr::Renderer> base_;

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <stop_token>
+#include <optional>
 #include <string>
 
 #include "fvr/spectrum.h"
@@ -21,7 +22,7 @@ struct ViewServerOptions {
   bool labels = false;
   bool quiet = false;
   int threads = 0;
-  Quadrature quadrature = Quadrature::lattice;  // how the views integrate their slices
+  std::optional<Quadrature> quadrature;  // how the views integrate their slices (unset: default)
   // Seconds a connection has to send its request, and that a viewer may leave a ping
   // unanswered, before it is closed.
   double idle_timeout = 10;
