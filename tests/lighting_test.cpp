@@ -168,8 +168,9 @@ TEST(Lighting, ShadedAxisViewsAreTheDerivativeOfTheVoxelSums) {
   Rng r(9);
   for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
   SpectrumOptions opt;  // the lattice: the truth is the voxel sums' DFT over its period
-  opt.quadrature = Quadrature::lattice;  // a wide kernel (noise's aliasing) at a fixed period: the exactness
-  opt.kernel_width = 8;  // holds at any whole-pixel period (and the DFT stays small)
+  opt.quadrature =
+      Quadrature::lattice;  // a wide kernel (noise's aliasing) at a fixed period: the exactness
+  opt.kernel_width = 8;     // holds at any whole-pixel period (and the DFT stays small)
   opt.period = 2;
   const Spectrum sp(v, opt);
   const View view = cases::axis_view(v, 2, 1);

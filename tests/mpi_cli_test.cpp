@@ -86,8 +86,9 @@ class MpiCli : public CliTest {
 TEST_F(MpiCli, ImagesEqualTheSingleProcessRender) {
   const std::string vol = noise_volume("v.nrrd");
   for (const char* precision : {"float", "double"}) {
-    const std::string flags = std::string(" --quadrature lattice --view-dir 0.3,0.8,-0.5 --up 0,0.5,0.8 --size 31x23 ") +
-                              "--precision " + precision + " --threads 1 -q -o ";
+    const std::string flags =
+        std::string(" --quadrature lattice --view-dir 0.3,0.8,-0.5 --up 0,0.5,0.8 --size 31x23 ") +
+        "--precision " + precision + " --threads 1 -q -o ";
     const auto one = run("render " + vol + flags + path("one.nrrd"));
     ASSERT_EQ(one.status, 0) << one.output;
     for (int ranks : {2, 3, 4}) {
@@ -102,7 +103,8 @@ TEST_F(MpiCli, ImagesEqualTheSingleProcessRender) {
 
 TEST_F(MpiCli, OrbitFramesAndStacksEqualTheSingleProcessOnes) {
   const std::string vol = noise_volume("v.nrrd");
-  const std::string flags = " --quadrature lattice --orbit 4 --elevation 20 --size 24x24 --threads 1 -q -o ";
+  const std::string flags =
+      " --quadrature lattice --orbit 4 --elevation 20 --size 24x24 --threads 1 -q -o ";
   ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd") + " --stack " + path("s.nrrd")).status,
             0);
   const auto r = mpirun(3, "render " + vol + flags + path("m_%d.nrrd") + " --stack " +
@@ -122,7 +124,8 @@ TEST_F(MpiCli, OrbitFramesAndStacksEqualTheSingleProcessOnes) {
 // blocks, and the summary says which ran.
 TEST_F(MpiCli, PipelinedReductionsEqualTheSingleProcessFrames) {
   const std::string vol = noise_volume("v.nrrd");
-  const std::string flags = " --quadrature lattice --orbit 5 --elevation -15 --size 20x26 --threads 1 -o ";
+  const std::string flags =
+      " --quadrature lattice --orbit 5 --elevation -15 --size 20x26 --threads 1 -o ";
   ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd") + " -q").status, 0);
   for (const char* reduction : {"pipelined", "blocking", "auto"}) {
     const std::string prefix = std::string(reduction) + "_";
@@ -165,7 +168,8 @@ TEST_F(MpiCli, SlabsReadByEveryRankEqualTheSingleProcessRender) {
     std::ofstream(gz, std::ios::binary) << all.substr(0, at) << "encoding: gzip\n\n" << packed;
   }
   for (const std::string& vol : {noise_metaimage("m"), path("raw.nrrd"), gz}) {
-    const std::string flags = " --quadrature lattice --view-dir -0.6,0.5,0.6 --size 27x33 --hu --threads 1 -o ";
+    const std::string flags =
+        " --quadrature lattice --view-dir -0.6,0.5,0.6 --size 27x33 --hu --threads 1 -o ";
     ASSERT_EQ(run("render " + vol + flags + path("one.nrrd")).status, 0) << vol;
     const auto r = mpirun(3, "render " + vol + flags + path("three.nrrd"));
     ASSERT_EQ(r.status, 0) << r.output;

@@ -141,7 +141,8 @@ TEST(Period, BandLimitedBlobsRenderAtAShortPeriodWithinTheTolerance) {
 }
 
 // The factor a view starts at, from the spectrum grid the default options build for `v`.
-double first_factor(const Volume& v, const View& view, const SpectrumOptions& opt = fvr::test_support::lattice_options()) {
+double first_factor(const Volume& v, const View& view,
+                    const SpectrumOptions& opt = fvr::test_support::lattice_options()) {
   Settings settings;
   const Kernel kernel = detail::resolve_kernel(opt, settings);
   const auto grid = detail::build_spectrum_grid<float, float>(v.geometry(), v.data.data(), kernel,

@@ -22,9 +22,9 @@
 
 #include "core/slice_probe.h"
 #include "fvr/spectrum.h"
-#include "random_geometry.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
+#include "random_geometry.h"
 
 using namespace fvr;
 

@@ -498,10 +498,11 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--transform", args->transform,
                   "fourier (default) or hartley (the real Hartley transform, section 5.1)")
       ->check(CLI::IsMember({"fourier", "hartley"}));
-  cmd->add_option("--quadrature", args->quadrature,
-                  "gauss (default: Gauss-Legendre nodes over the slice, exact to the tolerance at a "
-                  "cost set by the geometry) or lattice (a period grown for the tolerance; the "
-                  "Hartley path's and mpiexec's)")
+  cmd->add_option(
+         "--quadrature", args->quadrature,
+         "gauss (default: Gauss-Legendre nodes over the slice, exact to the tolerance at a "
+         "cost set by the geometry) or lattice (a period grown for the tolerance; the "
+         "Hartley path's and mpiexec's)")
       ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd->add_option("--view-dir", args->view_dir, "Direction rays travel, X,Y,Z (default 0,1,0)");
   cmd->add_option("--up", args->up, "Up vector X,Y,Z (default 0,0,1)");

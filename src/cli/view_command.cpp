@@ -113,7 +113,8 @@ void run(const ViewArgs& a) {
   if (!a.quadrature.empty())
     opt.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
   // "Copy command" names the quadrature with the volume
-  opt.source_args = source_args(a.source) + (a.quadrature.empty() ? "" : " --quadrature " + a.quadrature);
+  opt.source_args =
+      source_args(a.source) + (a.quadrature.empty() ? "" : " --quadrature " + a.quadrature);
   opt.labels = !a.source.input.empty();  // a file's world is a patient's (LPS); the phantom's not
   progress.summary("serving " + what);
   const int status = server::run_view_server(vol, opt, stop.token());

@@ -80,7 +80,7 @@ Settings choose_settings(const SpectrumOptions& opt) {
   if (opt.quadrature == Quadrature::gauss && s.transform == Transform::hartley)
     throw UsageError("the Gauss quadrature has no Hartley path yet; use the Fourier transform");
   s.quadrature = opt.quadrature.value_or(s.transform == Transform::hartley ? Quadrature::lattice
-                                                                            : Quadrature::gauss);
+                                                                           : Quadrature::gauss);
   return s;
 }
 

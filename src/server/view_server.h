@@ -2,8 +2,8 @@
 #pragma once
 
 #include <cstddef>
-#include <stop_token>
 #include <optional>
+#include <stop_token>
 #include <string>
 
 #include "fvr/spectrum.h"
