@@ -5,7 +5,8 @@
 //
 // Each rank builds the same phantom here and keeps its own planes (a real program reads only
 // those, as fvr render does with fvr::io::read_volume_planes). Rank 0 checks the views against
-// the single-process spectrum and prints the difference; exit 1 when it exceeds 1e-6.
+// the single-process spectrum (both on the lattice's rule) and prints the difference; exit 1
+// when it exceeds 1e-6.
 #include <mpi.h>
 
 #include <algorithm>
@@ -27,6 +28,9 @@ int main(int argc, char** argv) {
     const fvr::Volume volume = fvr::shepp_logan(64);
     fvr::SpectrumOptions options;
     options.tolerance = 1e-4;
+    // A distributed spectrum integrates its views on the lattice (the only rule it has so far):
+    // the single-process spectrum it is checked against does too
+    options.quadrature = fvr::Quadrature::lattice;
 
     // This rank's planes of the volume, then the distributed spectrum (collective)
     const fvr::SlabPlanes planes =
