@@ -123,11 +123,7 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
         if constexpr (Energy) {
           // Is the sample's brick among the skipped ones?
           const EnergyMap& map = *energy->map;
-          const long bx = std::lround(kappa.x * G.padded[0]);
-          long by = std::lround(kappa.y * G.padded[1]), bz = std::lround(kappa.z * G.padded[2]);
-          by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
-          bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
-          const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
+          const long brick = map.brick_at(kappa, G.padded);
           if (map.energy[brick] <= energy->level) {
             double bound = weight * s.scale * energy->kernel_l1_cubed * map.bound[brick];
             if (s.weighted)

@@ -372,11 +372,13 @@ template std::unique_ptr<SpectrumGrid<double>> build_spectrum_grid<double, doubl
     const VolumeGeometry&, const double*, const Kernel&, const Settings&, int,
     const SpectrumOptions&);
 
+bool explicit_settings(const SpectrumOptions& options) {
+  return options.kernel || options.kernel_width > 0 || options.oversampling != 0 ||
+         options.custom_kernel || options.period != 0 || !options.premultiply;
+}
+
 double period_target(const SpectrumOptions& options) {
-  const bool explicit_settings = options.kernel || options.kernel_width > 0 ||
-                                 options.oversampling != 0 || options.custom_kernel ||
-                                 options.period != 0 || !options.premultiply;
-  return options.tolerance > 0 ? options.tolerance : (explicit_settings ? 0 : 1e-3);
+  return options.tolerance > 0 ? options.tolerance : (explicit_settings(options) ? 0 : 1e-3);
 }
 
 Image project_for_tolerance(const ViewRender& render, const View& view,

@@ -2,7 +2,9 @@
 // it) and slice.cpp (resampling it). Internal.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <complex>
 #include <functional>
 #include <map>
@@ -75,6 +77,15 @@ struct EnergyMap {
 
   long brick(long mx, long my, long mz) const {
     return ((mz / kBrick) * bricks[1] + my / kBrick) * bricks[0] + mx / kBrick;
+  }
+  // The brick of the spectrum sample nearest index frequency kappa (kappa.x >= 0) on a grid of
+  // `padded` samples per axis.
+  long brick_at(Vec3 kappa, const std::array<long, 3>& padded) const {
+    const long bx = std::lround(kappa.x * padded[0]);
+    long by = std::lround(kappa.y * padded[1]), bz = std::lround(kappa.z * padded[2]);
+    by = by < 0 ? by + padded[1] : (by >= padded[1] ? by - padded[1] : by);
+    bz = bz < 0 ? bz + padded[2] : (bz >= padded[2] ? bz - padded[2] : bz);
+    return brick(std::min(bx, padded[0] / 2), by, bz);
   }
   // Largest brick energy e such that all bricks with energy <= e hold <= fraction of the total.
   float level(double fraction) const;
@@ -245,6 +256,10 @@ template <typename T, typename Out>
 void project_linear(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
                     const View& view, double period_factor, int threads, std::size_t memory_limit,
                     Out* pixels);
+
+// Options that set the kernel, padding, period or premultiplication themselves rather than
+// through a tolerance.
+bool explicit_settings(const SpectrumOptions& options);
 
 // The error the slice period is chosen for, view by view: the tolerance, 1e-3 by default, none
 // (0) for explicit settings.

@@ -177,10 +177,7 @@ void spread_nodes(const double* coef, long n1, long n2, const double* t1, const 
   std::vector<std::complex<T>> line;
   double p1[W];
   for (std::size_t j = j0; j < j1;) {
-    const RowSpan<W> r = row_span<W>(coef, n1, n2, t1, t2, j, j1);
-    const std::size_t e = r.end;
-    const long b0 = r.b0, lo = r.lo, hi = r.hi;
-    const double* p2 = r.p2;
+    const auto [e, b0, lo, hi, p2] = row_span<W>(coef, n1, n2, t1, t2, j, j1);
     // The row's nodes along the line [lo, hi]
     line.assign(static_cast<std::size_t>(hi - lo + 1), std::complex<T>(0));
     for (std::size_t k = j; k < e; ++k) {
@@ -225,10 +222,7 @@ void interpolate_nodes(const double* coef, long n1, long n2, const double* t1, c
   std::vector<std::complex<double>> line;
   double p1[W];
   for (std::size_t j = j0; j < j1;) {
-    const RowSpan<W> r = row_span<W>(coef, n1, n2, t1, t2, j, j1);
-    const std::size_t e = r.end;
-    const long b0 = r.b0, lo = r.lo, hi = r.hi;
-    const double* p2 = r.p2;
+    const auto [e, b0, lo, hi, p2] = row_span<W>(coef, n1, n2, t1, t2, j, j1);
     line.assign(static_cast<std::size_t>(hi - lo + 1), std::complex<double>(0));
     for (int i2 = 0; i2 < W; ++i2) {
       const long l2 = wrap(b0 + i2, n2), m2 = wrap(-l2, n2);

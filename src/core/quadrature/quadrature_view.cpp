@@ -101,10 +101,7 @@ const ImageTransform<T>& image_transform(int width, int height, double eps) {
 double quadrature_tolerance(const SpectrumOptions& options) {
   if (options.tolerance > 0) return options.tolerance;
   // Explicit kernel settings leave the kernel's error alone: the rule then keeps well below it
-  const bool explicit_settings = options.kernel || options.kernel_width > 0 ||
-                                 options.oversampling != 0 || options.custom_kernel ||
-                                 options.period != 0 || !options.premultiply;
-  if (!explicit_settings) return 1e-3;
+  if (!explicit_settings(options)) return 1e-3;
   return options.precision == Precision::double_ ? 1e-10 : 1e-6;
 }
 
@@ -216,11 +213,7 @@ void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const Volu
     skip.assign(n, 0);
     for (std::size_t j = 0; j < n; ++j) {
       const Vec3 k = nodes.kappa[j].x < 0 ? -nodes.kappa[j] : nodes.kappa[j];
-      const long bx = std::lround(k.x * G.padded[0]);
-      long by = std::lround(k.y * G.padded[1]), bz = std::lround(k.z * G.padded[2]);
-      by = by < 0 ? by + G.padded[1] : (by >= G.padded[1] ? by - G.padded[1] : by);
-      bz = bz < 0 ? bz + G.padded[2] : (bz >= G.padded[2] ? bz - G.padded[2] : bz);
-      const long brick = map.brick(std::min(bx, G.padded[0] / 2), by, bz);
+      const long brick = map.brick_at(k, G.padded);
       if (map.energy[brick] <= level) {
         skip[j] = 1;
         ++skipped;
