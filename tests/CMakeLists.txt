@@ -53,6 +53,7 @@ target_link_libraries(gather_test PRIVATE PkgConfig::FFTW3)
 # The passes' vectors of doubles cross inline functions; GCC notes the ABI of such arguments
 set_source_files_properties(gather_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 fvr_test(hartley_test hartley_test.cpp)
+fvr_also_lattice(hartley_test)
 fvr_test(filter_design_test filter_design_test.cpp)
 target_link_libraries(filter_test PRIVATE PkgConfig::FFTW3)
 fvr_test(correlate_test correlate_test.cpp)

@@ -16,7 +16,7 @@ TEST(Hartley, ImagesEqualTheFourierPath) {
   double worst = 0;
   for (const auto& c : cases::blob_cases()) {
     const Volume vol = sample_blobs(c.blobs, c.grid);
-    SpectrumOptions opt = fvr::test_support::lattice_options();
+    SpectrumOptions opt = fvr::test_support::test_spectrum_options();
     const Spectrum fourier(vol, opt);
     opt.transform = Transform::hartley;
     const Spectrum hartley(vol, opt);
@@ -58,7 +58,7 @@ TEST(Hartley, EveryWidthEqualsTheFourierPath) {
   }
   for (Precision precision : {Precision::single, Precision::double_})
     for (int w = 1; w <= 16; ++w) {
-      SpectrumOptions opt = fvr::test_support::lattice_options();
+      SpectrumOptions opt = fvr::test_support::test_spectrum_options();
       opt.kernel = w == 1   ? KernelType::nearest
                    : w == 2 ? KernelType::trilinear
                             : (w % 2 ? KernelType::kaiser_bessel : KernelType::hamming_sinc);
@@ -79,7 +79,7 @@ TEST(Hartley, EveryWidthEqualsTheFourierPath) {
 
 TEST(Hartley, AgainstClosedFormBlobs) {
   const auto c = cases::blob_cases()[1];  // anisotropic voxels in a rotated frame
-  SpectrumOptions opt = fvr::test_support::lattice_options();
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.transform = Transform::hartley;
   opt.tolerance = 1e-5;
   const Spectrum sp(sample_blobs(c.blobs, c.grid), opt);
@@ -94,7 +94,7 @@ TEST(Hartley, SameContinuousTransform) {
   std::mt19937 rng(4);
   std::uniform_real_distribution<float> u(0, 1);
   for (float& x : v.data) x = u(rng);
-  SpectrumOptions opt = fvr::test_support::lattice_options();
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.precision = Precision::double_;
   const Spectrum fourier(v, opt);
   opt.transform = Transform::hartley;
@@ -109,7 +109,7 @@ TEST(Hartley, SameContinuousTransform) {
 }
 
 TEST(Hartley, EnergyThresholdIsFourierOnly) {
-  SpectrumOptions opt = fvr::test_support::lattice_options();
+  SpectrumOptions opt = fvr::test_support::test_spectrum_options();
   opt.transform = Transform::hartley;
   const Spectrum sp(blob_phantom(32), opt);
   ProjectOptions p;
@@ -133,7 +133,7 @@ TEST(Hartley, TiedTapsTakeTheFourierPathsWindow) {
                                         {{0, 0, 1}, {0, 1, 0}},
                                         {{0.3, 0.8, 0.2}, {0, 0, 1}}};
   for (int w : {4, 6}) {
-    SpectrumOptions opt = fvr::test_support::lattice_options();
+    SpectrumOptions opt = fvr::test_support::test_spectrum_options();
     opt.kernel = KernelType::kaiser_bessel;
     opt.kernel_width = w;
     opt.precision = Precision::double_;
@@ -167,7 +167,7 @@ TEST(Hartley, RandomViewsEqualTheFourierPath) {
     Volume vol({r.integer(5, 40), r.integer(5, 40), r.integer(5, 40)},
                {r.uniform(0.7, 1.5), r.uniform(0.7, 1.5), r.uniform(0.7, 1.5)});
     for (float& x : vol.data) x = static_cast<float>(r.uniform(0, 1));
-    SpectrumOptions opt = fvr::test_support::lattice_options();
+    SpectrumOptions opt = fvr::test_support::test_spectrum_options();
     // (a period given: in tolerance mode each path chooses its own from its slice's boundary,
     // and on noise the two choose periods up to 1.6 times apart, each within the tolerance)
     opt.period = r.uniform(2, 2.6);

@@ -77,10 +77,7 @@ Settings choose_settings(const SpectrumOptions& opt) {
     s.period = opt.period;
   }
   s.transform = opt.transform;
-  if (opt.quadrature == Quadrature::gauss && s.transform == Transform::hartley)
-    throw UsageError("the Gauss quadrature has no Hartley path yet; use the Fourier transform");
-  s.quadrature = opt.quadrature.value_or(s.transform == Transform::hartley ? Quadrature::lattice
-                                                                           : Quadrature::gauss);
+  s.quadrature = opt.quadrature.value_or(Quadrature::gauss);
   return s;
 }
 

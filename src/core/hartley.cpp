@@ -289,6 +289,25 @@ template <typename T>
 using HartleyTileFn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const SliceGrid&, long,
                                long, long, T*);
 
+// Fourier values at nodes [j0, j1) of index frequency kappa (any sign), from the Hartley
+// values at kappa and -kappa: F = A + iB with H(k) = A - B and H(-k) = A + B.
+template <int W, typename T>
+FVR_TARGET_CLONES void hartley_nodes_w(const HartleyGrid<T>& G, const TapTables<T>& taps,
+                                       const Vec3* kappa, std::size_t j0, std::size_t j1,
+                                       std::complex<T>* out) {
+  constexpr std::size_t kAhead = 8;
+  const int w = taps_width<W>(taps);
+  for (std::size_t j = j0; j < j1; ++j) {
+    if (j + kAhead < j1) {
+      prefetch_hartley(G, w, kappa[j + kAhead]);
+      prefetch_hartley(G, w, -kappa[j + kAhead]);
+    }
+    T plus, minus;
+    gather_pair<W>(G, taps, kappa[j], plus, minus);
+    out[j] = std::complex<T>(T(0.5) * (plus + minus), T(0.5) * (minus - plus));
+  }
+}
+
 // The row resampler compiled for the kernel's width (dispatched once per view).
 template <typename T>
 HartleyTileFn<T> hartley_tile_function(int width) {
@@ -514,6 +533,19 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
 }
 
 template <typename T>
+void hartley_nodes(const HartleyGrid<T>& G, const Kernel& kernel, const Vec3* kappa,
+                   std::size_t n, int threads, std::complex<T>* out) {
+  using Fn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const Vec3*, std::size_t,
+                      std::size_t, std::complex<T>*);
+  const TapTables<T> taps(kernel);
+  const Fn fn = dispatch_resampler_width(
+      kernel.width(), [](auto w) -> Fn { return &hartley_nodes_w<decltype(w)::value, T>; });
+  parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
+    fn(G, taps, kappa, static_cast<std::size_t>(j0), static_cast<std::size_t>(j1), out);
+  });
+}
+
+template <typename T>
 std::complex<double> transform_at(const HartleyGrid<T>& G, const Kernel& kernel,
                                   const VolumeGeometry& geom, Vec3 eta) {
   const Vec3 kappa = index_frequency(geom, eta);
@@ -540,6 +572,10 @@ std::complex<double> transform_at(const HartleyGrid<T>& G, const Kernel& kernel,
          std::complex<double>(0.5 * (hp + hm), 0.5 * (hm - hp));
 }
 
+template void hartley_nodes<float>(const HartleyGrid<float>&, const Kernel&, const Vec3*,
+                                   std::size_t, int, std::complex<float>*);
+template void hartley_nodes<double>(const HartleyGrid<double>&, const Kernel&, const Vec3*,
+                                    std::size_t, int, std::complex<double>*);
 template std::complex<double> transform_at<float>(const HartleyGrid<float>&, const Kernel&,
                                                   const VolumeGeometry&, Vec3);
 template std::complex<double> transform_at<double>(const HartleyGrid<double>&, const Kernel&,

@@ -516,16 +516,14 @@ Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
 
 Image Spectrum::project(const View& view, const ProjectOptions& options,
                         ProjectStats* stats) const {
-  if (impl_->settings.quadrature == Quadrature::gauss) {
-    const double tolerance = impl_->quadrature_tolerance;
-    const auto* single = std::get_if<std::unique_ptr<SpectrumGrid<float>>>(&impl_->grid);
-    if (single)
-      return detail::project_by_quadrature(**single, impl_->kernel, impl_->geometry, view, options,
-                                           tolerance, impl_->threads, impl_->memory_limit, stats);
-    return detail::project_by_quadrature(
-        *std::get<std::unique_ptr<SpectrumGrid<double>>>(impl_->grid), impl_->kernel,
-        impl_->geometry, view, options, tolerance, impl_->threads, impl_->memory_limit, stats);
-  }
+  if (impl_->settings.quadrature == Quadrature::gauss)
+    return std::visit(
+        [&](const auto& grid) {
+          return detail::project_by_quadrature(*grid, impl_->kernel, impl_->geometry, view, options,
+                                               impl_->quadrature_tolerance, impl_->threads,
+                                               impl_->memory_limit, stats);
+        },
+        impl_->grid);
   const auto render = [&](double factor, ProjectStats& st) {
     return std::visit(
         [&](const auto& grid) {

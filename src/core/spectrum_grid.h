@@ -295,6 +295,12 @@ template <typename T>
 std::complex<double> transform_at(const HartleyGrid<T>& grid, const Kernel& kernel,
                                   const VolumeGeometry& geom, Vec3 eta);
 
+// The Fourier half spectrum's values at n index frequencies kappa (any sign) from a Hartley
+// grid's, as the Fourier grid would interpolate them (the Gauss rule's nodes, hartley.cpp).
+template <typename T>
+void hartley_nodes(const HartleyGrid<T>& grid, const Kernel& kernel, const Vec3* kappa,
+                   std::size_t n, int threads, std::complex<T>* out);
+
 // Renders one view from a spectrum grid (slice.cpp).
 template <typename T>
 Image project_view(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,

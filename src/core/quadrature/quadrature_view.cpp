@@ -9,6 +9,7 @@
 #include <numbers>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include "fvr/error.h"
@@ -182,30 +183,19 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
   });
 }
 
-template <typename T, typename P>
-void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                      const View& view, const ProjectOptions& options, double tolerance,
-                      int threads, std::size_t memory_limit, P* pixels, ProjectStats* stats) {
-  if (options.lighting.cued() && kernel.degree() == 0)
-    throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
-  threads = threads > 0 ? threads : hardware_threads();
-  const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
-  // The nodes and their values kept by each thread that renders (their pages, fresh for every
-  // view, cost more than filling them); named by reference, since a lambda run by another
-  // thread would find that thread's own
-  thread_local ViewNodes kept_nodes;
-  thread_local std::vector<std::complex<T>> kept_values;
-  ViewNodes& nodes = kept_nodes;
-  std::vector<std::complex<T>>& c = kept_values;
-  view_nodes(geom, G.centre, view, options, budget, sizeof(std::complex<T>) + 1,
-             ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
-             options.memory_limit ? options.memory_limit : memory_limit, threads, nodes);
-  const std::size_t n = nodes.size();
+namespace {
 
+// The spectrum gathered at the nodes, lit where asked, times their factors; energy
+// thresholding's skipped nodes left zero.
+template <typename T>
+SkippedNodes gather_values(const SpectrumGrid<T>& G, const Kernel& kernel,
+                           const VolumeGeometry& geom, const View& view,
+                           const ProjectOptions& options, const ViewNodes& nodes, int threads,
+                           std::complex<T>* c) {
+  const std::size_t n = nodes.size();
   // Energy thresholding: the nodes in the bricks skipped, and the most they could have held
   std::vector<unsigned char> skip;
-  std::size_t skipped = 0;
-  double skipped_bound = 0;
+  SkippedNodes skipped;
   if (options.energy_threshold > 0) {
     const EnergyMap& map = G.energy_map();
     const float level = map.level(options.energy_threshold);
@@ -216,19 +206,16 @@ void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const Volu
       const long brick = map.brick_at(k, G.padded);
       if (map.energy[brick] <= level) {
         skip[j] = 1;
-        ++skipped;
-        skipped_bound += 2 * std::abs(nodes.factor[j]) * l1_cubed * map.bound[brick];
+        ++skipped.count;
+        skipped.bound += 2 * std::abs(nodes.factor[j]) * l1_cubed * map.bound[brick];
       }
     }
   }
-
-  // The spectrum at the nodes, lit where asked, times their factors
   SliceLighting light;
   if (options.lighting.active())
     light = slice_lighting(options.lighting, geom, G.centre, G.padded, view, 1, 1);
   const NodeQuery query{nodes.kappa.data(), nodes.k1.data(), nodes.k2.data(),
                         skip.empty() ? nullptr : skip.data(), light.active ? &light : nullptr};
-  c.resize(n);
   const TapTables<T> taps(kernel);
   const bool lit = light.active;
   const NodeFn<T> gather = dispatch_resampler_width(kernel.width(), [lit](auto w) -> NodeFn<T> {
@@ -236,18 +223,83 @@ void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const Volu
     return lit ? &gather_nodes<W, T, true> : &gather_nodes<W, T, false>;
   });
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
-    gather(G, taps, query, static_cast<std::size_t>(j0), static_cast<std::size_t>(j1), c.data());
+    gather(G, taps, query, static_cast<std::size_t>(j0), static_cast<std::size_t>(j1), c);
     for (std::int64_t j = j0; j < j1; ++j) c[j] *= std::complex<T>(nodes.factor[j]);
   });
+  return skipped;
+}
 
-  // The image from the nodes
-  image_transform<T>(view.width, view.height, budget.image)
-      .forward(nodes.t1.data(), nodes.t2.data(), c.data(), n, pixels, threads);
-  // A thread that rendered a large view once keeps no more than 64 MiB of it
-  if (n * (sizeof(Vec3) + 5 * sizeof(double) + sizeof(std::complex<T>) + 16) > (64u << 20)) {
-    nodes = ViewNodes{};
-    c = std::vector<std::complex<T>>{};
+// The Hartley grid's values at the nodes (as the Fourier grid's), times their factors.
+template <typename T>
+SkippedNodes gather_values(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGeometry&,
+                           const View&, const ProjectOptions&, const ViewNodes& nodes,
+                           int threads, std::complex<T>* c) {
+  const std::size_t n = nodes.size();
+  hartley_nodes(G, kernel, nodes.kappa.data(), n, threads, c);
+  parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
+    for (std::int64_t j = j0; j < j1; ++j) c[j] *= std::complex<T>(nodes.factor[j]);
+  });
+  return {};
+}
+
+}  // namespace
+
+template <template <typename> class Grid, typename T>
+SkippedNodes view_values(const Grid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
+                         const View& view, const ProjectOptions& options,
+                         const QuadratureBudget& budget, int threads, std::size_t memory_limit,
+                         ViewNodes& nodes, std::vector<std::complex<T>>& values) {
+  if constexpr (std::is_same_v<Grid<T>, HartleyGrid<T>>) {
+    if (options.energy_threshold > 0)
+      throw UsageError("energy thresholding is available on the Fourier path only");
+    if (options.lighting.active())
+      throw UsageError("depth cueing and shading are available on the Fourier path only");
   }
+  if (options.lighting.cued() && kernel.degree() == 0)
+    throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
+  view_nodes(geom, G.centre, view, options, budget, sizeof(std::complex<T>) + 1,
+             ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
+             options.memory_limit ? options.memory_limit : memory_limit, threads, nodes);
+  values.resize(nodes.size());
+  return gather_values(G, kernel, geom, view, options, nodes, threads, values.data());
+}
+
+template <typename T, typename P>
+void image_from_values(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
+                       const std::complex<T>* values, int threads, P* pixels) {
+  image_transform<T>(view.width, view.height, budget.image)
+      .forward(nodes.t1.data(), nodes.t2.data(), values, nodes.size(), pixels, threads);
+}
+
+namespace {
+
+// A thread that rendered a large view once keeps no more than 64 MiB of it.
+void trim_kept(ViewNodes& nodes, std::size_t value_bytes) {
+  if (nodes.size() * (sizeof(Vec3) + 5 * sizeof(double) + value_bytes + 16) > (64u << 20))
+    nodes = ViewNodes{};
+}
+
+}  // namespace
+
+template <template <typename> class Grid, typename T, typename P>
+void quadrature_image(const Grid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
+                      const View& view, const ProjectOptions& options, double tolerance,
+                      int threads, std::size_t memory_limit, P* pixels, ProjectStats* stats) {
+  threads = threads > 0 ? threads : hardware_threads();
+  const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
+  // The nodes and their values kept by each thread that renders (their pages, fresh for every
+  // view, cost more than filling them); named by reference, since a lambda run by another
+  // thread would find that thread's own
+  thread_local ViewNodes kept_nodes;
+  thread_local std::vector<std::complex<T>> kept_values;
+  ViewNodes& nodes = kept_nodes;
+  std::vector<std::complex<T>>& c = kept_values;
+  const SkippedNodes skipped =
+      view_values(G, kernel, geom, view, options, budget, threads, memory_limit, nodes, c);
+  const std::size_t n = nodes.size();
+  image_from_values(nodes, view, budget, c.data(), threads, pixels);
+  trim_kept(nodes, sizeof(std::complex<T>));
+  if (nodes.size() == 0) c = std::vector<std::complex<T>>{};
   if (stats) {
     *stats = ProjectStats{};
     stats->nodes = n;
@@ -255,8 +307,9 @@ void quadrature_image(const SpectrumGrid<T>& G, const Kernel& kernel, const Volu
       double peak = 0;
       for (std::size_t i = 0; i < static_cast<std::size_t>(view.width) * view.height; ++i)
         peak = std::max(peak, std::abs(static_cast<double>(pixels[i])));
-      stats->skipped_fraction = n > 0 ? static_cast<double>(skipped) / n : 0;
-      stats->error_bound = peak > 0 ? skipped_bound / peak : (skipped_bound > 0 ? INFINITY : 0);
+      stats->skipped_fraction = n > 0 ? static_cast<double>(skipped.count) / n : 0;
+      stats->error_bound =
+          peak > 0 ? skipped.bound / peak : (skipped.bound > 0 ? INFINITY : 0);
     }
   }
 }
@@ -277,8 +330,8 @@ void quadrature_adjoint(const ViewNodes& nodes, const View& view, const Quadratu
   });
 }
 
-template <typename T>
-Image project_by_quadrature(const SpectrumGrid<T>& G, const Kernel& kernel,
+template <template <typename> class Grid, typename T>
+Image project_by_quadrature(const Grid<T>& G, const Kernel& kernel,
                             const VolumeGeometry& geom, const View& view,
                             const ProjectOptions& options, double tolerance, int threads,
                             std::size_t memory_limit, ProjectStats* stats) {
@@ -298,18 +351,26 @@ Image project_by_quadrature(const SpectrumGrid<T>& G, const Kernel& kernel,
                                  const View&, const ProjectOptions&, double, int, std::size_t, P*, \
                                  ProjectStats*);                                                   \
   template void quadrature_adjoint(const ViewNodes&, const View&, const QuadratureBudget&,         \
-                                   const P*, int, std::vector<std::complex<T>>&);
+                                   const P*, int, std::vector<std::complex<T>>&);                  \
+  template void image_from_values(const ViewNodes&, const View&, const QuadratureBudget&,          \
+                                  const std::complex<T>*, int, P*);
 FVR_QUADRATURE(float, float)
 FVR_QUADRATURE(double, float)
 FVR_QUADRATURE(double, double)
 FVR_QUADRATURE(float, double)
 #undef FVR_QUADRATURE
 
-template Image project_by_quadrature(const SpectrumGrid<float>&, const Kernel&,
-                                     const VolumeGeometry&, const View&, const ProjectOptions&,
-                                     double, int, std::size_t, ProjectStats*);
-template Image project_by_quadrature(const SpectrumGrid<double>&, const Kernel&,
-                                     const VolumeGeometry&, const View&, const ProjectOptions&,
-                                     double, int, std::size_t, ProjectStats*);
+#define FVR_GRID(G, T)                                                                             \
+  template SkippedNodes view_values(const G<T>&, const Kernel&, const VolumeGeometry&,             \
+                                    const View&, const ProjectOptions&, const QuadratureBudget&,   \
+                                    int, std::size_t, ViewNodes&, std::vector<std::complex<T>>&);  \
+  template Image project_by_quadrature(const G<T>&, const Kernel&, const VolumeGeometry&,          \
+                                       const View&, const ProjectOptions&, double, int,            \
+                                       std::size_t, ProjectStats*);
+FVR_GRID(SpectrumGrid, float)
+FVR_GRID(SpectrumGrid, double)
+FVR_GRID(HartleyGrid, float)
+FVR_GRID(HartleyGrid, double)
+#undef FVR_GRID
 
 }  // namespace fvr::detail

@@ -51,12 +51,33 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
                 double bytes_per_node, double transform_bytes, std::size_t memory_limit,
                 int threads, ViewNodes& nodes);
 
+// What energy thresholding skipped: the nodes left zero, and the most they could have held (the
+// sum of their largest possible magnitudes).
+struct SkippedNodes {
+  std::size_t count = 0;
+  double bound = 0;
+};
+
+// A view's nodes and the spectrum at them (a Fourier or a Hartley grid's, lit where asked) times
+// their factors: what the image transform takes. On a slab of a distributed grid, the nodes
+// whose first z tap is another slab's are zero (the slabs' sums are the whole values).
+template <template <typename> class Grid, typename T>
+SkippedNodes view_values(const Grid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
+                         const View& view, const ProjectOptions& options,
+                         const QuadratureBudget& budget, int threads, std::size_t memory_limit,
+                         ViewNodes& nodes, std::vector<std::complex<T>>& values);
+
+// The image (height rows of width) from the values at the nodes.
+template <typename T, typename P>
+void image_from_values(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
+                       const std::complex<T>* values, int threads, P* pixels);
+
 // The projection of a view into `pixels` (height rows of width, float or double), with every
 // option of ProjectOptions (filters, levels, energy thresholds, depth cueing and shading on the
-// same nodes); fills `stats` (the nodes, and for energy thresholds the share skipped and the
-// bound of what they held) when given.
-template <typename T, typename P>
-void quadrature_image(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
+// same nodes; the Hartley grid has no energy thresholds or lighting); fills `stats` (the nodes,
+// and for energy thresholds the share skipped and the bound of what they held) when given.
+template <template <typename> class Grid, typename T, typename P>
+void quadrature_image(const Grid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
                       const View& view, const ProjectOptions& options, double tolerance,
                       int threads, std::size_t memory_limit, P* pixels,
                       ProjectStats* stats = nullptr);
@@ -67,8 +88,8 @@ template <typename T, typename P>
 void quadrature_adjoint(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
                         const P* pixels, int threads, std::vector<std::complex<T>>& values);
 
-template <typename T>
-Image project_by_quadrature(const SpectrumGrid<T>& grid, const Kernel& kernel,
+template <template <typename> class Grid, typename T>
+Image project_by_quadrature(const Grid<T>& grid, const Kernel& kernel,
                             const VolumeGeometry& geom, const View& view,
                             const ProjectOptions& options, double tolerance, int threads,
                             std::size_t memory_limit, ProjectStats* stats);
