@@ -172,7 +172,7 @@ SpectrumOptions spectrum_options(double tolerance, const py::object& kernel, int
       throw UsageError("precision: 'float' or 'double', not '" + p + "'");
   }
   if (period != 0 && !(period >= 2 && std::isfinite(period)))
-    throw UsageError("period: at least 2 (largest sides), or 0 to choose it per view");
+    throw UsageError("period: at least 2 (largest sides), or 0 for the lattice's default 2");
   o.period = period;
   if (threads < 0 || threads > 1024) throw UsageError("threads: must be 0 (all cores) to 1024");
   o.threads = threads;

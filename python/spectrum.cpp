@@ -148,7 +148,7 @@ GetArrayFromImage gives it), C-contiguous, finite; copied once to float32. spaci
 direction of index axis a. tolerance picks kernel, width, padding and precision (give kernel=
 instead to choose them yourself). threads: 0 for all cores. quadrature: 'gauss' (the default:
 Gauss-Legendre nodes over the slice, exact to the tolerance at any view, one linear map) or
-'lattice' (a period grown view by view for the tolerance; docs/math.md).)")
+'lattice' (the paper's fixed period: exact on band-limited volumes only; docs/math.md).)")
       .def(py::init([](const py::array& volume, const py::object& spacing, const py::object& origin,
                        const py::object& direction, double tolerance, const py::object& kernel,
                        int kernel_width, double oversampling, const py::object& precision,

@@ -173,9 +173,6 @@ double allowed_error(double tolerance) {
 
 struct Outcome {
   long rendered = 0, refused = 0, checked = 0;
-  // Blob views at a period below twice the volume's side: reported, not required (most of
-  // these views crop the projection, which keeps p = 2; tests/period_test.cpp holds that path)
-  long shorter = 0;
   double worst_ratio = 0;  // measured error / allowed, on blobs
 };
 
@@ -205,9 +202,6 @@ void run_case(const Case& c, const Volume& vol, const std::vector<GaussianBlob>*
       EXPECT_LE(ratio, 1) << "error " << err / peak << " at tolerance " << c.spectrum.tolerance;
       out.worst_ratio = std::max(out.worst_ratio, ratio);
       ++out.checked;
-      double side = 0;
-      for (int a = 0; a < 3; ++a) side = std::max(side, c.grid.size[a] * c.grid.spacing[a]);
-      if (st.period < 2 * side * (1 - 1e-9)) ++out.shorter;
     }
   } catch (const Error& e) {
     // A clean refusal (too much memory, an impossible request): fine, and named
@@ -257,10 +251,8 @@ TEST(GeometryFuzz, BlobsWithinTheToleranceAtRandomGeometry) {
     const Volume vol = sample_blobs(blobs, c.grid);
     run_case(c, vol, &blobs, out);
   }
-  std::printf(
-      "[ fuzz ] seed %lu: %ld blob cases, %ld checked (%ld at a period below twice the "
-      "side), worst error %.2f of the allowed\n",
-      seed, cases, out.checked, out.shorter, out.worst_ratio);
+  std::printf("[ fuzz ] seed %lu: %ld blob cases, %ld checked, worst error %.2f of the allowed\n",
+              seed, cases, out.checked, out.worst_ratio);
   EXPECT_GT(out.checked, cases * 3 / 4);
 }
 

@@ -86,9 +86,11 @@ class MpiCli : public CliTest {
 TEST_F(MpiCli, ImagesEqualTheSingleProcessRender) {
   const std::string vol = noise_volume("v.nrrd");
   for (const char* precision : {"float", "double"}) {
-    const std::string flags =
-        std::string(" --quadrature lattice --view-dir 0.3,0.8,-0.5 --up 0,0.5,0.8 --size 31x23 ") +
-        "--precision " + precision + " --threads 1 -q -o ";
+    // (the Gauss rule in double, the lattice in float)
+    const std::string flags = std::string(" --view-dir 0.3,0.8,-0.5 --up 0,0.5,0.8 --size 31x23 ") +
+                              "--precision " + precision +
+                              (std::string(precision) == "float" ? " --quadrature lattice" : "") +
+                              " --threads 1 -q -o ";
     const auto one = run("render " + vol + flags + path("one.nrrd"));
     ASSERT_EQ(one.status, 0) << one.output;
     for (int ranks : {2, 3, 4}) {
@@ -103,8 +105,7 @@ TEST_F(MpiCli, ImagesEqualTheSingleProcessRender) {
 
 TEST_F(MpiCli, OrbitFramesAndStacksEqualTheSingleProcessOnes) {
   const std::string vol = noise_volume("v.nrrd");
-  const std::string flags =
-      " --quadrature lattice --orbit 4 --elevation 20 --size 24x24 --threads 1 -q -o ";
+  const std::string flags = " --orbit 4 --elevation 20 --size 24x24 --threads 1 -q -o ";
   ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd") + " --stack " + path("s.nrrd")).status,
             0);
   const auto r = mpirun(3, "render " + vol + flags + path("m_%d.nrrd") + " --stack " +
@@ -124,8 +125,7 @@ TEST_F(MpiCli, OrbitFramesAndStacksEqualTheSingleProcessOnes) {
 // blocks, and the summary says which ran.
 TEST_F(MpiCli, PipelinedReductionsEqualTheSingleProcessFrames) {
   const std::string vol = noise_volume("v.nrrd");
-  const std::string flags =
-      " --quadrature lattice --orbit 5 --elevation -15 --size 20x26 --threads 1 -o ";
+  const std::string flags = " --orbit 5 --elevation -15 --size 20x26 --threads 1 -o ";
   ASSERT_EQ(run("render " + vol + flags + path("s_%d.nrrd") + " -q").status, 0);
   for (const char* reduction : {"pipelined", "blocking", "auto"}) {
     const std::string prefix = std::string(reduction) + "_";
@@ -248,8 +248,7 @@ TEST_F(MpiCli, WhatRunsOnOneProcessIsRefused) {
   const std::vector<std::string> cases = {
       "render V --transform hartley",     "render V --method raysum",
       "render V --energy-threshold 0.01", "render V --background auto",
-      "render V --colormap hot",          "info V",
-      "render V --quadrature gauss"};
+      "render V --colormap hot",          "info V"};
   for (std::string args : cases) {
     args.replace(args.find('V'), 1, vol);
     const auto r = mpirun(2, args + " -o " + path("x.png"));

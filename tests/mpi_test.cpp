@@ -63,10 +63,8 @@ DistributedSpectrum distributed(const Volume& v, const SpectrumOptions& o) {
   return DistributedSpectrum(MPI_COMM_WORLD,
                              slab_of(v, DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, o)), o);
 }
-// The single-process spectrum a distributed one must equal: the lattice's, the only quadrature a
-// distributed spectrum has.
-std::optional<Spectrum> whole_on_root(const Volume& v, SpectrumOptions o) {
-  if (!o.quadrature) o.quadrature = Quadrature::lattice;
+// The single-process spectrum a distributed one must equal, of the same options.
+std::optional<Spectrum> whole_on_root(const Volume& v, const SpectrumOptions& o) {
   std::optional<Spectrum> whole;
   if (rank() == 0) whole.emplace(v, o);
   return whole;
@@ -92,6 +90,7 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
     o.precision = r.chance(0.5) ? Precision::single : Precision::double_;
     if (r.chance(0.5)) o.kernel_width = static_cast<int>(r.integer(2, 8));
     if (r.chance(0.3)) o.tolerance = r.chance(0.5) ? 1e-4 : 1e-2;
+    if (r.chance(0.3)) o.quadrature = Quadrature::lattice;
     const DistributedSpectrum dist = distributed(v, o);
     const std::optional<Spectrum> whole = whole_on_root(v, o);
     std::vector<View> views;
@@ -120,6 +119,8 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
                          << "x" << v.size[2] << ", " << to_string(dist.settings().precision)
                          << ", width " << dist.settings().width << ", " << ranks() << " ranks";
       EXPECT_EQ(st.period, one.period) << "case " << c << " view " << k;
+      EXPECT_EQ(st.nodes, one.nodes) << "case " << c << " view " << k;
+      EXPECT_EQ(st.tolerance_met, one.tolerance_met) << "case " << c << " view " << k;
     }
     // The same views as a batch, unlit (reductions pipelined every other case)
     std::vector<Image> batch, expected;
@@ -149,57 +150,38 @@ TEST(Distributed, RandomGeometryEqualsOneProcess) {
                 cases, worst);
 }
 
-// Band-limited blobs: the spectrum's shell peaks, combined over the slabs, choose the same short
-// period for every view as one process does (first_period_factor), single views and batches.
-TEST(Distributed, BandLimitedViewsTakeTheShortPeriodOfOneProcess) {
+// Band-limited blobs, both quadratures, single views and batches: within the default tolerance
+// of the closed-form projections.
+TEST(Distributed, BandLimitedBlobsAgainstTheClosedForm) {
   const long seed = env_or("FVR_MPI_SEED", 1), cases = env_or("FVR_MPI_CASES", 8) / 2;
-  long shorter = 0;
   for (long c = 0; c < cases; ++c) {
     Rng r(static_cast<unsigned long>(seed * 104729 + c));
     VolumeGeometry g;
     g.size = {r.integer(40, 48), r.integer(40, 48), r.integer(40, 48)};
     g.spacing = {r.uniform(0.9, 1.1), r.uniform(0.9, 1.1), r.uniform(0.9, 1.1)};
     g.direction = random_frame(r);
-    double side = 0;
-    for (int a = 0; a < 3; ++a) side = std::max(side, g.size[a] * g.spacing[a]);
-    const Volume v = sample_blobs(random_blobs(g, 3, static_cast<unsigned>(c), true), g);
+    const std::vector<GaussianBlob> blobs = random_blobs(g, 3, static_cast<unsigned>(c), true);
+    const Volume v = sample_blobs(blobs, g);
     SpectrumOptions o;
     o.threads = 1;
     o.precision = r.chance(0.5) ? Precision::single : Precision::double_;
+    if (c % 2 == 1) o.quadrature = Quadrature::lattice;
     const DistributedSpectrum dist = distributed(v, o);
-    const std::optional<Spectrum> whole = whole_on_root(v, o);
     std::vector<View> views;
-    // (an image that crops the projection keeps p = 2)
     for (int k = 0; k < 3; ++k) views.push_back(whole_view(r, g, 1));
-    std::vector<ProjectStats> one(views.size());
-    std::vector<Image> expected;
-    if (rank() == 0)
-      for (std::size_t k = 0; k < views.size(); ++k)
-        expected.push_back(whole->project(views[k], {}, &one[k]));
     for (std::size_t k = 0; k < views.size(); ++k) {
-      ProjectStats st;
-      const Image a = dist.project(views[k], {}, &st);
+      const Image a = dist.project(views[k]);
       if (rank() != 0) continue;
-      EXPECT_LE(relative_difference(a, expected[k]), 1e-6) << "case " << c << " view " << k;
-      EXPECT_EQ(st.period, one[k].period) << "case " << c << " view " << k;
-      if (st.period < 2 * side * (1 - 1e-9)) ++shorter;
+      EXPECT_LE(relative_difference(a, blob_projection(blobs, views[k])), 1e-3)
+          << "case " << c << " view " << k;
     }
-    std::vector<ProjectStats> batch(views.size());
     dist.project(
         views,
-        [&](std::size_t i, Image&& img, const ProjectStats& st) {
-          batch[i] = st;
-          EXPECT_LE(relative_difference(img, expected[i]), 1e-6) << "case " << c << " batch " << i;
+        [&](std::size_t i, Image&& img, const ProjectStats&) {
+          EXPECT_LE(relative_difference(img, blob_projection(blobs, views[i])), 1e-3)
+              << "case " << c << " batch " << i;
         },
         {}, c % 2 == 0);
-    if (rank() == 0) {
-      for (std::size_t k = 0; k < views.size(); ++k) {
-        EXPECT_EQ(batch[k].period, one[k].period) << "case " << c << " batch view " << k;
-      }
-    }
-  }
-  if (rank() == 0) {
-    EXPECT_GT(shorter, 0) << "no view took a short period";
   }
 }
 
@@ -273,61 +255,6 @@ TEST(Distributed, ASinkErrorEndsTheBatchOnEveryRank) {
   // and the spectrum renders on afterwards
   const Image img = d.project(views[2]);
   EXPECT_EQ(img.width, rank() == 0 ? views[2].width : 0);
-}
-
-// A view whose period grows for the tolerance renders its longer period in a slice of its own,
-// beside the slices a batch holds: its first render's and, pipelined, the next view's. Under a
-// memory limit of 2.5 first slices, white noise (its fold estimate far above the default
-// tolerance) grows one view at a time into the 1.5 slices left, and pipelined not at all but
-// for the last view.
-TEST(Distributed, AGrowingViewLeavesRoomForTheSlicesTheBatchHolds) {
-  Volume v({16, 16, 16}, {1, 1, 1});
-  Rng r(11);
-  for (float& x : v.data) x = static_cast<float>(r.uniform(0, 1));
-  SpectrumOptions fixed;
-  fixed.threads = 1;
-  fixed.period = 2;
-  const SlabPlanes planes = DistributedSpectrum::planes(MPI_COMM_WORLD, v.size, fixed);
-  const DistributedSpectrum at2(MPI_COMM_WORLD, slab_of(v, planes), fixed);
-  std::vector<View> views;
-  for (double az : {0, 90, 180, 270}) {
-    ViewRequest q;
-    q.azimuth = az;
-    q.center = v.geometry().center() + Vec3{0.5, 0.5, 0.5};  // (off the voxel grid: it folds)
-    views.push_back(resolve_view(q, v.geometry()));
-  }
-  const double ps = views[0].pixel_spacing;
-  // A square slice of period L: its half (complex) and the real plane, in float
-  const auto bytes = [&](double period) {
-    const double L = std::round(period / ps);
-    return L * (L / 2 + 1) * 8 + L * L * 4;
-  };
-  ProjectStats first;
-  at2.project(views[0], {}, &first);  // (the statistics reach every rank)
-  SpectrumOptions o;
-  o.threads = 1;
-  const DistributedSpectrum d(MPI_COMM_WORLD, slab_of(v, planes), o);
-  ProjectOptions limited;
-  limited.memory_limit = static_cast<std::size_t>(2.5 * bytes(first.period));
-  for (bool pipelined : {false, true}) {
-    std::vector<ProjectStats> stats(views.size());
-    d.project(
-        views, [&](std::size_t i, Image&&, const ProjectStats& st) { stats[i] = st; }, limited,
-        pipelined);
-    if (rank() != 0) continue;  // (the sink runs on rank 0)
-    for (std::size_t i = 0; i < views.size(); ++i) {
-      const std::string where = std::string(pipelined ? "pipelined" : "one at a time") + ", view " +
-                                std::to_string(i) + ": period " + std::to_string(stats[i].period) +
-                                " against " + std::to_string(first.period) + " at 2 sides";
-      EXPECT_FALSE(stats[i].tolerance_met) << where;
-      if (pipelined && i + 1 < views.size()) {  // (the last has no next view beside it)
-        EXPECT_EQ(stats[i].period, first.period) << where;
-      } else {
-        EXPECT_GT(stats[i].period, first.period) << where;
-        EXPECT_LE(bytes(stats[i].period), 1.5 * bytes(first.period)) << where;
-      }
-    }
-  }
 }
 
 TEST(Distributed, EnergyThresholdingIsRefused) {

@@ -136,7 +136,7 @@ TEST_P(ObliqueRealVolume, ToleranceHoldsAgainstTheReference) {
       const double err = reference::relative_error(img, refs[i]);
       EXPECT_LE(err, cases::allowed_error(tol))
           << c.name << " view " << i << " tolerance " << tol << " period "
-          << st.period / vol.spacing.x << " fold estimate " << st.fold_estimate;
+          << st.period / vol.spacing.x << " nodes " << st.nodes;
       EXPECT_TRUE(st.tolerance_met);
     }
   }
@@ -186,8 +186,7 @@ TEST(RandomRealViews, MeetTheToleranceByTheirEstimateAndAgainstTheReference) {
         reference::relative_error(img, reference::band_limited_projection(vol, view, 8));
     const std::string where = "seed " + std::to_string(seed) + " case " + std::to_string(i) + ": " +
                               std::to_string(q.width) + " x " + std::to_string(q.height) +
-                              ", period " + std::to_string(st.period / vol.spacing.x) +
-                              ", fold estimate " + std::to_string(st.fold_estimate);
+                              ", nodes " + std::to_string(st.nodes);
     EXPECT_TRUE(st.tolerance_met) << where;
     EXPECT_LE(err, 1e-3) << where;
   }

@@ -141,16 +141,17 @@ int main(int argc, char** argv) {
   std::printf("\n`--method raysum` (trilinear, half-voxel steps): %.2e\n", worst);
   std::printf(
       "\nThe kernel errors above are those of axis views and smooth blobs. At oblique views of "
-      "real volumes the fold of the projection's tails adds to them; the slice period grows "
-      "view by view to keep it within the tolerance (docs/math.md, \"The period\"). "
-      "`docs/accuracy-oblique.md` has those errors against an independent reference, and the "
-      "cost per view at each tolerance (`build/oblique_table` reproduces it)."
+      "real volumes the quadrature of the slice adds to them. `docs/accuracy-oblique.md` has "
+      "those errors against an independent reference, and the cost per view at each tolerance "
+      "(`build/oblique_table` reproduces it)."
       "%s\n",
-      " Under `--quadrature gauss` (docs/math.md, \"The view as a quadrature\") there is no "
-      "fold: the tolerance is one budget, the kernel's row above, a tenth for the rule (bounded "
+      " Under the Gauss rule (the default; docs/math.md, \"The view as a quadrature\") the "
+      "tolerance is one budget, the kernel's row above, a tenth for the rule (bounded "
       "a priori) and a tenth for the image transform; against the exact band-limited projection "
       "the worst errors measured were 3.4e-4, 6.0e-5, 1.0e-5 and 8.3e-8 at 1e-3, 1e-4, 1e-5 and "
       "1e-6 (double) on random noise views, 5.8e-4, 3.5e-5, 5.2e-6 and 9.8e-8 on crops of the "
-      "shared volumes (tests/quadrature_test.cpp, tests/quadrature_real_test.cpp).");
+      "shared volumes (tests/quadrature_test.cpp, tests/quadrature_real_test.cpp). The lattice "
+      "(`--quadrature lattice`, docs/math.md, \"The lattice\") bounds no error where the "
+      "spectrum is cut at the slice region's edge, as on real volumes.");
   return 0;
 }

@@ -4,11 +4,11 @@
 // The padded volume is premultiplied and transformed with FFTW-MPI's distributed real-to-complex
 // transform, in slabs of z planes (the non-transposed layout: each rank keeps the planes of the
 // half spectrum it transformed). Each rank stores its slab plus the width - 1 planes after it
-// (ghost planes) and the Hermitian ghost columns, exchanged once. A view is resampled by every
-// rank, each the slice samples whose first z tap lies in its slab (the others zero), the half
-// slices summed onto rank 0 by one reduction, and rank 0 makes the image: each sample is
-// gathered by exactly one rank with the same taps as on one process, so the images equal the
-// single-process render's.
+// (ghost planes) and the Hermitian ghost columns, exchanged once. Every rank makes a view's
+// nodes (the Gauss rule's, or the lattice's slice samples) and gathers those whose first z tap
+// lies in its slab (the others zero); the values are summed onto rank 0 by one reduction, and
+// rank 0 makes the image: each value is gathered by exactly one rank with the same taps as on
+// one process, so the images equal the single-process render's.
 //
 // Every member function is collective over the communicator: all ranks call it with the same
 // arguments. Errors are collective too: when any rank fails, every rank throws (fvr::Error, or
@@ -76,8 +76,8 @@ class DistributedSpectrum {
   DistributedSpectrum& operator=(const DistributedSpectrum&) = delete;
 
   // Renders a view: the image on rank 0, an empty image (0 x 0) on the others; `stats` on
-  // every rank. The slice's period is chosen for the tolerance as Spectrum::project does.
-  // Energy thresholding is not offered (its bricks span the slabs): fvr::UsageError.
+  // every rank. The same quadrature and nodes as Spectrum::project. Energy thresholding is not
+  // offered (its bricks span the slabs): fvr::UsageError.
   Image project(const View& view, const ProjectOptions& options = {},
                 ProjectStats* stats = nullptr) const;
 
@@ -99,8 +99,8 @@ class DistributedSpectrum {
   std::array<std::int64_t, 3> padded_size() const;
   std::size_t bytes() const;      // this rank's slab
   std::size_t max_bytes() const;  // the largest rank's slab
-  // Bytes every rank but 0 sent for the views rendered so far (the reductions of their half
-  // slices, a view rendered again at a longer period included), and the views' count.
+  // Bytes every rank but 0 sent for the views rendered so far (the reductions of their node
+  // values or half slices), and the views' count.
   double sent_bytes() const;
   std::size_t views_rendered() const;
 

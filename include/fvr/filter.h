@@ -62,14 +62,11 @@ struct ProjectStats {
   // Upper bound of max |error| / max |image| caused by the skipped samples: the sum of their
   // largest possible magnitudes (kernel L1 norm cubed x the largest spectrum value near them).
   double error_bound = 0;
-  // Largest |slice sample| on the boundary of the integration region (the Nyquist box's faces,
-  // the image's Nyquist square) relative to the sample at frequency 0.
-  double boundary_ratio = 0;
-  double period = 0;  // of the 2-D transform (the shorter axis), world units
-  // Estimated max |fold of the projection's tails| / max |image| at that period, and whether it
-  // is within the spectrum's tolerance (false: the period stopped growing short of it, at the
-  // memory limit, the slice budget, 64 sides or after four steps).
-  double fold_estimate = 0;
+  double period =
+      0;  // the lattice (Quadrature::lattice): its 2-D transform's (shorter axis), world units
+  // Whether the view's rule bounds its error within the spectrum's tolerance: the Gauss rule's
+  // does (a view it cannot afford fails instead); the lattice bounds none, so false where a
+  // tolerance, or the default's, was asked of it (it holds on band-limited volumes alone).
   bool tolerance_met = true;
   std::size_t nodes = 0;  // Gauss quadrature (Quadrature::gauss): the view's nodes
 };

@@ -1,10 +1,10 @@
 // Projector: the linear projection operator of a list of views, and its exact adjoint.
 //
 // A maps the voxel values of a grid to the pixel values of every view (view 0's W x H pixels,
-// then view 1's, ...). Unlike Spectrum::project, which may lengthen a view's 2-D period where
-// the data's tails would fold onto the image, the settings and every view's period are fixed
-// before any data is seen (Settings::period), so A is linear and A^T (Backprojection) is its
-// exact adjoint. For tomography: the forward model of reconstruct() and the dot-product test.
+// then view 1's, ...): the same map as Spectrum::project's, whose nodes (the Gauss rule's, or
+// the lattice's at Settings::period) are fixed before any data is seen, so A is linear and A^T
+// (Backprojection) is its exact adjoint. For tomography: the forward model of reconstruct() and
+// the dot-product test.
 #pragma once
 
 #include <cstddef>

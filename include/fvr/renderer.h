@@ -34,8 +34,7 @@ struct RenderReport {
   std::size_t projections = 0;  // images rendered, channels counted apart
   double skipped_fraction = 0;  // energy thresholding: mean over the projections
   double error_bound = 0;       // energy thresholding: the largest
-  double fold_estimate = 0;     // the largest estimated fold of the projections' tails
-  bool tolerance_met = true;    // false if any view's period stopped short of the tolerance
+  bool tolerance_met = true;    // false if any view's rule did not bound it (ProjectStats)
   void add(const ProjectStats& stats);
 };
 

@@ -35,13 +35,13 @@ std::string to_string(Precision p);  // "float", "double"
 enum class Transform { fourier, hartley };
 std::string to_string(Transform t);  // "fourier", "hartley"
 
-// How a view integrates its slice (docs/math.md). `gauss` (the Fourier spectrum's default):
-// Gauss-Legendre nodes over the slice's region with counts derived from the tolerance and the
-// view's geometry, the image formed by a non-uniform transform: exact to the tolerance whatever
-// the volume holds, at a cost that depends on the geometry alone, one linear map. `lattice`
-// (the Hartley path's and a distributed spectrum's, which have no other): the samples
-// k / (L ps) of a 2-D transform whose period L grows, view by view, until the estimated fold
-// of the projection's tails is within the tolerance.
+// How a view integrates its slice (docs/math.md). `gauss` (the default): Gauss-Legendre nodes
+// over the slice's region with counts derived from the tolerance and the view's geometry, the
+// image formed by a non-uniform transform: exact to the tolerance whatever the volume holds, at
+// a cost that depends on the geometry alone, one linear map. `lattice` (the paper's rule): the
+// samples k / (L ps) of a 2-D transform of the fixed period L (Settings::period), exact on
+// band-limited volumes with fewer nodes, but bounding no error where the spectrum is cut at
+// the slice region's edge (real volumes).
 enum class Quadrature { lattice, gauss };
 std::string to_string(Quadrature q);  // "lattice", "gauss"
 
@@ -53,12 +53,9 @@ struct Settings {
   Precision precision = Precision::single;
   Transform transform = Transform::fourier;
   Quadrature quadrature = Quadrature::gauss;
-  // Period of the views' 2-D transforms, in units of the volume's largest side (at least 2:
-  // the paper's twice-dense slice). Larger keeps more of the projection's tails off the image
-  // (docs/math.md, "The period"); the cost per view grows with its square. Unless it was given,
-  // each view starts at 2, or below it where the spectrum's largest samples near its Nyquist
-  // faces predict the fold within the tolerance at a shorter margin (band-limited volumes), and
-  // lengthens it where its estimated fold exceeds the tolerance.
+  // The lattice's period of the views' 2-D transforms, in units of the volume's largest side
+  // (at least 2: the paper's twice-dense slice). Longer keeps more of the projection's tails
+  // off the image (docs/math.md, "The lattice"); the cost per view grows with its square.
   double period = 2;
 };
 
@@ -70,10 +67,9 @@ struct SpectrumOptions {
   int kernel_width = 0;     // 0: the kernel's default
   double oversampling = 0;  // 0: the kernel's default
   std::optional<Precision> precision;
-  double period = 0;  // 0: chosen view by view for the tolerance (Settings::period)
+  double period = 0;  // the lattice's (Settings::period); 0: 2
   Transform transform = Transform::fourier;
-  // Unset: gauss for the Fourier spectrum, lattice for the Hartley path and a distributed one
-  std::optional<Quadrature> quadrature;
+  std::optional<Quadrature> quadrature;  // unset: gauss
   double tolerance = 0;
   // A kernel made elsewhere (a designed filter read from a file) instead of kernel/width.
   std::optional<Kernel> custom_kernel;

@@ -139,8 +139,6 @@ DistributedResult render_distributed(const DistributedRequest& r, Progress& prog
   collective(MPI_COMM_WORLD, [&] {
     if (r.spectrum.transform == Transform::hartley)
       throw UsageError("--transform hartley runs on one process; not under mpiexec");
-    if (r.spectrum.quadrature == Quadrature::gauss)
-      throw UsageError("--quadrature gauss runs on one process; not under mpiexec");
     if (r.project.energy_threshold > 0)
       throw UsageError("--energy-threshold runs on one process; not under mpiexec");
     if (r.spectrum.measure_plans)

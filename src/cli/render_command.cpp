@@ -336,11 +336,8 @@ class Outputs {
 void warn_unless_tolerance_met(const RenderReport& report) {
   if (!report.tolerance_met)
     std::fprintf(stderr,
-                 "fvr: warning: the slice period stopped growing (the memory limit, the slice "
-                 "budget, the longest period or the steps allowed); the fold of the "
-                 "projection's tails is estimated at up to %.1e of the image maximum, above "
-                 "the tolerance\n",
-                 report.fold_estimate);
+                 "fvr: warning: the lattice quadrature bounds no error: the tolerance holds on "
+                 "band-limited volumes alone (--quadrature gauss bounds it on any)\n");
 }
 
 void run(const RenderArgs& a) {

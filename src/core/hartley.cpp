@@ -385,29 +385,6 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
         for (long t = 0; t < G.tail; ++t) *G.at(Mx + t, y, z) = *G.at(t % Mx, y, z);
   });
 
-  // Shell peaks of the Fourier spectrum's half m_x >= 0, as the Fourier path's:
-  // |F(m)|^2 = (H(m)^2 + H(-m)^2) / 2
-  std::mutex merging;
-  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
-    ShellPeaks mine;
-    for (long z = z0; z < z1; ++z) {
-      const double rz = axis_radius(z, Mz);
-      for (long y = 0; y < My; ++y) {
-        const double ry = axis_radius(y, My);
-        const T *row = G.at(0, y, z), *mirror = G.at(0, reflect(y, My), reflect(z, Mz));
-        mine.add_row(ry * ry + rz * rz, Mx, Mx / 2 + 1, [&](long x) {
-          const double h = row[x], hm = mirror[reflect(x, Mx)];
-          return 0.5 * (h * h + hm * hm);
-        });
-      }
-    }
-    const std::lock_guard lock(merging);
-    G.peaks.merge(mine);
-  });
-  // (the sample at 0 of the grid, as the Fourier grid's: the continuous transform over the
-  // voxel volume)
-  G.peaks.dc = std::abs(transform_at(G, kernel, vol.geometry(), Vec3{0, 0, 0})) /
-               voxel_volume(vol.geometry());
   return grid;
 }
 
@@ -432,38 +409,6 @@ const Plan<T>& r2c_plan(const HartleyGrid<T>& G, int L1, int L2) {
 }
 
 }  // namespace
-
-// Largest |value| on the boundary of the sampled region of a full Hartley slice plane (the
-// outermost sample of every row on each side of k1 = 0, the first and last rows and the
-// Nyquist row), relative to |value(0, 0)| (see slice.cpp's boundary_ratio).
-template <typename T>
-double boundary_ratio(const T* slice, long L1, long L2) {
-  const long n1 = L1 / 2;
-  double peak = 0;
-  long first_row = -1, last_row = -1;
-  const auto row_peak = [&](long j) {
-    for (long k = 0; k < L1; ++k) peak = std::max(peak, std::abs(double(slice[j * L1 + k])));
-  };
-  for (long i = 0; i < L2; ++i) {
-    const long j = (i + L2 / 2 + 1) % L2;
-    const T* row = slice + j * L1;
-    long hi = n1, lo = n1 + 1;  // k1 = n1 .. 0, then k1 = -n1 + 1 .. -1
-    while (hi >= 0 && row[hi] == 0) --hi;
-    while (lo < L1 && row[lo] == 0) ++lo;
-    if (hi < 0 && lo == L1) continue;
-    if (first_row < 0) first_row = j;
-    last_row = j;
-    if (hi >= 0) peak = std::max(peak, std::abs(double(row[hi])));
-    if (lo < L1) peak = std::max(peak, std::abs(double(row[lo])));
-  }
-  if (first_row >= 0) {
-    row_peak(first_row);
-    row_peak(last_row);
-    row_peak(L2 / 2);
-  }
-  const double dc = std::abs(double(slice[0]));
-  return dc > 0 ? peak / dc : 0;
-}
 
 template <typename T>
 Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
@@ -504,10 +449,6 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
       },
       [&](long j, long b0, long b1) { tile_fn(G, taps, s, j, b0, b1, slice); });
 
-  const double boundary = stats ? boundary_ratio(slice, s.L1, s.L2) : 0;
-  const double f0 =
-      period_folds(geom, view, false) ? std::abs(static_cast<double>(slice[0])) / (s.d1 * s.d2) : 0;
-
   // True 2-D cas transform: Re - Im of the plane's discrete Fourier transform, whose columns
   // beyond L1/2 are the conjugates of those at -k (Hermitian: the plane is real)
   const std::complex<T>* spectrum = work->slice.data();
@@ -527,14 +468,14 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   });
   if (stats) {
     *stats = ProjectStats{};
-    fold_stats(s, geom, img, boundary, boundary * f0, *stats);
+    stats->period = std::min(s.L1, s.L2) * view.pixel_spacing;
   }
   return img;
 }
 
 template <typename T>
-void hartley_nodes(const HartleyGrid<T>& G, const Kernel& kernel, const Vec3* kappa,
-                   std::size_t n, int threads, std::complex<T>* out) {
+void hartley_nodes(const HartleyGrid<T>& G, const Kernel& kernel, const Vec3* kappa, std::size_t n,
+                   int threads, std::complex<T>* out) {
   using Fn = void (*)(const HartleyGrid<T>&, const TapTables<T>&, const Vec3*, std::size_t,
                       std::size_t, std::complex<T>*);
   const TapTables<T> taps(kernel);

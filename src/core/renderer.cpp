@@ -20,7 +20,6 @@ void RenderReport::add(const ProjectStats& stats) {
   ++projections;
   skipped_fraction += (stats.skipped_fraction - skipped_fraction) / projections;
   error_bound = std::max(error_bound, stats.error_bound);
-  fold_estimate = std::max(fold_estimate, stats.fold_estimate);
   tolerance_met = tolerance_met && stats.tolerance_met;
 }
 

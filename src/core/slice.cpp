@@ -249,37 +249,6 @@ SliceGrid fourier_slice(const SpectrumGrid<T>& G, const VolumeGeometry& geom, co
   return s;
 }
 
-// Largest |sample| on the boundary of the sampled region of a slice (the last sample of every
-// row, the first where it is not at k1 = 0, the first and last rows and the Nyquist row): how
-// sharply the slice is cut there.
-template <typename T>
-double boundary_peak(const std::complex<T>* slice, long L1, long L2) {
-  const long half = L1 / 2 + 1;
-  double peak = 0;
-  long first_row = -1, last_row = -1;
-  const auto row_peak = [&](long j) {
-    for (long k = 0; k < half; ++k) peak = std::max(peak, double(std::abs(slice[j * half + k])));
-  };
-  for (long i = 0; i < L2; ++i) {
-    const long j = (i + L2 / 2 + 1) % L2;  // rows in order of k2, -L2/2 + 1 .. L2/2
-    const std::complex<T>* row = slice + j * half;
-    long a = 0, b = half - 1;
-    while (a < half && row[a] == std::complex<T>(0)) ++a;
-    if (a == half) continue;
-    while (row[b] == std::complex<T>(0)) --b;
-    if (first_row < 0) first_row = j;
-    last_row = j;
-    peak = std::max(peak, double(std::abs(row[b])));
-    if (a > 0) peak = std::max(peak, double(std::abs(row[a])));
-  }
-  if (first_row >= 0) {
-    row_peak(first_row);
-    row_peak(last_row);
-    row_peak(L2 / 2);
-  }
-  return peak;
-}
-
 // The grid's inverse 2-D transform of an L2 x L1 slice, planned on first use (on arrays of its
 // own, aligned like the workspaces' FFTW arrays it executes on).
 template <typename T>
@@ -313,17 +282,8 @@ void resample_view_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const S
 }
 
 template <typename T>
-Image finish_view(const SpectrumGrid<T>& G, const VolumeGeometry& geom, const View& view,
-                  const SliceGrid& s, std::complex<T>* slice, T* plane, int threads,
-                  ProjectStats* stats, float* peak) {
-  // The boundary relative to the sample at 0 (reported), and over the frequency cell (the
-  // fold's estimate: a shaded slice's sample at 0 may vanish while its boundary does not)
-  const double boundary_abs = stats ? boundary_peak(slice, s.L1, s.L2) : 0;
-  const double dc = std::abs(std::complex<double>(slice[0]));
-  const double boundary = dc > 0 ? boundary_abs / dc : 0;
-  const double boundary_f0 =
-      period_folds(geom, view, s.light.active) ? boundary_abs / (s.d1 * s.d2) : 0;
-
+Image finish_view(const SpectrumGrid<T>& G, const View& view, const SliceGrid& s,
+                  std::complex<T>* slice, T* plane, int threads, ProjectStats* stats) {
   // Inverse 2-D transform and crop to the image
   c2r_plan(G, s.L1, s.L2).execute_c2r(slice, plane, threads);
   Image img(view.width, view.height, view.pixel_spacing);
@@ -332,8 +292,7 @@ Image finish_view(const SpectrumGrid<T>& G, const VolumeGeometry& geom, const Vi
       img.at(a, b) = static_cast<float>(plane[static_cast<std::size_t>(b) * s.L1 + a]);
   if (stats) {
     *stats = ProjectStats{};
-    const float p = fold_stats(s, geom, img, boundary, boundary_f0, *stats);
-    if (peak) *peak = p;
+    stats->period = std::min(s.L1, s.L2) * view.pixel_spacing;
   }
   return img;
 }
@@ -362,9 +321,10 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
                 static_cast<std::size_t>(s.L2) * s.L1);
   std::complex<T>* slice = work->slice.data();
   resample_slice(G, kernel, s, energy ? &*energy : nullptr, threads, slice);
-  float peak = 0;
-  Image img = finish_view(G, geom, view, s, slice, work->plane.data(), threads, stats, &peak);
+  Image img = finish_view(G, view, s, slice, work->plane.data(), threads, stats);
   if (stats && energy) {
+    float peak = 0;
+    for (float p : img.pixels) peak = std::max(peak, std::abs(p));
     long total = 0, skip = 0;
     double bound = 0;
     for (long j = 0; j < s.L2; ++j) {
@@ -435,12 +395,10 @@ template void resample_view_slice<float>(const SpectrumGrid<float>&, const Kerne
                                          const SliceGrid&, int, std::complex<float>*);
 template void resample_view_slice<double>(const SpectrumGrid<double>&, const Kernel&,
                                           const SliceGrid&, int, std::complex<double>*);
-template Image finish_view<float>(const SpectrumGrid<float>&, const VolumeGeometry&, const View&,
-                                  const SliceGrid&, std::complex<float>*, float*, int,
-                                  ProjectStats*, float*);
-template Image finish_view<double>(const SpectrumGrid<double>&, const VolumeGeometry&, const View&,
-                                   const SliceGrid&, std::complex<double>*, double*, int,
-                                   ProjectStats*, float*);
+template Image finish_view<float>(const SpectrumGrid<float>&, const View&, const SliceGrid&,
+                                  std::complex<float>*, float*, int, ProjectStats*);
+template Image finish_view<double>(const SpectrumGrid<double>&, const View&, const SliceGrid&,
+                                   std::complex<double>*, double*, int, ProjectStats*);
 template void project_linear<float, float>(const SpectrumGrid<float>&, const Kernel&,
                                            const VolumeGeometry&, const View&, double, int,
                                            std::size_t, float*);

@@ -35,7 +35,6 @@ struct SliceGeometry {
   double scale = 1;                                  // voxel volume x frequency cell
   std::array<bool, 3> halve_face{};                  // Nyquist faces sampled twice on this grid
   double d1 = 0, d2 = 0;                             // frequency step along each image axis
-  double margin = 0;  // world distance between the image and the projection's nearest copy
 };
 
 // Index frequency (cycles per voxel) of a world frequency: kappa = diag(spacing) D^T eta.
@@ -73,7 +72,6 @@ inline SliceGeometry make_slice_geometry(const VolumeGeometry& geom,
   s.step2 = index_frequency(geom, d2 * e2);
   s.d1 = d1;
   s.d2 = d2;
-  s.margin = period_margin(geom, view, period);
 
   // Phase that moves the transform's origin from the centre voxel to pixel (0, 0)
   const Vec3 r = origin_pixel - centre_world(geom, centre);

@@ -26,9 +26,9 @@ struct SliceSamples {
   std::vector<std::complex<double>> samples;
 };
 
-// The slice samples of `view` at the spectrum's period (Settings::period), as project() makes
-// them before its inverse transform when it renders at that period (it may start below it:
-// first_period_factor, period.h). Fourier spectra only; no energy thresholding.
+// The lattice's slice samples of `view` at the spectrum's period (Settings::period), as
+// project() makes them before its inverse transform under Quadrature::lattice. Fourier spectra
+// only; no energy thresholding.
 SliceSamples slice_samples(const Spectrum& spectrum, const View& view,
                            const ProjectOptions& options = {});
 

@@ -231,53 +231,6 @@ void fill_ghosts(SpectrumGrid<T>& G, int threads) {
 template void fill_ghosts<float>(SpectrumGrid<float>&, int);
 template void fill_ghosts<double>(SpectrumGrid<double>&, int);
 
-template <typename T>
-ShellPeaks own_shell_peaks(const SpectrumGrid<T>& G, int threads) {
-  const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
-  ShellPeaks all;
-  std::mutex merging;
-  parallel_for(G.owned, threads, [&](std::int64_t l0, std::int64_t l1) {
-    ShellPeaks mine;
-    for (long l = l0; l < l1; ++l) {
-      const double rz = axis_radius((G.z_first + l) % Mz, Mz);
-      for (long y = 0; y < My; ++y) {
-        const double ry = axis_radius(y, My);
-        const std::complex<T>* row = G.at(0, y, l);
-        mine.add_row(ry * ry + rz * rz, Mx, Mx / 2 + 1,
-                     [&](long x) { return std::norm(std::complex<double>(row[x])); });
-      }
-    }
-    const std::lock_guard lock(merging);
-    all.merge(mine);
-  });
-  return all;
-}
-
-template <typename T>
-std::complex<double> zero_sample_part(const SpectrumGrid<T>& G, const Kernel& kernel) {
-  const int w = kernel.width();
-  double weights[16];
-  const long m0 = kernel.taps(0.0, weights);  // the same taps on every axis
-  const long My = G.padded[1], Mz = G.padded[2];
-  const long first_z = ((m0 % Mz) + Mz) % Mz - G.z_first;
-  if (first_z < 0 || first_z >= G.owned) return 0;  // another slab's sample
-  std::complex<double> sum = 0;
-  for (int tz = 0; tz < w; ++tz)
-    for (int ty = 0; ty < w; ++ty) {
-      const long y = ((m0 + ty) % My + My) % My;
-      const long plane = G.slab() ? first_z + tz : (first_z + tz) % Mz;
-      const std::complex<T>* p = G.at(m0, y, plane);
-      for (int tx = 0; tx < w; ++tx)
-        sum += weights[tz] * weights[ty] * weights[tx] * std::complex<double>(p[tx]);
-    }
-  return sum;
-}
-
-template ShellPeaks own_shell_peaks<float>(const SpectrumGrid<float>&, int);
-template ShellPeaks own_shell_peaks<double>(const SpectrumGrid<double>&, int);
-template std::complex<double> zero_sample_part<float>(const SpectrumGrid<float>&, const Kernel&);
-template std::complex<double> zero_sample_part<double>(const SpectrumGrid<double>&, const Kernel&);
-
 Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings) {
   settings = choose_settings(options);
   if (options.custom_kernel) {
@@ -346,8 +299,6 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
 
   // Hermitian ghost columns: G(m) = conj G(-m), periodic in every axis
   fill_ghosts(G, threads);
-  G.peaks = own_shell_peaks(G, threads);
-  G.peaks.dc = std::abs(zero_sample_part(G, kernel));
   report("transform", 1);
   return grid;
 }
@@ -377,64 +328,6 @@ bool explicit_settings(const SpectrumOptions& options) {
          options.custom_kernel || options.period != 0 || !options.premultiply;
 }
 
-double period_target(const SpectrumOptions& options) {
-  return options.tolerance > 0 ? options.tolerance : (explicit_settings(options) ? 0 : 1e-3);
-}
-
-Image project_for_tolerance(const ViewRender& render, const View& view,
-                            const ProjectOptions& options, double first, double factor,
-                            double target, Precision precision, std::size_t memory_limit,
-                            const VolumeGeometry& geom, ProjectStats& st, std::size_t available) {
-  Image img = render(first, st);
-  // The slice period for the tolerance: the fold of the projection's tails, estimated from the
-  // slice's boundary (docs/math.md, "The period"), falls with the square of the period. Filtered
-  // views keep the period they start at (the estimate does not hold for them: a high-pass
-  // image's peak is no measure of its tails).
-  const bool plain =
-      !options.filter.active() && options.level == 0 && options.energy_threshold == 0;
-  // A shorter margin than the settings' that the slice's boundary turned out not to allow
-  if (plain && first < factor && !(st.fold_estimate <= target)) img = render(factor, st);
-  // Grown with the square root of the excess, within the period budget (slice memory), and
-  // again while the estimate stays above the target: the boundary's largest sample rises with
-  // the period, as the finer frequency lattice comes closer to the boundary's peaks (tooth at
-  // azimuth 120, 256 x 256: 1.1e-3 of the sample at 0 at 2.2 sides, 4.0e-3 at 5.6, 4.6e-3 at
-  // 34), so one step of the square root can fall short.
-  const bool grows = target > 0 && plain && st.fold_estimate > target;
-  const double per_sample = precision == Precision::single ? 12 : 24;
-  double budget = 0;  // the period budget (slice memory), once, for a view that grows
-  if (grows) {
-    const std::size_t limit = options.memory_limit ? options.memory_limit
-                              : memory_limit       ? memory_limit
-                                             : (available ? available : available_memory()) / 2;
-    budget = std::min(kPeriodBudgetBytes, static_cast<double>(limit));
-  }
-  for (int round = 0; round < kPeriodRounds && grows && st.fold_estimate > target; ++round) {
-    const double samples = std::pow(st.period / view.pixel_spacing, 2);
-    // (in units of the largest side: the period it has, q, may exceed the factor asked for)
-    const double q = st.period / largest_side(geom);
-    const double affordable = q * std::sqrt(budget / (samples * per_sample));
-    const double wanted =
-        std::min({kMaxPeriodFactor, affordable, q * std::sqrt(st.fold_estimate / target) * 1.05});
-    bool grown = false;
-    for (double f = wanted; f > q * 1.01; f = q + (f - q) / 2) {
-      try {
-        ProjectStats again;
-        img = render(f, again);
-        st = again;
-        grown = true;
-        break;
-      } catch (const MemoryError&) {
-        // Not within the memory limit: a shorter period
-      } catch (const std::bad_alloc&) {
-        // Within the limit, but the allocation failed: a shorter period too
-      }
-    }
-    if (!grown) break;  // at the cap, the budget or the memory limit
-  }
-  st.tolerance_met = target <= 0 || !plain || st.fold_estimate <= target;
-  return img;
-}
-
 }  // namespace detail
 
 using detail::padded_size_for;
@@ -446,9 +339,8 @@ struct Spectrum::Impl {
   Kernel kernel;
   int threads;
   std::size_t memory_limit;
-  double target_error = 0;     // fold error the period is chosen for; 0: the settings' period
-  double kernel_l1_cubed = 0;  // the bound of a sample by its taps' largest magnitude
-  bool period_given = false;   // SpectrumOptions::period: every view starts there
+  // Quadrature::lattice: the tolerance it was asked for (which the lattice does not bound)
+  bool tolerance_asked = false;
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>,
                std::unique_ptr<detail::HartleyGrid<float>>,
                std::unique_ptr<detail::HartleyGrid<double>>>
@@ -483,9 +375,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                       kernel,
                                       options.threads > 0 ? options.threads : hardware_threads(),
                                       options.memory_limit,
-                                      0,
-                                      0,
-                                      options.period != 0,
+                                      options.tolerance > 0 || !detail::explicit_settings(options),
                                       {}});
   const bool single = settings.precision == Precision::single;
   if (settings.transform == Transform::hartley) {
@@ -505,9 +395,7 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
     impl_->grid = detail::build_spectrum_grid<double, float>(volume, volume.data.data(), kernel,
                                                              settings, impl_->threads, options);
   }
-  impl_->target_error = detail::period_target(options);
   impl_->quadrature_tolerance = detail::quadrature_tolerance(options);
-  impl_->kernel_l1_cubed = std::pow(detail::kernel_l1(kernel), 3);
 }
 
 Spectrum::~Spectrum() = default;
@@ -524,28 +412,17 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
                                                impl_->memory_limit, stats);
         },
         impl_->grid);
-  const auto render = [&](double factor, ProjectStats& st) {
-    return std::visit(
-        [&](const auto& grid) {
-          return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, options, factor,
-                                      impl_->threads, impl_->memory_limit, &st);
-        },
-        impl_->grid);
-  };
-  const double first = impl_->period_given
-                           ? impl_->settings.period
-                           : std::visit(
-                                 [&](const auto& grid) {
-                                   return detail::first_period_factor(
-                                       grid->peaks, impl_->kernel_l1_cubed, impl_->kernel.width(),
-                                       grid->padded, impl_->settings.precision, impl_->geometry,
-                                       view, options, impl_->settings.period, impl_->target_error);
-                                 },
-                                 impl_->grid);
   ProjectStats local;
-  return detail::project_for_tolerance(
-      render, view, options, first, impl_->settings.period, impl_->target_error,
-      impl_->settings.precision, impl_->memory_limit, impl_->geometry, stats ? *stats : local);
+  ProjectStats& st = stats ? *stats : local;
+  Image img = std::visit(
+      [&](const auto& grid) {
+        return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, options,
+                                    impl_->settings.period, impl_->threads, impl_->memory_limit,
+                                    &st);
+      },
+      impl_->grid);
+  st.tolerance_met = !impl_->tolerance_asked;
+  return img;
 }
 
 void Spectrum::project(const std::vector<View>& views,

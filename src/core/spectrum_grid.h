@@ -23,7 +23,6 @@
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
-#include "shell_peaks.h"
 
 namespace fvr::detail {
 
@@ -160,7 +159,6 @@ struct SpectrumGrid {
   // are this slab's (the others are resampled elsewhere). A whole grid: 0, M_z, M_z.
   long z_first = 0, z_stored = 0, owned = 0;
   HugeArray<std::complex<T>> data;
-  ShellPeaks peaks;  // of the whole spectrum (a slab's: combined over the slabs)
 
   // Element (m_x, m_y, stored plane s); m_x may be in [-ghost, M_x/2 + ghost], m_y in range,
   // s in [0, z_stored) (m_z itself for a whole grid).
@@ -182,13 +180,6 @@ struct SpectrumGrid {
   mutable std::map<std::array<int, 2>, Plan<T>> c2r_plans;
 };
 
-// The shell peaks of the grid's own planes (shell_peaks.h), and its part of the interpolated
-// sample at frequency 0 (on a slab, that of the slab owning the sample; zero elsewhere).
-template <typename T>
-ShellPeaks own_shell_peaks(const SpectrumGrid<T>& G, int threads);
-template <typename T>
-std::complex<double> zero_sample_part(const SpectrumGrid<T>& G, const Kernel& kernel);
-
 // The Hartley path (paper section 5.1): the true 3-D discrete Hartley transform (cas kernel) of
 // the padded, premultiplied volume, centred on voxel c like SpectrumGrid, all M_x columns plus
 // a periodic tail of `tail` columns so vector loads never wrap; x fastest.
@@ -199,7 +190,6 @@ struct HartleyGrid {
   long tail = kTail;
   long row = 0;  // M_x + tail
   HugeArray<T> data;
-  ShellPeaks peaks;
   T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
 
   mutable WorkspacePool<T> workspaces;  // a view's plane and its transform
@@ -260,25 +250,6 @@ void project_linear(const SpectrumGrid<T>& grid, const Kernel& kernel, const Vol
 // Options that set the kernel, padding, period or premultiplication themselves rather than
 // through a tolerance.
 bool explicit_settings(const SpectrumOptions& options);
-
-// The error the slice period is chosen for, view by view: the tolerance, 1e-3 by default, none
-// (0) for explicit settings.
-double period_target(const SpectrumOptions& options);
-
-// Renders a view at a period factor (throwing MemoryError where its slice does not fit).
-using ViewRender = std::function<Image(double period_factor, ProjectStats& stats)>;
-
-// A view for the tolerance `target` (0: at `factor` alone): rendered at `first` (<= factor:
-// first_period_factor, period.h), at `factor` where that estimated fold exceeds the target,
-// then, where its estimated fold exceeds the target, again at a longer period within the slice
-// budget (the memory limit, or half the memory `available`, 0: available_memory()) and the
-// memory limit (Spectrum::project; the distributed spectrum's ranks run it in step, on an
-// agreed `available`).
-Image project_for_tolerance(const ViewRender& render, const View& view,
-                            const ProjectOptions& options, double first, double factor,
-                            double target, Precision precision, std::size_t memory_limit,
-                            const VolumeGeometry& geom, ProjectStats& stats,
-                            std::size_t available = 0);
 
 // Builds the Hartley grid (hartley.cpp).
 template <typename T>

@@ -1,6 +1,5 @@
-// The front and back ends the Fourier (slice.cpp) and Hartley (hartley.cpp) paths share: a
-// request checked and its slice costed before anything is allocated, the slice grid built, and
-// the statistics of the image made from it. Internal.
+// The front end the Fourier (slice.cpp) and Hartley (hartley.cpp) lattice paths share: a request
+// checked and its slice costed before anything is allocated, the slice grid built. Internal.
 #pragma once
 
 #include <algorithm>
@@ -45,25 +44,11 @@ SliceGrid view_slice(const VolumeGeometry& geom, const std::array<long, 3>& cent
   return s;
 }
 
-// The image's statistics that do not depend on the path: the slice's boundary ratio, the
-// period, the estimated fold of the projection's tails (boundary_f0: see fold_estimate).
-// Returns the image's peak |pixel|.
-inline float fold_stats(const SliceGrid& s, const VolumeGeometry& geom, const Image& img,
-                        double boundary, double boundary_f0, ProjectStats& stats) {
-  float peak = 0;
-  for (float p : img.pixels) peak = std::max(peak, std::abs(p));
-  stats.boundary_ratio = boundary;
-  stats.period = std::min(s.L1, s.L2) * img.pixel_spacing;
-  stats.fold_estimate =
-      fold_estimate(boundary_f0, peak, largest_side(geom), stats.period, s.margin);
-  return peak;
-}
-
 // The stages of a Fourier view (slice.cpp), for a caller that resamples a slice in parts (the
 // slabs of a distributed grid, each its own samples, the others zero) and finishes it once:
 // the request checked and the slice grid made; the half slice, L2 rows of L1/2 + 1 samples,
 // resampled; its inverse transform into `plane` (L2 x L1) and the crop, with the statistics
-// (and the image's peak |pixel|) when asked for.
+// (the period) when asked for.
 template <typename T>
 SliceGrid fourier_view_slice(const SpectrumGrid<T>& grid, const Kernel& kernel,
                              const VolumeGeometry& geom, const View& view,
@@ -73,8 +58,7 @@ template <typename T>
 void resample_view_slice(const SpectrumGrid<T>& grid, const Kernel& kernel, const SliceGrid& s,
                          int threads, std::complex<T>* slice);
 template <typename T>
-Image finish_view(const SpectrumGrid<T>& grid, const VolumeGeometry& geom, const View& view,
-                  const SliceGrid& s, std::complex<T>* slice, T* plane, int threads,
-                  ProjectStats* stats, float* peak = nullptr);
+Image finish_view(const SpectrumGrid<T>& grid, const View& view, const SliceGrid& s,
+                  std::complex<T>* slice, T* plane, int threads, ProjectStats* stats);
 
 }  // namespace fvr::detail

@@ -19,7 +19,7 @@
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
-#include "period.h"
+#include "quadrature/quadrature_view.h"
 #include "spectrum_grid.h"
 #include "taps.h"
 #include "view_slice.h"
@@ -326,13 +326,6 @@ std::unique_ptr<SpectrumGrid<T>> build_slab(MPI_Comm comm, const VolumeSlab& sla
   exchange_ghost_columns(comm, G, P);
   exchange_ghost_planes(comm, G, P);
 
-  // The shell peaks over all slabs, and the sample at 0 from the slab that owns it
-  G.peaks = detail::own_shell_peaks(G, threads);
-  MPI_Allreduce(MPI_IN_PLACE, G.peaks.peak2.data(), detail::ShellPeaks::kShells, MPI_DOUBLE,
-                MPI_MAX, comm);
-  std::complex<double> dc = detail::zero_sample_part(G, kernel);
-  MPI_Allreduce(MPI_IN_PLACE, &dc, 2, MPI_DOUBLE, MPI_SUM, comm);
-  G.peaks.dc = std::abs(dc);
   report("transform", 1);
   return grid;
 }
@@ -402,12 +395,12 @@ struct DistributedSpectrum::Impl {
   Kernel kernel;
   int threads = 1;
   std::size_t memory_limit = 0;
-  double target = 0;
+  double tolerance = 1e-3;  // Quadrature::gauss: the views' rules are made for it
   std::size_t max_bytes = 0;
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>> grid;
   mutable double sent = 0;
   mutable std::size_t views = 0;
-  bool period_given = false;  // SpectrumOptions::period: every view starts there
+  bool tolerance_asked = false;  // Quadrature::lattice: a tolerance it does not bound
 };
 
 SlabPlanes DistributedSpectrum::planes(MPI_Comm comm, std::array<std::int64_t, 3> size,
@@ -467,20 +460,21 @@ DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
   MPI_Comm own;
   MPI_Comm_dup(comm, &own);
   comm = own;
-  impl_ = std::unique_ptr<Impl>(new Impl{comm,
-                                         rank_of(comm),
-                                         size_of(comm),
-                                         slab.geometry,
-                                         settings,
-                                         *kernel,
-                                         options.threads > 0 ? options.threads : hardware_threads(),
-                                         options.memory_limit,
-                                         detail::period_target(options),
-                                         0,
-                                         {},
-                                         0,
-                                         0,
-                                         options.period != 0});
+  impl_ =
+      std::unique_ptr<Impl>(new Impl{comm,
+                                     rank_of(comm),
+                                     size_of(comm),
+                                     slab.geometry,
+                                     settings,
+                                     *kernel,
+                                     options.threads > 0 ? options.threads : hardware_threads(),
+                                     options.memory_limit,
+                                     detail::quadrature_tolerance(options),
+                                     0,
+                                     {},
+                                     0,
+                                     0,
+                                     options.tolerance > 0 || !detail::explicit_settings(options)});
   try {
     if (settings.precision == Precision::single)
       impl_->grid =
@@ -503,80 +497,39 @@ DistributedSpectrum::~DistributedSpectrum() {
 
 namespace {
 
-// One view at one period factor, every rank its samples, the sum on rank 0; the statistics
-// on every rank.
-template <typename T>
-Image render_once(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
-                  const ProjectOptions& options, double factor, std::size_t memory_limit,
-                  ProjectStats& st) {
-  detail::SliceGrid s;
-  const auto work = G.workspaces.take();
-  collective(I.comm, [&] {
-    s = detail::fourier_view_slice(G, I.kernel, I.geometry, view, options, factor, memory_limit);
-    // (the real plane of the 2-D transform on rank 0 alone)
-    work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
-                  I.rank == 0 ? static_cast<std::size_t>(s.L2) * s.L1 : 0);
-  });
-  const std::size_t count = static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1);
-  detail::resample_view_slice(G, I.kernel, s, I.threads, work->slice.data());
-  reduce_to_root(I.comm, work->slice.data(), count);
-  I.sent += static_cast<double>(I.ranks - 1) * count * sizeof(std::complex<T>);
-  Image img;
-  collective(I.comm, [&] {
-    if (I.rank == 0)
-      img = detail::finish_view(G, I.geometry, view, s, work->slice.data(), work->plane.data(),
-                                I.threads, &st);
-  });
-  MPI_Bcast(&st, sizeof st, MPI_BYTE, 0, I.comm);
-  return img;
-}
-
-// The memory every rank resamples under, agreed (the ranks must choose the same periods): the
-// least any rank that can tell has available now (0 where none can), and the limit of a view's
-// slice (the request's, the spectrum's, or that). A rank that cannot tell (available_memory()
-// 0) does not count: were the agreed figure 0, each rank would fall back to its own.
-struct Limits {
-  std::size_t available = 0, slice = 0;
-};
-
-Limits agreed_limits(const DistributedSpectrum::Impl& I, const ProjectOptions& options) {
+// The memory every rank renders under, agreed (the ranks must make the same nodes or slices):
+// the request's limit, the spectrum's, or the least any rank that can tell has available now
+// (0 where none can; a rank that cannot tell, available_memory() 0, does not count).
+std::size_t agreed_limit(const DistributedSpectrum::Impl& I, const ProjectOptions& options) {
+  if (options.memory_limit) return options.memory_limit;
+  if (I.memory_limit) return I.memory_limit;
   constexpr unsigned long unknown = std::numeric_limits<unsigned long>::max();
   unsigned long available = available_memory();
   if (available == 0) available = unknown;
   MPI_Allreduce(MPI_IN_PLACE, &available, 1, MPI_UNSIGNED_LONG, MPI_MIN, I.comm);
-  if (available == unknown) available = 0;
-  return {available, options.memory_limit ? options.memory_limit
-                     : I.memory_limit     ? I.memory_limit
-                                          : available};
+  return available == unknown ? 0 : available;
 }
 
-// The period factor a view starts at (first_period_factor), the same on every rank.
+// One view's part on this rank, summed onto rank 0 and finished there: the spectrum at the
+// Gauss rule's nodes (each gathered by the slab that owns its first z tap, zero on the others),
+// or the lattice's half slice (its samples likewise).
 template <typename T>
-double first_factor(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
-                    const ProjectOptions& options) {
-  if (I.period_given) return I.settings.period;
-  return detail::first_period_factor(G.peaks, std::pow(detail::kernel_l1(I.kernel), 3),
-                                     I.kernel.width(), G.padded, I.settings.precision, I.geometry,
-                                     view, options, I.settings.period, I.target);
-}
+struct ViewPart {
+  std::size_t index = 0;
+  detail::ViewNodes nodes;  // gauss
+  std::vector<std::complex<T>> values;
+  detail::SliceGrid s;  // lattice
+  detail::Workspace<T>* work = nullptr;
+  std::vector<MPI_Request> requests;
 
-template <typename T>
-Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
-                  const ProjectOptions& options, ProjectStats& st) {
-  if (options.energy_threshold > 0)
-    throw UsageError("energy thresholding is not offered on a distributed spectrum");
-  const Limits limits = agreed_limits(I, options);
-  const auto render = [&](double factor, ProjectStats& s) {
-    return render_once(I, G, view, options, factor, limits.slice, s);
-  };
-  ++I.views;
-  return detail::project_for_tolerance(render, view, options, first_factor(I, G, view, options),
-                                       I.settings.period, I.target, I.settings.precision,
-                                       I.memory_limit, I.geometry, st, limits.available);
-}
+  std::complex<T>* data() { return work ? work->slice.data() : values.data(); }
+  std::size_t count() const {
+    return work ? static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1) : values.size();
+  }
+};
 
-// Nonblocking reductions of n complex values onto rank 0, in pieces whose counts fit an int;
-// unless `nonblocking`, blocking ones (no requests).
+// Reductions of n complex values onto rank 0, in pieces whose counts fit an int: nonblocking
+// (MPI_Ireduce, their requests returned) or blocking (none).
 template <typename T>
 std::vector<MPI_Request> start_reduce(MPI_Comm comm, std::complex<T>* data, std::size_t n,
                                       bool nonblocking) {
@@ -596,10 +549,79 @@ std::vector<MPI_Request> start_reduce(MPI_Comm comm, std::complex<T>* data, std:
   return requests;
 }
 
+// This rank's part of a view under `limit` (the lattice's in `work`), its reduction started.
+template <typename T>
+void start_view(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
+                const ProjectOptions& options, std::size_t limit, bool nonblocking,
+                detail::Workspace<T>* work, ViewPart<T>& part) {
+  const bool gauss = I.settings.quadrature == Quadrature::gauss;
+  part.work = gauss ? nullptr : work;
+  collective(I.comm, [&] {
+    if (gauss) {
+      detail::view_values(G, I.kernel, I.geometry, view, options,
+                          detail::quadrature_budget(I.tolerance, sizeof(T) == 4), I.threads, limit,
+                          part.nodes, part.values);
+      return;
+    }
+    part.s = detail::fourier_view_slice(G, I.kernel, I.geometry, view, options, I.settings.period,
+                                        limit);
+    const std::size_t count = part.count(),
+                      plane = I.rank == 0 ? static_cast<std::size_t>(part.s.L2) * part.s.L1 : 0;
+    if (nonblocking)  // two views' slices at once
+      detail::require_slice_memory(2.0 * (count * sizeof(std::complex<T>) + plane * sizeof(T)),
+                                   limit, "two views' slices (pipelined)");
+    work->reserve(count, plane);
+  });
+  if (!gauss) detail::resample_view_slice(G, I.kernel, part.s, I.threads, work->slice.data());
+  part.requests = start_reduce(I.comm, part.data(), part.count(), nonblocking);
+}
+
+// The image of a view whose reduction was started (on rank 0; empty on the others), and its
+// statistics on every rank.
+template <typename T>
+Image finish_view(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
+                  ViewPart<T>& part, ProjectStats& st) {
+  MPI_Waitall(static_cast<int>(part.requests.size()), part.requests.data(), MPI_STATUSES_IGNORE);
+  part.requests.clear();
+  I.sent += static_cast<double>(I.ranks - 1) * part.count() * sizeof(std::complex<T>);
+  ++I.views;
+  Image img;
+  st = ProjectStats{};
+  collective(I.comm, [&] {
+    if (I.rank != 0) return;
+    if (part.work) {
+      img = detail::finish_view(G, view, part.s, part.work->slice.data(), part.work->plane.data(),
+                                I.threads, &st);
+      st.tolerance_met = !I.tolerance_asked;
+      return;
+    }
+    require_memory(
+        static_cast<double>(view.width) * view.height * sizeof(float), I.memory_limit,
+        "the " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
+    img = Image(view.width, view.height, view.pixel_spacing);
+    detail::image_from_values(part.nodes, view,
+                              detail::quadrature_budget(I.tolerance, sizeof(T) == 4),
+                              part.values.data(), I.threads, img.pixels.data());
+    st.nodes = part.nodes.size();
+  });
+  MPI_Bcast(&st, sizeof st, MPI_BYTE, 0, I.comm);
+  return img;
+}
+
+template <typename T>
+Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
+                  const ProjectOptions& options, ProjectStats& st) {
+  if (options.energy_threshold > 0)
+    throw UsageError("energy thresholding is not offered on a distributed spectrum");
+  const auto work = G.workspaces.take();
+  ViewPart<T> part;
+  start_view(I, G, view, options, agreed_limit(I, options), false, work.operator->(), part);
+  return finish_view(I, G, view, part, st);
+}
+
 // A batch of views. Pipelined, view i's reduction is under way (MPI_Ireduce) while view i + 1
-// is resampled, then rank 0 finishes view i; otherwise each view's reduction ends before the
-// next view starts. A view whose fold needs a longer period renders again, in step on every
-// rank, as project_one does.
+// is gathered, then rank 0 finishes view i (each view under half the memory limit); otherwise
+// each view's reduction ends before the next view starts.
 template <typename T>
 void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
                    const std::vector<View>& views,
@@ -607,98 +629,38 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
                    const ProjectOptions& options, bool pipelined) {
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is not offered on a distributed spectrum");
-  const Limits limits = agreed_limits(I, options);
+  std::size_t limit = agreed_limit(I, options);
+  if (pipelined && I.settings.quadrature == Quadrature::gauss && limit) limit /= 2;
   const auto w0 = G.workspaces.take(), w1 = G.workspaces.take();
   detail::Workspace<T>* work[2] = {w0.operator->(), w1.operator->()};
-  struct Pending {
-    std::size_t index = 0;
-    double first = 0;  // the period factor it was resampled at
-    detail::SliceGrid s;
-    std::vector<MPI_Request> requests;
-  };
-  std::optional<Pending> pending;
-  // A view's slice and real plane (counted on every rank, so that all agree), in bytes
-  const auto slice_bytes = [](const detail::SliceGrid& s) {
-    return static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1) * sizeof(std::complex<T>) +
-           static_cast<std::size_t>(s.L2) * s.L1 * sizeof(T);
-  };
-  // Finishes view p; `held`: the bytes of the next view's slice, in memory while p finishes
-  // (pipelined), which a longer period for p must leave room for beside p's own.
-  const auto finish = [&](Pending& p, std::size_t held) {
-    MPI_Waitall(static_cast<int>(p.requests.size()), p.requests.data(), MPI_STATUSES_IGNORE);
-    const std::size_t count = static_cast<std::size_t>(p.s.L2) * (p.s.L1 / 2 + 1);
-    I.sent += static_cast<double>(I.ranks - 1) * count * sizeof(std::complex<T>);
-    detail::Workspace<T>& w = *work[pipelined ? p.index % 2 : 0];
-    const View& view = views[p.index];
-    Image first;
+  ViewPart<T> parts[2];
+  std::optional<std::size_t> pending;  // the part whose reduction is under way
+  const auto finish = [&](ViewPart<T>& p) {
     ProjectStats st;
-    collective(I.comm, [&] {
-      if (I.rank == 0)
-        first = detail::finish_view(G, I.geometry, view, p.s, w.slice.data(), w.plane.data(),
-                                    I.threads, &st);
-    });
-    MPI_Bcast(&st, sizeof st, MPI_BYTE, 0, I.comm);
-    // The slices held while a longer period is rendered (in a workspace of its own): p's and,
-    // pipelined, the next view's
-    held += slice_bytes(p.s);
-    const auto less_held = [&](std::size_t bytes) {
-      return bytes == 0 ? bytes : (bytes > held ? bytes - held : 1);
-    };
-    ProjectOptions grown = options;
-    grown.memory_limit = less_held(options.memory_limit);
-    bool fresh = true;
-    const auto render = [&](double factor, ProjectStats& s) {
-      if (fresh) {  // the first render, at p.first, is the one just reduced
-        fresh = false;
-        s = st;
-        return std::move(first);
-      }
-      return render_once(I, G, view, options, factor, less_held(limits.slice), s);
-    };
-    ++I.views;
-    Image img = detail::project_for_tolerance(
-        render, view, grown, p.first, I.settings.period, I.target, I.settings.precision,
-        less_held(I.memory_limit), I.geometry, st, less_held(limits.available));
+    Image img = finish_view(I, G, views[p.index], p, st);
     collective(I.comm, [&] {
       if (I.rank == 0) sink(p.index, std::move(img), st);
     });
   };
-  Pending next;
   try {
     for (std::size_t i = 0; i < views.size(); ++i) {
-      next = Pending{};
-      next.index = i;
-      next.first = first_factor(I, G, views[i], options);
-      detail::Workspace<T>& w = *work[pipelined ? i % 2 : 0];
-      collective(I.comm, [&] {
-        next.s = detail::fourier_view_slice(G, I.kernel, I.geometry, views[i], options, next.first,
-                                            limits.slice);
-        const std::size_t count = static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1),
-                          plane = I.rank == 0 ? static_cast<std::size_t>(next.s.L2) * next.s.L1 : 0;
-        if (pipelined)  // two views' slices at once
-          detail::require_slice_memory(2.0 * (count * sizeof(std::complex<T>) + plane * sizeof(T)),
-                                       limits.slice, "two views' slices (pipelined)");
-        w.reserve(count, plane);
-      });
-      detail::resample_view_slice(G, I.kernel, next.s, I.threads, w.slice.data());
-      next.requests =
-          start_reduce(I.comm, w.slice.data(),
-                       static_cast<std::size_t>(next.s.L2) * (next.s.L1 / 2 + 1), pipelined);
+      ViewPart<T>& p = parts[pipelined ? i % 2 : 0];
+      p.index = i;
+      start_view(I, G, views[i], options, limit, pipelined, work[pipelined ? i % 2 : 0], p);
       if (!pipelined) {
-        finish(next, 0);
+        finish(p);
         continue;
       }
-      if (pending) finish(*pending, slice_bytes(next.s));
-      pending = std::move(next);
-      next = Pending{};
+      if (pending) finish(parts[*pending]);
+      pending = i % 2;
     }
-    if (pending) finish(*pending, 0);
+    if (pending) finish(parts[*pending]);
   } catch (...) {
     // Every rank threw at the same step (collective): the reductions they all started end
     // before their buffers go
-    for (Pending* p : {&next, pending ? &*pending : nullptr})
-      if (p && !p->requests.empty())
-        MPI_Waitall(static_cast<int>(p->requests.size()), p->requests.data(), MPI_STATUSES_IGNORE);
+    for (ViewPart<T>& p : parts)
+      if (!p.requests.empty())
+        MPI_Waitall(static_cast<int>(p.requests.size()), p.requests.data(), MPI_STATUSES_IGNORE);
     throw;
   }
 }
