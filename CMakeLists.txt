@@ -61,6 +61,7 @@ add_library(fvr_core SHARED
   src/core/quadrature/slice_region.cpp
   src/core/quadrature/slice_rule.cpp
   src/core/quadrature/image_transform.cpp
+  src/core/quadrature/node_phases.cpp
   src/core/quadrature/quadrature_view.cpp)
 target_include_directories(fvr_core PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
@@ -71,6 +72,14 @@ add_library(fvr::core ALIAS fvr_core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
 set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp src/core/spread.cpp src/core/quadrature/quadrature_view.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
+# The nodes' phases by glibc's vector cosine and sine (libmvec), which its headers declare
+# under -ffast-math; that file holds that loop alone. Scalar where there is no libmvec.
+find_library(FVR_MVEC_LIBRARY mvec)
+if(FVR_MVEC_LIBRARY)
+  set_source_files_properties(src/core/quadrature/node_phases.cpp PROPERTIES
+                              COMPILE_OPTIONS "-ffast-math;-fopenmp-simd")
+  target_link_libraries(fvr_core PRIVATE ${FVR_MVEC_LIBRARY})
+endif()
 
 # The spectrum distributed over MPI ranks (OpenMPI, FFTW-MPI): optional, on when both are found.
 option(FVR_MPI "Build the distributed spectrum when MPI and FFTW's MPI library are found" ON)

@@ -18,6 +18,7 @@
 #include "fvr/threads.h"
 #include "gather.h"
 #include "quadrature/image_transform.h"
+#include "quadrature/node_phases.h"
 #include "quadrature/slice_region.h"
 #include "quadrature/slice_rule.h"
 #include "slice_geometry.h"
@@ -149,37 +150,34 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
                  "the quadrature of this " + std::to_string(view.width) + "x" +
                      std::to_string(view.height) + " view (up to " +
                      std::to_string(static_cast<long long>(bound)) + " nodes)");
-  std::size_t n = 0;
-  for (const SliceRegion& r : pieces) n += slice_rule_size(r, budget.rule);
-  SliceRule rule;
-  for (const SliceRegion& r : pieces) {
-    const SliceRule p = slice_rule(r, budget.rule);
-    rule.k1.insert(rule.k1.end(), p.k1.begin(), p.k1.end());
-    rule.k2.insert(rule.k2.end(), p.k2.begin(), p.k2.end());
-    rule.weight.insert(rule.weight.end(), p.weight.begin(), p.weight.end());
-  }
+  SliceRule& rule = nodes.rule;
+  rule.k1.clear();
+  rule.k2.clear();
+  rule.weight.clear();
+  for (const SliceRegion& r : pieces) append_slice_rule(r, budget.rule, rule);
+  const std::size_t n = rule.size();
 
   const Vec3 e1 = view.right, e2 = -view.up;
   const Vec3 r = view.pixel_center(view.width / 2, view.height / 2) - centre_world(geom, centre);
   const double volume = voxel_volume(geom), r1 = dot(e1, r), r2 = dot(e2, r);
   const Vec3 u = index_frequency(geom, e1), v = index_frequency(geom, e2);
   nodes.kappa.resize(n);
-  nodes.k1.swap(rule.k1);
-  nodes.k2.swap(rule.k2);
   nodes.t1.resize(n);
   nodes.t2.resize(n);
   nodes.factor.resize(n);
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
     for (std::int64_t j = j0; j < j1; ++j) {
-      const double k1 = nodes.k1[j], k2 = nodes.k2[j];
+      const double k1 = rule.k1[j], k2 = rule.k2[j];
       nodes.kappa[j] = k1 * u + k2 * v;
       nodes.t1[j] = k1 * ps;
       nodes.t2[j] = k2 * ps;
       double w = rule.weight[j] * volume;
       if (level) w *= level_taper(k1 / band) * level_taper(k2 / band);
       if (f.active()) w *= f.response(std::hypot(k1, k2));
-      nodes.factor[j] = std::polar(w, kTwoPi * (k1 * r1 + k2 * r2));
+      nodes.factor[j] = w;
     }
+    apply_node_phases(rule.k1.data() + j0, rule.k2.data() + j0, r1, r2,
+                      static_cast<std::size_t>(j1 - j0), nodes.factor.data() + j0);
   });
 }
 
@@ -214,7 +212,7 @@ SkippedNodes gather_values(const SpectrumGrid<T>& G, const Kernel& kernel,
   SliceLighting light;
   if (options.lighting.active())
     light = slice_lighting(options.lighting, geom, G.centre, G.padded, view, 1, 1);
-  const NodeQuery query{nodes.kappa.data(), nodes.k1.data(), nodes.k2.data(),
+  const NodeQuery query{nodes.kappa.data(), nodes.rule.k1.data(), nodes.rule.k2.data(),
                         skip.empty() ? nullptr : skip.data(), light.active ? &light : nullptr};
   const TapTables<T> taps(kernel);
   const bool lit = light.active;
@@ -232,8 +230,8 @@ SkippedNodes gather_values(const SpectrumGrid<T>& G, const Kernel& kernel,
 // The Hartley grid's values at the nodes (as the Fourier grid's), times their factors.
 template <typename T>
 SkippedNodes gather_values(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGeometry&,
-                           const View&, const ProjectOptions&, const ViewNodes& nodes,
-                           int threads, std::complex<T>* c) {
+                           const View&, const ProjectOptions&, const ViewNodes& nodes, int threads,
+                           std::complex<T>* c) {
   const std::size_t n = nodes.size();
   hartley_nodes(G, kernel, nodes.kappa.data(), n, threads, c);
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
@@ -308,8 +306,7 @@ void quadrature_image(const Grid<T>& G, const Kernel& kernel, const VolumeGeomet
       for (std::size_t i = 0; i < static_cast<std::size_t>(view.width) * view.height; ++i)
         peak = std::max(peak, std::abs(static_cast<double>(pixels[i])));
       stats->skipped_fraction = n > 0 ? static_cast<double>(skipped.count) / n : 0;
-      stats->error_bound =
-          peak > 0 ? skipped.bound / peak : (skipped.bound > 0 ? INFINITY : 0);
+      stats->error_bound = peak > 0 ? skipped.bound / peak : (skipped.bound > 0 ? INFINITY : 0);
     }
   }
 }
@@ -331,10 +328,9 @@ void quadrature_adjoint(const ViewNodes& nodes, const View& view, const Quadratu
 }
 
 template <template <typename> class Grid, typename T>
-Image project_by_quadrature(const Grid<T>& G, const Kernel& kernel,
-                            const VolumeGeometry& geom, const View& view,
-                            const ProjectOptions& options, double tolerance, int threads,
-                            std::size_t memory_limit, ProjectStats* stats) {
+Image project_by_quadrature(const Grid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
+                            const View& view, const ProjectOptions& options, double tolerance,
+                            int threads, std::size_t memory_limit, ProjectStats* stats) {
   check_request(view, options);
   require_memory(
       static_cast<double>(view.width) * view.height * sizeof(float),
@@ -360,12 +356,12 @@ FVR_QUADRATURE(double, double)
 FVR_QUADRATURE(float, double)
 #undef FVR_QUADRATURE
 
-#define FVR_GRID(G, T)                                                                             \
-  template SkippedNodes view_values(const G<T>&, const Kernel&, const VolumeGeometry&,             \
-                                    const View&, const ProjectOptions&, const QuadratureBudget&,   \
-                                    int, std::size_t, ViewNodes&, std::vector<std::complex<T>>&);  \
-  template Image project_by_quadrature(const G<T>&, const Kernel&, const VolumeGeometry&,          \
-                                       const View&, const ProjectOptions&, double, int,            \
+#define FVR_GRID(G, T)                                                                            \
+  template SkippedNodes view_values(const G<T>&, const Kernel&, const VolumeGeometry&,            \
+                                    const View&, const ProjectOptions&, const QuadratureBudget&,  \
+                                    int, std::size_t, ViewNodes&, std::vector<std::complex<T>>&); \
+  template Image project_by_quadrature(const G<T>&, const Kernel&, const VolumeGeometry&,         \
+                                       const View&, const ProjectOptions&, double, int,           \
                                        std::size_t, ProjectStats*);
 FVR_GRID(SpectrumGrid, float)
 FVR_GRID(SpectrumGrid, double)

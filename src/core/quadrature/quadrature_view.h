@@ -16,6 +16,7 @@
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
+#include "quadrature/slice_rule.h"
 #include "spectrum_grid.h"
 
 namespace fvr::detail {
@@ -39,8 +40,8 @@ double quadrature_tolerance(const SpectrumOptions& options);
 // reach of its spatial kernel. Checks the memory `bytes_per_node` more per node would take (and
 // the image transform's) against `memory_limit` before making them.
 struct ViewNodes {
+  SliceRule rule;                            // world frequency along e1, e2 (and the weights)
   std::vector<Vec3> kappa;                   // index frequency, either sign of kappa_x
-  std::vector<double> k1, k2;                // world frequency along e1, e2
   std::vector<double> t1, t2;                // cycles per pixel along e1, e2
   std::vector<std::complex<double>> factor;  // weights x voxel volume x centring phase
   std::size_t size() const { return factor.size(); }
@@ -89,9 +90,8 @@ void quadrature_adjoint(const ViewNodes& nodes, const View& view, const Quadratu
                         const P* pixels, int threads, std::vector<std::complex<T>>& values);
 
 template <template <typename> class Grid, typename T>
-Image project_by_quadrature(const Grid<T>& grid, const Kernel& kernel,
-                            const VolumeGeometry& geom, const View& view,
-                            const ProjectOptions& options, double tolerance, int threads,
-                            std::size_t memory_limit, ProjectStats* stats);
+Image project_by_quadrature(const Grid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
+                            const View& view, const ProjectOptions& options, double tolerance,
+                            int threads, std::size_t memory_limit, ProjectStats* stats);
 
 }  // namespace fvr::detail

@@ -57,23 +57,30 @@ void for_each_row(const SliceRegion& region, double eps, Band band, Row row) {
 
 }  // namespace
 
+void append_slice_rule(const SliceRegion& region, double eps, SliceRule& rule) {
+  for_each_row(
+      region, eps, [](int) {},
+      [&](double k2, double w2, double l, double r, int n1) {
+        const GaussLegendre& inner = gauss_legendre(n1);
+        const double c = 0.5 * (l + r), h = 0.5 * (r - l);
+        const std::size_t at = rule.k1.size();
+        rule.k1.resize(at + n1);
+        rule.k2.resize(at + n1, k2);
+        rule.weight.resize(at + n1);
+        for (int i = 0; i < n1; ++i) {
+          rule.k1[at + i] = c + h * inner.nodes[i];
+          rule.weight[at + i] = w2 * h * inner.weights[i];
+        }
+      });
+}
+
 SliceRule slice_rule(const SliceRegion& region, double eps) {
   SliceRule rule;
   const std::size_t n = slice_rule_size(region, eps);
   rule.k1.reserve(n);
   rule.k2.reserve(n);
   rule.weight.reserve(n);
-  for_each_row(
-      region, eps, [](int) {},
-      [&](double k2, double w2, double l, double r, int n1) {
-        const GaussLegendre& inner = gauss_legendre(n1);
-        const double c = 0.5 * (l + r), h = 0.5 * (r - l);
-        for (int i = 0; i < n1; ++i) {
-          rule.k1.push_back(c + h * inner.nodes[i]);
-          rule.k2.push_back(k2);
-          rule.weight.push_back(w2 * h * inner.weights[i]);
-        }
-      });
+  append_slice_rule(region, eps, rule);
   return rule;
 }
 

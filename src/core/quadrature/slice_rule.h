@@ -25,6 +25,8 @@ struct SliceRule {
 // integral of any S(k) exp(2 pi i k . y) with |y . e_i| <= band_i, within about eps times the
 // region's area times max |S|.
 SliceRule slice_rule(const SliceRegion& region, double eps);
+// The same nodes appended to `rule` (whose memory a caller keeps between views).
+void append_slice_rule(const SliceRegion& region, double eps, SliceRule& rule);
 
 // The number of nodes slice_rule would make, without making them.
 std::size_t slice_rule_size(const SliceRegion& region, double eps);
