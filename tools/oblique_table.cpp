@@ -117,5 +117,12 @@ int main(int argc, char** argv) {
       std::printf("| %s | %zu | %s |\n", c.name, i + 1, cells[i].c_str());
     std::fflush(stdout);
   }
+  std::printf(
+      "\nWhere the third column is not far below an error (the elevation-0 views of headsq, "
+      "headmr and seg3D_MR), the error is the reference's own: its period folds what the Gauss "
+      "rule integrates exactly, and `docs/accuracy-exact.md` measures every view against the "
+      "exact projection instead. The lattice at its fixed period costs 0.25 to 2.5 times the "
+      "Gauss rule per view, and misses the default tolerance where the spectrum is cut at the region's edge "
+      "(docs/math.md, \"The lattice\").\n");
   return 0;
 }

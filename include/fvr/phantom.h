@@ -40,7 +40,9 @@ std::vector<GaussianBlob> random_blobs(const VolumeGeometry& grid, int count, un
                                        bool anisotropic);
 
 // The 3-D Shepp-Logan head phantom (Kak and Slaney's ten ellipsoids) on an n^3 grid of unit
-// spacing centred on the origin; z is the head's long axis, y anterior-posterior. `modified`:
+// spacing centred on the origin; z is the head's long axis, y anterior-posterior. Each voxel
+// holds the ellipsoids' partial volumes about it (tent-weighted over +-1 voxel), close to
+// band-limited, so that projections do not ring with the edges' aliasing. `modified`:
 // Toft's higher-contrast densities (1, -0.8, -0.2, -0.2, 0.1 ...), whose inner structures show
 // in a projection.
 Volume shepp_logan(int n, bool modified = false);

@@ -180,21 +180,53 @@ Volume shepp_logan(int n, bool modified) {
   };
   // Toft's higher-contrast densities, the usual "modified" phantom
   static const double modified_rho[] = {1, -0.8, -0.2, -0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1};
-  const double o = -(n - 1) / 2.0;
+  // Each voxel is the share of each ellipsoid around it, weighted by the tent (1 - |f|) per axis
+  // over +-1 voxel (the linear B-spline: partial volumes whose spectrum falls like sinc^2, so
+  // that the volume is close to band-limited), by 8^3 points where the surface is near. Sampled
+  // at voxel centres alone the hard edges alias, and the band-limited projection of that
+  // staircase rings across the head; the plain partial volume (a box) still left faint rings.
+  constexpr int kSub = 8;
+  const double o = -(n - 1) / 2.0, scale = 2.0 / n;
+  double tent[kSub], tent_sum = 0;
+  for (int a = 0; a < kSub; ++a) tent_sum += tent[a] = 1 - std::abs(2 * (a + 0.5) / kSub - 1);
+  for (double& w : tent) w /= tent_sum;
+  // The tent's reach from the voxel centre (a voxel's diagonal), in the phantom's units
+  const double reach = std::sqrt(3.0) * scale;
   Volume v({n, n, n}, {1, 1, 1}, {o, o, o});
   parallel_for(n, 0, [&](std::int64_t k0, std::int64_t k1) {
     for (std::int64_t k = k0; k < k1; ++k)
       for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
-          const double x = (i + o) / (n / 2.0), y = (j + o) / (n / 2.0), z = (k + o) / (n / 2.0);
+          const double x = (i + o) * scale, y = (j + o) * scale,
+                       z = (static_cast<double>(k) + o) * scale;
           double sum = 0;
           for (int q = 0; q < 10; ++q) {
             const Ellipsoid& e = table[q];
             const double t = e.phi * std::numbers::pi / 180, c = std::cos(t), s = std::sin(t);
-            const double dx = x - e.x0, dy = y - e.y0, dz = z - e.z0;
-            const double xr = c * dx + s * dy, yr = -s * dx + c * dy;
-            if (std::pow(xr / e.a, 2) + std::pow(yr / e.b, 2) + std::pow(dz / e.c, 2) <= 1)
-              sum += modified ? modified_rho[q] : e.rho;
+            const auto inside = [&](double px, double py, double pz) {
+              const double dx = px - e.x0, dy = py - e.y0, dz = pz - e.z0;
+              const double xr = c * dx + s * dy, yr = -s * dx + c * dy;
+              return std::pow(xr / e.a, 2) + std::pow(yr / e.b, 2) + std::pow(dz / e.c, 2);
+            };
+            // sqrt of the quadric changes by at most |grad| <= 1 / (shortest semi-axis) per
+            // unit length: a voxel whose centre is further than its reach is wholly in or out
+            const double shortest = std::min({e.a, e.b, e.c});
+            const double r = std::sqrt(inside(x, y, z));
+            double share;
+            if (std::abs(r - 1) > reach / shortest) {
+              share = r <= 1 ? 1 : 0;
+            } else {
+              share = 0;
+              for (int a = 0; a < kSub; ++a)
+                for (int b = 0; b < kSub; ++b)
+                  for (int d = 0; d < kSub; ++d) {
+                    const double fa = 2 * (a + 0.5) / kSub - 1, fb = 2 * (b + 0.5) / kSub - 1,
+                                 fd = 2 * (d + 0.5) / kSub - 1;
+                    if (inside(x + fa * scale, y + fb * scale, z + fd * scale) <= 1)
+                      share += tent[a] * tent[b] * tent[d];
+                  }
+            }
+            sum += share * (modified ? modified_rho[q] : e.rho);
           }
           v.at(i, j, static_cast<std::int64_t>(k)) = static_cast<float>(sum);
         }
