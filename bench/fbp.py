@@ -3,7 +3,7 @@ of an fvr stack whose views orbit the z axis, onto the grid of a volume.
 
     fbp.py STACK.mha --geometry VIEWS.json --like VOLUME.mha -o OUT.mha [--processes P]
 
-Geometry (CONVENTIONS.md, View): pixel (a, b) of a view lies at
+Geometry (docs/conventions.md, "Views"): pixel (a, b) of a view lies at
 c + (a - (W-1)/2) ps right - (b - (H-1)/2) ps up', right = d x up'. With up' = +-z, row b of
 every view is one z slice, and the column coordinate of a point is u = (p - c) . right.
 iradon (skimage 0.19) puts image pixel (row r, column q) at t = x cos(theta) - y sin(theta),

@@ -179,7 +179,8 @@ Gauss-Legendre nodes over the slice, exact to the tolerance at any view, one lin
           py::arg("size") = py::none(), py::arg("pixel_spacing") = py::none(),
           py::arg("center") = py::none(), py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
           py::arg("roll") = 0.0,
-          "The view of these keyword arguments resolved against the volume (CONVENTIONS: view "
+          "The view of these keyword arguments resolved against the volume (docs/conventions.md: "
+          "view "
           "direction (0, 1, 0), up (0, 0, 1), centred on the volume, a size that holds it, the "
           "smallest voxel spacing as pixel spacing).")
       .def(

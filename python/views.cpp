@@ -174,12 +174,13 @@ std::pair<int, int> common_size(const std::vector<View>& views) {
 }
 
 void add_views(py::module_& m) {
-  py::class_<View>(m, "View",
-                   "A fully specified parallel view (CONVENTIONS: world coordinates x, y, z).\n\n"
-                   "View(view_dir=(0, 1, 0), up=(0, 0, 1), center=..., size=(W, H), "
-                   "pixel_spacing=...): up is made orthogonal to view_dir, right = view_dir x up. "
-                   "Spectrum.view() resolves the defaults (centre, size, pixel spacing) against a "
-                   "volume.")
+  py::class_<View>(
+      m, "View",
+      "A fully specified parallel view (docs/conventions.md: world coordinates x, y, z).\n\n"
+      "View(view_dir=(0, 1, 0), up=(0, 0, 1), center=..., size=(W, H), "
+      "pixel_spacing=...): up is made orthogonal to view_dir, right = view_dir x up. "
+      "Spectrum.view() resolves the defaults (centre, size, pixel spacing) against a "
+      "volume.")
       .def(py::init([](const py::object& view_dir, const py::object& up, const py::object& center,
                        const py::object& size, const py::object& pixel_spacing, double azimuth,
                        double elevation, double roll) {

@@ -1,4 +1,4 @@
-// View geometry: the CONVENTIONS defaults, angles, default sizes, and refused requests.
+// View geometry: the defaults of docs/conventions.md, angles, default sizes, and refused requests.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -121,7 +121,7 @@ struct Sample {
 
 // A view's slice computed directly: S(k) = d1 d2 |det D| s_x s_y s_z exp(2 pi i eta.(p0 - c))
 // x face weight x sum_m K(u_x - m_x) K(u_y - m_y) K(u_z - m_z) G(m), u = kappa M, for
-// eta = k1 d1 right - k2 d2 up, zero outside the Nyquist box (CONVENTIONS.md), with a bound
+// eta = k1 d1 right - k2 d2 up, zero outside the Nyquist box (docs/conventions.md), with a bound
 // of the resampler's error at each sample.
 template <typename T>
 class DirectSlice {
@@ -250,7 +250,7 @@ class DirectSlice {
   }
 
   // One half per Nyquist face the sample lies on whose opposite face is another bin of this
-  // slice's periodic grid (CONVENTIONS.md: the two stand for one frequency).
+  // slice's periodic grid (docs/conventions.md: the two stand for one frequency).
   double face_weight(Vec3 kappa) const {
     const VolumeGeometry& g = sp_.geometry();
     const Mat3 dual = inverse(g.direction).transposed();

@@ -47,7 +47,7 @@ inline double reference_factor(const Volume& v, const View& view) {
              : 16;
 }
 
-// The error allowed at a tolerance (CONVENTIONS: 1e-5 may reach 2e-5).
+// The error allowed at a tolerance (docs/conventions.md: 1e-5 may reach 2e-5).
 inline double allowed_error(double tolerance) {
   return tolerance == 0 ? 1e-3 : (tolerance <= 1e-5 ? 2e-5 : tolerance);
 }

@@ -4,7 +4,7 @@
 // transform and spreads it with the kernel onto the padded 3-D half spectrum; finish() inverse
 // transforms once, crops to the grid and premultiplies. With the same grid, settings and views
 // it is the adjoint of the linear map voxel values -> pixel values that Projector (projector.h)
-// applies: <A x, y> = <x, A^T y> under the plain Euclidean inner products (CONVENTIONS.md).
+// applies: <A x, y> = <x, A^T y> under the plain Euclidean inner products (docs/conventions.md).
 #pragma once
 
 #include <memory>

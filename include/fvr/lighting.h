@@ -13,7 +13,7 @@ namespace fvr {
 //   w(t) (A f(x) - (1 - A) h l . grad f(x)),   w(t) = 1 - K t / D,
 // with t = (x - c) . d the signed depth of x behind the plane through the image centre c
 // perpendicular to the view direction d, D half the diagonal of the voxel-centre bounding box
-// (CONVENTIONS.md), l the unit direction towards the light, A the ambient share and h the
+// (docs/conventions.md), l the unit direction towards the light, A the ambient share and h the
 // smallest voxel spacing (so h l . grad f is the change of f over one voxel towards the light).
 struct Lighting {
   double depth_cue = 0;  // K in [0, 1]; 0: no depth cueing

@@ -33,7 +33,7 @@ Image blob_projection(const std::vector<GaussianBlob>& blobs, const View& view);
 Image blob_lit_projection(const std::vector<GaussianBlob>& blobs, const View& view,
                           const Lighting& lighting, const VolumeGeometry& grid);
 
-// `count` band-limited blobs for a grid (CONVENTIONS: every standard deviation >= 2.2 voxel
+// `count` band-limited blobs for a grid (docs/conventions.md: every standard deviation >= 2.2 voxel
 // spacings, every centre >= 6 standard deviations inside the box of voxel centres), random but
 // reproducible from `seed`; anisotropic ones have distinct axes in a random orientation.
 std::vector<GaussianBlob> random_blobs(const VolumeGeometry& grid, int count, unsigned seed,

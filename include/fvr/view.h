@@ -1,5 +1,5 @@
-// View: the geometry of one parallel projection (see CONVENTIONS: view direction, up, right,
-// image centre, pixel grid).
+// View: the geometry of one parallel projection (see docs/conventions.md: view direction, up,
+// right, image centre, pixel grid).
 #pragma once
 
 #include <array>
@@ -25,7 +25,7 @@ struct View {
   Vec3 pixel_center(double col, double row) const;
 };
 
-// What a user asks for; unset fields take the defaults of CONVENTIONS.md.
+// What a user asks for; unset fields take the defaults of docs/conventions.md.
 struct ViewRequest {
   Vec3 direction{0, 1, 0};
   Vec3 up{0, 0, 1};

@@ -185,7 +185,7 @@ using RowFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const SliceG
 
 // Row j of the transform over [k1a, k1b). The image's Nyquist row (j = L2/2) stands for the
 // two lines k2 = -L2/2 and +L2/2 on the edge of the integration square: the trapezoid rule
-// weighs each of them one half (CONVENTIONS.md). The Nyquist column k1 = L1/2 needs nothing:
+// weighs each of them one half (docs/conventions.md). The Nyquist column k1 = L1/2 needs nothing:
 // the real inverse transform takes the real part of its line, which is the same average.
 template <typename T>
 void transform_row(RowFn<T> row, const SpectrumGrid<T>& G, const TapTables<T>& taps,

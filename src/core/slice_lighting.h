@@ -38,7 +38,7 @@ struct SliceLighting {
   }
 };
 
-// Half the diagonal of the voxel-centre bounding box, D of CONVENTIONS.md.
+// Half the diagonal of the voxel-centre bounding box, D of docs/conventions.md.
 inline double half_diagonal(const VolumeGeometry& geom) {
   const double x = geom.spacing.x * static_cast<double>(geom.size[0] - 1);
   const double y = geom.spacing.y * static_cast<double>(geom.size[1] - 1);

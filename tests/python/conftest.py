@@ -9,7 +9,7 @@ import pytest
 
 
 def rel_max(a, b):
-    """max |a - b| / max |b| (CONVENTIONS: relative L-infinity)."""
+    """max |a - b| / max |b| (docs/conventions.md: relative L-infinity)."""
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
@@ -17,7 +17,7 @@ def rel_max(a, b):
 
 class Blobs:
     """Gaussian blobs on a grid: every standard deviation >= 2.2 spacings, every centre >= 6
-    standard deviations inside the box (CONVENTIONS), sampled in [z, y, x] order."""
+    standard deviations inside the box (docs/conventions.md), sampled in [z, y, x] order."""
 
     def __init__(self, size, spacing, origin, count=3, seed=1):
         rng = np.random.default_rng(seed)

@@ -65,7 +65,7 @@ def test_keyword_view_equals_cli_defaults(tmp_path, cli):
 
 
 def test_axis_aligned_view_is_the_voxel_sum():
-    # CONVENTIONS: pixel centres on voxel centres, pixel spacing the voxel spacing: exact sums
+    # docs/conventions.md: pixel centres on voxel centres, pixel spacing the voxel spacing: exact sums
     rng = np.random.default_rng(3)
     vol = rng.uniform(0, 1, (12, 10, 14)).astype(np.float32)  # z, y, x
     s = fvr.Spectrum(vol, spacing=(1.0, 1.5, 1.0), tolerance=1e-5)

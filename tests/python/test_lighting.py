@@ -1,5 +1,5 @@
 """Depth cueing and shading from Python against the closed-form lit projections of isotropic
-blobs (CONVENTIONS: w = 1 - K t / D; shading A f - (1 - A) h l . grad f)."""
+blobs (docs/conventions.md: w = 1 - K t / D; shading A f - (1 - A) h l . grad f)."""
 
 import numpy as np
 import pytest

@@ -174,7 +174,8 @@ inline std::vector<double> exact_projection(const Volume& vol, const View& view)
 }
 
 // The accuracy contract the tests hold the Gauss quadrature to: each tolerance, the error it
-// may reach (CONVENTIONS: 1e-5 may reach 2e-5, 1e-6 in double 2e-6), the precision it asks for.
+// may reach (docs/conventions.md: 1e-5 may reach 2e-5, 1e-6 in double 2e-6), the precision it asks
+// for.
 struct ToleranceLevel {
   double tolerance, bound;
   Precision precision;

@@ -1,5 +1,6 @@
-// Projection stacks: a list of same-size images as one float32 W x H x V file (CONVENTIONS.md,
-// "Projection stacks and view lists"): x = column, y = row with row 0 at the top, z = view;
+// Projection stacks: a list of same-size images as one float32 W x H x V file
+// (docs/conventions.md, "Stacks and view lists"): x = column, y = row with row 0 at the top, z =
+// view;
 // spacing (ps, ps, 1), origin 0.
 #pragma once
 

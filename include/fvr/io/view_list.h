@@ -1,5 +1,5 @@
-// View lists: the views of a projection stack as JSON (CONVENTIONS.md, "Projection stacks and
-// view lists"):
+// View lists: the views of a projection stack as JSON (docs/conventions.md, "Stacks and view
+// lists"):
 //   {"pixel_spacing": ps, "size": [W, H],
 //    "views": [{"view_dir": [x, y, z], "up": [x, y, z], "center": [x, y, z]}, ...]}
 // in world units. "center" may be left out: the view is then centred on the volume it is
