@@ -13,19 +13,12 @@ namespace fvr::python {
 
 namespace {
 
-// The volume of a [z, y, x] array's values (checked by check_array), copied to float32 (the
-// core's voxel type). Needs no GIL.
-Volume volume_from(const void* data, Dtype dtype, const VolumeGeometry& geometry) {
-  Volume v(geometry.size, geometry.spacing, geometry.origin, geometry.direction);
-  const std::size_t n = v.data.size();
-  check_finite(data, dtype, n, "volume");
-  if (dtype == Dtype::float32) {
-    std::memcpy(v.data.data(), data, n * sizeof(float));
-  } else {
-    const auto* p = static_cast<const double*>(data);
-    std::transform(p, p + n, v.data.begin(), [](double x) { return static_cast<float>(x); });
-  }
-  return v;
+// The voxels of a [z, y, x] array (checked by check_array), read in place: float32 or float64,
+// never copied. Needs no GIL.
+VolumeView volume_view(const void* data, Dtype dtype, const VolumeGeometry& geometry) {
+  check_finite(data, dtype, static_cast<std::size_t>(geometry.voxel_count()), "volume");
+  if (dtype == Dtype::float32) return VolumeView(geometry, static_cast<const float*>(data));
+  return VolumeView(geometry, static_cast<const double*>(data));
 }
 
 std::array<std::int64_t, 3> xyz_size(const py::array& array) {
@@ -143,7 +136,7 @@ Spectrum(volume, spacing=(1, 1, 1), origin=(0, 0, 0), direction=identity, tolera
          kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0, quadrature='')
 
 volume: 3-D float32 or float64 array in [z, y, x] order (numpy's C order, as SimpleITK's
-GetArrayFromImage gives it), C-contiguous, finite; copied once to float32. spacing and origin are
+GetArrayFromImage gives it), C-contiguous, finite; read in place, never copied. spacing and origin are
 (x, y, z) as ITK reports them; direction is 3 x 3 (or 9 numbers, row-major), column a the world
 direction of index axis a. tolerance picks kernel, width, padding and precision (give kernel=
 instead to choose them yourself). threads: 0 for all cores. quadrature: 'gauss' (the default:
@@ -160,7 +153,7 @@ Gauss-Legendre nodes over the slice, exact to the tolerance at any view, one lin
              const Dtype dtype = check_array(volume, 3, "volume");
              const void* data = volume.data();
              py::gil_scoped_release release;
-             return Spectrum(volume_from(data, dtype, g), o);
+             return Spectrum(volume_view(data, dtype, g), o);
            }),
            py::arg("volume"), py::kw_only(), py::arg("spacing") = py::none(),
            py::arg("origin") = py::none(), py::arg("direction") = py::none(),

@@ -176,3 +176,38 @@ TEST(Spectrum, ToleranceChoosesSettings) {
   opt.tolerance = -1;
   EXPECT_THROW(choose_settings(opt), UsageError);
 }
+
+// A spectrum of voxels held elsewhere (fvr::VolumeView, what Python hands over without a copy):
+// float voxels give the owning volume's spectrum to the bit, double voxels of the same values
+// too (the premultiplication works in double either way), for both transforms and precisions;
+// a view with no voxels, or both kinds, and NaN voxels are refused.
+TEST(Spectrum, VolumeViewsReadTheVoxelsInPlace) {
+  const Volume v =
+      random_volume({13, 10, 17}, {1, 1.2, 0.8}, {1, 2, 3}, cases::rotation({1, 2, 0}, 25), 5);
+  std::vector<double> wide(v.data.begin(), v.data.end());
+  ViewRequest q;
+  q.azimuth = 33;
+  q.elevation = 12;
+  const View view = resolve_view(q, v.geometry());
+  for (Transform t : {Transform::fourier, Transform::hartley})
+    for (Precision p : {Precision::single, Precision::double_}) {
+      SpectrumOptions o;
+      o.transform = t;
+      o.precision = p;
+      const Image owned = Spectrum(v, o).project(view);
+      EXPECT_EQ(Spectrum(VolumeView(v), o).project(view).pixels, owned.pixels);
+      EXPECT_EQ(Spectrum(VolumeView(v.geometry(), wide.data()), o).project(view).pixels,
+                owned.pixels);
+    }
+  EXPECT_THROW(Spectrum{VolumeView{}}, Error);
+  VolumeView both(v.geometry(), v.data.data());
+  both.data_double = wide.data();
+  EXPECT_THROW(Spectrum{both}, UsageError);
+  wide[7] = NAN;
+  try {
+    Spectrum s(VolumeView(v.geometry(), wide.data()));
+    FAIL() << "NaN accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("1 NaN"), std::string::npos) << e.what();
+  }
+}

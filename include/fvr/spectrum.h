@@ -119,6 +119,8 @@ class Spectrum {
   // Throws fvr::Error for an unusable volume (see validate()), NaN or infinite voxels (naming
   // how many), or a spectrum larger than the memory limit (before allocating it).
   explicit Spectrum(const Volume& volume, const SpectrumOptions& options = {});
+  // The same from voxels held elsewhere, read in place (float or double), never copied.
+  explicit Spectrum(const VolumeView& voxels, const SpectrumOptions& options = {});
   ~Spectrum();
   Spectrum(Spectrum&&) noexcept;
   Spectrum& operator=(Spectrum&&) noexcept;

@@ -48,6 +48,20 @@ struct Volume : VolumeGeometry {
   }
 };
 
+// Voxels held elsewhere (a numpy array, a memory map), x fastest, in float or double (one of the
+// two pointers set), with their geometry: what a Spectrum is built from without a copy of them.
+// The caller keeps the voxels alive while the spectrum is built; it keeps none of them after.
+struct VolumeView {
+  VolumeGeometry geometry;
+  const float* data = nullptr;
+  const double* data_double = nullptr;
+
+  VolumeView() = default;
+  VolumeView(const VolumeGeometry& g, const float* voxels) : geometry(g), data(voxels) {}
+  VolumeView(const VolumeGeometry& g, const double* voxels) : geometry(g), data_double(voxels) {}
+  explicit VolumeView(const Volume& v) : geometry(v.geometry()), data(v.data.data()) {}
+};
+
 // Throws fvr::Error unless the geometry is usable: three positive sizes, positive finite
 // spacing, an invertible direction matrix, data of the right length.
 void validate(const Volume& v);
@@ -64,6 +78,7 @@ struct VolumeSlab {
 
 // Number of NaN or infinite voxels.
 std::int64_t count_nonfinite(const Volume& v);
+std::int64_t count_nonfinite(const VolumeView& v);
 // Replaces NaN and infinite voxels by `value`; returns how many were replaced.
 std::int64_t replace_nonfinite(Volume& v, float value);
 

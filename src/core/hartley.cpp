@@ -317,8 +317,9 @@ HartleyTileFn<T> hartley_tile_function(int width) {
 
 }  // namespace
 
-template <typename T>
-std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& kernel,
+template <typename T, typename S>
+std::unique_ptr<HartleyGrid<T>> build_hartley(const VolumeGeometry& vol, const S* data,
+                                              const Kernel& kernel,
                                               const std::array<long, 3>& padded, int threads,
                                               bool premultiply_on) {
   auto grid = std::make_unique<HartleyGrid<T>>();
@@ -336,9 +337,9 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z) std::fill(G.at(0, 0, z), G.at(0, 0, z) + My * G.row, T(0));
   });
-  premultiply<T, float>(
-      vol, vol.data.data(), kernel, padded, G.centre, threads,
-      [&](long y, long z) { return G.at(0, y, z); }, premultiply_on);
+  premultiply<T, S>(
+      vol, data, kernel, padded, G.centre, threads, [&](long y, long z) { return G.at(0, y, z); },
+      premultiply_on);
 
   // Separable 3-D DHT, in place
   {
@@ -364,10 +365,10 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& k
         for (long a = 0; a <= Mx / 2; ++a) {
           const long xs[2] = {a, reflect(a, Mx)}, ys[2] = {b, reflect(b, My)},
                      zs[2] = {c, reflect(c, Mz)};
-          double S[8], H[8];
-          for (int q = 0; q < 8; ++q) S[q] = *G.at(xs[q & 1], ys[(q >> 1) & 1], zs[q >> 2]);
+          double sep[8], H[8];  // the separable transform's values, the true transform's
+          for (int q = 0; q < 8; ++q) sep[q] = *G.at(xs[q & 1], ys[(q >> 1) & 1], zs[q >> 2]);
           for (int q = 0; q < 8; ++q)  // q bits: reflected x, y, z
-            H[q] = 0.5 * (S[q ^ 4] + S[q ^ 2] + S[q ^ 1] - S[q ^ 7]);
+            H[q] = 0.5 * (sep[q ^ 4] + sep[q ^ 2] + sep[q ^ 1] - sep[q ^ 7]);
           for (int q = 0; q < 8; ++q) {
             const long x = xs[q & 1], y = ys[(q >> 1) & 1], z = zs[q >> 2];
             const double A = 0.5 * (H[q] + H[q ^ 7]), B = 0.5 * (H[q ^ 7] - H[q]);
@@ -521,12 +522,14 @@ template std::complex<double> transform_at<float>(const HartleyGrid<float>&, con
                                                   const VolumeGeometry&, Vec3);
 template std::complex<double> transform_at<double>(const HartleyGrid<double>&, const Kernel&,
                                                    const VolumeGeometry&, Vec3);
-template std::unique_ptr<HartleyGrid<float>> build_hartley<float>(const Volume&, const Kernel&,
-                                                                  const std::array<long, 3>&, int,
-                                                                  bool);
-template std::unique_ptr<HartleyGrid<double>> build_hartley<double>(const Volume&, const Kernel&,
-                                                                    const std::array<long, 3>&, int,
-                                                                    bool);
+template std::unique_ptr<HartleyGrid<float>> build_hartley<float, float>(
+    const VolumeGeometry&, const float*, const Kernel&, const std::array<long, 3>&, int, bool);
+template std::unique_ptr<HartleyGrid<float>> build_hartley<float, double>(
+    const VolumeGeometry&, const double*, const Kernel&, const std::array<long, 3>&, int, bool);
+template std::unique_ptr<HartleyGrid<double>> build_hartley<double, float>(
+    const VolumeGeometry&, const float*, const Kernel&, const std::array<long, 3>&, int, bool);
+template std::unique_ptr<HartleyGrid<double>> build_hartley<double, double>(
+    const VolumeGeometry&, const double*, const Kernel&, const std::array<long, 3>&, int, bool);
 template Image project_view<float>(const HartleyGrid<float>&, const Kernel&, const VolumeGeometry&,
                                    const View&, const ProjectOptions&, double, int, std::size_t,
                                    ProjectStats*);

@@ -359,18 +359,24 @@ double Spectrum::estimate_bytes(std::array<std::int64_t, 3> size, const Settings
   return row * static_cast<double>(m[1]) * static_cast<double>(m[2]) * elem;
 }
 
-Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
+Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options)
+    : Spectrum((validate(volume), VolumeView(volume)), options) {}
+
+Spectrum::Spectrum(const VolumeView& voxels, const SpectrumOptions& options) {
   // Check the volume and the request
-  validate(volume);
-  if (const auto bad = count_nonfinite(volume); bad > 0)
+  const VolumeGeometry& geom = voxels.geometry;
+  validate_geometry(geom);
+  if (!voxels.data == !voxels.data_double)
+    throw UsageError("a volume view holds float or double voxels: exactly one of the two");
+  if (const auto bad = count_nonfinite(voxels); bad > 0)
     throw Error("the volume has " + std::to_string(bad) +
                 " NaN or infinite voxels; replace them before rendering");
   Settings settings;
   const Kernel kernel = detail::resolve_kernel(options, settings);
-  require_memory(estimate_bytes(volume.size, settings), options.memory_limit,
+  require_memory(estimate_bytes(geom.size, settings), options.memory_limit,
                  "the " + to_string(settings.precision) + " spectrum");
 
-  impl_ = std::make_unique<Impl>(Impl{volume.geometry(),
+  impl_ = std::make_unique<Impl>(Impl{geom,
                                       settings,
                                       kernel,
                                       options.threads > 0 ? options.threads : hardware_threads(),
@@ -378,23 +384,32 @@ Spectrum::Spectrum(const Volume& volume, const SpectrumOptions& options) {
                                       options.tolerance > 0 || !detail::explicit_settings(options),
                                       {}});
   const bool single = settings.precision == Precision::single;
-  if (settings.transform == Transform::hartley) {
-    if (options.progress) options.progress("transform", 0);
-    const auto padded = padded_size_for(volume.size, settings);
-    if (single)
+  const int threads = impl_->threads;
+  // The grid of the precision asked for, from voxels of either type
+  const auto build = [&](const auto* data) {
+    using S = std::remove_cv_t<std::remove_pointer_t<decltype(data)>>;
+    if (settings.transform == Transform::hartley) {
+      if (options.progress) options.progress("transform", 0);
+      const auto padded = padded_size_for(geom.size, settings);
+      if (single)
+        impl_->grid = detail::build_hartley<float, S>(geom, data, kernel, padded, threads,
+                                                      options.premultiply);
+      else
+        impl_->grid = detail::build_hartley<double, S>(geom, data, kernel, padded, threads,
+                                                       options.premultiply);
+      if (options.progress) options.progress("transform", 1);
+    } else if (single) {
       impl_->grid =
-          detail::build_hartley<float>(volume, kernel, padded, impl_->threads, options.premultiply);
-    else
-      impl_->grid = detail::build_hartley<double>(volume, kernel, padded, impl_->threads,
-                                                  options.premultiply);
-    if (options.progress) options.progress("transform", 1);
-  } else if (single) {
-    impl_->grid = detail::build_spectrum_grid<float, float>(volume, volume.data.data(), kernel,
-                                                            settings, impl_->threads, options);
-  } else {
-    impl_->grid = detail::build_spectrum_grid<double, float>(volume, volume.data.data(), kernel,
-                                                             settings, impl_->threads, options);
-  }
+          detail::build_spectrum_grid<float, S>(geom, data, kernel, settings, threads, options);
+    } else {
+      impl_->grid =
+          detail::build_spectrum_grid<double, S>(geom, data, kernel, settings, threads, options);
+    }
+  };
+  if (voxels.data)
+    build(voxels.data);
+  else
+    build(voxels.data_double);
   impl_->quadrature_tolerance = detail::quadrature_tolerance(options);
 }
 

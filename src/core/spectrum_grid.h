@@ -252,8 +252,9 @@ void project_linear(const SpectrumGrid<T>& grid, const Kernel& kernel, const Vol
 bool explicit_settings(const SpectrumOptions& options);
 
 // Builds the Hartley grid (hartley.cpp).
-template <typename T>
-std::unique_ptr<HartleyGrid<T>> build_hartley(const Volume& vol, const Kernel& kernel,
+template <typename T, typename S>
+std::unique_ptr<HartleyGrid<T>> build_hartley(const VolumeGeometry& vol, const S* data,
+                                              const Kernel& kernel,
                                               const std::array<long, 3>& padded, int threads,
                                               bool premultiply_on);
 

@@ -45,6 +45,13 @@ std::int64_t count_nonfinite(const Volume& v) {
   return std::count_if(v.data.begin(), v.data.end(), [](float x) { return !std::isfinite(x); });
 }
 
+std::int64_t count_nonfinite(const VolumeView& v) {
+  const auto n = static_cast<std::size_t>(v.geometry.voxel_count());
+  const auto bad = [](auto x) { return !std::isfinite(x); };
+  return v.data ? std::count_if(v.data, v.data + n, bad)
+                : std::count_if(v.data_double, v.data_double + n, bad);
+}
+
 std::int64_t replace_nonfinite(Volume& v, float value) {
   std::int64_t n = 0;
   for (float& x : v.data)
