@@ -394,8 +394,8 @@ namespace {
 // The grid's 2-D real-to-complex transform of an L2 x L1 plane, planned on first use (on
 // FFTW arrays like the workspaces it executes on: FFTW checks their alignment). Its real
 // minus imaginary part is the plane's true 2-D Hartley (cas) transform: FFTW's own 2-D DHT is
-// the separable one, and measured 3 to 11 times slower here (512^2: 3.9 ms estimated, 1.3 ms
-// measured, against 0.4 ms for this transform).
+// the separable one, and slower than this transform whether estimated or measured
+// (bench/results/design-choices.txt).
 template <typename T>
 const Plan<T>& r2c_plan(const HartleyGrid<T>& G, int L1, int L2) {
   std::lock_guard lock(G.plan_mutex);

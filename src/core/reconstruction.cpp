@@ -79,10 +79,9 @@ constexpr int kFourierWidth = 3;
 // Pipe-Menon steps of the plane-by-plane path (its weights are computed once for all planes,
 // so more steps cost nothing that counts)
 constexpr int kPlaneRefinements = 5;
-// The images keep the settings' period (2 by default): at 1.5 the 256^3 Shepp-Logan case from
-// 360 views took 11.8 s instead of 15.2 s (error 0.0523 against 0.0508) but the blobs' error
-// doubled (32^3 from 90 views 6.6e-3 against 3.8e-3; 128^3 from 180 views 7.7e-3 against 3.5e-3,
-// above filtered back-projection's 4.5e-3); padding 1.5 was faster still and worse again.
+// The images keep the settings' period (2 by default): a shorter one is faster but doubles the
+// error on band-limited volumes, above filtered back-projection's, and so does padding 1.5
+// (bench/results/design-choices.txt).
 
 // The density of the views' central planes at the samples of view v: sum over the views u of
 // D_u tri(D_u eta . n_u), a plane smeared over the 1 / D_u its samples stand for (D_u the

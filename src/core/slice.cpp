@@ -106,9 +106,9 @@ FVR_TARGET_CLONES void resample_row(const SpectrumGrid<T>& G, const TapTables<T>
   [[maybe_unused]] double skipped_bound = 0;
   // The gathers of a chunk of the run first, then each sample's factor (the centring phases, the
   // scale and weight, and the face and filter weights where a view has them) in a loop of its
-  // own: a plain view's gathers loop ends at the sum (measured 5 % faster at width 5,
-  // docs/performance.md: the view costs its work per sample, the memory is hidden). A chunk
-  // is a tile's row (slice_tiles.h), but runs of any length are split.
+  // own: a plain view's gathers loop then ends at the sum, which the compiler keeps tighter
+  // (bench/results/design-choices.txt). A chunk is a tile's row (slice_tiles.h), but runs of
+  // any length are split.
   constexpr long kChunk = 32;
   std::complex<T> sums[kChunk];
   for (long c0 = b; c0 < e; c0 += kChunk) {

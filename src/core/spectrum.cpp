@@ -443,9 +443,8 @@ Image Spectrum::project(const View& view, const ProjectOptions& options,
 void Spectrum::project(const std::vector<View>& views,
                        const std::function<void(std::size_t, Image&&)>& sink,
                        const ProjectOptions& options) const {
-  // All threads on one view at a time: neighbouring tiles of one slice share the spectrum's
-  // cache lines, so this beats one view per thread (measured: 255 against 200 views/s for
-  // 512x512 views of a 256^3 volume on 2 threads, 1190 against 930 at 64^3).
+  // All threads on one view at a time: neighbouring parts of one slice share the spectrum's
+  // cache lines, so this beats one view per thread (bench/results/design-choices.txt).
   for (std::size_t i = 0; i < views.size(); ++i) sink(i, project(views[i], options));
 }
 

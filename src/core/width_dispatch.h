@@ -11,9 +11,7 @@
 namespace fvr::detail {
 
 // kMaxWidth (taps.h) is the widest kernel in both precisions: float stays faster than double at
-// every width (per-view medians, 96^3 blobs, 192x192 image, pad 2, 2 threads, AMD EPYC: 2.0
-// against 2.7 ms at width 2, 5.0 against 5.7 at 8, 10.6 against 18.5 at 16), so float is not
-// capped below it.
+// every width (bench/results/design-choices.txt), so float is not capped below it.
 
 // No function for a width is a broken invariant of the library (the kernels check their
 // widths): an fvr::Error that says so, never a null function.

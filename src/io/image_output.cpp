@@ -75,8 +75,8 @@ void check_window(double lo, double hi) {
 
 // Windowed grey level: v' = clamp((value - lo) / (hi - lo), 0, 1) (NaN: 0), dense = dark
 // unless invert, rounded to the nearest level (v' * max + 1/2 truncated: v' >= 0). Written
-// without branches or library calls, so that the loops over an image vectorise (a 512^2
-// frame: 1.2 ms with std::lround per pixel).
+// without branches or library calls, so that the loops over an image vectorise (a library
+// rounding call per pixel keeps them scalar).
 template <typename Pixel>
 inline Pixel grey_level(float value, double lo, double hi, bool invert) {
   constexpr double kMax = std::numeric_limits<Pixel>::max();

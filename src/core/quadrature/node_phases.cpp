@@ -1,7 +1,7 @@
 // Compiled with -ffast-math (CMakeLists.txt), under which glibc declares the vector variants
-// of cos and sin (libmvec, within 4 ulp) that the loop below calls: about twelve times faster
-// than one sincos per node, which took a tenth of a view. Nothing else lives in this file, so
-// the flag reaches no other arithmetic.
+// of cos and sin (libmvec, within 4 ulp) that the loops below call: one scalar sincos per node
+// was a tenth of a view (bench/results/design-choices.txt). Nothing else lives in this file,
+// so the flag reaches no other arithmetic.
 #include "quadrature/node_phases.h"
 
 #include <algorithm>
