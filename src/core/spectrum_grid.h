@@ -1,5 +1,5 @@
 // The stored half spectrum and the per-precision machinery shared by spectrum.cpp (building
-// it) and slice.cpp (resampling it). Internal.
+// it), the quadrature and the lattice (resampling it). Internal.
 #pragma once
 
 #include <algorithm>
@@ -34,15 +34,8 @@ inline double largest_side(const VolumeGeometry& geom) {
   return side;
 }
 
-// Longest period factor a view may grow to (Settings::period).
-constexpr double kMaxPeriodFactor = 64;
-// Most memory a view's slice may take when its period grows for the tolerance.
-constexpr double kPeriodBudgetBytes = 4.0 * 1024 * 1024 * 1024;
-// Most times a view renders again with a longer period for its fold estimate.
-constexpr int kPeriodRounds = 4;
-
-// The memory a view's slice needs is beyond the limit (an fvr::Error for the user; the
-// period search catches it and takes a shorter period).
+// The memory a view needs is beyond the limit: an fvr::Error for the user, kept apart so that
+// the ranks of a distributed spectrum agree on its kind.
 class MemoryError : public Error {
  public:
   explicit MemoryError(const std::string& message) : Error(message) {}

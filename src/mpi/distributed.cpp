@@ -366,7 +366,7 @@ void collective(MPI_Comm comm, const std::function<void()>& f) {
     kind = usage;
     message = e.what();
   } catch (const std::bad_alloc&) {
-    kind = memory;  // (on every rank: a period search takes a shorter period)
+    kind = memory;
     message = "out of memory";
   } catch (const std::exception& e) {
     kind = error;
