@@ -32,37 +32,37 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # Library core: spectrum, kernels, slice, view. Knows nothing of files or command lines.
 add_library(fvr_core SHARED
-  src/core/volume.cpp
-  src/core/kernels.cpp
-  src/core/spectrum.cpp
-  src/core/slice.cpp
-  src/core/view.cpp
-  src/core/raysum.cpp
-  src/core/phantom.cpp
-  src/core/threads.cpp
-  src/core/fft.cpp
-  src/core/memory.cpp
-  src/core/accuracy.cpp
-  src/core/filter.cpp
-  src/core/lighting.cpp
-  src/core/hartley.cpp
-  src/core/filter_design.cpp
-  src/core/correlate.cpp
-  src/core/colour.cpp
-  src/core/percentile.cpp
-  src/core/renderer.cpp
-  src/core/backprojection.cpp
-  src/core/projector.cpp
-  src/core/spread.cpp
-  src/core/preconditioner.cpp
-  src/core/reconstruction.cpp
-  src/core/tilt_series.cpp
-  src/core/quadrature/gauss_legendre.cpp
-  src/core/quadrature/slice_region.cpp
-  src/core/quadrature/slice_rule.cpp
-  src/core/quadrature/image_transform.cpp
-  src/core/quadrature/node_phases.cpp
-  src/core/quadrature/quadrature_view.cpp)
+  src/core/util/fft.cpp
+  src/core/util/memory.cpp
+  src/core/util/threads.cpp
+  src/core/util/volume.cpp
+  src/core/resample/accuracy.cpp
+  src/core/resample/filter_design.cpp
+  src/core/resample/kernels.cpp
+  src/core/view/quadrature/gauss_legendre.cpp
+  src/core/view/quadrature/image_transform.cpp
+  src/core/view/quadrature/node_phases.cpp
+  src/core/view/quadrature/quadrature_view.cpp
+  src/core/view/quadrature/slice_region.cpp
+  src/core/view/quadrature/slice_rule.cpp
+  src/core/view/filter.cpp
+  src/core/view/hartley.cpp
+  src/core/view/slice.cpp
+  src/core/view/spectrum.cpp
+  src/core/view/view.cpp
+  src/core/tomography/backprojection.cpp
+  src/core/tomography/preconditioner.cpp
+  src/core/tomography/projector.cpp
+  src/core/tomography/reconstruction.cpp
+  src/core/tomography/spread.cpp
+  src/core/tomography/tilt_series.cpp
+  src/core/imaging/colour.cpp
+  src/core/imaging/correlate.cpp
+  src/core/imaging/lighting.cpp
+  src/core/imaging/percentile.cpp
+  src/core/imaging/phantom.cpp
+  src/core/imaging/raysum.cpp
+  src/core/imaging/renderer.cpp)
 target_include_directories(fvr_core PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                     PRIVATE src/core)
@@ -70,13 +70,13 @@ set_target_properties(fvr_core PROPERTIES EXPORT_NAME core VERSION ${PROJECT_VER
                                           SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 add_library(fvr::core ALIAS fvr_core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
-set_source_files_properties(src/core/slice.cpp src/core/hartley.cpp src/core/spread.cpp src/core/quadrature/quadrature_view.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/core/view/slice.cpp src/core/view/hartley.cpp src/core/tomography/spread.cpp src/core/view/quadrature/quadrature_view.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 # The nodes' phases by glibc's vector cosine and sine (libmvec), which its headers declare
 # under -ffast-math; that file holds that loop alone. Scalar where there is no libmvec.
 find_library(FVR_MVEC_LIBRARY mvec)
 if(FVR_MVEC_LIBRARY)
-  set_source_files_properties(src/core/quadrature/node_phases.cpp PROPERTIES
+  set_source_files_properties(src/core/view/quadrature/node_phases.cpp PROPERTIES
                               COMPILE_OPTIONS "-ffast-math;-fopenmp-simd")
   target_link_libraries(fvr_core PRIVATE ${FVR_MVEC_LIBRARY})
 endif()

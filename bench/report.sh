@@ -121,7 +121,7 @@ Profiled with `perf record` on `fvr bench`; each step below removed a measured c
   buffer, then the samples' factors (centring phases, scale, face and filter weights) in a
   loop of their own ("The gathers in passes" and "Where a view's time goes" below); the
   Hartley path's pairs of gathers the same way.
-- **Compiled widths** (`src/core/width_dispatch.h`): a function per width for the widths the
+- **Compiled widths** (`src/core/resample/width_dispatch.h`): a function per width for the widths the
   accuracy table and the kernels' defaults choose (1–8 and 10); widths 9 and 11–16, reached
   only by `--kernel-width`, share one that reads the width at run time on 16-lane vectors.
   Measured 2026-12-16 (192³ → 384², float, 2 threads, medians of 3 runs of 20 views): width 9

@@ -1,12 +1,12 @@
-// The gathers in passes (src/core/gather.h: prepare_run, then gather_prepared, as the Fourier
-// path's row resampler takes its chunks) against the one-sample gather and against the scalar
-// double reference (interpolate: the kernel's precise polynomials, taps wrapped by division).
-// Property test over random grids (anisotropic, odd and even sizes, paddings 1.5 and 2), every
-// width compiled one by one, both precisions, and random runs of 1 to 32 samples of any sign of
-// kappa_x, crossing kappa_x = 0 and the wrap of the y and z taps. A wrong first tap, row or
-// flip is off by a fraction of the sample itself; the bounds are rounding. Then the tap
-// polynomials' evaluation at every degree against a direct sum, and the packed weights against
-// the per-axis ones, to the bit. Seeded and repeatable: FVR_GATHER_SEED, FVR_GATHER_CASES.
+// The gathers in passes (src/core/resample/gather.h: prepare_run, then gather_prepared, as the
+// Fourier path's row resampler takes its chunks) against the one-sample gather and against the
+// scalar double reference (interpolate: the kernel's precise polynomials, taps wrapped by
+// division). Property test over random grids (anisotropic, odd and even sizes, paddings 1.5 and 2),
+// every width compiled one by one, both precisions, and random runs of 1 to 32 samples of any sign
+// of kappa_x, crossing kappa_x = 0 and the wrap of the y and z taps. A wrong first tap, row or flip
+// is off by a fraction of the sample itself; the bounds are rounding. Then the tap polynomials'
+// evaluation at every degree against a direct sum, and the packed weights against the per-axis
+// ones, to the bit. Seeded and repeatable: FVR_GATHER_SEED, FVR_GATHER_CASES.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,9 +16,9 @@
 #include <utility>
 #include <vector>
 
-#include "core/gather.h"
-#include "core/spectrum_grid.h"
-#include "core/width_dispatch.h"
+#include "core/resample/gather.h"
+#include "core/resample/spectrum_grid.h"
+#include "core/resample/width_dispatch.h"
 #include "fvr/spectrum.h"
 #include "random_geometry.h"
 

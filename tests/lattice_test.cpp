@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "blob_cases.h"
-#include "core/period.h"
-#include "core/spectrum_grid.h"
+#include "core/resample/spectrum_grid.h"
+#include "core/view/period.h"
 #include "fvr/spectrum.h"
 #include "random_geometry.h"
 

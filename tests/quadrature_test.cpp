@@ -15,12 +15,12 @@
 #include "fvr/backprojection.h"
 #include "fvr/projector.h"
 #include "fvr/spectrum.h"
-#include "quadrature/gauss_legendre.h"
-#include "quadrature/image_transform.h"
-#include "quadrature/slice_region.h"
-#include "quadrature/slice_rule.h"
 #include "random_geometry.h"
 #include "truth/exact_projection.h"
+#include "view/quadrature/gauss_legendre.h"
+#include "view/quadrature/image_transform.h"
+#include "view/quadrature/slice_region.h"
+#include "view/quadrature/slice_rule.h"
 
 namespace fvr {
 namespace {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "core/preconditioner.h"
+#include "core/tomography/preconditioner.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/reconstruction.h"

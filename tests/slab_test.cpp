@@ -16,9 +16,9 @@
 #include <type_traits>
 #include <vector>
 
-#include "core/spectrum_grid.h"
-#include "core/taps.h"
-#include "core/view_slice.h"
+#include "core/resample/spectrum_grid.h"
+#include "core/resample/taps.h"
+#include "core/view/view_slice.h"
 #include "fvr/spectrum.h"
 #include "random_geometry.h"
 

@@ -21,7 +21,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/fft.h"
+#include "core/util/fft.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"

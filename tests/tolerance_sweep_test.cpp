@@ -1,6 +1,6 @@
-// Every row of the accuracy table (src/core/accuracy.cpp, docs/accuracy.md) meets the error it
-// promises on the band-limited blob cases against their closed-form projections. The rows are
-// found from the outside: each tolerance picks the cheapest row whose error is within it, so
+// Every row of the accuracy table (src/core/resample/accuracy.cpp, docs/accuracy.md) meets the
+// error it promises on the band-limited blob cases against their closed-form projections. The rows
+// are found from the outside: each tolerance picks the cheapest row whose error is within it, so
 // the smallest tolerance that still picks a row is that row's error; it is located by
 // bisection between the tolerances where the choice changes, and the blobs rendered with it.
 #include <gtest/gtest.h>

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "core/slice_probe.h"
+#include "core/view/slice_probe.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"

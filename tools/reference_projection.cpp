@@ -11,9 +11,9 @@
 #include <utility>
 #include <vector>
 
-#include "fft.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
+#include "util/fft.h"
 
 namespace fvr::reference {
 

@@ -14,15 +14,15 @@
 #include <utility>
 #include <variant>
 
-#include "check.h"
-#include "fft.h"
 #include "fvr/error.h"
 #include "fvr/memory.h"
 #include "fvr/threads.h"
-#include "quadrature/quadrature_view.h"
-#include "spectrum_grid.h"
-#include "taps.h"
-#include "view_slice.h"
+#include "resample/spectrum_grid.h"
+#include "resample/taps.h"
+#include "util/check.h"
+#include "util/fft.h"
+#include "view/quadrature/quadrature_view.h"
+#include "view/view_slice.h"
 
 namespace fvr {
 
