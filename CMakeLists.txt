@@ -145,7 +145,7 @@ if(FVR_BUILD_IO)
   string(APPEND web_content "}  // namespace fvr::server\n")
   file(WRITE "${web_cpp}.new" "${web_content}")
   file(COPY_FILE "${web_cpp}.new" "${web_cpp}" ONLY_IF_DIFFERENT)
-  add_library(fvr_server STATIC src/server/view_server.cpp src/server/renderer.cpp
+  add_library(fvr_server STATIC src/server/view_server.cpp src/server/frame_renderer.cpp
               src/server/access.cpp "${web_cpp}")
   target_include_directories(fvr_server PUBLIC src/server)
   target_link_libraries(fvr_server PUBLIC fvr_io fvr_core PRIVATE Boost::boost Threads::Threads
@@ -291,7 +291,7 @@ if(FVR_INSTALL)
     install(DIRECTORY include/fvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   else()
     install(DIRECTORY include/fvr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-            PATTERN distributed.h EXCLUDE)
+            PATTERN mpi EXCLUDE)
   endif()
   set(fvr_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/fvr)
   install(EXPORT fvrTargets NAMESPACE fvr:: DESTINATION ${fvr_cmake_dir})

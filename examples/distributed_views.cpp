@@ -14,7 +14,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "fvr/distributed.h"
+#include "fvr/mpi/distributed.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"

@@ -12,8 +12,7 @@ fail() {
   echo "layer violation: $1" >&2
   status=1
 }
-core_files=$(ls src/core/*/*.{h,cpp} src/core/*/*/*.{h,cpp} include/fvr/*.h 2>/dev/null |
-  grep -v '^include/fvr/distributed\.h$')
+core_files=$(ls src/core/*/*.{h,cpp} src/core/*/*/*.{h,cpp} include/fvr/*.h 2>/dev/null)
 for f in $core_files; do
   while IFS= read -r line; do
     inc=$(sed -E 's/^#include[[:space:]]*[<"]([^>"]+)[>"].*/\1/' <<< "$line")
@@ -24,7 +23,7 @@ for f in $core_files; do
            $inc =~ ^(unistd|sched|pthread|immintrin|x86intrin)\.h$ ]] || fail "$f: $line" ;;
       *)
         if [[ $inc == fvr/* ]]; then
-          [[ $inc != fvr/io/* && $inc != fvr/distributed.h && -f include/$inc ]] ||
+          [[ $inc != fvr/io/* && $inc != fvr/mpi/* && -f include/$inc ]] ||
             fail "$f: $line"
         else
           [[ -f src/core/$inc ]] || fail "$f: $line"
@@ -55,8 +54,8 @@ for f in src/core/*/*.{h,cpp} src/core/*/*/*.{h,cpp}; do
     fi
   done < <(grep -E '^#include "' "$f" | sed -E 's/^#include "([^"]+)".*/\1/')
 done
-# The MPI layer (src/mpi, include/fvr/distributed.h): the core, MPI and FFTW-MPI, never io
-for f in src/mpi/* include/fvr/distributed.h; do
+# The MPI layer (src/mpi, include/fvr/mpi): the core, MPI and FFTW-MPI, never io
+for f in src/mpi/* include/fvr/mpi/*; do
   grep -HnE '^#include.*(fvr/io/|CLI/|boost/|itk)' "$f" && fail "$f includes io or the command line"
 done
 for f in src/io/* include/fvr/io/*; do

@@ -12,7 +12,7 @@
 #include <optional>
 #include <vector>
 
-#include "fvr/distributed.h"
+#include "fvr/mpi/distributed.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"

@@ -69,7 +69,7 @@ void validate(const Volume& v);
 void validate_geometry(const VolumeGeometry& v);
 
 // Planes z_first .. z_first + z_count - 1 of a volume (x fastest), with the whole volume's
-// geometry: what one process of a distributed render holds (fvr/distributed.h).
+// geometry: what one process of a distributed render holds (fvr/mpi/distributed.h).
 struct VolumeSlab {
   VolumeGeometry geometry;
   std::int64_t z_first = 0, z_count = 0;

@@ -22,7 +22,7 @@
 #include "parse.h"
 #ifdef FVR_HAVE_MPI
 #include "distributed_render.h"
-#include "fvr/distributed.h"
+#include "fvr/mpi/distributed.h"
 #include "mpi_session.h"
 #endif
 

@@ -5,7 +5,7 @@
 #include <optional>
 #include <utility>
 
-#include "fvr/distributed.h"
+#include "fvr/mpi/distributed.h"
 #include "fvr/error.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/memory.h"

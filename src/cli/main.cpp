@@ -14,7 +14,7 @@
 #include "fvr/error.h"
 #include "wisdom_cache.h"
 #ifdef FVR_HAVE_MPI
-#include "fvr/distributed.h"
+#include "fvr/mpi/distributed.h"
 #include "mpi_session.h"
 #endif
 

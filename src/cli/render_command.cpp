@@ -29,7 +29,7 @@
 #include "view_sets.h"
 #ifdef FVR_HAVE_MPI
 #include "distributed_render.h"
-#include "fvr/distributed.h"
+#include "fvr/mpi/distributed.h"
 #include "mpi_session.h"
 #endif
 

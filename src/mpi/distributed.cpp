@@ -1,6 +1,6 @@
 // The distributed spectrum: FFTW-MPI's slab transform, the slabs' ghost planes and Hermitian
 // ghost columns exchanged once, views resampled by every rank and reduced onto rank 0.
-#include "fvr/distributed.h"
+#include "fvr/mpi/distributed.h"
 
 #include <fftw3-mpi.h>
 

@@ -22,7 +22,7 @@
 
 #include "access.h"
 #include "fvr/error.h"
-#include "renderer.h"
+#include "frame_renderer.h"
 
 namespace fvr::server {
 
@@ -41,7 +41,7 @@ class ViewerSession;
 
 // What the sessions share, on the I/O thread; the worker's jobs use only `renderer` and `io`.
 struct Server {
-  Server(boost::asio::io_context& io, tcp::acceptor& acceptor, Renderer& renderer,
+  Server(boost::asio::io_context& io, tcp::acceptor& acceptor, FrameRenderer& renderer,
          const ViewServerOptions& options, const ip::address& address, int port)
       : io(io),
         acceptor(acceptor),
@@ -63,7 +63,7 @@ struct Server {
 
   boost::asio::io_context& io;
   tcp::acceptor& acceptor;
-  Renderer& renderer;
+  FrameRenderer& renderer;
   const ViewServerOptions& options;
   const HostPolicy policy;
   const std::string token;
@@ -428,7 +428,7 @@ int run_view_server(const Volume& volume, const ViewServerOptions& options, std:
   }
   const int port = acceptor.local_endpoint().port();
 
-  Renderer renderer(volume, options);  // connections wait in the backlog meanwhile
+  FrameRenderer renderer(volume, options);  // connections wait in the backlog meanwhile
   Server s(io, acceptor, renderer, options, address, port);
   std::printf("fvr view: http://%s:%d/?token=%s\n", url_host(reachable_address(address)).c_str(),
               port, s.token.c_str());

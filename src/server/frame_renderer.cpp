@@ -1,6 +1,6 @@
 // The viewer's rendering: request checks, the worker thread, the pipeline's renderer per
 // tolerance, replies.
-#include "renderer.h"
+#include "frame_renderer.h"
 
 #include <algorithm>
 #include <chrono>
@@ -101,14 +101,14 @@ void Worker::run() {
   }
 }
 
-// --- Renderer ---------------------------------------------------------------------------
+// --- FrameRenderer ---------------------------------------------------------------------------
 
 std::size_t default_memory_budget() {
   constexpr std::size_t gib = std::size_t{1} << 30;
   return std::min(gib, available_memory() / 4);
 }
 
-Renderer::Renderer(const Volume& volume, const ViewServerOptions& options)
+FrameRenderer::FrameRenderer(const Volume& volume, const ViewServerOptions& options)
     : volume_(volume),
       threads_(options.threads),
       quadrature_(options.quadrature),
@@ -148,7 +148,7 @@ Renderer::Renderer(const Volume& volume, const ViewServerOptions& options)
               .dump();
 }
 
-Request Renderer::parse(const std::string& text) const {
+Request FrameRenderer::parse(const std::string& text) const {
   json j;
   try {
     j = json::parse(text);
@@ -197,7 +197,7 @@ Request Renderer::parse(const std::string& text) const {
   return r;
 }
 
-RenderOptions Renderer::options_at(double tolerance) const {
+RenderOptions FrameRenderer::options_at(double tolerance) const {
   RenderOptions o;
   o.spectrum.threads = threads_;
   o.spectrum.tolerance = tolerance;
@@ -205,7 +205,7 @@ RenderOptions Renderer::options_at(double tolerance) const {
   return o;
 }
 
-std::shared_ptr<const fvr::Renderer> Renderer::renderer(double tolerance) {
+std::shared_ptr<const fvr::Renderer> FrameRenderer::renderer(double tolerance) {
   if (tolerance == 0) return base_;
   auto it = by_tolerance_.find(tolerance);
   if (it != by_tolerance_.end()) return it->second;
@@ -214,7 +214,7 @@ std::shared_ptr<const fvr::Renderer> Renderer::renderer(double tolerance) {
   return by_tolerance_.emplace(tolerance, made).first->second;
 }
 
-std::vector<Message> Renderer::render(const Request& request) {
+std::vector<Message> FrameRenderer::render(const Request& request) {
   Request r = request;
   Image img;
   double ms = 0;

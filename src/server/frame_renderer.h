@@ -67,11 +67,11 @@ class Worker {
   std::thread thread_;
 };
 
-class Renderer {
+class FrameRenderer {
  public:
   // Builds the default spectrum and the info message. `memory_budget`: bytes one projection
   // may allocate (0: the default, min(1 GiB, a quarter of the memory available now)).
-  Renderer(const Volume& volume, const ViewServerOptions& options);
+  FrameRenderer(const Volume& volume, const ViewServerOptions& options);
 
   // Parses and checks a message; throws fvr::UsageError (or fvr::Error) saying what is wrong.
   // Cheap and thread-safe.
