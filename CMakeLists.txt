@@ -160,7 +160,7 @@ if(FVR_BUILD_IO)
                      src/cli/backproject_command.cpp src/cli/reconstruct_command.cpp
                      src/cli/phantom_command.cpp src/cli/frame_writer.cpp
                      src/cli/wisdom_cache.cpp)
-  target_include_directories(fvr PRIVATE src/cli tools)
+  target_include_directories(fvr PRIVATE src/cli)
   target_link_libraries(fvr PRIVATE fvr_server fvr_io fvr_core nlohmann_json::nlohmann_json)
   if(FVR_HAVE_MPI)
     target_sources(fvr PRIVATE src/cli/mpi_session.cpp src/cli/distributed_render.cpp)
@@ -173,8 +173,8 @@ if(FVR_BUILD_IO)
   target_link_libraries(view_latency PRIVATE Boost::boost Threads::Threads nlohmann_json::nlohmann_json)
 
   # Oblique views of real volumes against an independent reference (docs/accuracy.md).
-  add_library(fvr_reference STATIC tools/reference_projection.cpp)
-  target_include_directories(fvr_reference PUBLIC tools PRIVATE src/core)
+  add_library(fvr_reference STATIC tests/truth/reference_projection.cpp)
+  target_include_directories(fvr_reference PUBLIC tests/truth PRIVATE src/core)
   target_link_libraries(fvr_reference PUBLIC fvr_core PRIVATE PkgConfig::FFTW3)
   add_executable(oblique_table tools/oblique_table.cpp)
   target_link_libraries(oblique_table PRIVATE fvr_reference fvr_io fvr_core)
@@ -189,7 +189,7 @@ if(FVR_BUILD_IO)
 
   # The filter-performance study (docs/filters.md; scripts/plot_filters.sh draws its figures).
   add_executable(filter_report tools/filter_report.cpp)
-  target_include_directories(filter_report PRIVATE tools)
+  target_include_directories(filter_report PRIVATE tests/truth)
   target_link_libraries(filter_report PRIVATE fvr_io fvr_core)
 
   # The library used directly (also built on its own against an installed fvr, see .ci/run).
@@ -199,7 +199,7 @@ endif()
 # Accuracy table generator (docs/accuracy.md).
 add_executable(accuracy_table tools/accuracy_table.cpp)
 target_link_libraries(accuracy_table PRIVATE fvr_core)
-target_include_directories(accuracy_table PRIVATE tools)
+target_include_directories(accuracy_table PRIVATE tests/truth)
 target_compile_definitions(accuracy_table PRIVATE
                            FVR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 if(FVR_BUILD_IO)

@@ -9,7 +9,7 @@ function(fvr_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE fvr_core GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/src/core ${CMAKE_SOURCE_DIR}/tests
-                                              ${CMAKE_SOURCE_DIR}/tools)
+                                              ${CMAKE_SOURCE_DIR}/tests/truth)
   target_compile_definitions(${name} PRIVATE FVR_SHARED_DATA="${FVR_SHARED_DATA}"
                                              FVR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              FVR_BINARY="$<TARGET_FILE_DIR:${name}>/../fvr")

@@ -115,7 +115,7 @@ TEST(RealVolumeFormats, DicomSeriesLoadsAndRenders) {
 }
 
 // Oblique views of every shared volume hold the tolerance asked against the independent
-// band-limited reference (tools/reference_projection.h), at the default, 1e-4 and 1e-5.
+// band-limited reference (tests/truth/reference_projection.h), at the default, 1e-4 and 1e-5.
 class ObliqueRealVolume : public ::testing::TestWithParam<cases::SharedVolume> {};
 
 TEST_P(ObliqueRealVolume, ToleranceHoldsAgainstTheReference) {

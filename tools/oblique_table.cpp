@@ -1,5 +1,5 @@
 // Oblique views of real volumes against the independent band-limited reference
-// (tools/reference_projection.h): the table of docs/accuracy.md, "Oblique views of real
+// (tests/truth/reference_projection.h): the table of docs/accuracy.md, "Oblique views of real
 // volumes" (docs/accuracy-oblique.md). Rerun: build/oblique_table [--data DIR] [--volume NAME]
 #include <algorithm>
 #include <chrono>
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
       "of every shared volume, three views each (azimuth 30, elevation 20; azimuth -65, "
       "elevation -35, roll 10; azimuth 100, elevation 0), 220 x 220 pixels at the smallest "
       "voxel spacing, against the independent float64 reference of "
-      "`tools/reference_projection.h`: the slice of the voxels' spectrum as a 2-D non-uniform "
+      "`tests/truth/reference_projection.h`: the slice of the voxels' spectrum as a 2-D non-uniform "
       "DFT of their projected positions (no 3-D spectrum, no resampling kernel), cut to the "
       "Nyquist box and the image's band with trapezoid weights, inverse transformed with a "
       "period of 32 (16 where 32 does not fit in memory) times the volume's largest side. The "
