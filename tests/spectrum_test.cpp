@@ -211,3 +211,14 @@ TEST(Spectrum, VolumeViewsReadTheVoxelsInPlace) {
     EXPECT_NE(std::string(e.what()).find("1 NaN"), std::string::npos) << e.what();
   }
 }
+
+// A default Settings is what the default options resolve to.
+TEST(Spectrum, DefaultSettingsAreTheDefaultOptionsChoice) {
+  const Settings d, chosen = choose_settings({});
+  EXPECT_EQ(d.kernel, chosen.kernel);
+  EXPECT_EQ(d.width, chosen.width);
+  EXPECT_EQ(d.oversampling, chosen.oversampling);
+  EXPECT_EQ(d.precision, chosen.precision);
+  EXPECT_EQ(d.quadrature, chosen.quadrature);
+  EXPECT_EQ(d.period, chosen.period);
+}

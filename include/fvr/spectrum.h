@@ -45,11 +45,12 @@ std::string to_string(Transform t);  // "fourier", "hartley"
 enum class Quadrature { lattice, gauss };
 std::string to_string(Quadrature q);  // "lattice", "gauss"
 
-// The numerical settings of a spectrum, fully resolved.
+// The numerical settings of a spectrum, fully resolved; a default Settings is what
+// choose_settings makes of default options.
 struct Settings {
   KernelType kernel = KernelType::kaiser_bessel;
-  int width = 4;
-  double oversampling = 2;  // padded size / volume size, per axis (at least)
+  int width = 5;
+  double oversampling = 1.5;  // padded size / volume size, per axis (at least)
   Precision precision = Precision::single;
   Transform transform = Transform::fourier;
   Quadrature quadrature = Quadrature::gauss;

@@ -444,7 +444,7 @@ void add_bench_command(CLI::App& app) {
                   "Pixel size in world units (default: the smallest voxel spacing)");
   cmd->add_option("--kernel", args->kernel, "Kernel (see render)");
   cmd->add_option("--kernel-width", args->kernel_width, "Kernel width");
-  cmd->add_option("--pad", args->pad, "Padding factor");
+  cmd->add_option("--pad", args->pad, "Zero-padding (oversampling) factor (as render)");
   cmd->add_option("--tolerance", args->tolerance, "Requested accuracy");
   cmd->add_option("--precision", args->precision, "float or double")
       ->check(CLI::IsMember({"float", "double"}));

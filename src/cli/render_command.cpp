@@ -487,7 +487,10 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--kernel-width", args->kernel_width, "Kernel width in spectrum samples");
   cmd->add_option("--kernel-file", args->kernel_file,
                   "A filter made by fvr filter design (FILTER.json)");
-  cmd->add_option("--pad", args->pad, "Zero-padding (oversampling) factor, default 2");
+  cmd->add_option(
+      "--pad", args->pad,
+      "Zero-padding (oversampling) factor (default 1.5 for Kaiser-Bessel of width 5 or more, "
+      "else 2)");
   cmd->add_option("--tolerance", args->tolerance,
                   "Pick kernel, width, padding and precision to meet this relative error");
   cmd->add_option("--precision", args->precision, "float or double")

@@ -103,7 +103,10 @@ void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
   cmd.add_option("--kernel-width", a.kernel_width, "Kernel width in spectrum samples");
   cmd.add_option("--kernel-file", a.kernel_file,
                  "A filter made by fvr filter design (FILTER.json)");
-  cmd.add_option("--pad", a.pad, "Zero-padding (oversampling) factor, default 2");
+  cmd.add_option(
+      "--pad", a.pad,
+      "Zero-padding (oversampling) factor (default 1.5 for Kaiser-Bessel of width 5 or more, "
+      "else 2)");
   cmd.add_option("--tolerance", a.tolerance,
                  "Pick kernel, width, padding and precision to meet this relative error");
   cmd.add_option("--precision", a.precision, "float or double")
