@@ -10,8 +10,9 @@
 #include <string>
 
 #include "fvr/error.h"
+#include "fvr/fftw.h"
 #include "fvr/memory.h"
-#include "fvr/spectrum.h"
+#include "fvr/settings.h"
 #include "fvr/threads.h"
 #include "util/fft.h"
 

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "fvr/error.h"
-#include "fvr/spectrum.h"
+#include "fvr/settings.h"
 
 namespace fvr {
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "fvr/kernel.h"
-#include "fvr/spectrum.h"
+#include "fvr/settings.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "resample/spectrum_grid.h"

@@ -13,7 +13,7 @@
 
 #include "fvr/image.h"
 #include "fvr/kernel.h"
-#include "fvr/spectrum.h"
+#include "fvr/settings.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 

@@ -9,8 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "fvr/fftw.h"
 #include "fvr/memory.h"
-#include "fvr/spectrum.h"
+#include "fvr/settings.h"
 #include "fvr/threads.h"
 
 namespace fvr::detail {

@@ -10,8 +10,9 @@
 #include <cstdio>
 #include <string>
 
+#include "fvr/fftw.h"
 #include "fvr/filter.h"
-#include "fvr/spectrum.h"
+#include "fvr/settings.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "resample/spectrum_grid.h"

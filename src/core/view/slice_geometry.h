@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "fvr/spectrum.h"
+#include "fvr/settings.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "resample/spectrum_grid.h"

@@ -9,7 +9,8 @@
 #include <string>
 
 #include "fvr/image.h"
-#include "fvr/spectrum.h"
+#include "fvr/projection.h"
+#include "fvr/settings.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "resample/spectrum_grid.h"

@@ -7,7 +7,8 @@
 #include <utility>
 
 #include "fvr/error.h"
-#include "fvr/spectrum.h"
+#include "fvr/fftw.h"
+#include "fvr/settings.h"
 #include "fvr/threads.h"
 #include "view/quadrature/gauss_legendre.h"
 
