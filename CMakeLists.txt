@@ -116,7 +116,7 @@ if(FVR_BUILD_IO)
   find_package(CLI11 CONFIG QUIET)
 
   # File IO on ITK: volumes in, images out.
-  add_library(fvr_io SHARED src/io/volume_read.cpp src/io/volume_write.cpp src/io/file_safety.cpp src/io/image_output.cpp src/io/png.cpp
+  add_library(fvr_io SHARED src/io/volume_read.cpp src/io/volume_write.cpp src/io/file_safety.cpp src/io/image_output.cpp src/io/image_input.cpp src/io/png.cpp
               src/io/filter_file.cpp src/io/source.cpp src/io/sink.cpp src/io/transfer_function.cpp
               src/io/view_list.cpp src/io/stack.cpp)
   target_include_directories(fvr_io PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>

@@ -14,8 +14,8 @@
 #include <cstdio>
 #include <memory>
 
-#include "fvr/mpi/distributed.h"
 #include "fvr/error.h"
+#include "fvr/mpi/distributed.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"
 

@@ -15,6 +15,7 @@
 #include <random>
 
 #include "cli_support.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/phantom.h"

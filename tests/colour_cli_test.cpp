@@ -14,6 +14,7 @@
 #include "cli_support.h"
 #include "fvr/colour.h"
 #include "fvr/error.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/transfer_function.h"
 #include "fvr/io/volume_io.h"

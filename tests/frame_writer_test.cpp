@@ -9,6 +9,7 @@
 #include <string>
 
 #include "fvr/error.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "temp_dir.h"
 

@@ -17,6 +17,7 @@
 #include "fvr/error.h"
 #include "fvr/geometry.h"
 #include "fvr/image.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/volume.h"

@@ -12,8 +12,8 @@
 #include <optional>
 #include <vector>
 
-#include "fvr/mpi/distributed.h"
 #include "fvr/error.h"
+#include "fvr/mpi/distributed.h"
 #include "fvr/phantom.h"
 #include "fvr/spectrum.h"
 #include "random_geometry.h"

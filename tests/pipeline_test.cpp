@@ -13,6 +13,7 @@
 
 #include "blob_cases.h"
 #include "fvr/error.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/sink.h"
 #include "fvr/io/source.h"

@@ -14,6 +14,7 @@
 
 #include "cli_support.h"
 #include "fvr/image.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/stack.h"
 #include "fvr/io/view_list.h"

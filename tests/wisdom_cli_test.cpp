@@ -10,6 +10,7 @@
 #include <string>
 
 #include "cli_support.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 
 namespace fs = std::filesystem;

@@ -69,7 +69,8 @@ int main(int argc, char** argv) {
   std::printf("# Accuracy\n\n");
   std::printf(
       "Worst relative max error (max |image - truth| / max |truth|) over the band-limited "
-      "Gaussian-blob volumes of `tests/truth/blob_cases.h` (non-cubic odd and even grids, anisotropic "
+      "Gaussian-blob volumes of `tests/truth/blob_cases.h` (non-cubic odd and even grids, "
+      "anisotropic "
       "blobs and voxels, a rotated frame, oblique views, odd and even image sizes, finer and "
       "coarser pixels, a cropped field of view), against their closed-form projections. "
       "The noise column is the white-noise volume of the same file (non-zero borders, energy up "

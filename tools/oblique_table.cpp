@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
       "of every shared volume, three views each (azimuth 30, elevation 20; azimuth -65, "
       "elevation -35, roll 10; azimuth 100, elevation 0), 220 x 220 pixels at the smallest "
       "voxel spacing, against the independent float64 reference of "
-      "`tests/truth/reference_projection.h`: the slice of the voxels' spectrum as a 2-D non-uniform "
+      "`tests/truth/reference_projection.h`: the slice of the voxels' spectrum as a 2-D "
+      "non-uniform "
       "DFT of their projected positions (no 3-D spectrum, no resampling kernel), cut to the "
       "Nyquist box and the image's band with trapezoid weights, inverse transformed with a "
       "period of 32 (16 where 32 does not fit in memory) times the volume's largest side. The "
@@ -122,7 +123,8 @@ int main(int argc, char** argv) {
       "headmr and seg3D_MR), the error is the reference's own: its period folds what the Gauss "
       "rule integrates exactly, and `docs/accuracy-exact.md` measures every view against the "
       "exact projection instead. The lattice at its fixed period costs 0.25 to 2.5 times the "
-      "Gauss rule per view, and misses the default tolerance where the spectrum is cut at the region's edge "
+      "Gauss rule per view, and misses the default tolerance where the spectrum is cut at the "
+      "region's edge "
       "(docs/math.md, \"The lattice\").\n");
   return 0;
 }

@@ -5,10 +5,10 @@
 #include <optional>
 #include <utility>
 
-#include "fvr/mpi/distributed.h"
 #include "fvr/error.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
+#include "fvr/mpi/distributed.h"
 #include "mpi_session.h"
 
 namespace fvr::cli {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "fvr/error.h"
+#include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/memory.h"

@@ -21,8 +21,8 @@
 #include <stop_token>
 
 #include "access.h"
-#include "fvr/error.h"
 #include "frame_renderer.h"
+#include "fvr/error.h"
 
 namespace fvr::server {
 

@@ -56,11 +56,4 @@ std::vector<std::uint16_t> grey16(const Image& img, std::pair<double, double> wi
 std::string encode_png(const Image& img, std::pair<double, double> window, bool invert,
                        int bit_depth = 8);
 
-// Reads back a 2-D image as float (tests and tools).
-Image read_image(const std::string& path);
-
-// Reads back a 2-D 3-component image (RGB PNG, vector NRRD, ...) as three float channels
-// (tests and tools). Throws fvr::Error for another number of components.
-std::array<Image, 3> read_colour_image(const std::string& path);
-
 }  // namespace fvr::io
