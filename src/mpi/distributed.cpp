@@ -460,21 +460,20 @@ DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
   MPI_Comm own;
   MPI_Comm_dup(comm, &own);
   comm = own;
-  impl_ =
-      std::unique_ptr<Impl>(new Impl{comm,
-                                     rank_of(comm),
-                                     size_of(comm),
-                                     slab.geometry,
-                                     settings,
-                                     *kernel,
-                                     options.threads > 0 ? options.threads : hardware_threads(),
-                                     options.memory_limit,
-                                     detail::quadrature_tolerance(options),
-                                     0,
-                                     {},
-                                     0,
-                                     0,
-                                     options.tolerance > 0 || !detail::explicit_settings(options)});
+  impl_ = std::unique_ptr<Impl>(new Impl{comm,
+                                         rank_of(comm),
+                                         size_of(comm),
+                                         slab.geometry,
+                                         settings,
+                                         *kernel,
+                                         options.threads > 0 ? options.threads : hardware_threads(),
+                                         options.memory_limit,
+                                         detail::quadrature_tolerance(options),
+                                         0,
+                                         {},
+                                         0,
+                                         0,
+                                         detail::tolerance_asked(options)});
   try {
     if (settings.precision == Precision::single)
       impl_->grid =

@@ -244,6 +244,10 @@ void project_linear(const SpectrumGrid<T>& grid, const Kernel& kernel, const Vol
 // Options that set the kernel, padding, period or premultiplication themselves rather than
 // through a tolerance.
 bool explicit_settings(const SpectrumOptions& options);
+// Whether the options ask for a tolerance: one given, or the default's (not explicit settings).
+inline bool tolerance_asked(const SpectrumOptions& options) {
+  return options.tolerance > 0 || !explicit_settings(options);
+}
 
 // Builds the Hartley grid (hartley.cpp).
 template <typename T, typename S>

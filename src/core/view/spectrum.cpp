@@ -381,7 +381,7 @@ Spectrum::Spectrum(const VolumeView& voxels, const SpectrumOptions& options) {
                                       kernel,
                                       options.threads > 0 ? options.threads : hardware_threads(),
                                       options.memory_limit,
-                                      options.tolerance > 0 || !detail::explicit_settings(options),
+                                      detail::tolerance_asked(options),
                                       {}});
   const bool single = settings.precision == Precision::single;
   const int threads = impl_->threads;

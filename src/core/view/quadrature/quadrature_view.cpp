@@ -103,7 +103,7 @@ const ImageTransform<T>& image_transform(int width, int height, double eps) {
 double quadrature_tolerance(const SpectrumOptions& options) {
   if (options.tolerance > 0) return options.tolerance;
   // Explicit kernel settings leave the kernel's error alone: the rule then keeps well below it
-  if (!explicit_settings(options)) return 1e-3;
+  if (tolerance_asked(options)) return 1e-3;
   return options.precision == Precision::double_ ? 1e-10 : 1e-6;
 }
 
