@@ -33,6 +33,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # Library core: spectrum, kernels, slice, view. Knows nothing of files or command lines.
 add_library(fvr_core SHARED
   src/core/util/fft.cpp
+  src/core/util/fft_plans.cpp
   src/core/util/memory.cpp
   src/core/util/threads.cpp
   src/core/util/volume.cpp

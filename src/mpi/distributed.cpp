@@ -578,8 +578,8 @@ void start_view(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, co
 // The image of a view whose reduction was started (on rank 0; empty on the others), and its
 // statistics on every rank.
 template <typename T>
-Image finish_view(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
-                  ViewPart<T>& part, ProjectStats& st) {
+Image finish_view(const DistributedSpectrum::Impl& I, const View& view, ViewPart<T>& part,
+                  ProjectStats& st) {
   MPI_Waitall(static_cast<int>(part.requests.size()), part.requests.data(), MPI_STATUSES_IGNORE);
   part.requests.clear();
   I.sent += static_cast<double>(I.ranks - 1) * part.count() * sizeof(std::complex<T>);
@@ -589,7 +589,7 @@ Image finish_view(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
   collective(I.comm, [&] {
     if (I.rank != 0) return;
     if (part.work) {
-      img = detail::finish_view(G, view, part.s, part.work->slice.data(), part.work->plane.data(),
+      img = detail::finish_view(view, part.s, part.work->slice.data(), part.work->plane.data(),
                                 I.threads, &st);
       st.tolerance_met = !I.tolerance_asked;
       return;
@@ -615,7 +615,7 @@ Image project_one(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, 
   const auto work = G.workspaces.take();
   ViewPart<T> part;
   start_view(I, G, view, options, agreed_limit(I, options), false, work.operator->(), part);
-  return finish_view(I, G, view, part, st);
+  return finish_view(I, view, part, st);
 }
 
 // A batch of views. Pipelined, view i's reduction is under way (MPI_Ireduce) while view i + 1
@@ -636,7 +636,7 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
   std::optional<std::size_t> pending;  // the part whose reduction is under way
   const auto finish = [&](ViewPart<T>& p) {
     ProjectStats st;
-    Image img = finish_view(I, G, views[p.index], p, st);
+    Image img = finish_view(I, views[p.index], p, st);
     collective(I.comm, [&] {
       if (I.rank == 0) sink(p.index, std::move(img), st);
     });

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <complex>
 #include <functional>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -167,11 +166,6 @@ struct SpectrumGrid {
   const EnergyMap& energy_map() const;
 
   mutable WorkspacePool<T> workspaces;
-
-  // 2-D inverse transforms, one plan per transform size (L2, L1), made once; the lock guards
-  // the map only (FFTW's planner is thread-safe).
-  mutable std::mutex plan_mutex;
-  mutable std::map<std::array<int, 2>, Plan<T>> c2r_plans;
 };
 
 // The Hartley path (paper section 5.1): the true 3-D discrete Hartley transform (cas kernel) of
@@ -187,11 +181,6 @@ struct HartleyGrid {
   T* at(long mx, long my, long mz) const { return data.data() + (mz * padded[1] + my) * row + mx; }
 
   mutable WorkspacePool<T> workspaces;  // a view's plane and its transform
-
-  // 2-D transforms of the Hartley planes (hartley.cpp, r2c_plan), one plan per size (L2, L1);
-  // the lock guards the map only.
-  mutable std::mutex plan_mutex;
-  mutable std::map<std::array<int, 2>, Plan<T>> r2c_plans;
 };
 
 // Writes the voxels `data` (of a volume of geometry `vol`, x fastest) divided by the kernel's

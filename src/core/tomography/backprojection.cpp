@@ -9,8 +9,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
-#include <mutex>
 #include <string>
 #include <variant>
 
@@ -19,6 +17,7 @@
 #include "fvr/threads.h"
 #include "tomography/backprojection_grid.h"
 #include "tomography/spread.h"
+#include "util/fft_plans.h"
 #include "view/quadrature/image_transform.h"
 #include "view/quadrature/quadrature_view.h"
 
@@ -81,20 +80,7 @@ void AdjointGrid<T>::image_spectrum(const SliceGrid& s, const View& view, const 
     for (int a = 0; a < view.width; ++a)
       plane[b * L1 + a] = static_cast<T>(pixels[static_cast<std::size_t>(b) * view.width + a]);
   half = FftwArray<std::complex<T>>(L2 * (L1 / 2 + 1));
-  const Plan<T>* plan;
-  {
-    std::lock_guard lock(plan_mutex);
-    const std::array<int, 2> key{s.L2, s.L1};
-    auto it = r2c_plans.find(key);
-    if (it == r2c_plans.end()) {
-      FftwArray<T> in(L1 * L2);
-      FftwArray<std::complex<T>> out(L2 * (L1 / 2 + 1));
-      Plan<T> p("the 2-D transform",
-                [&] { return Fftw<T>::r2c_2d(s.L2, s.L1, in.data(), out.data()); });
-      it = r2c_plans.emplace(key, std::move(p)).first;
-    }
-    plan = &it->second;
-  }
+  const auto plan = fft_plan<T>(FftKind::r2c_2d, s.L2, s.L1);
   plan->execute_r2c(plane.data(), half.data(), threads);
 }
 

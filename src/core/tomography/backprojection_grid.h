@@ -6,8 +6,6 @@
 #include <array>
 #include <complex>
 #include <cstddef>
-#include <map>
-#include <mutex>
 #include <vector>
 
 #include "fvr/kernel.h"
@@ -61,8 +59,6 @@ struct AdjointGrid {
   // Settings::quadrature gauss: the tolerance its views' rules are made for (the forward's)
   double tolerance = 1e-3;
   SpectrumGrid<T> grid;
-  std::mutex plan_mutex;
-  std::map<std::array<int, 2>, Plan<T>> r2c_plans;
 };
 
 }  // namespace fvr::detail

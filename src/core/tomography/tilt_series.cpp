@@ -18,13 +18,14 @@
 #include <complex>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <numbers>
 
 #include "fvr/threads.h"
 #include "resample/spectrum_grid.h"
 #include "resample/taps.h"
 #include "resample/width_dispatch.h"
-#include "util/fft.h"
+#include "util/fft_plans.h"
 #include "view/slice_geometry.h"
 
 namespace fvr::detail {
@@ -321,24 +322,15 @@ void tilt_series_fourier(const VolumeGeometry& g, const std::vector<View>& views
 
   // Plans: one row transform per period, the plane's complex inverse (run on arrays of each
   // thread's own, one thread each)
-  std::map<int, Plan<T>> row_plans;
+  std::map<int, std::shared_ptr<const Plan<T>>> row_plans;
   int longest = 0;
   for (const LineGeometry& l : lines) {
     longest = std::max(longest, l.L);
-    if (row_plans.count(l.L)) continue;
-    FftwArray<T> in(l.L);
-    FftwArray<C> o(l.L / 2 + 1);
-    row_plans.emplace(l.L, Plan<T>("the row transform",
-                                   [&] { return Fftw<T>::r2c_1d(l.L, in.data(), o.data()); }));
+    if (!row_plans.count(l.L)) row_plans.emplace(l.L, fft_plan<T>(FftKind::r2c_1d, l.L));
   }
   const std::size_t plane = static_cast<std::size_t>(p.P1 * p.P2);
-  Plan<T> inverse;
-  {
-    FftwArray<C> buf(plane);
-    inverse = Plan<T>("the plane's transform", [&] {
-      return Fftw<T>::c2c_2d_backward(static_cast<int>(p.P2), static_cast<int>(p.P1), buf.data());
-    });
-  }
+  const auto inverse =
+      fft_plan<T>(FftKind::c2c_2d_backward, static_cast<int>(p.P2), static_cast<int>(p.P1));
   std::vector<double> inv1(p.n1), inv2(p.n2);
   for (long n = 0; n < p.n1; ++n)
     inv1[n] = 1 / kernel.spatial(static_cast<double>(n - p.c1) / p.P1);
@@ -373,13 +365,13 @@ void tilt_series_fourier(const VolumeGeometry& g, const std::vector<View>& views
         const auto load = [&](const float* src, FftwArray<T>& r, FftwArray<C>& f) {
           std::fill(r.data(), r.data() + L, T(0));
           if (src) std::copy(src, src + Wd, r.data());
-          row_plans.at(L).execute_r2c(r.data(), f.data(), 1);
+          row_plans.at(L)->execute_r2c(r.data(), f.data(), 1);
         };
         load(a, ra, fa);
         load(b, rb, fb);
         spread(s, v, fa.data(), fb.data(), p.P1, grid.data());
       }
-      if (any) inverse.execute_dft(grid.data(), grid.data(), 1);
+      if (any) inverse->execute_dft(grid.data(), grid.data(), 1);
       for (long n2 = 0; n2 < p.n2; ++n2) {
         const C* row = grid.data() + static_cast<std::size_t>((n2 - p.c2 + p.P2) % p.P2) * p.P1;
         for (long n1 = 0; n1 < p.n1; ++n1) {

@@ -9,7 +9,6 @@
 // The Fourier transform F = A + iB of real data has H(m) = A - B and H(-m) = A + B, which is how
 // the centring shift and the view's phase are applied to Hartley values.
 #include <cmath>
-#include <mutex>
 #include <numbers>
 
 #include "fvr/memory.h"
@@ -19,6 +18,7 @@
 #include "resample/taps.h"
 #include "resample/width_dispatch.h"
 #include "util/check.h"
+#include "util/fft_plans.h"
 #include "util/simd.h"
 #include "view/view_slice.h"
 
@@ -397,16 +397,8 @@ namespace {
 // the separable one, and slower than this transform whether estimated or measured
 // (bench/results/design-choices.txt).
 template <typename T>
-const Plan<T>& r2c_plan(const HartleyGrid<T>& G, int L1, int L2) {
-  std::lock_guard lock(G.plan_mutex);
-  const std::array<int, 2> key{L2, L1};
-  auto it = G.r2c_plans.find(key);
-  if (it != G.r2c_plans.end()) return it->second;
-  FftwArray<T> a(static_cast<std::size_t>(L2) * L1);
-  FftwArray<std::complex<T>> b(static_cast<std::size_t>(L2) * (L1 / 2 + 1));
-  Plan<T> plan("the 2-D Hartley transform",
-               [&] { return Fftw<T>::r2c_2d(L2, L1, a.data(), b.data()); });
-  return G.r2c_plans.emplace(key, std::move(plan)).first->second;
+std::shared_ptr<const Plan<T>> r2c_plan(int L1, int L2) {
+  return fft_plan<T>(FftKind::r2c_2d, L2, L1);
 }
 
 }  // namespace
@@ -453,7 +445,7 @@ Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGe
   // True 2-D cas transform: Re - Im of the plane's discrete Fourier transform, whose columns
   // beyond L1/2 are the conjugates of those at -k (Hermitian: the plane is real)
   const std::complex<T>* spectrum = work->slice.data();
-  r2c_plan(G, s.L1, s.L2).execute_r2c(slice, work->slice.data(), threads);
+  r2c_plan<T>(s.L1, s.L2)->execute_r2c(slice, work->slice.data(), threads);
   Image img(view.width, view.height, view.pixel_spacing);
   const long half = s.L1 / 2 + 1;
   parallel_for(view.height, threads, [&](std::int64_t b0, std::int64_t b1) {

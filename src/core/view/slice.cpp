@@ -5,6 +5,7 @@
 #include <cmath>
 #include <complex>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <type_traits>
 #include <utility>
@@ -22,6 +23,7 @@
 #include "resample/taps.h"
 #include "resample/width_dispatch.h"
 #include "util/check.h"
+#include "util/fft_plans.h"
 #include "view/slice_probe.h"
 #include "view/view_slice.h"
 
@@ -250,18 +252,10 @@ SliceGrid fourier_slice(const SpectrumGrid<T>& G, const VolumeGeometry& geom, co
   return s;
 }
 
-// The grid's inverse 2-D transform of an L2 x L1 slice, planned on first use (on arrays of its
-// own, aligned like the workspaces' FFTW arrays it executes on).
+// The inverse 2-D transform of an L2 x L1 slice.
 template <typename T>
-const Plan<T>& c2r_plan(const SpectrumGrid<T>& G, int L1, int L2) {
-  std::lock_guard lock(G.plan_mutex);
-  const std::array<int, 2> key{L2, L1};
-  auto it = G.c2r_plans.find(key);
-  if (it != G.c2r_plans.end()) return it->second;
-  FftwArray<std::complex<T>> in(static_cast<std::size_t>(L2) * (L1 / 2 + 1));
-  FftwArray<T> out(static_cast<std::size_t>(L2) * L1);
-  Plan<T> plan("the 2-D transform", [&] { return Fftw<T>::c2r_2d(L2, L1, in.data(), out.data()); });
-  return G.c2r_plans.emplace(key, std::move(plan)).first->second;
+std::shared_ptr<const Plan<T>> c2r_plan(int L1, int L2) {
+  return fft_plan<T>(FftKind::c2r_2d, L2, L1);
 }
 
 }  // namespace
@@ -283,10 +277,10 @@ void resample_view_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const S
 }
 
 template <typename T>
-Image finish_view(const SpectrumGrid<T>& G, const View& view, const SliceGrid& s,
-                  std::complex<T>* slice, T* plane, int threads, ProjectStats* stats) {
+Image finish_view(const View& view, const SliceGrid& s, std::complex<T>* slice, T* plane,
+                  int threads, ProjectStats* stats) {
   // Inverse 2-D transform and crop to the image
-  c2r_plan(G, s.L1, s.L2).execute_c2r(slice, plane, threads);
+  c2r_plan<T>(s.L1, s.L2)->execute_c2r(slice, plane, threads);
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)
@@ -322,7 +316,7 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
                 static_cast<std::size_t>(s.L2) * s.L1);
   std::complex<T>* slice = work->slice.data();
   resample_slice(G, kernel, s, energy ? &*energy : nullptr, threads, slice);
-  Image img = finish_view(G, view, s, slice, work->plane.data(), threads, stats);
+  Image img = finish_view(view, s, slice, work->plane.data(), threads, stats);
   if (stats && energy) {
     float peak = 0;
     for (float p : img.pixels) peak = std::max(peak, std::abs(p));
@@ -348,7 +342,7 @@ void project_linear(const SpectrumGrid<T>& G, const Kernel& kernel, const Volume
   work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
                 static_cast<std::size_t>(s.L2) * s.L1);
   resample_slice(G, kernel, s, nullptr, threads, work->slice.data());
-  c2r_plan(G, s.L1, s.L2).execute_c2r(work->slice.data(), work->plane.data(), threads);
+  c2r_plan<T>(s.L1, s.L2)->execute_c2r(work->slice.data(), work->plane.data(), threads);
   const T* plane = work->plane.data();
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)
@@ -396,10 +390,10 @@ template void resample_view_slice<float>(const SpectrumGrid<float>&, const Kerne
                                          const SliceGrid&, int, std::complex<float>*);
 template void resample_view_slice<double>(const SpectrumGrid<double>&, const Kernel&,
                                           const SliceGrid&, int, std::complex<double>*);
-template Image finish_view<float>(const SpectrumGrid<float>&, const View&, const SliceGrid&,
-                                  std::complex<float>*, float*, int, ProjectStats*);
-template Image finish_view<double>(const SpectrumGrid<double>&, const View&, const SliceGrid&,
-                                   std::complex<double>*, double*, int, ProjectStats*);
+template Image finish_view<float>(const View&, const SliceGrid&, std::complex<float>*, float*, int,
+                                  ProjectStats*);
+template Image finish_view<double>(const View&, const SliceGrid&, std::complex<double>*, double*,
+                                   int, ProjectStats*);
 template void project_linear<float, float>(const SpectrumGrid<float>&, const Kernel&,
                                            const VolumeGeometry&, const View&, double, int,
                                            std::size_t, float*);

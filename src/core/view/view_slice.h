@@ -59,7 +59,7 @@ template <typename T>
 void resample_view_slice(const SpectrumGrid<T>& grid, const Kernel& kernel, const SliceGrid& s,
                          int threads, std::complex<T>* slice);
 template <typename T>
-Image finish_view(const SpectrumGrid<T>& grid, const View& view, const SliceGrid& s,
-                  std::complex<T>* slice, T* plane, int threads, ProjectStats* stats);
+Image finish_view(const View& view, const SliceGrid& s, std::complex<T>* slice, T* plane,
+                  int threads, ProjectStats* stats);
 
 }  // namespace fvr::detail

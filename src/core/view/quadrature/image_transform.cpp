@@ -91,12 +91,8 @@ ImageTransform<T>::ImageTransform(int width, int height, double eps)
       tk1 = tk;
     }
   }
-  FftwArray<std::complex<T>> half(static_cast<std::size_t>(n2_) * (n1_ / 2 + 1));
-  FftwArray<T> real(static_cast<std::size_t>(n2_) * n1_);
-  c2r_ = Plan<T>("the image's transform",
-                 [&] { return Fftw<T>::c2r_2d(int(n2_), int(n1_), half.data(), real.data()); });
-  r2c_ = Plan<T>("the image's adjoint transform",
-                 [&] { return Fftw<T>::r2c_2d(int(n2_), int(n1_), real.data(), half.data()); });
+  c2r_ = fft_plan<T>(FftKind::c2r_2d, int(n2_), int(n1_));
+  r2c_ = fft_plan<T>(FftKind::r2c_2d, int(n2_), int(n1_));
 }
 
 template <typename T>
@@ -288,7 +284,7 @@ void ImageTransform<T>::forward(const double* t1, const double* t2, const std::c
   FftwArray<T>& real = buffers->real;
   {
     FftwThreads ft(threads);
-    Fftw<T>::execute_c2r(c2r_.get(), grids[0].data(), real.data());
+    Fftw<T>::execute_c2r(c2r_->get(), grids[0].data(), real.data());
   }
   for (int b = 0; b < height_; ++b) {
     const T* row = real.data() + wrap(b - height_ / 2, n2_) * n1_;
@@ -316,7 +312,7 @@ void ImageTransform<T>::adjoint(const P* pixels, const double* t1, const double*
   FftwArray<std::complex<T>> Y(static_cast<std::size_t>(n2_) * half);
   {
     FftwThreads ft(threads);
-    Fftw<T>::execute_r2c(r2c_.get(), real.data(), Y.data());
+    Fftw<T>::execute_r2c(r2c_->get(), real.data(), Y.data());
   }
   const auto interpolate = node_functions<T>(w_).second;
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {

@@ -16,7 +16,7 @@
 #include <mutex>
 #include <vector>
 
-#include "util/fft.h"
+#include "util/fft_plans.h"
 
 namespace fvr::detail {
 
@@ -54,7 +54,7 @@ class ImageTransform {
   long n1_, n2_;
   std::vector<double> deconv1_, deconv2_;  // 1 / the kernel's transform at each pixel offset
   std::vector<double> coef_;  // (w + 2) powers x 16 lanes: each tap's polynomial (kernel_weights)
-  Plan<T> c2r_, r2c_;
+  std::shared_ptr<const Plan<T>> c2r_, r2c_;  // from the process's plan cache
   mutable std::mutex pool_mutex_;
   mutable std::vector<std::unique_ptr<Buffers>> pool_;
 };

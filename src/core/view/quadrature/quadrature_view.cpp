@@ -3,9 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <map>
 #include <memory>
-#include <mutex>
 #include <numbers>
 #include <string>
 #include <tuple>
@@ -19,6 +17,7 @@
 #include "resample/gather.h"
 #include "resample/taps.h"
 #include "resample/width_dispatch.h"
+#include "util/bounded_cache.h"
 #include "view/quadrature/image_transform.h"
 #include "view/quadrature/node_phases.h"
 #include "view/quadrature/slice_region.h"
@@ -87,15 +86,13 @@ FVR_TARGET_CLONES void gather_nodes(const SpectrumGrid<T>& G, const TapTables<T>
   }
 }
 
-// The image transform of a size and tolerance, planned once per process.
+// The image transform of a size and tolerance, planned once per process (the few most recent).
 template <typename T>
-const ImageTransform<T>& image_transform(int width, int height, double eps) {
-  static std::mutex mutex;
-  static std::map<std::tuple<int, int, double>, std::unique_ptr<ImageTransform<T>>> plans;
-  std::lock_guard lock(mutex);
-  auto& p = plans[{width, height, eps}];
-  if (!p) p = std::make_unique<ImageTransform<T>>(width, height, eps);
-  return *p;
+std::shared_ptr<const ImageTransform<T>> image_transform(int width, int height, double eps) {
+  static auto* transforms = new BoundedCache<std::tuple<int, int, double>, ImageTransform<T>>(16);
+  return transforms->get({width, height, eps}, [&] {
+    return std::make_shared<const ImageTransform<T>>(width, height, eps);
+  });
 }
 
 }  // namespace
@@ -266,7 +263,7 @@ template <typename T, typename P>
 void image_from_values(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
                        const std::complex<T>* values, int threads, P* pixels) {
   image_transform<T>(view.width, view.height, budget.image)
-      .forward(nodes.t1.data(), nodes.t2.data(), values, nodes.size(), pixels, threads);
+      ->forward(nodes.t1.data(), nodes.t2.data(), values, nodes.size(), pixels, threads);
 }
 
 namespace {
@@ -317,7 +314,7 @@ void quadrature_adjoint(const ViewNodes& nodes, const View& view, const Quadratu
   const std::size_t n = nodes.size();
   std::vector<std::complex<T>> d(n);
   image_transform<T>(view.width, view.height, budget.image)
-      .adjoint(pixels, nodes.t1.data(), nodes.t2.data(), n, d.data(), threads);
+      ->adjoint(pixels, nodes.t1.data(), nodes.t2.data(), n, d.data(), threads);
   values.resize(n);
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
     for (std::int64_t j = j0; j < j1; ++j) {
