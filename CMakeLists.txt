@@ -40,6 +40,7 @@ add_library(fvr_core SHARED
   src/core/resample/accuracy.cpp
   src/core/resample/filter_design.cpp
   src/core/resample/kernels.cpp
+  src/core/resample/transform_plan.cpp
   src/core/view/quadrature/gauss_legendre.cpp
   src/core/view/quadrature/image_transform.cpp
   src/core/view/quadrature/node_phases.cpp

@@ -84,9 +84,11 @@ using CheckFn = RunResult (*)(const detail::SpectrumGrid<T>&, const detail::TapT
 
 template <typename T>
 void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c, RunResult& total) {
-  Settings settings;
-  const Kernel kernel = detail::resolve_kernel(o, settings);
-  const auto G = detail::build_spectrum_grid<T, float>(v, v.data.data(), kernel, settings, 1, o);
+  SpectrumOptions one = o;
+  one.threads = 1;
+  const detail::TransformPlan plan(v.geometry(), one);
+  const Kernel& kernel = plan.kernel;
+  const auto G = detail::build_spectrum_grid<T, float>(plan, v.data.data(), one);
   const detail::TapTables<T> taps(kernel);
   const int w = kernel.width();
   SCOPED_TRACE(::testing::Message()

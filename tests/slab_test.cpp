@@ -55,10 +55,11 @@ std::unique_ptr<detail::SpectrumGrid<T>> slab_of(const detail::SpectrumGrid<T>& 
 
 template <typename T>
 void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
-  Settings settings;
-  const Kernel kernel = detail::resolve_kernel(o, settings);
-  const auto whole =
-      detail::build_spectrum_grid<T, float>(v, v.data.data(), kernel, settings, 1, o);
+  SpectrumOptions one = o;
+  one.threads = 1;
+  const detail::TransformPlan plan(v.geometry(), one);
+  const Kernel& kernel = plan.kernel;
+  const auto whole = detail::build_spectrum_grid<T, float>(plan, v.data.data(), one);
   const long Mz = whole->padded[2], W = kernel.width();
   double terms = 0;  // the bound of a sample's terms
   for (std::size_t i = 0; i < whole->data.size(); ++i)
@@ -80,13 +81,12 @@ void check_case(Rng& r, const Volume& v, const SpectrumOptions& o, long c) {
       po.lighting.light = r.direction();
       po.lighting.ambient = r.uniform(0, 1);
     }
-    const detail::SliceGrid s =
-        detail::fourier_view_slice(*whole, kernel, v.geometry(), view, po, settings.period, 0);
+    const detail::SliceGrid s = detail::fourier_view_slice(plan, *whole, view, po, 0);
     const std::size_t count = static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1);
     std::vector<std::complex<T>> expected(count), sum(count), part(count);
-    detail::resample_view_slice(*whole, kernel, s, 1, expected.data());
+    detail::resample_view_slice(plan, *whole, s, expected.data());
     for (const auto& g : slabs) {
-      detail::resample_view_slice(*g, kernel, s, 1, part.data());
+      detail::resample_view_slice(plan, *g, s, part.data());
       for (std::size_t i = 0; i < count; ++i) sum[i] += part[i];
     }
     double peak = 0, worst = 0;

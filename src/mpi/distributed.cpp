@@ -260,9 +260,11 @@ void exchange_ghost_planes(MPI_Comm comm, SpectrumGrid<T>& G, const Partition& P
 
 template <typename T>
 std::unique_ptr<SpectrumGrid<T>> build_slab(MPI_Comm comm, const VolumeSlab& slab,
-                                            const Kernel& kernel, const Settings& settings,
-                                            const Partition& P, int threads,
+                                            const detail::TransformPlan& plan, const Partition& P,
                                             const SpectrumOptions& options) {
+  const Settings& settings = plan.settings;
+  const Kernel& kernel = plan.kernel;
+  const int threads = plan.threads;
   auto grid = std::make_unique<SpectrumGrid<T>>();
   auto& G = *grid;
   for (int a = 0; a < 3; ++a) {
@@ -286,10 +288,10 @@ std::unique_ptr<SpectrumGrid<T>> build_slab(MPI_Comm comm, const VolumeSlab& sla
     G.data = detail::HugeArray<std::complex<T>>(std::max<std::size_t>(1, P.elements()));
   });
   T* real = reinterpret_cast<T*>(G.data.data());
-  std::optional<detail::Plan<T>> plan;
+  std::optional<detail::Plan<T>> transform;
   collective(comm, [&] {
-    plan.emplace("the distributed 3-D transform",
-                 [&] { return FftwMpi<T>::r2c(G.padded[2], My, Mx, real, comm); });
+    transform.emplace("the distributed 3-D transform",
+                      [&] { return FftwMpi<T>::r2c(G.padded[2], My, Mx, real, comm); });
   });
   report("premultiply", 0);
   parallel_for(static_cast<std::int64_t>(P.elements()), threads,
@@ -299,9 +301,9 @@ std::unique_ptr<SpectrumGrid<T>> build_slab(MPI_Comm comm, const VolumeSlab& sla
   detail::premultiply<T, float>(
       slab.geometry, slab.data.data(), kernel, G.padded, G.centre, threads,
       [&](long y, long z) { return real + ((z - G.z_first) * My + y) * 2 * half; },
-      options.premultiply, static_cast<long>(slab.z_first), static_cast<long>(slab.z_count));
+      plan.premultiply, static_cast<long>(slab.z_first), static_cast<long>(slab.z_count));
   report("transform", 0.1);
-  plan->execute(threads);
+  transform->execute(threads);
   report("transform", 0.9);
 
   // Rows into the grid's layout (ghost columns either side, the tail zero), last row first so
@@ -390,17 +392,11 @@ void collective(MPI_Comm comm, const std::function<void()>& f) {
 struct DistributedSpectrum::Impl {
   MPI_Comm comm;
   int rank = 0, ranks = 1;
-  VolumeGeometry geometry;
-  Settings settings;
-  Kernel kernel;
-  int threads = 1;
-  std::size_t memory_limit = 0;
-  double tolerance = 1e-3;  // Quadrature::gauss: the views' rules are made for it
+  detail::TransformPlan plan;  // the whole volume's (every rank the same)
   std::size_t max_bytes = 0;
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>> grid;
   mutable double sent = 0;
   mutable std::size_t views = 0;
-  bool tolerance_asked = false;  // Quadrature::lattice: a tolerance it does not bound
 };
 
 SlabPlanes DistributedSpectrum::planes(MPI_Comm comm, std::array<std::int64_t, 3> size,
@@ -425,8 +421,7 @@ double DistributedSpectrum::estimate_bytes(MPI_Comm comm, std::array<std::int64_
 
 DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
                                          const SpectrumOptions& options) {
-  Settings settings;
-  std::optional<Kernel> kernel;
+  std::optional<detail::TransformPlan> plan;
   std::optional<Partition> part;
   // The request and the slab's memory, on every rank, before anything is allocated
   collective(comm, [&] {
@@ -436,8 +431,9 @@ DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
       throw Error("the volume slab's data length does not match its planes");
     if (options.transform == Transform::hartley)
       throw UsageError("the distributed spectrum is a Fourier spectrum; not --transform hartley");
-    kernel = detail::resolve_kernel(options, settings);
+    plan.emplace(slab.geometry, options);
   });
+  const Settings& settings = plan->settings;
   collective(comm, [&] {
     part = partition_for(comm, slab.geometry.size, settings);
     const SlabPlanes want = planes(comm, slab.geometry.size, options);
@@ -460,27 +456,13 @@ DistributedSpectrum::DistributedSpectrum(MPI_Comm comm, const VolumeSlab& slab,
   MPI_Comm own;
   MPI_Comm_dup(comm, &own);
   comm = own;
-  impl_ = std::unique_ptr<Impl>(new Impl{comm,
-                                         rank_of(comm),
-                                         size_of(comm),
-                                         slab.geometry,
-                                         settings,
-                                         *kernel,
-                                         options.threads > 0 ? options.threads : hardware_threads(),
-                                         options.memory_limit,
-                                         detail::quadrature_tolerance(options),
-                                         0,
-                                         {},
-                                         0,
-                                         0,
-                                         detail::tolerance_asked(options)});
+  impl_ = std::unique_ptr<Impl>(
+      new Impl{comm, rank_of(comm), size_of(comm), std::move(*plan), 0, {}, 0, 0});
   try {
     if (settings.precision == Precision::single)
-      impl_->grid =
-          build_slab<float>(comm, slab, *kernel, settings, *part, impl_->threads, options);
+      impl_->grid = build_slab<float>(comm, slab, impl_->plan, *part, options);
     else
-      impl_->grid =
-          build_slab<double>(comm, slab, *kernel, settings, *part, impl_->threads, options);
+      impl_->grid = build_slab<double>(comm, slab, impl_->plan, *part, options);
   } catch (...) {
     MPI_Comm_free(&impl_->comm);  // (every rank: the build's errors are collective)
     throw;
@@ -501,7 +483,7 @@ namespace {
 // (0 where none can; a rank that cannot tell, available_memory() 0, does not count).
 std::size_t agreed_limit(const DistributedSpectrum::Impl& I, const ProjectOptions& options) {
   if (options.memory_limit) return options.memory_limit;
-  if (I.memory_limit) return I.memory_limit;
+  if (I.plan.memory_limit) return I.plan.memory_limit;
   constexpr unsigned long unknown = std::numeric_limits<unsigned long>::max();
   unsigned long available = available_memory();
   if (available == 0) available = unknown;
@@ -553,17 +535,14 @@ template <typename T>
 void start_view(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, const View& view,
                 const ProjectOptions& options, std::size_t limit, bool nonblocking,
                 detail::Workspace<T>* work, ViewPart<T>& part) {
-  const bool gauss = I.settings.quadrature == Quadrature::gauss;
+  const bool gauss = I.plan.settings.quadrature == Quadrature::gauss;
   part.work = gauss ? nullptr : work;
   collective(I.comm, [&] {
     if (gauss) {
-      detail::view_values(G, I.kernel, I.geometry, view, options,
-                          detail::quadrature_budget(I.tolerance, sizeof(T) == 4), I.threads, limit,
-                          part.nodes, part.values);
+      detail::view_values(I.plan, G, view, options, limit, part.nodes, part.values);
       return;
     }
-    part.s = detail::fourier_view_slice(G, I.kernel, I.geometry, view, options, I.settings.period,
-                                        limit);
+    part.s = detail::fourier_view_slice(I.plan, G, view, options, limit);
     const std::size_t count = part.count(),
                       plane = I.rank == 0 ? static_cast<std::size_t>(part.s.L2) * part.s.L1 : 0;
     if (nonblocking)  // two views' slices at once
@@ -571,7 +550,7 @@ void start_view(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G, co
                                    limit, "two views' slices (pipelined)");
     work->reserve(count, plane);
   });
-  if (!gauss) detail::resample_view_slice(G, I.kernel, part.s, I.threads, work->slice.data());
+  if (!gauss) detail::resample_view_slice(I.plan, G, part.s, work->slice.data());
   part.requests = start_reduce(I.comm, part.data(), part.count(), nonblocking);
 }
 
@@ -590,17 +569,16 @@ Image finish_view(const DistributedSpectrum::Impl& I, const View& view, ViewPart
     if (I.rank != 0) return;
     if (part.work) {
       img = detail::finish_view(view, part.s, part.work->slice.data(), part.work->plane.data(),
-                                I.threads, &st);
-      st.tolerance_met = !I.tolerance_asked;
+                                I.plan.threads, &st);
+      st.tolerance_met = !I.plan.tolerance_asked;
       return;
     }
     require_memory(
-        static_cast<double>(view.width) * view.height * sizeof(float), I.memory_limit,
+        static_cast<double>(view.width) * view.height * sizeof(float), I.plan.memory_limit,
         "the " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
     img = Image(view.width, view.height, view.pixel_spacing);
-    detail::image_from_values(part.nodes, view,
-                              detail::quadrature_budget(I.tolerance, sizeof(T) == 4),
-                              part.values.data(), I.threads, img.pixels.data());
+    detail::image_from_values(part.nodes, view, detail::quadrature_budget<T>(I.plan),
+                              part.values.data(), I.plan.threads, img.pixels.data());
     st.nodes = part.nodes.size();
   });
   MPI_Bcast(&st, sizeof st, MPI_BYTE, 0, I.comm);
@@ -629,7 +607,7 @@ void project_batch(const DistributedSpectrum::Impl& I, const SpectrumGrid<T>& G,
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is not offered on a distributed spectrum");
   std::size_t limit = agreed_limit(I, options);
-  if (pipelined && I.settings.quadrature == Quadrature::gauss && limit) limit /= 2;
+  if (pipelined && I.plan.settings.quadrature == Quadrature::gauss && limit) limit /= 2;
   const auto w0 = G.workspaces.take(), w1 = G.workspaces.take();
   detail::Workspace<T>* work[2] = {w0.operator->(), w1.operator->()};
   ViewPart<T> parts[2];
@@ -689,13 +667,13 @@ int DistributedSpectrum::ranks() const {
   return impl_->ranks;
 }
 const VolumeGeometry& DistributedSpectrum::geometry() const {
-  return impl_->geometry;
+  return impl_->plan.geometry;
 }
 const Settings& DistributedSpectrum::settings() const {
-  return impl_->settings;
+  return impl_->plan.settings;
 }
 const Kernel& DistributedSpectrum::kernel() const {
-  return impl_->kernel;
+  return impl_->plan.kernel;
 }
 std::array<std::int64_t, 3> DistributedSpectrum::padded_size() const {
   return std::visit(

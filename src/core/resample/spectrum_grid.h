@@ -22,6 +22,7 @@
 #include "fvr/settings.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
+#include "resample/transform_plan.h"
 #include "util/fft.h"
 
 namespace fvr::detail {
@@ -205,9 +206,6 @@ template <typename T>
 void layout_grid(SpectrumGrid<T>& grid, const std::array<std::int64_t, 3>& size,
                  const Settings& settings);
 
-// The settings and kernel of spectrum options (Spectrum, Backprojection, Projector).
-Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings);
-
 // Fills the Hermitian ghost columns from the stored samples: G(m) = conj G(-m).
 template <typename T>
 void fill_ghosts(SpectrumGrid<T>& grid, int threads);
@@ -216,59 +214,15 @@ void fill_ghosts(SpectrumGrid<T>& grid, int threads);
 std::array<std::vector<std::complex<double>>, 3> centre_ramps(const std::array<long, 3>& padded,
                                                               const std::array<long, 3>& centre);
 
-// The spectrum grid of voxels `data` (a volume of geometry `geom`, x fastest): zero-padded,
-// premultiplied, transformed, phase-centred, ghost columns filled.
+// The spectrum grid of the plan's volume from voxels `data` (x fastest): zero-padded,
+// premultiplied, transformed, phase-centred, ghost columns filled; the options' progress and
+// plan measurement (spectrum.cpp).
 template <typename T, typename S>
-std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid(const VolumeGeometry& geom, const S* data,
-                                                     const Kernel& kernel, const Settings& settings,
-                                                     int threads, const SpectrumOptions& options);
+std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid(const TransformPlan& plan, const S* data,
+                                                     const SpectrumOptions& options);
 
-// One view at a fixed period factor, no statistics, the crop written to `pixels` (W x H, row 0
-// at the top) in the pixels' own type: the linear map of Projector (slice.cpp).
-template <typename T, typename Out>
-void project_linear(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                    const View& view, double period_factor, int threads, std::size_t memory_limit,
-                    Out* pixels);
-
-// Options that set the kernel, padding, period or premultiplication themselves rather than
-// through a tolerance.
-bool explicit_settings(const SpectrumOptions& options);
-// Whether the options ask for a tolerance: one given, or the default's (not explicit settings).
-inline bool tolerance_asked(const SpectrumOptions& options) {
-  return options.tolerance > 0 || !explicit_settings(options);
-}
-
-// Builds the Hartley grid (hartley.cpp).
+// The Hartley grid of the plan's volume (hartley.cpp).
 template <typename T, typename S>
-std::unique_ptr<HartleyGrid<T>> build_hartley(const VolumeGeometry& vol, const S* data,
-                                              const Kernel& kernel,
-                                              const std::array<long, 3>& padded, int threads,
-                                              bool premultiply_on);
-
-template <typename T>
-Image project_view(const HartleyGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, double period_factor,
-                   int threads, std::size_t memory_limit, ProjectStats* stats);
-
-template <typename T>
-std::complex<double> transform_at(const HartleyGrid<T>& grid, const Kernel& kernel,
-                                  const VolumeGeometry& geom, Vec3 eta);
-
-// The Fourier half spectrum's values at n index frequencies kappa (any sign) from a Hartley
-// grid's, as the Fourier grid would interpolate them (the Gauss rule's nodes, hartley.cpp).
-template <typename T>
-void hartley_nodes(const HartleyGrid<T>& grid, const Kernel& kernel, const Vec3* kappa,
-                   std::size_t n, int threads, std::complex<T>* out);
-
-// Renders one view from a spectrum grid (slice.cpp).
-template <typename T>
-Image project_view(const SpectrumGrid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, double period_factor,
-                   int threads, std::size_t memory_limit, ProjectStats* stats);
-
-// The volume's continuous Fourier transform at world frequency eta (slice.cpp).
-template <typename T>
-std::complex<double> transform_at(const SpectrumGrid<T>& grid, const Kernel& kernel,
-                                  const VolumeGeometry& geom, Vec3 eta);
+std::unique_ptr<HartleyGrid<T>> build_hartley(const TransformPlan& plan, const S* data);
 
 }  // namespace fvr::detail

@@ -38,14 +38,10 @@ void check_grid(const VolumeGeometry& g) {
 }
 
 template <typename T>
-AdjointGrid<T>::AdjointGrid(const VolumeGeometry& g, const Settings& s, const Kernel& k,
-                            int threads_, std::size_t limit, bool premultiply_)
-    : geom(g),
-      settings(s),
-      kernel(k),
-      threads(threads_),
-      memory_limit(limit),
-      premultiply(premultiply_) {
+AdjointGrid<T>::AdjointGrid(const TransformPlan& p) : plan(p) {
+  const VolumeGeometry& g = plan.geometry;
+  const Settings& s = plan.settings;
+  const std::size_t limit = plan.memory_limit;
   // the spectrum, then the volume it is finished into
   require_memory(Spectrum::estimate_bytes(g.size, s) + 8.0 * static_cast<double>(g.voxel_count()),
                  limit,
@@ -53,15 +49,15 @@ AdjointGrid<T>::AdjointGrid(const VolumeGeometry& g, const Settings& s, const Ke
                      "x" + std::to_string(g.size[1]) + "x" + std::to_string(g.size[2]) + " grid");
   layout_grid(grid, g.size, s);
   const long Mz = grid.padded[2], per_z = grid.padded[1] * grid.row;
-  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+  parallel_for(Mz, plan.threads, [&](std::int64_t z0, std::int64_t z1) {
     std::fill(grid.data.data() + z0 * per_z, grid.data.data() + z1 * per_z, std::complex<T>(0));
   });
 }
 
 template <typename T>
 SliceGrid AdjointGrid<T>::slice(const View& view) const {
-  return view_slice(geom, grid.centre, view, ProjectOptions{}, settings.period, memory_limit,
-                    [](const std::array<int, 2>& L) {
+  return view_slice(plan.geometry, grid.centre, view, ProjectOptions{}, plan.settings.period,
+                    plan.memory_limit, [](const std::array<int, 2>& L) {
                       const double half = (L[0] / 2 + 1.0) * L[1] * sizeof(std::complex<T>);
                       const double plane = static_cast<double>(L[0]) * L[1] * sizeof(T);
                       // the half slice, the real plane and the samples' list
@@ -80,8 +76,7 @@ void AdjointGrid<T>::image_spectrum(const SliceGrid& s, const View& view, const 
     for (int a = 0; a < view.width; ++a)
       plane[b * L1 + a] = static_cast<T>(pixels[static_cast<std::size_t>(b) * view.width + a]);
   half = FftwArray<std::complex<T>>(L2 * (L1 / 2 + 1));
-  const auto plan = fft_plan<T>(FftKind::r2c_2d, s.L2, s.L1);
-  plan->execute_r2c(plane.data(), half.data(), threads);
+  fft_plan<T>(FftKind::r2c_2d, s.L2, s.L1)->execute_r2c(plane.data(), half.data(), plan.threads);
 }
 
 template <typename T>
@@ -89,27 +84,27 @@ void AdjointGrid<T>::spread_all(const std::vector<SliceSample>& samples,
                                 const std::vector<std::complex<T>>& values, SpectrumGrid<T>* second,
                                 const std::vector<T>* density) {
   const long Mz = grid.padded[2];
-  const int chunks = std::max(1, std::min<int>(threads, static_cast<int>(Mz)));
-  parallel_for(chunks, threads, [&](std::int64_t c0, std::int64_t c1) {
+  const int chunks = std::max(1, std::min<int>(plan.threads, static_cast<int>(Mz)));
+  parallel_for(chunks, plan.threads, [&](std::int64_t c0, std::int64_t c1) {
     for (std::int64_t c = c0; c < c1; ++c)
-      spread(grid, kernel, samples, values.data(), Mz * c / chunks, Mz * (c + 1) / chunks, second,
-             density ? density->data() : nullptr);
+      spread(grid, plan.kernel, samples, values.data(), Mz * c / chunks, Mz * (c + 1) / chunks,
+             second, density ? density->data() : nullptr);
   });
 }
 
 template <typename T>
 template <typename S>
 void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
-  if (settings.quadrature == Quadrature::gauss) {
+  if (plan.settings.quadrature == Quadrature::gauss) {
     // The transpose of quadrature_image on the same nodes
-    const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
+    const QuadratureBudget budget = quadrature_budget(plan.tolerance, sizeof(T) == 4);
     ViewNodes nodes;
-    view_nodes(geom, grid.centre, view, ProjectOptions{}, budget,
+    view_nodes(plan.geometry, grid.centre, view, ProjectOptions{}, budget,
                sizeof(std::complex<T>) + sizeof(SliceSample),
-               ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
-               memory_limit, threads, nodes);
+               ImageTransform<T>::bytes(view.width, view.height, budget.image, plan.threads),
+               plan.memory_limit, plan.threads, nodes);
     std::vector<std::complex<T>> values;
-    quadrature_adjoint<T>(nodes, view, budget, pixels, threads, values);
+    quadrature_adjoint<T>(nodes, view, budget, pixels, plan.threads, values);
     std::vector<SliceSample> samples(nodes.size());
     for (std::size_t i = 0; i < samples.size(); ++i) {
       const bool mirrored = nodes.kappa[i].x < 0;
@@ -122,7 +117,7 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
   const SliceGrid s = slice(view);
   FftwArray<std::complex<T>> half;
   image_spectrum(s, view, pixels, half);
-  const std::vector<SliceSample> samples = slice_sample_list(s, threads);
+  const std::vector<SliceSample> samples = slice_sample_list(s, plan.threads);
   std::vector<std::complex<T>> values(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const SliceSample& q = samples[i];
@@ -137,7 +132,7 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
 template <typename T>
 template <typename Out>
 void AdjointGrid<T>::finish(Out* out, bool adjoint, bool fold) {
-  if (fold) fold_ghosts(grid, threads);
+  if (fold) fold_ghosts(grid, plan.threads);
   const long Mx = grid.padded[0], My = grid.padded[1], Mz = grid.padded[2];
   // Undo the centring phase. The complex-to-real transform counts the columns 0 < m_x < M_x/2
   // twice (m_x and -m_x) and takes the Hermitian part of the columns 0 and M_x/2: the adjoint
@@ -145,7 +140,7 @@ void AdjointGrid<T>::finish(Out* out, bool adjoint, bool fold) {
   // columns 0 and M_x/2 hold only the samples spread there from kappa_x >= 0 (their mirrors
   // went to -m) doubles the latter.
   const auto ramp = centre_ramps(grid.padded, grid.centre);
-  parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
+  parallel_for(Mz, plan.threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
       for (long y = 0; y < My; ++y) {
         const std::complex<double> ryz = std::conj(ramp[1][y] * ramp[2][z]);
@@ -162,23 +157,23 @@ void AdjointGrid<T>::finish(Out* out, bool adjoint, bool fold) {
     const int embed_cplx[3] = {n[0], n[1], static_cast<int>(grid.row)};
     const int embed_real[3] = {n[0], n[1], static_cast<int>(2 * grid.row)};
     T* real = reinterpret_cast<T*>(grid.at(0, 0, 0));
-    const Plan<T> plan("the 3-D transform", [&] {
+    const Plan<T> transform("the 3-D transform", [&] {
       return Fftw<T>::c2r_3d_inplace(n, embed_cplx, embed_real, grid.at(0, 0, 0), real);
     });
-    plan.execute(threads);
+    transform.execute(plan.threads);
   }
-  // Crop and premultiply (the spatial response on the same voxel positions as the forward)
+  // Crop and plan.premultiply (the spatial response on the same voxel positions as the forward)
   std::array<std::vector<double>, 3> inv;
   for (int a = 0; a < 3; ++a) {
-    inv[a].resize(geom.size[a]);
-    for (long i = 0; i < geom.size[a]; ++i)
+    inv[a].resize(plan.geometry.size[a]);
+    for (long i = 0; i < plan.geometry.size[a]; ++i)
       inv[a][i] =
-          premultiply
-              ? 1.0 / kernel.spatial(static_cast<double>(i - grid.centre[a]) / grid.padded[a])
-              : 1.0 / kernel.spatial(0);
+          plan.premultiply
+              ? 1.0 / plan.kernel.spatial(static_cast<double>(i - grid.centre[a]) / grid.padded[a])
+              : 1.0 / plan.kernel.spatial(0);
   }
-  const long nx = geom.size[0], ny = geom.size[1];
-  parallel_for(geom.size[2], threads, [&](std::int64_t z0, std::int64_t z1) {
+  const long nx = plan.geometry.size[0], ny = plan.geometry.size[1];
+  parallel_for(plan.geometry.size[2], plan.threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
       for (long y = 0; y < ny; ++y) {
         const T* src = reinterpret_cast<const T*>(grid.at(0, y, z));
@@ -221,19 +216,13 @@ Backprojection::Backprojection(const VolumeGeometry& grid, const SpectrumOptions
   detail::check_grid(grid);
   if (options.transform != Transform::fourier)
     throw UsageError("back-projection works on the Fourier spectrum only");
-  Settings settings;
-  const Kernel kernel = detail::resolve_kernel(options, settings);
-  const int threads = options.threads > 0 ? options.threads : hardware_threads();
-  VolumeGeometry g = grid;
-  impl_->geometry = g;
-  impl_->settings = settings;
-  if (settings.precision == Precision::single)
-    impl_->grid = std::make_unique<detail::AdjointGrid<float>>(
-        g, settings, kernel, threads, options.memory_limit, options.premultiply);
+  const detail::TransformPlan plan(grid, options);
+  impl_->geometry = grid;
+  impl_->settings = plan.settings;
+  if (plan.single())
+    impl_->grid = std::make_unique<detail::AdjointGrid<float>>(plan);
   else
-    impl_->grid = std::make_unique<detail::AdjointGrid<double>>(
-        g, settings, kernel, threads, options.memory_limit, options.premultiply);
-  std::visit([&](auto& a) { a->tolerance = detail::quadrature_tolerance(options); }, impl_->grid);
+    impl_->grid = std::make_unique<detail::AdjointGrid<double>>(plan);
 }
 
 Backprojection::~Backprojection() = default;

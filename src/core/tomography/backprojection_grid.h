@@ -24,8 +24,7 @@ void check_grid(const VolumeGeometry& grid);
 template <typename T>
 struct AdjointGrid {
   // Checks the memory (throwing before allocating), lays out and zeroes the half spectrum.
-  AdjointGrid(const VolumeGeometry& geom, const Settings& settings, const Kernel& kernel,
-              int threads, std::size_t memory_limit, bool premultiply);
+  explicit AdjointGrid(const TransformPlan& plan);
 
   // The slice of a view at the settings' fixed period (checked and costed first).
   SliceGrid slice(const View& view) const;
@@ -49,15 +48,8 @@ struct AdjointGrid {
   template <typename Out>
   void finish(Out* out, bool adjoint, bool fold = true);
 
-  VolumeGeometry geom;
-  Settings settings;
-  Kernel kernel;
-  int threads;
-  std::size_t memory_limit;
-  bool premultiply;
+  TransformPlan plan;  // the grid's geometry, settings, kernel, threads, limit and tolerance
   double output_scale = 1;
-  // Settings::quadrature gauss: the tolerance its views' rules are made for (the forward's)
-  double tolerance = 1e-3;
   SpectrumGrid<T> grid;
 };
 

@@ -9,16 +9,14 @@
 #include "fvr/threads.h"
 #include "tomography/backprojection_grid.h"
 #include "view/quadrature/quadrature_view.h"
+#include "view/view_slice.h"
 
 namespace fvr {
 
 struct Projector::Impl {
-  VolumeGeometry geometry;
+  detail::TransformPlan plan;
   std::vector<View> views;
   SpectrumOptions options;
-  Settings settings;
-  Kernel kernel;
-  int threads;
   std::vector<std::size_t> offsets;  // views.size() + 1
 };
 
@@ -27,8 +25,7 @@ Projector::Projector(const VolumeGeometry& grid, std::vector<View> views,
   detail::check_grid(grid);
   if (options.transform != Transform::fourier)
     throw UsageError("the projector works on the Fourier spectrum only");
-  Settings settings;
-  Kernel kernel = detail::resolve_kernel(options, settings);
+  detail::TransformPlan plan(grid, options);
   std::vector<std::size_t> offsets{0};
   for (const View& v : views) {
     if (v.width <= 0 || v.height <= 0) throw UsageError("image size must be at least 1x1");
@@ -36,9 +33,8 @@ Projector::Projector(const VolumeGeometry& grid, std::vector<View> views,
   }
   SpectrumOptions opt = options;
   opt.progress = nullptr;
-  const int threads = options.threads > 0 ? options.threads : hardware_threads();
-  impl_ = std::make_unique<Impl>(Impl{grid, std::move(views), std::move(opt), settings,
-                                      std::move(kernel), threads, std::move(offsets)});
+  impl_ = std::make_unique<Impl>(
+      Impl{std::move(plan), std::move(views), std::move(opt), std::move(offsets)});
 }
 
 Projector::~Projector() = default;
@@ -46,7 +42,7 @@ Projector::Projector(Projector&&) noexcept = default;
 Projector& Projector::operator=(Projector&&) noexcept = default;
 
 std::size_t Projector::volume_size() const {
-  return static_cast<std::size_t>(impl_->geometry.voxel_count());
+  return static_cast<std::size_t>(impl_->plan.geometry.voxel_count());
 }
 std::size_t Projector::stack_size() const {
   return impl_->offsets.back();
@@ -55,13 +51,13 @@ std::size_t Projector::offset(std::size_t view) const {
   return impl_->offsets.at(view);
 }
 const VolumeGeometry& Projector::geometry() const {
-  return impl_->geometry;
+  return impl_->plan.geometry;
 }
 const std::vector<View>& Projector::views() const {
   return impl_->views;
 }
 const Settings& Projector::settings() const {
-  return impl_->settings;
+  return impl_->plan.settings;
 }
 
 namespace {
@@ -76,26 +72,21 @@ void check_finite(const S* data, std::size_t n, const char* what) {
 
 template <typename T, typename S>
 void forward_in(const Projector::Impl& p, const S* volume, S* stack) {
-  require_memory(Spectrum::estimate_bytes(p.geometry.size, p.settings), p.options.memory_limit,
-                 "the " + to_string(p.settings.precision) + " spectrum");
-  const auto grid = detail::build_spectrum_grid<T, S>(p.geometry, volume, p.kernel, p.settings,
-                                                      p.threads, p.options);
+  const detail::TransformPlan& plan = p.plan;
+  require_memory(Spectrum::estimate_bytes(plan.geometry.size, plan.settings), plan.memory_limit,
+                 "the " + to_string(plan.settings.precision) + " spectrum");
+  const auto grid = detail::build_spectrum_grid<T, S>(plan, volume, p.options);
   for (std::size_t i = 0; i < p.views.size(); ++i) {
-    if (p.settings.quadrature == Quadrature::gauss)
-      detail::quadrature_image(*grid, p.kernel, p.geometry, p.views[i], ProjectOptions{},
-                               detail::quadrature_tolerance(p.options), p.threads,
-                               p.options.memory_limit, stack + p.offsets[i]);
+    if (plan.settings.quadrature == Quadrature::gauss)
+      detail::quadrature_image(plan, *grid, p.views[i], ProjectOptions{}, stack + p.offsets[i]);
     else
-      detail::project_linear<T, S>(*grid, p.kernel, p.geometry, p.views[i], p.settings.period,
-                                   p.threads, p.options.memory_limit, stack + p.offsets[i]);
+      detail::project_linear<T, S>(plan, *grid, p.views[i], stack + p.offsets[i]);
   }
 }
 
 template <typename T, typename S>
 void adjoint_in(const Projector::Impl& p, const S* stack, S* volume) {
-  detail::AdjointGrid<T> grid(p.geometry, p.settings, p.kernel, p.threads, p.options.memory_limit,
-                              p.options.premultiply);
-  grid.tolerance = detail::quadrature_tolerance(p.options);
+  detail::AdjointGrid<T> grid(p.plan);
   for (std::size_t i = 0; i < p.views.size(); ++i)
     grid.add_adjoint(p.views[i], stack + p.offsets[i]);
   grid.finish(volume, true);
@@ -103,8 +94,8 @@ void adjoint_in(const Projector::Impl& p, const S* stack, S* volume) {
 
 template <typename S>
 void forward_any(const Projector::Impl& p, const S* volume, S* stack) {
-  check_finite(volume, static_cast<std::size_t>(p.geometry.voxel_count()), "volume");
-  if (p.settings.precision == Precision::single)
+  check_finite(volume, static_cast<std::size_t>(p.plan.geometry.voxel_count()), "volume");
+  if (p.plan.single())
     forward_in<float>(p, volume, stack);
   else
     forward_in<double>(p, volume, stack);
@@ -113,7 +104,7 @@ void forward_any(const Projector::Impl& p, const S* volume, S* stack) {
 template <typename S>
 void adjoint_any(const Projector::Impl& p, const S* stack, S* volume) {
   check_finite(stack, p.offsets.back(), "stack");
-  if (p.settings.precision == Precision::single)
+  if (p.plan.single())
     adjoint_in<float>(p, stack, volume);
   else
     adjoint_in<double>(p, stack, volume);

@@ -115,17 +115,18 @@ std::vector<double> plane_density(const detail::SliceGrid& s, const View& v,
 // interpolation at the samples, S its taps' sum, K^(0) its integral) make the gridded density
 // uniform where the planes crowd within a kernel's width (near the origin, a common axis).
 template <typename T>
-void direct_fourier(const VolumeGeometry& geom, const std::vector<View>& views,
-                    const std::vector<Image>& images, const Settings& settings,
-                    const Kernel& kernel, int threads, std::size_t limit, float* out) {
+void direct_fourier(const detail::TransformPlan& plan, const std::vector<View>& views,
+                    const std::vector<Image>& images, float* out) {
+  const VolumeGeometry& geom = plan.geometry;
+  const Kernel& kernel = plan.kernel;
+  const int threads = plan.threads;
   using C = std::complex<T>;
   std::vector<double> thickness(views.size());
   for (std::size_t u = 0; u < views.size(); ++u)
     thickness[u] = 2 * geom.projected_half_extent(views[u].direction) * kSlabFactor;
   // The grid the weights are gridded on, and the one the data is
-  auto density =
-      std::make_unique<detail::AdjointGrid<T>>(geom, settings, kernel, threads, limit, true);
-  detail::AdjointGrid<T> acc(geom, settings, kernel, threads, limit, true);
+  auto density = std::make_unique<detail::AdjointGrid<T>>(plan);
+  detail::AdjointGrid<T> acc(plan);
   double cells = 1;  // grid cells per unit of index frequency cubed
   for (int a = 0; a < 3; ++a) cells *= static_cast<double>(acc.grid.padded[a]);
   // The first weights: a sample's cell over the planes' density there, in grid units
@@ -296,22 +297,22 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   ReconstructionReport local;
   ReconstructionReport& rep = report ? *report : local;
   rep = ReconstructionReport{};
-  Settings settings;
-  const Kernel kernel = detail::resolve_kernel(opt.spectrum, settings);
-  // The direct Fourier pass: unless a kernel or tolerance was asked for, Kaiser-Bessel of
-  // width 3 (the density of the planes, not the kernel, limits its error: 3.9e-3 against
-  // 5.2e-3 with width 5 on 64^3 blobs from 180 views, and 125 / 27 times the taps)
-  Settings fourier_settings = settings;
-  Kernel fourier_kernel = kernel;
+  const detail::TransformPlan plan(grid, opt.spectrum);
+  const Settings& settings = plan.settings;
+  // The direct Fourier pass, premultiplied always: unless a kernel or tolerance was asked for,
+  // Kaiser-Bessel of width 3 (the density of the planes, not the kernel, limits its error:
+  // bench/results/design-choices.txt)
+  SpectrumOptions fourier_options = opt.spectrum;
+  fourier_options.premultiply = true;
   const SpectrumOptions& so = opt.spectrum;
   if (!so.kernel && so.kernel_width == 0 && so.tolerance == 0 && !so.custom_kernel) {
-    SpectrumOptions narrow = so;
-    narrow.kernel = KernelType::kaiser_bessel;
-    narrow.kernel_width = kFourierWidth;
-    fourier_kernel = detail::resolve_kernel(narrow, fourier_settings);
+    fourier_options.kernel = KernelType::kaiser_bessel;
+    fourier_options.kernel_width = kFourierWidth;
   }
+  const detail::TransformPlan fourier(grid, fourier_options);
+  const Settings& fourier_settings = fourier.settings;
   rep.settings = opt.method == ReconstructionMethod::fourier ? fourier_settings : settings;
-  const int threads = opt.spectrum.threads > 0 ? opt.spectrum.threads : hardware_threads();
+  const int threads = plan.threads;
   // The plane-by-plane path where the views separate
   std::optional<detail::TiltAxis> tilt;
   if (opt.gridding == FourierGridding::automatic) tilt = detail::find_tilt_axis(grid, views);
@@ -346,20 +347,16 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   Volume out(grid.size, grid.spacing, grid.origin, grid.direction);
   const auto fourier_into = [&](float* volume) {
     if (tilt) {
-      if (fourier_settings.precision == Precision::single)
-        detail::tilt_series_fourier<float>(grid, views, images, *tilt, fourier_settings,
-                                           fourier_kernel, kSlabFactor, kPlaneRefinements, threads,
-                                           volume);
+      if (fourier.single())
+        detail::tilt_series_fourier<float>(fourier, views, images, *tilt, kSlabFactor,
+                                           kPlaneRefinements, volume);
       else
-        detail::tilt_series_fourier<double>(grid, views, images, *tilt, fourier_settings,
-                                            fourier_kernel, kSlabFactor, kPlaneRefinements, threads,
-                                            volume);
-    } else if (fourier_settings.precision == Precision::single)
-      direct_fourier<float>(grid, views, images, fourier_settings, fourier_kernel, threads,
-                            opt.spectrum.memory_limit, volume);
+        detail::tilt_series_fourier<double>(fourier, views, images, *tilt, kSlabFactor,
+                                            kPlaneRefinements, volume);
+    } else if (fourier.single())
+      direct_fourier<float>(fourier, views, images, volume);
     else
-      direct_fourier<double>(grid, views, images, fourier_settings, fourier_kernel, threads,
-                             opt.spectrum.memory_limit, volume);
+      direct_fourier<double>(fourier, views, images, volume);
   };
   if (opt.method == ReconstructionMethod::fourier) {
     fourier_into(out.data.data());

@@ -26,6 +26,7 @@
 #include "resample/taps.h"
 #include "resample/width_dispatch.h"
 #include "util/fft_plans.h"
+#include "util/instantiate.h"
 #include "view/slice_geometry.h"
 
 namespace fvr::detail {
@@ -309,10 +310,13 @@ double tilt_series_bytes(const VolumeGeometry& g, const std::vector<View>& views
 }
 
 template <typename T>
-void tilt_series_fourier(const VolumeGeometry& g, const std::vector<View>& views,
-                         const std::vector<Image>& images, const TiltAxis& tilt,
-                         const Settings& settings, const Kernel& kernel, double slab_factor,
-                         int refinements, int threads, float* out) {
+void tilt_series_fourier(const TransformPlan& plan, const std::vector<View>& views,
+                         const std::vector<Image>& images, const TiltAxis& tilt, double slab_factor,
+                         int refinements, float* out) {
+  const VolumeGeometry& g = plan.geometry;
+  const Settings& settings = plan.settings;
+  const Kernel& kernel = plan.kernel;
+  const int threads = plan.threads;
   using C = std::complex<T>;
   const PlaneGrid p = plane_grid(g, tilt, settings);
   std::vector<LineGeometry> lines;
@@ -386,11 +390,11 @@ void tilt_series_fourier(const VolumeGeometry& g, const std::vector<View>& views
   });
 }
 
-template void tilt_series_fourier<float>(const VolumeGeometry&, const std::vector<View>&,
-                                         const std::vector<Image>&, const TiltAxis&,
-                                         const Settings&, const Kernel&, double, int, int, float*);
-template void tilt_series_fourier<double>(const VolumeGeometry&, const std::vector<View>&,
-                                          const std::vector<Image>&, const TiltAxis&,
-                                          const Settings&, const Kernel&, double, int, int, float*);
+#define FVR_TILT_SERIES(T)                                                                      \
+  template void tilt_series_fourier<T>(const TransformPlan&, const std::vector<View>&,          \
+                                       const std::vector<Image>&, const TiltAxis&, double, int, \
+                                       float*);
+FVR_FOR_EACH_PRECISION(FVR_TILT_SERIES)
+#undef FVR_TILT_SERIES
 
 }  // namespace fvr::detail

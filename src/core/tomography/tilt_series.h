@@ -16,6 +16,7 @@
 #include "fvr/settings.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
+#include "resample/transform_plan.h"
 
 namespace fvr::detail {
 
@@ -37,11 +38,10 @@ double tilt_series_bytes(const VolumeGeometry& grid, const std::vector<View>& vi
 // Reconstructs into `out` (the grid's voxels, x fastest): per plane the images' rows
 // transformed, gridded with the kernel at density-compensated weights (the planes' density of
 // reconstruction.cpp, then `refinements` Pipe-Menon steps), inverse transformed, cropped and
-// deapodised. T: the precision of the transforms and grids.
+// deapodised. The plan's geometry is the grid's; T: the precision of the transforms and grids.
 template <typename T>
-void tilt_series_fourier(const VolumeGeometry& grid, const std::vector<View>& views,
-                         const std::vector<Image>& images, const TiltAxis& tilt,
-                         const Settings& settings, const Kernel& kernel, double slab_factor,
-                         int refinements, int threads, float* out);
+void tilt_series_fourier(const TransformPlan& plan, const std::vector<View>& views,
+                         const std::vector<Image>& images, const TiltAxis& tilt, double slab_factor,
+                         int refinements, float* out);
 
 }  // namespace fvr::detail

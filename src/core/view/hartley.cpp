@@ -19,6 +19,7 @@
 #include "resample/width_dispatch.h"
 #include "util/check.h"
 #include "util/fft_plans.h"
+#include "util/instantiate.h"
 #include "util/simd.h"
 #include "view/view_slice.h"
 
@@ -318,10 +319,10 @@ HartleyTileFn<T> hartley_tile_function(int width) {
 }  // namespace
 
 template <typename T, typename S>
-std::unique_ptr<HartleyGrid<T>> build_hartley(const VolumeGeometry& vol, const S* data,
-                                              const Kernel& kernel,
-                                              const std::array<long, 3>& padded, int threads,
-                                              bool premultiply_on) {
+std::unique_ptr<HartleyGrid<T>> build_hartley(const TransformPlan& plan, const S* data) {
+  const VolumeGeometry& vol = plan.geometry;
+  const int threads = plan.threads;
+  const std::array<long, 3> padded = padded_size_for(vol.size, plan.settings);
   auto grid = std::make_unique<HartleyGrid<T>>();
   auto& G = *grid;
   for (int a = 0; a < 3; ++a) {
@@ -338,16 +339,16 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const VolumeGeometry& vol, const S
     for (long z = z0; z < z1; ++z) std::fill(G.at(0, 0, z), G.at(0, 0, z) + My * G.row, T(0));
   });
   premultiply<T, S>(
-      vol, data, kernel, padded, G.centre, threads, [&](long y, long z) { return G.at(0, y, z); },
-      premultiply_on);
+      vol, data, plan.kernel, padded, G.centre, threads,
+      [&](long y, long z) { return G.at(0, y, z); }, plan.premultiply);
 
   // Separable 3-D DHT, in place
   {
     const int n[3] = {static_cast<int>(Mz), static_cast<int>(My), static_cast<int>(Mx)};
     const int embed[3] = {n[0], n[1], static_cast<int>(G.row)};
-    const Plan<T> plan("the 3-D Hartley transform",
-                       [&] { return Fftw<T>::dht(3, n, embed, G.at(0, 0, 0)); });
-    plan.execute(threads);
+    const Plan<T> dht("the 3-D Hartley transform",
+                      [&] { return Fftw<T>::dht(3, n, embed, G.at(0, 0, 0)); });
+    dht.execute(threads);
   }
 
   // Separable to true cas transform, and the shift that centres it on voxel c, one group of
@@ -404,16 +405,17 @@ std::shared_ptr<const Plan<T>> r2c_plan(int L1, int L2) {
 }  // namespace
 
 template <typename T>
-Image project_view(const HartleyGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, double period_factor,
-                   int threads, std::size_t memory_limit, ProjectStats* stats) {
+Image project_view(const TransformPlan& plan, const HartleyGrid<T>& G, const View& view,
+                   const ProjectOptions& options, ProjectStats* stats) {
+  const Kernel& kernel = plan.kernel;
+  const int threads = plan.threads;
   check_request(view, options);
   if (options.energy_threshold > 0)
     throw UsageError("energy thresholding is available on the Fourier path only");
   if (options.lighting.active())
     throw UsageError("depth cueing and shading are available on the Fourier path only");
   const SliceGrid s =
-      view_slice(geom, G.centre, view, options, period_factor, memory_limit,
+      view_slice(plan.geometry, G.centre, view, options, plan.settings.period, plan.memory_limit,
                  [](const std::array<int, 2>& L) { return 2.0 * L[0] * L[1] * sizeof(T); });
   const TapTables<T> taps(kernel);
 
@@ -480,8 +482,9 @@ void hartley_nodes(const HartleyGrid<T>& G, const Kernel& kernel, const Vec3* ka
 }
 
 template <typename T>
-std::complex<double> transform_at(const HartleyGrid<T>& G, const Kernel& kernel,
-                                  const VolumeGeometry& geom, Vec3 eta) {
+std::complex<double> transform_at(const TransformPlan& plan, const HartleyGrid<T>& G, Vec3 eta) {
+  const VolumeGeometry& geom = plan.geometry;
+  const Kernel& kernel = plan.kernel;
   const Vec3 kappa = index_frequency(geom, eta);
   for (int a = 0; a < 3; ++a)
     if (std::abs(kappa[a]) > 0.5 + 1e-6) return 0;
@@ -506,27 +509,17 @@ std::complex<double> transform_at(const HartleyGrid<T>& G, const Kernel& kernel,
          std::complex<double>(0.5 * (hp + hm), 0.5 * (hm - hp));
 }
 
-template void hartley_nodes<float>(const HartleyGrid<float>&, const Kernel&, const Vec3*,
-                                   std::size_t, int, std::complex<float>*);
-template void hartley_nodes<double>(const HartleyGrid<double>&, const Kernel&, const Vec3*,
-                                    std::size_t, int, std::complex<double>*);
-template std::complex<double> transform_at<float>(const HartleyGrid<float>&, const Kernel&,
-                                                  const VolumeGeometry&, Vec3);
-template std::complex<double> transform_at<double>(const HartleyGrid<double>&, const Kernel&,
-                                                   const VolumeGeometry&, Vec3);
-template std::unique_ptr<HartleyGrid<float>> build_hartley<float, float>(
-    const VolumeGeometry&, const float*, const Kernel&, const std::array<long, 3>&, int, bool);
-template std::unique_ptr<HartleyGrid<float>> build_hartley<float, double>(
-    const VolumeGeometry&, const double*, const Kernel&, const std::array<long, 3>&, int, bool);
-template std::unique_ptr<HartleyGrid<double>> build_hartley<double, float>(
-    const VolumeGeometry&, const float*, const Kernel&, const std::array<long, 3>&, int, bool);
-template std::unique_ptr<HartleyGrid<double>> build_hartley<double, double>(
-    const VolumeGeometry&, const double*, const Kernel&, const std::array<long, 3>&, int, bool);
-template Image project_view<float>(const HartleyGrid<float>&, const Kernel&, const VolumeGeometry&,
-                                   const View&, const ProjectOptions&, double, int, std::size_t,
-                                   ProjectStats*);
-template Image project_view<double>(const HartleyGrid<double>&, const Kernel&,
-                                    const VolumeGeometry&, const View&, const ProjectOptions&,
-                                    double, int, std::size_t, ProjectStats*);
+#define FVR_HARTLEY(T)                                                                             \
+  template void hartley_nodes(const HartleyGrid<T>&, const Kernel&, const Vec3*, std::size_t, int, \
+                              std::complex<T>*);                                                   \
+  template std::complex<double> transform_at(const TransformPlan&, const HartleyGrid<T>&, Vec3);   \
+  template Image project_view(const TransformPlan&, const HartleyGrid<T>&, const View&,            \
+                              const ProjectOptions&, ProjectStats*);
+FVR_FOR_EACH_PRECISION(FVR_HARTLEY)
+#undef FVR_HARTLEY
+#define FVR_HARTLEY_BUILD(T, S) \
+  template std::unique_ptr<HartleyGrid<T>> build_hartley<T, S>(const TransformPlan&, const S*);
+FVR_FOR_EACH_PRECISION_AND_DATA(FVR_HARTLEY_BUILD)
+#undef FVR_HARTLEY_BUILD
 
 }  // namespace fvr::detail

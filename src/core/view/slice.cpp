@@ -24,6 +24,7 @@
 #include "resample/width_dispatch.h"
 #include "util/check.h"
 #include "util/fft_plans.h"
+#include "util/instantiate.h"
 #include "view/slice_probe.h"
 #include "view/view_slice.h"
 
@@ -261,19 +262,17 @@ std::shared_ptr<const Plan<T>> c2r_plan(int L1, int L2) {
 }  // namespace
 
 template <typename T>
-SliceGrid fourier_view_slice(const SpectrumGrid<T>& G, const Kernel& kernel,
-                             const VolumeGeometry& geom, const View& view,
-                             const ProjectOptions& options, double period_factor,
-                             std::size_t memory_limit) {
-  if (options.lighting.cued() && kernel.degree() == 0)
+SliceGrid fourier_view_slice(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& view,
+                             const ProjectOptions& options, std::size_t memory_limit) {
+  if (options.lighting.cued() && plan.kernel.degree() == 0)
     throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
-  return fourier_slice(G, geom, view, options, period_factor, memory_limit);
+  return fourier_slice(G, plan.geometry, view, options, plan.settings.period, memory_limit);
 }
 
 template <typename T>
-void resample_view_slice(const SpectrumGrid<T>& G, const Kernel& kernel, const SliceGrid& s,
-                         int threads, std::complex<T>* slice) {
-  resample_slice(G, kernel, s, nullptr, threads, slice);
+void resample_view_slice(const TransformPlan& plan, const SpectrumGrid<T>& G, const SliceGrid& s,
+                         std::complex<T>* slice) {
+  resample_slice(G, plan.kernel, s, nullptr, plan.threads, slice);
 }
 
 template <typename T>
@@ -293,12 +292,12 @@ Image finish_view(const View& view, const SliceGrid& s, std::complex<T>* slice, 
 }
 
 template <typename T>
-Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                   const View& view, const ProjectOptions& options, double period_factor,
-                   int threads, std::size_t memory_limit, ProjectStats* stats) {
+Image project_view(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& view,
+                   const ProjectOptions& options, ProjectStats* stats) {
+  const Kernel& kernel = plan.kernel;
+  const int threads = plan.threads;
   // Check the request, then what it costs, before allocating anything
-  const SliceGrid s =
-      fourier_view_slice(G, kernel, geom, view, options, period_factor, memory_limit);
+  const SliceGrid s = fourier_view_slice(plan, G, view, options, plan.memory_limit);
   std::optional<EnergySkip> energy;
   if (options.energy_threshold > 0) {
     energy.emplace();
@@ -334,14 +333,15 @@ Image project_view(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeG
 }
 
 template <typename T, typename Out>
-void project_linear(const SpectrumGrid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                    const View& view, double period_factor, int threads, std::size_t memory_limit,
+void project_linear(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& view,
                     Out* pixels) {
-  const SliceGrid s = fourier_slice(G, geom, view, ProjectOptions{}, period_factor, memory_limit);
+  const int threads = plan.threads;
+  const SliceGrid s = fourier_slice(G, plan.geometry, view, ProjectOptions{}, plan.settings.period,
+                                    plan.memory_limit);
   const auto work = G.workspaces.take();
   work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
                 static_cast<std::size_t>(s.L2) * s.L1);
-  resample_slice(G, kernel, s, nullptr, threads, work->slice.data());
+  resample_slice(G, plan.kernel, s, nullptr, threads, work->slice.data());
   c2r_plan<T>(s.L1, s.L2)->execute_c2r(work->slice.data(), work->plane.data(), threads);
   const T* plane = work->plane.data();
   for (int b = 0; b < view.height; ++b)
@@ -351,16 +351,15 @@ void project_linear(const SpectrumGrid<T>& G, const Kernel& kernel, const Volume
 }
 
 template <typename T>
-SliceSamples slice_samples(const SpectrumGrid<T>& G, const Kernel& kernel,
-                           const VolumeGeometry& geom, const View& view,
-                           const ProjectOptions& options, double period_factor, int threads,
-                           std::size_t memory_limit) {
+SliceSamples slice_samples(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& view,
+                           const ProjectOptions& options) {
   if (options.energy_threshold > 0)
     throw UsageError("slice samples are taken without energy thresholding");
-  const SliceGrid s = fourier_slice(G, geom, view, options, period_factor, memory_limit);
+  const SliceGrid s =
+      fourier_slice(G, plan.geometry, view, options, plan.settings.period, plan.memory_limit);
   const std::size_t count = static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1);
   FftwArray<std::complex<T>> slice(count);
-  resample_slice(G, kernel, s, nullptr, threads, slice.data());
+  resample_slice(G, plan.kernel, s, nullptr, plan.threads, slice.data());
   SliceSamples out;
   out.L1 = s.L1;
   out.L2 = s.L2;
@@ -369,58 +368,34 @@ SliceSamples slice_samples(const SpectrumGrid<T>& G, const Kernel& kernel,
 }
 
 template <typename T>
-std::complex<double> transform_at(const SpectrumGrid<T>& G, const Kernel& kernel,
-                                  const VolumeGeometry& geom, Vec3 eta) {
+std::complex<double> transform_at(const TransformPlan& plan, const SpectrumGrid<T>& G, Vec3 eta) {
+  const VolumeGeometry& geom = plan.geometry;
   const Vec3 kappa = index_frequency(geom, eta);
   for (int a = 0; a < 3; ++a)
     if (std::abs(kappa[a]) > 0.5 + 1e-6) return 0;
   const bool mirrored = kappa.x < 0;
-  std::complex<double> v(interpolate(G, kernel, mirrored ? -kappa : kappa));
+  std::complex<double> v(interpolate(G, plan.kernel, mirrored ? -kappa : kappa));
   if (mirrored) v = std::conj(v);
   return voxel_volume(geom) * std::polar(1.0, -kTwoPi * dot(eta, centre_world(geom, G.centre))) * v;
 }
 
-template SliceGrid fourier_view_slice<float>(const SpectrumGrid<float>&, const Kernel&,
-                                             const VolumeGeometry&, const View&,
-                                             const ProjectOptions&, double, std::size_t);
-template SliceGrid fourier_view_slice<double>(const SpectrumGrid<double>&, const Kernel&,
-                                              const VolumeGeometry&, const View&,
-                                              const ProjectOptions&, double, std::size_t);
-template void resample_view_slice<float>(const SpectrumGrid<float>&, const Kernel&,
-                                         const SliceGrid&, int, std::complex<float>*);
-template void resample_view_slice<double>(const SpectrumGrid<double>&, const Kernel&,
-                                          const SliceGrid&, int, std::complex<double>*);
-template Image finish_view<float>(const View&, const SliceGrid&, std::complex<float>*, float*, int,
-                                  ProjectStats*);
-template Image finish_view<double>(const View&, const SliceGrid&, std::complex<double>*, double*,
-                                   int, ProjectStats*);
-template void project_linear<float, float>(const SpectrumGrid<float>&, const Kernel&,
-                                           const VolumeGeometry&, const View&, double, int,
-                                           std::size_t, float*);
-template void project_linear<float, double>(const SpectrumGrid<float>&, const Kernel&,
-                                            const VolumeGeometry&, const View&, double, int,
-                                            std::size_t, double*);
-template void project_linear<double, float>(const SpectrumGrid<double>&, const Kernel&,
-                                            const VolumeGeometry&, const View&, double, int,
-                                            std::size_t, float*);
-template void project_linear<double, double>(const SpectrumGrid<double>&, const Kernel&,
-                                             const VolumeGeometry&, const View&, double, int,
-                                             std::size_t, double*);
-template std::complex<double> transform_at<float>(const SpectrumGrid<float>&, const Kernel&,
-                                                  const VolumeGeometry&, Vec3);
-template std::complex<double> transform_at<double>(const SpectrumGrid<double>&, const Kernel&,
-                                                   const VolumeGeometry&, Vec3);
-template SliceSamples slice_samples<float>(const SpectrumGrid<float>&, const Kernel&,
-                                           const VolumeGeometry&, const View&,
-                                           const ProjectOptions&, double, int, std::size_t);
-template SliceSamples slice_samples<double>(const SpectrumGrid<double>&, const Kernel&,
-                                            const VolumeGeometry&, const View&,
-                                            const ProjectOptions&, double, int, std::size_t);
-template Image project_view<float>(const SpectrumGrid<float>&, const Kernel&, const VolumeGeometry&,
-                                   const View&, const ProjectOptions&, double, int, std::size_t,
-                                   ProjectStats*);
-template Image project_view<double>(const SpectrumGrid<double>&, const Kernel&,
-                                    const VolumeGeometry&, const View&, const ProjectOptions&,
-                                    double, int, std::size_t, ProjectStats*);
+#define FVR_SLICE(T)                                                                               \
+  template SliceGrid fourier_view_slice(const TransformPlan&, const SpectrumGrid<T>&, const View&, \
+                                        const ProjectOptions&, std::size_t);                       \
+  template void resample_view_slice(const TransformPlan&, const SpectrumGrid<T>&,                  \
+                                    const SliceGrid&, std::complex<T>*);                           \
+  template Image finish_view(const View&, const SliceGrid&, std::complex<T>*, T*, int,             \
+                             ProjectStats*);                                                       \
+  template std::complex<double> transform_at(const TransformPlan&, const SpectrumGrid<T>&, Vec3);  \
+  template SliceSamples slice_samples(const TransformPlan&, const SpectrumGrid<T>&, const View&,   \
+                                      const ProjectOptions&);                                      \
+  template Image project_view(const TransformPlan&, const SpectrumGrid<T>&, const View&,           \
+                              const ProjectOptions&, ProjectStats*);
+FVR_FOR_EACH_PRECISION(FVR_SLICE)
+#undef FVR_SLICE
+#define FVR_LINEAR(T, Out) \
+  template void project_linear(const TransformPlan&, const SpectrumGrid<T>&, const View&, Out*);
+FVR_FOR_EACH_PRECISION_AND_DATA(FVR_LINEAR)
+#undef FVR_LINEAR
 
 }  // namespace fvr::detail

@@ -38,9 +38,7 @@ std::complex<double> stored_sample(const Spectrum& spectrum, std::array<long, 3>
 
 // Per precision (slice.cpp).
 template <typename T>
-SliceSamples slice_samples(const SpectrumGrid<T>& G, const Kernel& kernel,
-                           const VolumeGeometry& geom, const View& view,
-                           const ProjectOptions& options, double period_factor, int threads,
-                           std::size_t memory_limit);
+SliceSamples slice_samples(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& view,
+                           const ProjectOptions& options);
 
 }  // namespace fvr::detail

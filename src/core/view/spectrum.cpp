@@ -14,9 +14,11 @@
 #include "fvr/threads.h"
 #include "resample/spectrum_grid.h"
 #include "resample/taps.h"
+#include "util/instantiate.h"
 #include "view/period.h"
 #include "view/quadrature/quadrature_view.h"
 #include "view/slice_probe.h"
+#include "view/view_slice.h"
 
 namespace fvr {
 
@@ -231,23 +233,14 @@ void fill_ghosts(SpectrumGrid<T>& G, int threads) {
 template void fill_ghosts<float>(SpectrumGrid<float>&, int);
 template void fill_ghosts<double>(SpectrumGrid<double>&, int);
 
-Kernel resolve_kernel(const SpectrumOptions& options, Settings& settings) {
-  settings = choose_settings(options);
-  if (options.custom_kernel) {
-    settings.kernel = options.custom_kernel->type();
-    settings.width = options.custom_kernel->width();
-    return *options.custom_kernel;
-  }
-  return Kernel(settings.kernel, settings.width, settings.oversampling);
-}
-
 template <typename T, typename S>
-std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* data,
-                                            const Kernel& kernel, const Settings& settings,
-                                            int threads, const SpectrumOptions& opt) {
+std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid(const TransformPlan& p, const S* data,
+                                                     const SpectrumOptions& opt) {
+  const VolumeGeometry& vol = p.geometry;
+  const int threads = p.threads;
   auto grid = std::make_unique<SpectrumGrid<T>>();
   auto& G = *grid;
-  layout_grid(G, vol.size, settings);
+  layout_grid(G, vol.size, p.settings);
   const long Mx = G.padded[0], My = G.padded[1], Mz = G.padded[2];
   const auto report = [&](const char* stage, double f) {
     if (opt.progress) opt.progress(stage, f);
@@ -277,8 +270,8 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
       }
   });
   premultiply<T, S>(
-      vol, data, kernel, G.padded, G.centre, threads,
-      [&](long y, long z) { return reinterpret_cast<T*>(G.at(0, y, z)); }, opt.premultiply);
+      vol, data, p.kernel, G.padded, G.centre, threads,
+      [&](long y, long z) { return reinterpret_cast<T*>(G.at(0, y, z)); }, p.premultiply);
 
   // In-place 3-D real-to-complex transform
   report("transform", 0.1);
@@ -303,30 +296,11 @@ std::unique_ptr<SpectrumGrid<T>> build_grid(const VolumeGeometry& vol, const S* 
   return grid;
 }
 
-template <typename T, typename S>
-std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid(const VolumeGeometry& geom, const S* data,
-                                                     const Kernel& kernel, const Settings& settings,
-                                                     int threads, const SpectrumOptions& options) {
-  return build_grid<T, S>(geom, data, kernel, settings, threads, options);
-}
-
-template std::unique_ptr<SpectrumGrid<float>> build_spectrum_grid<float, float>(
-    const VolumeGeometry&, const float*, const Kernel&, const Settings&, int,
-    const SpectrumOptions&);
-template std::unique_ptr<SpectrumGrid<float>> build_spectrum_grid<float, double>(
-    const VolumeGeometry&, const double*, const Kernel&, const Settings&, int,
-    const SpectrumOptions&);
-template std::unique_ptr<SpectrumGrid<double>> build_spectrum_grid<double, float>(
-    const VolumeGeometry&, const float*, const Kernel&, const Settings&, int,
-    const SpectrumOptions&);
-template std::unique_ptr<SpectrumGrid<double>> build_spectrum_grid<double, double>(
-    const VolumeGeometry&, const double*, const Kernel&, const Settings&, int,
-    const SpectrumOptions&);
-
-bool explicit_settings(const SpectrumOptions& options) {
-  return options.kernel || options.kernel_width > 0 || options.oversampling != 0 ||
-         options.custom_kernel || options.period != 0 || !options.premultiply;
-}
+#define FVR_BUILD(T, S)                                                \
+  template std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid<T, S>( \
+      const TransformPlan&, const S*, const SpectrumOptions&);
+FVR_FOR_EACH_PRECISION_AND_DATA(FVR_BUILD)
+#undef FVR_BUILD
 
 }  // namespace detail
 
@@ -334,18 +308,11 @@ using detail::padded_size_for;
 using detail::row_length;
 
 struct Spectrum::Impl {
-  VolumeGeometry geometry;
-  Settings settings;
-  Kernel kernel;
-  int threads;
-  std::size_t memory_limit;
-  // Quadrature::lattice: the tolerance it was asked for (which the lattice does not bound)
-  bool tolerance_asked = false;
+  detail::TransformPlan plan;
   std::variant<std::unique_ptr<SpectrumGrid<float>>, std::unique_ptr<SpectrumGrid<double>>,
                std::unique_ptr<detail::HartleyGrid<float>>,
                std::unique_ptr<detail::HartleyGrid<double>>>
       grid;
-  double quadrature_tolerance = 1e-3;  // Quadrature::gauss: the views' rules are made for it
 };
 
 double Spectrum::estimate_bytes(std::array<std::int64_t, 3> size, const Settings& s) {
@@ -371,46 +338,31 @@ Spectrum::Spectrum(const VolumeView& voxels, const SpectrumOptions& options) {
   if (const auto bad = count_nonfinite(voxels); bad > 0)
     throw Error("the volume has " + std::to_string(bad) +
                 " NaN or infinite voxels; replace them before rendering");
-  Settings settings;
-  const Kernel kernel = detail::resolve_kernel(options, settings);
+  impl_ = std::make_unique<Impl>(Impl{detail::TransformPlan(geom, options), {}});
+  const detail::TransformPlan& plan = impl_->plan;
+  const Settings& settings = plan.settings;
   require_memory(estimate_bytes(geom.size, settings), options.memory_limit,
                  "the " + to_string(settings.precision) + " spectrum");
-
-  impl_ = std::make_unique<Impl>(Impl{geom,
-                                      settings,
-                                      kernel,
-                                      options.threads > 0 ? options.threads : hardware_threads(),
-                                      options.memory_limit,
-                                      detail::tolerance_asked(options),
-                                      {}});
-  const bool single = settings.precision == Precision::single;
-  const int threads = impl_->threads;
   // The grid of the precision asked for, from voxels of either type
   const auto build = [&](const auto* data) {
     using S = std::remove_cv_t<std::remove_pointer_t<decltype(data)>>;
     if (settings.transform == Transform::hartley) {
       if (options.progress) options.progress("transform", 0);
-      const auto padded = padded_size_for(geom.size, settings);
-      if (single)
-        impl_->grid = detail::build_hartley<float, S>(geom, data, kernel, padded, threads,
-                                                      options.premultiply);
+      if (plan.single())
+        impl_->grid = detail::build_hartley<float, S>(plan, data);
       else
-        impl_->grid = detail::build_hartley<double, S>(geom, data, kernel, padded, threads,
-                                                       options.premultiply);
+        impl_->grid = detail::build_hartley<double, S>(plan, data);
       if (options.progress) options.progress("transform", 1);
-    } else if (single) {
-      impl_->grid =
-          detail::build_spectrum_grid<float, S>(geom, data, kernel, settings, threads, options);
+    } else if (plan.single()) {
+      impl_->grid = detail::build_spectrum_grid<float, S>(plan, data, options);
     } else {
-      impl_->grid =
-          detail::build_spectrum_grid<double, S>(geom, data, kernel, settings, threads, options);
+      impl_->grid = detail::build_spectrum_grid<double, S>(plan, data, options);
     }
   };
   if (voxels.data)
     build(voxels.data);
   else
     build(voxels.data_double);
-  impl_->quadrature_tolerance = detail::quadrature_tolerance(options);
 }
 
 Spectrum::~Spectrum() = default;
@@ -419,24 +371,19 @@ Spectrum& Spectrum::operator=(Spectrum&&) noexcept = default;
 
 Image Spectrum::project(const View& view, const ProjectOptions& options,
                         ProjectStats* stats) const {
-  if (impl_->settings.quadrature == Quadrature::gauss)
+  const detail::TransformPlan& plan = impl_->plan;
+  if (plan.settings.quadrature == Quadrature::gauss)
     return std::visit(
         [&](const auto& grid) {
-          return detail::project_by_quadrature(*grid, impl_->kernel, impl_->geometry, view, options,
-                                               impl_->quadrature_tolerance, impl_->threads,
-                                               impl_->memory_limit, stats);
+          return detail::project_by_quadrature(plan, *grid, view, options, stats);
         },
         impl_->grid);
   ProjectStats local;
   ProjectStats& st = stats ? *stats : local;
   Image img = std::visit(
-      [&](const auto& grid) {
-        return detail::project_view(*grid, impl_->kernel, impl_->geometry, view, options,
-                                    impl_->settings.period, impl_->threads, impl_->memory_limit,
-                                    &st);
-      },
+      [&](const auto& grid) { return detail::project_view(plan, *grid, view, options, &st); },
       impl_->grid);
-  st.tolerance_met = !impl_->tolerance_asked;
+  st.tolerance_met = !plan.tolerance_asked;
   return img;
 }
 
@@ -455,11 +402,8 @@ std::vector<Image> Spectrum::project(const std::vector<View>& views) const {
 }
 
 std::complex<double> Spectrum::transform(Vec3 eta) const {
-  return std::visit(
-      [&](const auto& grid) {
-        return detail::transform_at(*grid, impl_->kernel, impl_->geometry, eta);
-      },
-      impl_->grid);
+  return std::visit([&](const auto& grid) { return detail::transform_at(impl_->plan, *grid, eta); },
+                    impl_->grid);
 }
 
 namespace detail {
@@ -475,8 +419,7 @@ SliceSamples slice_samples(const Spectrum& spectrum, const View& view,
     using Grid = std::decay_t<decltype(*grid)>;
     if constexpr (std::is_same_v<Grid, SpectrumGrid<float>> ||
                   std::is_same_v<Grid, SpectrumGrid<double>>)
-      return slice_samples(*grid, impl.kernel, impl.geometry, view, options, impl.settings.period,
-                           impl.threads, impl.memory_limit);
+      return slice_samples(impl.plan, *grid, view, options);
     else
       throw UsageError("slice samples are kept by Fourier spectra only");
   };
@@ -505,16 +448,16 @@ std::complex<double> stored_sample(const Spectrum& spectrum, std::array<long, 3>
 }  // namespace detail
 
 const VolumeGeometry& Spectrum::geometry() const {
-  return impl_->geometry;
+  return impl_->plan.geometry;
 }
 const Settings& Spectrum::settings() const {
-  return impl_->settings;
+  return impl_->plan.settings;
 }
 const Kernel& Spectrum::kernel() const {
-  return impl_->kernel;
+  return impl_->plan.kernel;
 }
 int Spectrum::threads() const {
-  return impl_->threads;
+  return impl_->plan.threads;
 }
 
 std::array<std::int64_t, 3> Spectrum::padded_size() const {

@@ -50,16 +50,43 @@ SliceGrid view_slice(const VolumeGeometry& geom, const std::array<long, 3>& cent
 // the request checked and the slice grid made; the half slice, L2 rows of L1/2 + 1 samples,
 // resampled; its inverse transform into `plane` (L2 x L1) and the crop, with the statistics
 // (the period) when asked for.
+// The slice's memory is checked against `memory_limit` (the request's own when it sets one).
 template <typename T>
-SliceGrid fourier_view_slice(const SpectrumGrid<T>& grid, const Kernel& kernel,
-                             const VolumeGeometry& geom, const View& view,
-                             const ProjectOptions& options, double period_factor,
+SliceGrid fourier_view_slice(const TransformPlan& plan, const SpectrumGrid<T>& grid,
+                             const View& view, const ProjectOptions& options,
                              std::size_t memory_limit);
 template <typename T>
-void resample_view_slice(const SpectrumGrid<T>& grid, const Kernel& kernel, const SliceGrid& s,
-                         int threads, std::complex<T>* slice);
+void resample_view_slice(const TransformPlan& plan, const SpectrumGrid<T>& grid, const SliceGrid& s,
+                         std::complex<T>* slice);
 template <typename T>
 Image finish_view(const View& view, const SliceGrid& s, std::complex<T>* slice, T* plane,
                   int threads, ProjectStats* stats);
+
+// One view on the lattice of the plan's fixed period, with every option of ProjectOptions
+// (slice.cpp, hartley.cpp).
+template <typename T>
+Image project_view(const TransformPlan& plan, const SpectrumGrid<T>& grid, const View& view,
+                   const ProjectOptions& options, ProjectStats* stats);
+template <typename T>
+Image project_view(const TransformPlan& plan, const HartleyGrid<T>& grid, const View& view,
+                   const ProjectOptions& options, ProjectStats* stats);
+
+// The same view without options or statistics, the crop written to `pixels` (W x H, row 0 at
+// the top) in the pixels' own type: the lattice's linear map for Projector (slice.cpp).
+template <typename T, typename Out>
+void project_linear(const TransformPlan& plan, const SpectrumGrid<T>& grid, const View& view,
+                    Out* pixels);
+
+// The volume's continuous Fourier transform at world frequency eta, as the grid interpolates it.
+template <typename T>
+std::complex<double> transform_at(const TransformPlan& plan, const SpectrumGrid<T>& grid, Vec3 eta);
+template <typename T>
+std::complex<double> transform_at(const TransformPlan& plan, const HartleyGrid<T>& grid, Vec3 eta);
+
+// The Fourier half spectrum's values at n index frequencies kappa (any sign) from a Hartley
+// grid's, as the Fourier grid would interpolate them (the Gauss rule's nodes, hartley.cpp).
+template <typename T>
+void hartley_nodes(const HartleyGrid<T>& grid, const Kernel& kernel, const Vec3* kappa,
+                   std::size_t n, int threads, std::complex<T>* out);
 
 }  // namespace fvr::detail

@@ -18,6 +18,7 @@
 #include "resample/taps.h"
 #include "resample/width_dispatch.h"
 #include "util/bounded_cache.h"
+#include "util/instantiate.h"
 #include "view/quadrature/image_transform.h"
 #include "view/quadrature/node_phases.h"
 #include "view/quadrature/slice_region.h"
@@ -25,6 +26,7 @@
 #include "view/slice_geometry.h"
 #include "view/slice_lighting.h"
 #include "view/slice_options.h"
+#include "view/view_slice.h"
 
 namespace fvr::detail {
 
@@ -96,13 +98,6 @@ std::shared_ptr<const ImageTransform<T>> image_transform(int width, int height, 
 }
 
 }  // namespace
-
-double quadrature_tolerance(const SpectrumOptions& options) {
-  if (options.tolerance > 0) return options.tolerance;
-  // Explicit kernel settings leave the kernel's error alone: the rule then keeps well below it
-  if (tolerance_asked(options)) return 1e-3;
-  return options.precision == Precision::double_ ? 1e-10 : 1e-6;
-}
 
 void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, const View& view,
                 const ProjectOptions& options, const QuadratureBudget& budget,
@@ -240,10 +235,12 @@ SkippedNodes gather_values(const HartleyGrid<T>& G, const Kernel& kernel, const 
 }  // namespace
 
 template <template <typename> class Grid, typename T>
-SkippedNodes view_values(const Grid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                         const View& view, const ProjectOptions& options,
-                         const QuadratureBudget& budget, int threads, std::size_t memory_limit,
-                         ViewNodes& nodes, std::vector<std::complex<T>>& values) {
+SkippedNodes view_values(const TransformPlan& plan, const Grid<T>& G, const View& view,
+                         const ProjectOptions& options, std::size_t memory_limit, ViewNodes& nodes,
+                         std::vector<std::complex<T>>& values) {
+  const Kernel& kernel = plan.kernel;
+  const int threads = plan.threads;
+  const QuadratureBudget budget = quadrature_budget<T>(plan);
   if constexpr (std::is_same_v<Grid<T>, HartleyGrid<T>>) {
     if (options.energy_threshold > 0)
       throw UsageError("energy thresholding is available on the Fourier path only");
@@ -252,11 +249,11 @@ SkippedNodes view_values(const Grid<T>& G, const Kernel& kernel, const VolumeGeo
   }
   if (options.lighting.cued() && kernel.degree() == 0)
     throw UsageError("depth cueing needs the kernel's derivative: not with the nearest kernel");
-  view_nodes(geom, G.centre, view, options, budget, sizeof(std::complex<T>) + 1,
+  view_nodes(plan.geometry, G.centre, view, options, budget, sizeof(std::complex<T>) + 1,
              ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
              options.memory_limit ? options.memory_limit : memory_limit, threads, nodes);
   values.resize(nodes.size());
-  return gather_values(G, kernel, geom, view, options, nodes, threads, values.data());
+  return gather_values(G, kernel, plan.geometry, view, options, nodes, threads, values.data());
 }
 
 template <typename T, typename P>
@@ -277,11 +274,9 @@ void trim_kept(ViewNodes& nodes, std::size_t value_bytes) {
 }  // namespace
 
 template <template <typename> class Grid, typename T, typename P>
-void quadrature_image(const Grid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                      const View& view, const ProjectOptions& options, double tolerance,
-                      int threads, std::size_t memory_limit, P* pixels, ProjectStats* stats) {
-  threads = threads > 0 ? threads : hardware_threads();
-  const QuadratureBudget budget = quadrature_budget(tolerance, sizeof(T) == 4);
+void quadrature_image(const TransformPlan& plan, const Grid<T>& G, const View& view,
+                      const ProjectOptions& options, P* pixels, ProjectStats* stats) {
+  const QuadratureBudget budget = quadrature_budget<T>(plan);
   // The nodes and their values kept by each thread that renders (their pages, fresh for every
   // view, cost more than filling them); named by reference, since a lambda run by another
   // thread would find that thread's own
@@ -289,10 +284,9 @@ void quadrature_image(const Grid<T>& G, const Kernel& kernel, const VolumeGeomet
   thread_local std::vector<std::complex<T>> kept_values;
   ViewNodes& nodes = kept_nodes;
   std::vector<std::complex<T>>& c = kept_values;
-  const SkippedNodes skipped =
-      view_values(G, kernel, geom, view, options, budget, threads, memory_limit, nodes, c);
+  const SkippedNodes skipped = view_values(plan, G, view, options, plan.memory_limit, nodes, c);
   const std::size_t n = nodes.size();
-  image_from_values(nodes, view, budget, c.data(), threads, pixels);
+  image_from_values(nodes, view, budget, c.data(), plan.threads, pixels);
   trim_kept(nodes, sizeof(std::complex<T>));
   if (nodes.size() == 0) c = std::vector<std::complex<T>>{};
   if (stats) {
@@ -325,45 +319,37 @@ void quadrature_adjoint(const ViewNodes& nodes, const View& view, const Quadratu
 }
 
 template <template <typename> class Grid, typename T>
-Image project_by_quadrature(const Grid<T>& G, const Kernel& kernel, const VolumeGeometry& geom,
-                            const View& view, const ProjectOptions& options, double tolerance,
-                            int threads, std::size_t memory_limit, ProjectStats* stats) {
+Image project_by_quadrature(const TransformPlan& plan, const Grid<T>& G, const View& view,
+                            const ProjectOptions& options, ProjectStats* stats) {
   check_request(view, options);
   require_memory(
       static_cast<double>(view.width) * view.height * sizeof(float),
-      options.memory_limit ? options.memory_limit : memory_limit,
+      plan.limit(options.memory_limit),
       "the " + std::to_string(view.width) + "x" + std::to_string(view.height) + " image");
   Image img(view.width, view.height, view.pixel_spacing);
-  quadrature_image(G, kernel, geom, view, options, tolerance, threads, memory_limit,
-                   img.pixels.data(), stats);
+  quadrature_image(plan, G, view, options, img.pixels.data(), stats);
   return img;
 }
 
-#define FVR_QUADRATURE(T, P)                                                                       \
-  template void quadrature_image(const SpectrumGrid<T>&, const Kernel&, const VolumeGeometry&,     \
-                                 const View&, const ProjectOptions&, double, int, std::size_t, P*, \
-                                 ProjectStats*);                                                   \
-  template void quadrature_adjoint(const ViewNodes&, const View&, const QuadratureBudget&,         \
-                                   const P*, int, std::vector<std::complex<T>>&);                  \
-  template void image_from_values(const ViewNodes&, const View&, const QuadratureBudget&,          \
+#define FVR_QUADRATURE(T, P)                                                                \
+  template void quadrature_image(const TransformPlan&, const SpectrumGrid<T>&, const View&, \
+                                 const ProjectOptions&, P*, ProjectStats*);                 \
+  template void quadrature_adjoint(const ViewNodes&, const View&, const QuadratureBudget&,  \
+                                   const P*, int, std::vector<std::complex<T>>&);           \
+  template void image_from_values(const ViewNodes&, const View&, const QuadratureBudget&,   \
                                   const std::complex<T>*, int, P*);
-FVR_QUADRATURE(float, float)
-FVR_QUADRATURE(double, float)
-FVR_QUADRATURE(double, double)
-FVR_QUADRATURE(float, double)
+FVR_FOR_EACH_PRECISION_AND_DATA(FVR_QUADRATURE)
 #undef FVR_QUADRATURE
 
-#define FVR_GRID(G, T)                                                                            \
-  template SkippedNodes view_values(const G<T>&, const Kernel&, const VolumeGeometry&,            \
-                                    const View&, const ProjectOptions&, const QuadratureBudget&,  \
-                                    int, std::size_t, ViewNodes&, std::vector<std::complex<T>>&); \
-  template Image project_by_quadrature(const G<T>&, const Kernel&, const VolumeGeometry&,         \
-                                       const View&, const ProjectOptions&, double, int,           \
-                                       std::size_t, ProjectStats*);
-FVR_GRID(SpectrumGrid, float)
-FVR_GRID(SpectrumGrid, double)
-FVR_GRID(HartleyGrid, float)
-FVR_GRID(HartleyGrid, double)
+#define FVR_GRID(G, T)                                                                 \
+  template SkippedNodes view_values(const TransformPlan&, const G<T>&, const View&,    \
+                                    const ProjectOptions&, std::size_t, ViewNodes&,    \
+                                    std::vector<std::complex<T>>&);                    \
+  template Image project_by_quadrature(const TransformPlan&, const G<T>&, const View&, \
+                                       const ProjectOptions&, ProjectStats*);
+#define FVR_GRIDS(T) FVR_GRID(SpectrumGrid, T) FVR_GRID(HartleyGrid, T)
+FVR_FOR_EACH_PRECISION(FVR_GRIDS)
+#undef FVR_GRIDS
 #undef FVR_GRID
 
 }  // namespace fvr::detail

@@ -18,6 +18,7 @@
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "resample/spectrum_grid.h"
+#include "resample/transform_plan.h"
 #include "view/quadrature/slice_rule.h"
 
 namespace fvr::detail {
@@ -28,10 +29,11 @@ struct QuadratureBudget {
   double rule = 0, image = 0;
 };
 QuadratureBudget quadrature_budget(double tolerance, bool single);
-
-// The tolerance a spectrum, projector or back-projection made with these options integrates its
-// views to: the one asked for, else the default's 1e-3.
-double quadrature_tolerance(const SpectrumOptions& options);
+// The plan's: its tolerance in the precision of T.
+template <typename T>
+QuadratureBudget quadrature_budget(const TransformPlan& plan) {
+  return quadrature_budget(plan.tolerance, sizeof(T) == 4);
+}
 
 // A view's nodes with what the forward multiplies the spectrum gathered at each by: its weight,
 // the voxel volume, the phase that moves the transform's origin from the centre voxel to the
@@ -63,11 +65,11 @@ struct SkippedNodes {
 // A view's nodes and the spectrum at them (a Fourier or a Hartley grid's, lit where asked) times
 // their factors: what the image transform takes. On a slab of a distributed grid, the nodes
 // whose first z tap is another slab's are zero (the slabs' sums are the whole values).
+// The memory is checked against `memory_limit` (the request's own when it sets one).
 template <template <typename> class Grid, typename T>
-SkippedNodes view_values(const Grid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                         const View& view, const ProjectOptions& options,
-                         const QuadratureBudget& budget, int threads, std::size_t memory_limit,
-                         ViewNodes& nodes, std::vector<std::complex<T>>& values);
+SkippedNodes view_values(const TransformPlan& plan, const Grid<T>& grid, const View& view,
+                         const ProjectOptions& options, std::size_t memory_limit, ViewNodes& nodes,
+                         std::vector<std::complex<T>>& values);
 
 // The image (height rows of width) from the values at the nodes.
 template <typename T, typename P>
@@ -79,10 +81,8 @@ void image_from_values(const ViewNodes& nodes, const View& view, const Quadratur
 // same nodes; the Hartley grid has no energy thresholds or lighting); fills `stats` (the nodes,
 // and for energy thresholds the share skipped and the bound of what they held) when given.
 template <template <typename> class Grid, typename T, typename P>
-void quadrature_image(const Grid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                      const View& view, const ProjectOptions& options, double tolerance,
-                      int threads, std::size_t memory_limit, P* pixels,
-                      ProjectStats* stats = nullptr);
+void quadrature_image(const TransformPlan& plan, const Grid<T>& grid, const View& view,
+                      const ProjectOptions& options, P* pixels, ProjectStats* stats = nullptr);
 
 // Its transpose: adds to `values` (one per node, to be spread at |kappa|) conj(factor) times the
 // image transform's adjoint, conjugated for mirrored nodes.
@@ -91,8 +91,7 @@ void quadrature_adjoint(const ViewNodes& nodes, const View& view, const Quadratu
                         const P* pixels, int threads, std::vector<std::complex<T>>& values);
 
 template <template <typename> class Grid, typename T>
-Image project_by_quadrature(const Grid<T>& grid, const Kernel& kernel, const VolumeGeometry& geom,
-                            const View& view, const ProjectOptions& options, double tolerance,
-                            int threads, std::size_t memory_limit, ProjectStats* stats);
+Image project_by_quadrature(const TransformPlan& plan, const Grid<T>& grid, const View& view,
+                            const ProjectOptions& options, ProjectStats* stats);
 
 }  // namespace fvr::detail
