@@ -52,6 +52,7 @@ add_library(fvr_core SHARED
   src/core/view/slice.cpp
   src/core/view/spectrum.cpp
   src/core/view/view.cpp
+  src/core/view/view_sets.cpp
   src/core/tomography/backprojection.cpp
   src/core/tomography/preconditioner.cpp
   src/core/tomography/projector.cpp
@@ -158,7 +159,7 @@ if(FVR_BUILD_IO)
                      src/cli/progress.cpp src/cli/parse.cpp
                      src/cli/source.cpp src/cli/bench_command.cpp src/cli/filter_command.cpp
                      src/cli/find_command.cpp src/cli/json_line.cpp
-                     src/cli/view_command.cpp src/cli/view_sets.cpp src/cli/tomography.cpp
+                     src/cli/view_command.cpp src/cli/spectrum_flags.cpp src/cli/tomography.cpp
                      src/cli/backproject_command.cpp src/cli/reconstruct_command.cpp
                      src/cli/phantom_command.cpp src/cli/frame_writer.cpp
                      src/cli/wisdom_cache.cpp)
@@ -230,7 +231,7 @@ elseif(FVR_BUILD_PYTHON)
                    "and pybind11 (Debian: python3-dev python3-numpy pybind11-dev)")
   else()
     set(FVR_PYTHON_READY ON)
-    pybind11_add_module(fvr_python NO_EXTRAS python/module.cpp python/views.cpp python/spectrum.cpp
+    pybind11_add_module(fvr_python NO_EXTRAS python/module.cpp python/views.cpp python/view_sets.cpp python/spectrum.cpp
                         python/tomography.cpp python/io.cpp)
     target_link_libraries(fvr_python PRIVATE fvr_io fvr_core)
     set(FVR_PYTHON_BUILD_DIR "${CMAKE_BINARY_DIR}/python")

@@ -90,6 +90,7 @@ ViewRequest view_request(const py::object& view_dir, const py::object& up, const
                          double elevation, double roll);
 
 void add_views(py::module_& m);
+void add_view_sets(py::module_& m);
 void add_spectrum(py::module_& m);
 void add_tomography(py::module_& m);
 void add_io(py::module_& m);

@@ -195,6 +195,7 @@ PYBIND11_MODULE(_fvr, m) {
     }
   });
   fvr::python::add_views(m);
+  fvr::python::add_view_sets(m);
   fvr::python::add_spectrum(m);
   fvr::python::add_tomography(m);
   fvr::python::add_io(m);

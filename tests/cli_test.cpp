@@ -225,6 +225,39 @@ TEST_F(Cli, MalformedNumbers) {
   EXPECT_FALSE(fs::exists(path("x.png")));
 }
 
+// The core checks the spectrum's values (fvr::OptionError naming the option); every command
+// that takes the spectrum's flags reports them under the flag's own name, exit 2.
+TEST_F(Cli, OptionErrorsNameTheFlagInEveryCommand) {
+  const std::string stack = path("s.nrrd"), views = path("v.json"), vol = path("vol.nrrd");
+  ASSERT_EQ(run("phantom blobs --size-3d 32 -o " + vol).status, 0);
+  ASSERT_EQ(
+      run("render " + vol + " --orbit 3 --stack " + stack + " --geometry " + views + " -q").status,
+      0);
+  const std::string commands[] = {"render " + vol + " -o " + path("x.png") + " ",
+                                  "bench --phantom blobs --size-3d 32 --views 1 --raysum-views 0 ",
+                                  "backproject " + stack + " --geometry " + views + " --like " +
+                                      vol + " -o " + path("b.nrrd") + " ",
+                                  "reconstruct " + stack + " --geometry " + views + " --like " +
+                                      vol + " -o " + path("r.nrrd") + " "};
+  const std::pair<const char*, const char*> cases[] = {
+      {"--pad 0.5", "--pad: the padding factor must be at least 1"},
+      {"--kernel-width -2", "--kernel-width: must be positive"},
+      {"--tolerance -1", "--tolerance: must be a positive number"},
+      {"--tolerance 1e-9", "--tolerance: below 2e-7 cannot be met"}};
+  for (const std::string& command : commands)
+    for (const auto& [flag, text] : cases) {
+      const Result r = run(command + flag);
+      EXPECT_EQ(r.status, 2) << command << flag << ": " << r.output;
+      EXPECT_MESSAGE(r, text);
+    }
+  const Result r = run("render " + vol + " --orbit 2 --tilt-axis 0,0,0 -o " + path("t_%d.png"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_MESSAGE(r, "--tilt-axis: the axis is the zero vector");
+  EXPECT_FALSE(fs::exists(path("x.png")));
+  EXPECT_FALSE(fs::exists(path("b.nrrd")));
+  EXPECT_FALSE(fs::exists(path("r.nrrd")));
+}
+
 TEST_F(Cli, BadOutput) {
   Result r = run("render --size-3d 16 -o " + path("x.jpg"));
   EXPECT_EQ(r.status, 2);

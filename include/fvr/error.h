@@ -20,4 +20,18 @@ class UsageError : public Error {
   explicit UsageError(const std::string& message) : Error(message) {}
 };
 
+// A malformed value of one named option: a field of SpectrumOptions (tolerance, kernel_width,
+// oversampling, period) or a view set's parameter (tilt_axis). The message names the option;
+// the command line and Python each map the name to their own flag or keyword, in one table.
+class OptionError : public UsageError {
+ public:
+  OptionError(const std::string& option, const std::string& problem)
+      : UsageError(option + ": " + problem), option_(option), problem_(problem) {}
+  const std::string& option() const { return option_; }
+  const std::string& problem() const { return problem_; }
+
+ private:
+  std::string option_, problem_;
+};
+
 }  // namespace fvr

@@ -12,6 +12,7 @@
 #include "fvr/filter.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
+#include "fvr/view_sets.h"
 #include "fvr/volume.h"
 
 namespace fvr {
@@ -46,10 +47,6 @@ std::string describe_settings(const Settings& settings, const Kernel& kernel);
 // Projection options with a highboost filter's cut-off 0 replaced by the volume's default, a
 // quarter of the voxels' Nyquist frequency: 1 / (8 · min spacing).
 ProjectOptions with_default_cutoff(ProjectOptions project, const VolumeGeometry& geometry);
-
-// The views of an orbit: `frames` steps of 360°/frames about the base view's up vector, the
-// base view first (turned by 0°). frames < 1: the base view itself.
-std::vector<View> orbit_views(const View& base, int frames);
 
 class Renderer {
  public:

@@ -18,8 +18,10 @@
 #include "fvr/renderer.h"
 #include "fvr/spectrum.h"
 #include "fvr/threads.h"
+#include "fvr/view_sets.h"
 #include "json_line.h"
 #include "parse.h"
+#include "spectrum_flags.h"
 #ifdef FVR_HAVE_MPI
 #include "distributed_render.h"
 #include "fvr/mpi/distributed.h"
@@ -36,11 +38,7 @@ struct BenchArgs {
   int raysum_views = 5;
   std::string size;
   double pixel_spacing = 0;
-  std::string kernel;
-  int kernel_width = 0;
-  double pad = 0;
-  double tolerance = 0;
-  std::string precision;
+  SpectrumArgs spectrum;
   std::string plan = "estimate";
   int threads = 0;
   unsigned seed = 1993;
@@ -50,7 +48,6 @@ struct BenchArgs {
   bool json = false;
   bool batch = false;
   bool hartley = false;
-  std::string quadrature;  // empty: the spectrum's default
 };
 
 struct Stats {
@@ -79,25 +76,6 @@ std::string cpu_model() {
   return "unknown CPU";
 }
 
-// Uniformly random view directions on the sphere, with a random up vector.
-std::vector<View> random_views(const VolumeGeometry& g, int count, int width, int height,
-                               double pixel_spacing, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n01;
-  std::vector<View> views;
-  while (static_cast<int>(views.size()) < count) {
-    ViewRequest r;
-    r.direction = {n01(rng), n01(rng), n01(rng)};
-    r.up = {n01(rng), n01(rng), n01(rng)};
-    if (norm(r.direction) < 1e-3 || norm(cross(r.direction, r.up)) < 1e-2 * norm(r.up)) continue;
-    r.width = width;
-    r.height = height;
-    r.pixel_spacing = pixel_spacing;
-    views.push_back(resolve_view(r, g));
-  }
-  return views;
-}
-
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -114,7 +92,11 @@ TimedViews timed_views(const BenchArgs& a, const VolumeGeometry& geom, int& widt
   if (width == 0)
     width = height = static_cast<int>(*std::max_element(geom.size.begin(), geom.size.end()));
   TimedViews t;
-  t.views = random_views(geom, a.views, width, height, a.pixel_spacing, a.seed);
+  ViewRequest request;
+  request.width = width;
+  request.height = height;
+  request.pixel_spacing = a.pixel_spacing;
+  t.views = random_views(a.views, a.seed, request, geom);
   if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
   t.plain.level = a.level;
   if (!a.filter.empty()) t.plain.filter = parse_filter(a.filter, 1 / (8 * geom.min_spacing()));
@@ -268,19 +250,8 @@ void run(const BenchArgs& a) {
   check_threads(a.threads);
   if (!(a.pixel_spacing >= 0) || !std::isfinite(a.pixel_spacing))
     throw UsageError("--pixel-spacing: must be positive");
-  SpectrumOptions opt;
-  if (!a.kernel.empty()) opt.kernel = parse_kernel_type(a.kernel);
-  check_kernel_choice(a.tolerance, a.kernel);
-  opt.kernel_width = a.kernel_width;
-  opt.oversampling = a.pad;
-  opt.tolerance = a.tolerance;
-  if (a.precision == "float") opt.precision = Precision::single;
-  if (a.precision == "double") opt.precision = Precision::double_;
-  opt.threads = a.threads;
+  SpectrumOptions opt = spectrum_options(a.spectrum, a.threads);
   opt.measure_plans = a.plan == "measure";
-  if (!a.quadrature.empty())
-    opt.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
-  choose_settings(opt);
   int width = 0, height = 0;
   if (!a.size.empty()) std::tie(width, height) = parse_size(a.size, "--size");
   const Lighting lighting = parse_lighting(a.depth_cue, a.shade);  // before any reading
@@ -442,12 +413,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--size", args->size, "Image size WxH (default: the largest side, square)");
   cmd->add_option("--pixel-spacing", args->pixel_spacing,
                   "Pixel size in world units (default: the smallest voxel spacing)");
-  cmd->add_option("--kernel", args->kernel, "Kernel (see render)");
-  cmd->add_option("--kernel-width", args->kernel_width, "Kernel width");
-  cmd->add_option("--pad", args->pad, "Zero-padding (oversampling) factor (as render)");
-  cmd->add_option("--tolerance", args->tolerance, "Requested accuracy");
-  cmd->add_option("--precision", args->precision, "float or double")
-      ->check(CLI::IsMember({"float", "double"}));
+  add_spectrum_flags(*cmd, args->spectrum);
   cmd->add_option("--threads", args->threads, "Threads (default: all cores)");
   cmd->add_option("--plan", args->plan,
                   "estimate (default) or measure the 3-D transform's FFTW plan (as render)")
@@ -460,8 +426,6 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->add_flag("--batch", args->batch, "Also time the batch path (as --orbit uses it)");
   cmd->add_flag("--hartley", args->hartley, "Also time the Hartley path on the same views");
-  cmd->add_option("--quadrature", args->quadrature, "gauss (default) or lattice (as render)")
-      ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd->callback([args] { run(*args); });
 }
 

@@ -12,6 +12,7 @@
 
 #include "commands.h"
 #include "fvr/error.h"
+#include "parse.h"
 #include "wisdom_cache.h"
 #ifdef FVR_HAVE_MPI
 #include "fvr/mpi/distributed.h"
@@ -106,6 +107,9 @@ int main(int argc, char** argv) {
     return prints() ? app.exit(e) : 0;
   } catch (const CLI::ParseError& e) {
     if (prints()) std::fprintf(stderr, "fvr: error: %s\nRun with --help for usage.\n", e.what());
+    return 2;
+  } catch (const fvr::OptionError& e) {
+    if (prints()) std::fprintf(stderr, "fvr: error: %s\n", fvr::cli::flag_message(e).c_str());
     return 2;
   } catch (const fvr::UsageError& e) {
     if (prints()) std::fprintf(stderr, "fvr: error: %s\n", e.what());

@@ -4,6 +4,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "fvr/error.h"
@@ -120,6 +122,17 @@ Lighting parse_lighting(const std::string& depth_cue, const std::string& shade) 
       throw UsageError("--depth-cue: '" + depth_cue + "' must be between 0 and 1");
   }
   return l;
+}
+
+std::string flag_message(const OptionError& e) {
+  static const std::map<std::string, std::string> flags = {
+      {"tolerance", "--tolerance"},
+      {"kernel_width", "--kernel-width"},
+      {"oversampling", "--pad"},
+      {"tilt_axis", "--tilt-axis"},
+  };
+  const auto it = flags.find(e.option());
+  return (it != flags.end() ? it->second : e.option()) + ": " + e.problem();
 }
 
 void check_kernel_choice(double tolerance, const std::string& kernel) {

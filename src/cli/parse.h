@@ -4,6 +4,7 @@
 #include <string>
 #include <utility>
 
+#include "fvr/error.h"
 #include "fvr/filter.h"
 #include "fvr/geometry.h"
 
@@ -29,6 +30,10 @@ Lighting parse_lighting(const std::string& depth_cue, const std::string& shade);
 
 // --tolerance chooses the kernel: fvr::UsageError when --kernel is given too.
 void check_kernel_choice(double tolerance, const std::string& kernel);
+
+// The message of a core option error with the option's flag in place of its name (--pad for
+// oversampling, --tilt-axis for tilt_axis, ...): the command line's one table of them.
+std::string flag_message(const OptionError& e);
 
 // The lower-case extension, ".nii.gz" counted as one.
 std::string extension(const std::string& path);

@@ -35,7 +35,7 @@ ReconstructionOptions reconstruction_options(const ReconstructArgs& a) {
   ReconstructionOptions o;
   o.method = a.method == "fourier" ? ReconstructionMethod::fourier : ReconstructionMethod::cg;
   if (o.method == ReconstructionMethod::fourier) {
-    if (a.tomo.quadrature == "gauss")
+    if (a.tomo.spectrum.quadrature == "gauss")
       throw UsageError(
           "--method fourier grids the lattice's samples; --quadrature gauss is for cg");
     if (a.iterations_given || a.tikhonov_given || a.nonneg || a.no_precondition)

@@ -24,9 +24,9 @@
 #include "fvr/memory.h"
 #include "fvr/renderer.h"
 #include "fvr/spectrum.h"
+#include "fvr/view_sets.h"
 #include "parse.h"
 #include "spectrum_flags.h"
-#include "view_sets.h"
 #ifdef FVR_HAVE_MPI
 #include "distributed_render.h"
 #include "fvr/mpi/distributed.h"
@@ -46,16 +46,10 @@ struct RenderArgs {
   SourceArgs source;
   std::string output = "fvr.png";
   std::string method = "fourier";
-  std::string kernel;
-  int kernel_width = 0;
-  double pad = 0;
-  double tolerance = 0;
-  std::string precision;
+  SpectrumArgs spectrum;
   std::string plan = "estimate";
   std::string reduction = "auto";
   std::string transform = "fourier";
-  std::string quadrature;  // empty: the spectrum's default
-  std::string kernel_file;
   std::string view_dir, up, center, size;
   double azimuth = 0, elevation = 0, roll = 0, pixel_spacing = 0;
   int orbit = 0;
@@ -175,10 +169,8 @@ ViewRequest view_request(const RenderArgs& a) {
 }
 
 SpectrumOptions spectrum_options(const RenderArgs& a) {
-  SpectrumOptions o = spectrum_flags(a);
+  SpectrumOptions o = spectrum_options(a.spectrum, a.threads);
   o.transform = a.transform == "hartley" ? Transform::hartley : Transform::fourier;
-  if (!a.quadrature.empty())
-    o.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
   choose_settings(o);  // reject bad combinations before any work
   return o;
 }
@@ -348,7 +340,7 @@ void run(const RenderArgs& a) {
   check_threads(a.threads);
   // Nothing the user gave may be overwritten: the volume's files and the option files
   if (!a.source.input.empty()) io::protect_inputs(io::volume_files(a.source.input));
-  io::protect_inputs({a.kernel_file, a.tf});
+  io::protect_inputs({a.spectrum.kernel_file, a.tf});
   const ViewSource view_src = view_source(a);
   io::OutputOptions out;
   out.invert = a.invert;
@@ -482,28 +474,10 @@ void add_render_command(CLI::App& app) {
       ->each([args](const std::string&) { args->output_given = true; });
   cmd->add_option("--method", args->method, "fourier (default) or raysum (spatial reference)")
       ->check(CLI::IsMember({"fourier", "raysum"}));
-  cmd->add_option("--kernel", args->kernel,
-                  "nearest, trilinear, hamming-sinc, pocs or kaiser-bessel (default)");
-  cmd->add_option("--kernel-width", args->kernel_width, "Kernel width in spectrum samples");
-  cmd->add_option("--kernel-file", args->kernel_file,
-                  "A filter made by fvr filter design (FILTER.json)");
-  cmd->add_option(
-      "--pad", args->pad,
-      "Zero-padding (oversampling) factor (default 1.5 for Kaiser-Bessel of width 5 or more, "
-      "else 2)");
-  cmd->add_option("--tolerance", args->tolerance,
-                  "Pick kernel, width, padding and precision to meet this relative error");
-  cmd->add_option("--precision", args->precision, "float or double")
-      ->check(CLI::IsMember({"float", "double"}));
+  add_spectrum_flags(*cmd, args->spectrum);
   cmd->add_option("--transform", args->transform,
                   "fourier (default) or hartley (the real Hartley transform, section 5.1)")
       ->check(CLI::IsMember({"fourier", "hartley"}));
-  cmd->add_option(
-         "--quadrature", args->quadrature,
-         "gauss (default: Gauss-Legendre nodes over the slice, exact to the tolerance at a "
-         "cost set by the geometry) or lattice (a period grown for the tolerance; the "
-         "Hartley path's and mpiexec's)")
-      ->check(CLI::IsMember({"lattice", "gauss"}));
   cmd->add_option("--view-dir", args->view_dir, "Direction rays travel, X,Y,Z (default 0,1,0)");
   cmd->add_option("--up", args->up, "Up vector X,Y,Z (default 0,0,1)");
   cmd->add_option("--azimuth", args->azimuth, "Degrees about the up vector");

@@ -98,40 +98,19 @@ void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
   cmd.add_option("--spacing", a.spacing, "Voxel spacing S or SX,SY,SZ for --grid")->needs(grid);
   cmd.add_option("--origin", a.origin, "World position X,Y,Z of voxel 0 for --grid (default 0)")
       ->needs(grid);
-  cmd.add_option("--kernel", a.kernel,
-                 "nearest, trilinear, hamming-sinc, pocs or kaiser-bessel (default)");
-  cmd.add_option("--kernel-width", a.kernel_width, "Kernel width in spectrum samples");
-  cmd.add_option("--kernel-file", a.kernel_file,
-                 "A filter made by fvr filter design (FILTER.json)");
-  cmd.add_option(
-      "--pad", a.pad,
-      "Zero-padding (oversampling) factor (default 1.5 for Kaiser-Bessel of width 5 or more, "
-      "else 2)");
-  cmd.add_option("--tolerance", a.tolerance,
-                 "Pick kernel, width, padding and precision to meet this relative error");
-  cmd.add_option("--precision", a.precision, "float or double")
-      ->check(CLI::IsMember({"float", "double"}));
-  cmd.add_option("--quadrature", a.quadrature,
-                 "gauss (default) or lattice: the views' quadrature, as render's (backproject, "
-                 "reconstruct --method cg)")
-      ->check(CLI::IsMember({"lattice", "gauss"}));
+  add_spectrum_flags(cmd, a.spectrum);
   cmd.add_option("--threads", a.threads, "Threads (default: all cores)");
   cmd.add_flag("-q,--quiet", a.quiet, "No progress or summary on stderr");
 }
 
 SpectrumOptions tomography_spectrum_options(const TomographyArgs& a) {
-  SpectrumOptions o = spectrum_flags(a);
-  if (!a.quadrature.empty())
-    o.quadrature = a.quadrature == "gauss" ? Quadrature::gauss : Quadrature::lattice;
-  check_threads(a.threads);
-  choose_settings(o);  // reject bad combinations before any work
-  return o;
+  return spectrum_options(a.spectrum, a.threads);
 }
 
 TomographyInput load_tomography(const TomographyArgs& a, bool grid_required, Progress& progress) {
   // Step 1: inputs protected; the grid and the output checked before anything is read.
   io::protect_inputs(io::volume_files(a.stack));
-  io::protect_inputs({a.geometry, a.kernel_file});
+  io::protect_inputs({a.geometry, a.spectrum.kernel_file});
   if (!a.like.empty()) io::protect_inputs(io::volume_files(a.like));
   if (grid_required && a.like.empty() && a.grid.empty())
     throw UsageError("give the output grid: --like VOLUME or --grid NX,NY,NZ --spacing S");

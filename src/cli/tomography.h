@@ -13,16 +13,14 @@
 #include "fvr/view.h"
 #include "fvr/volume.h"
 #include "progress.h"
+#include "spectrum_flags.h"
 
 namespace fvr::cli {
 
 struct TomographyArgs {
   std::string stack, geometry, output;
   std::string like, grid, spacing, origin;
-  std::string kernel, precision, kernel_file;
-  std::string quadrature;  // empty: the spectrum's default
-  int kernel_width = 0;
-  double pad = 0, tolerance = 0;
+  SpectrumArgs spectrum;
   int threads = 0;
   bool quiet = false;
 };

@@ -40,13 +40,6 @@ ProjectOptions with_default_cutoff(ProjectOptions project, const VolumeGeometry&
   return project;
 }
 
-std::vector<View> orbit_views(const View& base, int frames) {
-  std::vector<View> views;
-  if (frames < 1) return {base};
-  for (int i = 0; i < frames; ++i) views.push_back(orbit(base, 360.0 * i / frames));
-  return views;
-}
-
 Renderer::Renderer(std::vector<Volume> channels, const RenderOptions& options)
     : options_(options), channels_(channels.size()) {
   // Step 1: one or three channels of one grid.

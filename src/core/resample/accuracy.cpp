@@ -41,7 +41,7 @@ double default_oversampling(KernelType type, int width) {
 Settings choose_settings(const SpectrumOptions& opt) {
   Settings s;
   if (opt.tolerance < 0 || !std::isfinite(opt.tolerance))
-    throw UsageError("tolerance must be a positive number");
+    throw OptionError("tolerance", "must be a positive number");
   if (opt.tolerance > 0) {
     // Cheapest Kaiser-Bessel row that meets the tolerance
     const Row* pick = nullptr;
@@ -51,7 +51,7 @@ Settings choose_settings(const SpectrumOptions& opt) {
         break;
       }
     if (!pick)
-      throw UsageError("tolerance below 2e-7 cannot be met: float32 voxels limit the accuracy");
+      throw OptionError("tolerance", "below 2e-7 cannot be met: float32 voxels limit the accuracy");
     s.kernel = KernelType::kaiser_bessel;
     s.width = pick->width;
     s.oversampling = pick->oversampling;
@@ -64,16 +64,18 @@ Settings choose_settings(const SpectrumOptions& opt) {
     s.oversampling = default_oversampling(s.kernel, s.width);
     s.precision = Precision::single;
   }
+  if (opt.kernel_width < 0) throw OptionError("kernel_width", "must be positive");
   if (opt.kernel_width > 0) s.width = opt.kernel_width;
   if (opt.oversampling != 0) {
     if (!(opt.oversampling >= 1) || !std::isfinite(opt.oversampling))
-      throw UsageError("padding factor must be at least 1");
+      throw OptionError("oversampling", "the padding factor must be at least 1");
     s.oversampling = opt.oversampling;
   }
   if (opt.precision) s.precision = *opt.precision;
   if (opt.period != 0) {
     if (!(opt.period >= 2 && opt.period <= 64))
-      throw UsageError("slice period must be 2 to 64 times the volume's largest side");
+      throw OptionError("period",
+                        "the slice period must be 2 to 64 times the volume's largest side");
     s.period = opt.period;
   }
   s.transform = opt.transform;

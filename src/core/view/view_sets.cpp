@@ -1,4 +1,5 @@
-#include "view_sets.h"
+// View sets: turns of one view, and directions drawn uniformly on the sphere.
+#include "fvr/view_sets.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +7,7 @@
 
 #include "fvr/error.h"
 
-namespace fvr::cli {
+namespace fvr {
 
 namespace {
 
@@ -23,8 +24,8 @@ Vec3 random_unit(std::mt19937_64& rng) {
 
 ViewRequest tilt_request(ViewRequest request, Vec3 axis) {
   for (int a = 0; a < 3; ++a)
-    if (!std::isfinite(axis[a])) throw UsageError("--tilt-axis: must be finite");
-  if (norm(axis) == 0) throw UsageError("--tilt-axis: the axis is the zero vector");
+    if (!std::isfinite(axis[a])) throw OptionError("tilt_axis", "must be finite");
+  if (norm(axis) == 0) throw OptionError("tilt_axis", "the axis is the zero vector");
   const Vec3 up = normalized(axis);
   Vec3 d = request.direction;
   if (norm(d) == 0 || norm(cross(normalized(d), up)) < 1e-6) {
@@ -46,6 +47,10 @@ std::vector<View> arc_views(const View& base, int count, double arc_degrees) {
   for (int i = 0; i < std::max(1, count); ++i)
     views.push_back(orbit(base, arc_degrees * i / std::max(1, count)));
   return views;
+}
+
+std::vector<View> orbit_views(const View& base, int frames) {
+  return arc_views(base, frames, 360.0);
 }
 
 std::vector<View> fitted_arc_views(const ViewRequest& request, const VolumeGeometry& volume,
@@ -100,4 +105,4 @@ std::vector<View> random_views(int count, std::uint64_t seed, const ViewRequest&
   return views;
 }
 
-}  // namespace fvr::cli
+}  // namespace fvr
