@@ -159,7 +159,7 @@ if(FVR_BUILD_IO)
                      src/cli/progress.cpp src/cli/parse.cpp
                      src/cli/source.cpp src/cli/bench_command.cpp src/cli/filter_command.cpp
                      src/cli/find_command.cpp src/cli/json_line.cpp
-                     src/cli/view_command.cpp src/cli/spectrum_flags.cpp src/cli/tomography.cpp
+                     src/cli/view_command.cpp src/cli/spectrum_flags.cpp src/cli/render_session.cpp src/cli/tomography.cpp
                      src/cli/backproject_command.cpp src/cli/reconstruct_command.cpp
                      src/cli/phantom_command.cpp src/cli/frame_writer.cpp
                      src/cli/wisdom_cache.cpp)

@@ -2,14 +2,20 @@
 
 #include <algorithm>
 #include <cstring>
+#include <memory>
 #include <optional>
+#include <string>
 #include <utility>
 
 #include "fvr/error.h"
+#include "fvr/io/source.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
 #include "fvr/mpi/distributed.h"
+#include "fvr/renderer.h"
 #include "mpi_session.h"
+#include "progress.h"
+#include "render_session.h"
 
 namespace fvr::cli {
 
@@ -64,10 +70,15 @@ VolumeSlab split_volume(const Volume* volume, const SpectrumOptions& options) {
 
 namespace {
 
+// What the slabs are made from: the source, and the spectrum options their planes follow
+struct Request {
+  const io::SourceOptions& source;
+  const SpectrumOptions& spectrum;
+};
+
 // Rank 0 reads the volume (its --hu, --nan-as, --background VALUE applied) and sends each rank
 // the planes of its slab (split_volume), then frees it.
-VolumeSlab scatter_volume(const DistributedRequest& r, Progress& progress,
-                          std::string& description) {
+VolumeSlab scatter_volume(const Request& r, Progress& progress, std::string& description) {
   std::optional<Volume> volume;
   collective(MPI_COMM_WORLD, [&] {
     if (io::has_colour(r.source))
@@ -90,7 +101,7 @@ VolumeSlab scatter_volume(const DistributedRequest& r, Progress& progress,
 
 // Every rank reads its own planes of the file (a format ITK streams), then prepares them as
 // the source options say (--nan-as, --hu, --background VALUE; NaN voxels counted over all ranks).
-VolumeSlab read_planes(const DistributedRequest& r, Progress& progress, std::string& description) {
+VolumeSlab read_planes(const Request& r, Progress& progress, std::string& description) {
   const io::SourceOptions& o = r.source;
   std::array<std::int64_t, 3> size{};
   collective(MPI_COMM_WORLD, [&] {
@@ -122,7 +133,7 @@ VolumeSlab read_planes(const DistributedRequest& r, Progress& progress, std::str
 }
 
 // The slabs: read by each rank where the file's format allows, else scattered by rank 0.
-VolumeSlab load_slab(const DistributedRequest& r, Progress& progress, std::string& description) {
+VolumeSlab load_slab(const Request& r, Progress& progress, std::string& description) {
   int stream = 0;
   if (mpi_rank() == 0)
     stream =
@@ -133,43 +144,89 @@ VolumeSlab load_slab(const DistributedRequest& r, Progress& progress, std::strin
 
 }  // namespace
 
-DistributedResult render_distributed(const DistributedRequest& r, Progress& progress) {
-  DistributedResult out;
-  out.ranks = mpi_size();
+namespace {
+
+// Refuses (UsageError, on every rank) what the distributed spectrum does not do.
+void check_distributable(const io::SourceOptions& source, const RenderOptions& options) {
   collective(MPI_COMM_WORLD, [&] {
-    if (r.spectrum.transform == Transform::hartley)
+    if (options.method == RenderMethod::raysum)
+      throw UsageError("--method raysum runs on one process; not under mpiexec");
+    if (options.spectrum.transform == Transform::hartley)
       throw UsageError("--transform hartley runs on one process; not under mpiexec");
-    if (r.project.energy_threshold > 0)
+    if (options.project.energy_threshold > 0)
       throw UsageError("--energy-threshold runs on one process; not under mpiexec");
-    if (r.spectrum.measure_plans)
+    if (options.spectrum.measure_plans)
       throw UsageError("--plan measure runs on one process; not under mpiexec");
-    if (r.source.background == io::SourceOptions::Background::border_median)
+    if (source.background == io::SourceOptions::Background::border_median)
       throw UsageError("--background auto needs the whole volume; under mpiexec give a value");
   });
-  SpectrumOptions options = r.spectrum;
-  if (options.threads <= 0) options.threads = mpi_default_threads();
-  options.progress = [&progress](const std::string& s, double f) { progress.update(s, f); };
-  VolumeSlab slab = load_slab(r, progress, out.description);
-  const DistributedSpectrum spectrum(MPI_COMM_WORLD, slab, options);
-  std::vector<float>().swap(slab.data);  // the spectrum holds the voxels now
-  out.prepared_s = progress.seconds();
-  out.settings = describe_settings(spectrum.settings(), spectrum.kernel()) + ", " +
-                 std::to_string(out.ranks) + " rank" + (out.ranks > 1 ? "s" : "");
-  out.max_slab_bytes = static_cast<double>(spectrum.max_bytes());
-  collective(MPI_COMM_WORLD, [&] { out.views = r.views(slab.geometry); });
-  const ProjectOptions project = with_default_cutoff(r.project, slab.geometry);
-  // (one view has nothing to overlap)
-  out.pipelined = out.views.size() > 1 && (r.reduction == "pipelined" ||
-                                           (r.reduction == "auto" && spans_nodes(MPI_COMM_WORLD)));
-  spectrum.project(
-      out.views,
-      [&](std::size_t i, Image&& img, const ProjectStats& st) {
-        out.report.add(st);
-        r.sink(i, std::move(img));
-      },
-      project, out.pipelined);
-  out.sent_bytes = spectrum.sent_bytes();
-  return out;
+}
+
+class DistributedSession : public RenderSession {
+ public:
+  DistributedSession(const io::SourceOptions& source, const RenderOptions& options,
+                     const std::string& reduction, Progress& progress)
+      : reduction_(reduction), lighting_(options.project.lighting) {
+    check_distributable(source, options);
+    SpectrumOptions spectrum = options.spectrum;
+    if (spectrum.threads <= 0) spectrum.threads = mpi_default_threads();
+    spectrum.progress = [&progress](const std::string& s, double f) { progress.update(s, f); };
+    VolumeSlab slab = load_slab({source, spectrum}, progress, description_);
+    grid_ = slab.geometry;
+    spectrum_.emplace(MPI_COMM_WORLD, slab, spectrum);
+    std::vector<float>().swap(slab.data);  // the spectrum holds the voxels now
+    prepared_s_ = progress.seconds();
+    const int ranks = mpi_size();
+    settings_ = describe_settings(spectrum_->settings(), spectrum_->kernel()) + ", " +
+                std::to_string(ranks) + " rank" + (ranks > 1 ? "s" : "");
+    project_ = with_default_cutoff(options.project, grid_);
+  }
+
+  bool writes() const override { return mpi_rank() == 0; }
+  const VolumeGeometry& grid() const override { return grid_; }
+  void together(const std::function<void()>& f) const override { collective(MPI_COMM_WORLD, f); }
+
+  void render(const std::vector<View>& views, const ImagesSink& sink,
+              RenderReport& report) override {
+    // (one view has nothing to overlap)
+    pipelined_ = views.size() > 1 && (reduction_ == "pipelined" ||
+                                      (reduction_ == "auto" && spans_nodes(MPI_COMM_WORLD)));
+    spectrum_->project(
+        views,
+        [&](std::size_t i, Image&& img, const ProjectStats& st) {
+          report.add(st);
+          std::vector<Image> images;
+          images.push_back(std::move(img));
+          sink(i, std::move(images));
+        },
+        project_, pipelined_);
+  }
+
+  std::string what(const std::vector<View>& views) const override {
+    const double per_view = spectrum_->sent_bytes() / std::max<std::size_t>(1, views.size());
+    return description_ + " (" + settings_ +
+           (lighting_.active() ? ", " + lighting_.describe() : "") + "; slab at most " +
+           format_bytes(static_cast<double>(spectrum_->max_bytes())) + " per rank, " +
+           format_bytes(per_view) + " reduced per view, " +
+           (pipelined_ ? "pipelined" : "blocking") + ")";
+  }
+
+ private:
+  std::string reduction_, description_, settings_;
+  Lighting lighting_;
+  VolumeGeometry grid_;
+  ProjectOptions project_;
+  std::optional<DistributedSpectrum> spectrum_;
+  bool pipelined_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<RenderSession> distributed_session(const io::SourceOptions& source,
+                                                   const RenderOptions& options,
+                                                   const std::string& reduction,
+                                                   Progress& progress) {
+  return std::make_unique<DistributedSession>(source, options, reduction, progress);
 }
 
 }  // namespace fvr::cli

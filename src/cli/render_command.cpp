@@ -26,9 +26,9 @@
 #include "fvr/spectrum.h"
 #include "fvr/view_sets.h"
 #include "parse.h"
+#include "render_session.h"
 #include "spectrum_flags.h"
 #ifdef FVR_HAVE_MPI
-#include "distributed_render.h"
 #include "fvr/mpi/distributed.h"
 #include "mpi_session.h"
 #endif
@@ -366,97 +366,51 @@ void run(const RenderArgs& a) {
     throw UsageError("--stack holds scalar projections; a colour render has three channels");
 #ifdef FVR_HAVE_MPI
   const bool distributed = mpi_launched();
+  const bool root = !distributed || mpi_rank() == 0;
 #else
-  const bool distributed = false;
+  const bool distributed = false, root = true;
 #endif
   if (a.reduction_given && !distributed)
     throw UsageError("--reduction sums the ranks' slices under mpiexec; this is one process");
-#ifdef FVR_HAVE_MPI
-  if (distributed) {
-    // Under mpiexec: the spectrum distributed over the ranks, the images made and written by
-    // rank 0 (docs/scaling.md)
-    if (a.method == "raysum")
-      throw UsageError("--method raysum runs on one process; not under mpiexec");
-    const bool root = mpi_rank() == 0;
-    Progress progress(a.quiet || !root);
-    std::vector<View> views;
-    Outputs outputs(a, sink, write_images, write_geometry, progress);
-    DistributedRequest req;
-    req.source = source_opts;
-    req.spectrum = options.spectrum;
-    req.project = options.project;
-    req.reduction = a.reduction;
-    req.views = [&](const VolumeGeometry& g) {
-      views = resolve(a, view_src, request, g);
-      if (root && !a.stack.empty()) check_stack_memory(views);  // (rank 0 keeps the stack)
-      return views;
-    };
-    req.sink = [&](std::size_t i, Image&& img) {
-      std::vector<Image> images;
-      images.push_back(std::move(img));
-      outputs.take(i, std::move(images), views.size());
-    };
-    const DistributedResult res = render_distributed(req, progress);
-    collective(MPI_COMM_WORLD, [&] {
-      if (root) outputs.finish(views);
-    });
-    if (!root) return;
-    warn_unless_tolerance_met(res.report);
-    const Lighting& lighting = options.project.lighting;
-    char line[1024];
-    std::snprintf(line, sizeof line,
-                  "%d view%s %dx%d of %s (%s%s; slab at most %s per rank, %s reduced per view, %s) "
-                  "in %.2f s (prepare %.2f s) -> %s",
-                  static_cast<int>(views.size()), views.size() > 1 ? "s" : "", views[0].width,
-                  views[0].height, res.description.c_str(), res.settings.c_str(),
-                  lighting.active() ? (", " + lighting.describe()).c_str() : "",
-                  format_bytes(res.max_slab_bytes).c_str(),
-                  format_bytes(res.sent_bytes / std::max<std::size_t>(1, views.size())).c_str(),
-                  res.pipelined ? "pipelined" : "blocking", progress.seconds(), res.prepared_s,
-                  outputs.targets().c_str());
-    progress.summary(line);
-    return;
-  }
-#endif
-  Progress progress(a.quiet);
-  io::Source source = load_source(source_opts, progress);
-  const bool colour = source.channels.size() == 3;
-  const std::vector<View> views = resolve(a, view_src, request, source.channels[0].geometry());
-  const View& base = views.front();
-  if (!a.stack.empty()) check_stack_memory(views);
 
-  // Renderer: one spectrum per channel (each channel volume freed once its spectrum holds it)
-  options.spectrum.progress = [&](const std::string& stage, double f) {
-    progress.update(stage, f);
-  };
-  const Renderer renderer(std::move(source.channels), options);
-  const double prepared = progress.seconds();
+  // The session (one process, or the ranks under mpiexec), then the views against its grid
+  Progress progress(a.quiet || !root);
+  std::unique_ptr<RenderSession> session;
+#ifdef FVR_HAVE_MPI
+  if (distributed) session = distributed_session(source_opts, options, a.reduction, progress);
+#endif
+  if (!session) session = local_session(source_opts, options, progress);
+  std::vector<View> views;
+  session->together([&] {
+    views = resolve(a, view_src, request, session->grid());
+    if (session->writes() && !a.stack.empty()) check_stack_memory(views);
+  });
 
   RenderReport report;
   Outputs outputs(a, sink, write_images, write_geometry, progress);
-  renderer.render(
+  session->render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
         outputs.take(i, std::move(images), views.size());
       },
-      &report);
-  outputs.finish(views);
+      report);
+  session->together([&] {
+    if (session->writes()) outputs.finish(views);
+  });
+  if (!session->writes()) return;
 
   // The summary
   warn_unless_tolerance_met(report);
-  const Lighting& lighting = options.project.lighting;
-  const std::string method =
-      (colour ? (renderer.spectrum() ? renderer.describe() + ", 3 spectra" : "raysum per channel")
-              : renderer.describe()) +
-      (lighting.active() ? ", " + lighting.describe() : "");
-  const std::string what = colour ? source.description + " (" + source.colour + "; " + method + ")"
-                                  : source.description + " (" + method + ")";
+  const View& base = views.front();
   const int rendered = static_cast<int>(views.size());
   char line[1024];
-  std::snprintf(line, sizeof line, "%d %sview%s %dx%d of %s in %.2f s (prepare %.2f s) -> %s%s",
-                rendered, colour ? "colour " : "", rendered > 1 ? "s" : "", base.width, base.height,
-                what.c_str(), progress.seconds(), prepared, outputs.targets().c_str(),
-                energy_note(renderer.spectrum() ? a.energy_threshold : 0, report).c_str());
+  std::snprintf(
+      line, sizeof line, "%d %sview%s %dx%d of %s in %.2f s (prepare %.2f s) -> %s%s", rendered,
+      session->colour() ? "colour " : "", rendered > 1 ? "s" : "", base.width, base.height,
+      session->what(views).c_str(), progress.seconds(), session->prepared_s(),
+      outputs.targets().c_str(),
+      energy_note(options.method == RenderMethod::fourier ? a.energy_threshold : 0, report)
+          .c_str());
   progress.summary(line);
 }
 
