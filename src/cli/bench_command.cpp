@@ -1,13 +1,15 @@
 // fvr bench: per-view time of the Fourier renderer against the spatial raysum, on the user's
 // own volume or a phantom, with the machine and threads stated.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
-#include <random>
 #include <sstream>
 
 #include "commands.h"
@@ -105,21 +107,214 @@ TimedViews timed_views(const BenchArgs& a, const VolumeGeometry& geom, int& widt
   return t;
 }
 
+// What one run measured, in one process or under mpiexec (ranks > 0).
+struct BenchResult {
+  std::string what, image, kernel, fftw_plan = "estimated";
+  int threads = 1, ranks = 0;
+  double pixel_spacing = 0, prepare_s = 0, fft2d_ms = 0;
+  Stats fourier, lit, raysum, hartley;
+  std::size_t raysum_views = 0;
+  std::string lighting;
+  double batch_views_per_s = 0, pipelined_views_per_s = 0;
+  double hartley_prepare_s = 0, hartley_mb = 0;
+  double peak_mb = 0, spectrum_mb = 0, volume_mb = 0;  // peak: the largest rank's
+  double slab_mb = 0, reduced_mb_per_view = 0;         // under mpiexec
+  std::array<std::int64_t, 3> padded{};
+};
+
+// The per-view times of `project(view)` over the views, the first view (which makes the 2-D
+// plans) untimed before them; `before_each` runs untimed before each view (the ranks' barrier).
+template <typename Project>
+std::vector<double> time_views(const std::vector<View>& views, const Project& project,
+                               Progress& progress, const char* stage,
+                               const std::function<void()>& before_each = {}) {
+  project(views[0]);
+  std::vector<double> ms;
+  for (const View& v : views) {
+    if (before_each) before_each();
+    const auto start = std::chrono::steady_clock::now();
+    project(v);
+    ms.push_back(ms_since(start));
+    progress.update(stage, ms.size() / double(views.size()));
+  }
+  return ms;
+}
+
+// The spatial baseline on the first `count` views.
+Stats raysum_times(const Volume& vol, const std::vector<View>& views, int count, int threads,
+                   Progress& progress, std::size_t& timed) {
+  std::vector<double> ms;
+  for (int i = 0; i < std::min<int>(count, static_cast<int>(views.size())); ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    raysum(vol, views[i], threads);
+    ms.push_back(ms_since(t0));
+    progress.update("raysum views", (i + 1.0) / count);
+  }
+  timed = ms.size();
+  return stats(ms);
+}
+
+double ratio_of(double a, double b) {
+  return a > 0 && b > 0 ? a / b : 0;
+}
+
+void print_json(const BenchResult& b, int views) {
+  const Stats &f = b.fourier, &r = b.raysum, &l = b.lit;
+  nlohmann::ordered_json j = {{"volume", b.what}, {"image", b.image}, {"kernel", b.kernel}};
+  if (b.ranks > 0) j["ranks"] = b.ranks;
+  j["threads"] = b.threads;
+  j["cpu"] = cpu_model();
+  j["views"] = views;
+  j["prepare_s"] = rounded(b.prepare_s, 4);
+  if (b.ranks == 0) j["fftw_plan"] = b.fftw_plan;
+  j["fourier_ms_median"] = rounded(f.median, 4);
+  j["fourier_ms_p10"] = rounded(f.p10, 4);
+  j["fourier_ms_p90"] = rounded(f.p90, 4);
+  j["raysum_views"] = b.raysum_views;
+  j["raysum_ms_median"] = rounded(r.median, 3);
+  j["raysum_ms_p10"] = rounded(r.p10, 3);
+  j["raysum_ms_p90"] = rounded(r.p90, 3);
+  j["ratio"] = rounded(ratio_of(r.median, f.median), 2);
+  j["fft2d_ms_median"] = rounded(b.fft2d_ms, 4);
+  j["fft2d_ratio"] = rounded(ratio_of(f.median, b.fft2d_ms), 2);
+  j["views_per_s"] = rounded(1e3 / f.median, 1);
+  j["batch_views_per_s"] = rounded(b.batch_views_per_s, 1);
+  if (b.ranks > 0) {
+    j["pipelined_views_per_s"] = rounded(b.pipelined_views_per_s, 1);
+    j["slab_mb_max"] = rounded(b.slab_mb, 1);
+    j["reduced_mb_per_view"] = rounded(b.reduced_mb_per_view, 3);
+    j["peak_rss_mb_max"] = rounded(b.peak_mb, 1);
+  } else {
+    j["peak_rss_mb"] = rounded(b.peak_mb, 1);
+    j["spectrum_mb"] = rounded(b.spectrum_mb, 1);
+    j["volume_mb"] = rounded(b.volume_mb, 1);
+    j["hartley_prepare_s"] = rounded(b.hartley_prepare_s, 4);
+    j["hartley_ms_median"] = rounded(b.hartley.median, 4);
+    j["hartley_spectrum_mb"] = rounded(b.hartley_mb, 1);
+  }
+  j["lighting"] = b.lighting;
+  j["lit_ms_median"] = rounded(l.median, 4);
+  j["lit_ratio"] = rounded(ratio_of(l.median, f.median), 3);
+  std::printf("%s\n", json_line(j).c_str());
+}
+
+void print_text(const BenchResult& b, const BenchArgs& a) {
+  const Stats &f = b.fourier, &r = b.raysum, &l = b.lit, &h = b.hartley;
+  if (b.ranks > 0)
+    std::printf("machine      %s, %d ranks of %d threads\n", cpu_model().c_str(), b.ranks,
+                b.threads);
+  else
+    std::printf("machine      %s, %d threads\n", cpu_model().c_str(), b.threads);
+  std::printf("volume       %s\n", b.what.c_str());
+  std::printf("image        %s, pixel %g\n", b.image.c_str(), b.pixel_spacing);
+  if (b.ranks > 0) {
+    std::printf("kernel       %s\n", b.kernel.c_str());
+    std::printf("prepare      %.3f s (split, distributed 3-D transform, exchanges)\n", b.prepare_s);
+  } else {
+    std::printf("kernel       %s (padded %lldx%lldx%lld)\n", b.kernel.c_str(),
+                static_cast<long long>(b.padded[0]), static_cast<long long>(b.padded[1]),
+                static_cast<long long>(b.padded[2]));
+    std::printf("prepare      %.3f s (3-D transform plan: %s)\n", b.prepare_s, b.fftw_plan.c_str());
+  }
+  std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
+              f.median, f.p10, f.p90, a.views, 1e3 / f.median);
+  std::printf("fft 2-D      median %.3f ms (FFTW's %s inverse alone): a view takes %.1fx that\n",
+              b.fft2d_ms, b.image.c_str(), ratio_of(f.median, b.fft2d_ms));
+  if (a.hartley)
+    std::printf(
+        "hartley      median %.3f ms  p10 %.3f  p90 %.3f  prepare %.3f s  spectrum %.0f MiB\n",
+        h.median, h.p10, h.p90, b.hartley_prepare_s, b.hartley_mb);
+  if (l.median > 0)
+    std::printf("lit          median %.3f ms  p10 %.3f  p90 %.3f  (%s): %.2fx the plain view\n",
+                l.median, l.p10, l.p90, b.lighting.c_str(), l.median / f.median);
+  if (b.raysum_views > 0)
+    std::printf("raysum       median %.1f ms  p10 %.1f  p90 %.1f  (%zu views%s)\n", r.median, r.p10,
+                r.p90, b.raysum_views, b.ranks > 0 ? ", rank 0" : "");
+  if (r.median > 0) std::printf("ratio        %.1fx faster than raysum\n", r.median / f.median);
+  if (a.batch && b.ranks > 0)
+    std::printf("batch        %.1f views/s, %.1f with pipelined reductions (%d views)\n",
+                b.batch_views_per_s, b.pipelined_views_per_s, a.views);
+  else if (a.batch)
+    std::printf("batch        %.1f views/s (%d views)\n", b.batch_views_per_s, a.views);
+  if (b.ranks > 0)
+    std::printf(
+        "memory       slab %.0f MiB per rank at most, %.2f MiB reduced per view, largest "
+        "process %.0f MiB\n",
+        b.slab_mb, b.reduced_mb_per_view, b.peak_mb);
+  else
+    std::printf("memory       peak %.0f MiB (spectrum %.0f MiB, volume %.0f MiB)\n", b.peak_mb,
+                b.spectrum_mb, b.volume_mb);
+}
+
+// What one process measures: the spectrum's prepare and views (plain, lit, batch, Hartley),
+// FFTW's 2-D yardstick and the raysum.
+BenchResult bench_local(const BenchArgs& a, const SpectrumOptions& opt, int width, int height,
+                        const Lighting& lighting, Progress& progress) {
+  BenchResult b;
+  const Volume vol = load_volume(a.source, progress, &b.what);
+  b.threads = a.threads > 0 ? a.threads : hardware_threads();
+  const TimedViews timed = timed_views(a, vol.geometry(), width, height, lighting);
+  const std::vector<View>& views = timed.views;
+  // Preprocessing, and how the 3-D transform was planned: from the cache's wisdom, measured
+  // now, or estimated
+  const FftwPlanCounts plans_before = fftw_plan_counts();
+  auto t0 = std::chrono::steady_clock::now();
+  const Spectrum spectrum(vol, opt);
+  b.prepare_s = ms_since(t0) / 1e3;
+  const FftwPlanCounts plans_after = fftw_plan_counts();
+  b.fftw_plan = plans_after.from_wisdom > plans_before.from_wisdom ? "wisdom"
+                : plans_after.measured > plans_before.measured     ? "measured"
+                                                                   : "estimated";
+  const auto on = [](const Spectrum& sp, const ProjectOptions& po) {
+    return [&sp, &po](const View& v) { sp.project(v, po); };
+  };
+  b.fourier = stats(time_views(views, on(spectrum, timed.plain), progress, "fourier views"));
+  if (timed.lit.lighting.active())
+    b.lit = stats(time_views(views, on(spectrum, timed.lit), progress, "lit views"));
+  if (a.batch) {  // the orbit path, each image handed on and dropped as it is done
+    t0 = std::chrono::steady_clock::now();
+    spectrum.project(
+        views, [](std::size_t, Image&&) {}, timed.plain);
+    b.batch_views_per_s = views.size() / (ms_since(t0) / 1e3);
+  }
+  if (a.hartley) {  // the Hartley path on the same views
+    SpectrumOptions ho = opt;
+    ho.transform = Transform::hartley;
+    t0 = std::chrono::steady_clock::now();
+    const Spectrum hs(vol, ho);
+    b.hartley_prepare_s = ms_since(t0) / 1e3;
+    b.hartley_mb = hs.bytes() / 1048576.0;
+    b.hartley = stats(time_views(views, on(hs, timed.plain), progress, "hartley views"));
+  }
+  b.fft2d_ms = inverse_fft_2d_ms(width, height, spectrum.settings().precision, b.threads, a.views);
+  b.raysum = raysum_times(vol, views, a.raysum_views, b.threads, progress, b.raysum_views);
+  b.kernel = describe_settings(spectrum);
+  b.image = std::to_string(width) + "x" + std::to_string(height);
+  b.pixel_spacing = views[0].pixel_spacing;
+  b.lighting = timed.lit.lighting.describe();
+  b.peak_mb = peak_rss() / 1048576.0;
+  b.spectrum_mb = spectrum.bytes() / 1048576.0;
+  b.volume_mb = vol.voxel_count() * 4.0 / 1048576.0;
+  b.padded = spectrum.padded_size();
+  return b;
+}
+
 #ifdef FVR_HAVE_MPI
-// fvr bench under mpiexec: the distributed spectrum's prepare and per-view times (rank 0's
-// clock, the ranks started together for each view), the batch path with its pipelined
-// reductions, the slab and reduced bytes per rank; beside them on rank 0 FFTW's inverse 2-D
-// transform and the raysum of the whole volume on as many threads as one rank has.
-void bench_distributed(const BenchArgs& a, SpectrumOptions opt, int width, int height,
-                       const Lighting& lighting, Progress& progress) {
+// Under mpiexec: the distributed spectrum's prepare and per-view times (rank 0's clock, the
+// ranks started together for each view), the batch path with its pipelined reductions, the
+// slab and reduced bytes per rank; beside them on rank 0 FFTW's inverse 2-D transform and the
+// raysum of the whole volume on as many threads as one rank has. The result is rank 0's.
+BenchResult bench_distributed(const BenchArgs& a, SpectrumOptions opt, int width, int height,
+                              const Lighting& lighting, Progress& progress) {
   if (a.hartley) throw UsageError("--hartley runs on one process; not under mpiexec");
   if (opt.measure_plans) throw UsageError("--plan measure runs on one process; not under mpiexec");
+  BenchResult b;
   const bool root = mpi_rank() == 0;
   if (opt.threads <= 0) opt.threads = mpi_default_threads();
+  b.threads = opt.threads;
   std::optional<Volume> vol;
-  std::string what;
   collective(MPI_COMM_WORLD, [&] {
-    if (root) vol = load_volume(a.source, progress, &what);
+    if (root) vol = load_volume(a.source, progress, &b.what);
   });
   MPI_Barrier(MPI_COMM_WORLD);
   auto t0 = std::chrono::steady_clock::now();
@@ -127,119 +322,50 @@ void bench_distributed(const BenchArgs& a, SpectrumOptions opt, int width, int h
   const DistributedSpectrum spectrum(MPI_COMM_WORLD, slab, opt);
   std::vector<float>().swap(slab.data);  // the spectrum holds the voxels now
   MPI_Barrier(MPI_COMM_WORLD);
-  const double prepare_s = ms_since(t0) / 1e3;
+  b.prepare_s = ms_since(t0) / 1e3;
   const TimedViews timed = timed_views(a, slab.geometry, width, height, lighting);
   const std::vector<View>& views = timed.views;
-  const ProjectOptions &project = timed.plain, &lit = timed.lit;
-  const auto time_views = [&](const ProjectOptions& po, const char* stage) {
-    spectrum.project(views[0], po);
-    std::vector<double> ms;
-    for (const View& v : views) {
-      MPI_Barrier(MPI_COMM_WORLD);
-      const auto start = std::chrono::steady_clock::now();
-      spectrum.project(v, po);
-      ms.push_back(ms_since(start));
-      progress.update(stage, ms.size() / double(views.size()));
-    }
-    return ms;
+  const auto on = [&spectrum](const ProjectOptions& po) {
+    return [&spectrum, &po](const View& v) { spectrum.project(v, po); };
   };
+  const auto barrier = [] { MPI_Barrier(MPI_COMM_WORLD); };
   const std::size_t rendered_before = spectrum.views_rendered();
   const double sent_before = spectrum.sent_bytes();
-  const Stats f = stats(time_views(project, "fourier views"));
-  const double reduced_per_view =
-      (spectrum.sent_bytes() - sent_before) /
-      std::max<double>(1, double(spectrum.views_rendered() - rendered_before));
-  const Stats l = lit.lighting.active() ? stats(time_views(lit, "lit views")) : Stats{};
+  b.fourier = stats(time_views(views, on(timed.plain), progress, "fourier views", barrier));
+  b.reduced_mb_per_view = (spectrum.sent_bytes() - sent_before) /
+                          std::max<double>(1, double(spectrum.views_rendered() - rendered_before)) /
+                          1048576.0;
+  if (timed.lit.lighting.active())
+    b.lit = stats(time_views(views, on(timed.lit), progress, "lit views", barrier));
   // The batch path with each reduction ended before the next view, and pipelined
-  double batch_views_per_s = 0, pipelined_views_per_s = 0;
   const auto time_batch = [&](bool pipelined) {
     MPI_Barrier(MPI_COMM_WORLD);
     t0 = std::chrono::steady_clock::now();
     spectrum.project(
-        views, [](std::size_t, Image&&, const ProjectStats&) {}, project, pipelined);
+        views, [](std::size_t, Image&&, const ProjectStats&) {}, timed.plain, pipelined);
     MPI_Barrier(MPI_COMM_WORLD);
     return views.size() / (ms_since(t0) / 1e3);
   };
   if (a.batch) {
-    batch_views_per_s = time_batch(false);
-    pipelined_views_per_s = time_batch(true);
+    b.batch_views_per_s = time_batch(false);
+    b.pipelined_views_per_s = time_batch(true);
   }
   // Rank 0's yardsticks, the whole volume on one rank's threads
-  double fft2d_ms = 0;
-  std::vector<double> raysum_ms;
   collective(MPI_COMM_WORLD, [&] {
     if (!root) return;
-    fft2d_ms =
+    b.fft2d_ms =
         inverse_fft_2d_ms(width, height, spectrum.settings().precision, opt.threads, a.views);
-    for (int i = 0; i < std::min<int>(a.raysum_views, static_cast<int>(views.size())); ++i) {
-      t0 = std::chrono::steady_clock::now();
-      raysum(*vol, views[i], opt.threads);
-      raysum_ms.push_back(ms_since(t0));
-      progress.update("raysum views", (i + 1.0) / a.raysum_views);
-    }
+    b.raysum = raysum_times(*vol, views, a.raysum_views, opt.threads, progress, b.raysum_views);
   });
-  double peak_mb = peak_rss() / 1048576.0;
-  MPI_Allreduce(MPI_IN_PLACE, &peak_mb, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-  if (!root) return;
-  const Stats r = stats(raysum_ms);
-  const double ratio = r.median > 0 ? r.median / f.median : 0;
-  const std::string kernel = describe_settings(spectrum.settings(), spectrum.kernel());
-  const std::string image = std::to_string(width) + "x" + std::to_string(height);
-  const double slab_mb = spectrum.max_bytes() / 1048576.0;
-  if (a.json) {
-    const nlohmann::ordered_json j = {
-        {"volume", what},
-        {"image", image},
-        {"kernel", kernel},
-        {"ranks", spectrum.ranks()},
-        {"threads", opt.threads},
-        {"cpu", cpu_model()},
-        {"views", a.views},
-        {"prepare_s", rounded(prepare_s, 4)},
-        {"fourier_ms_median", rounded(f.median, 4)},
-        {"fourier_ms_p10", rounded(f.p10, 4)},
-        {"fourier_ms_p90", rounded(f.p90, 4)},
-        {"raysum_views", raysum_ms.size()},
-        {"raysum_ms_median", rounded(r.median, 3)},
-        {"ratio", rounded(ratio, 2)},
-        {"fft2d_ms_median", rounded(fft2d_ms, 4)},
-        {"fft2d_ratio", rounded(fft2d_ms > 0 ? f.median / fft2d_ms : 0, 2)},
-        {"views_per_s", rounded(1e3 / f.median, 1)},
-        {"batch_views_per_s", rounded(batch_views_per_s, 1)},
-        {"pipelined_views_per_s", rounded(pipelined_views_per_s, 1)},
-        {"slab_mb_max", rounded(slab_mb, 1)},
-        {"reduced_mb_per_view", rounded(reduced_per_view / 1048576.0, 3)},
-        {"peak_rss_mb_max", rounded(peak_mb, 1)},
-        {"lighting", lit.lighting.describe()},
-        {"lit_ms_median", rounded(l.median, 4)},
-        {"lit_ratio", rounded(l.median > 0 ? l.median / f.median : 0, 3)}};
-    std::printf("%s\n", json_line(j).c_str());
-    return;
-  }
-  progress.summary("benchmark done");
-  std::printf("machine      %s, %d ranks of %d threads\n", cpu_model().c_str(), spectrum.ranks(),
-              opt.threads);
-  std::printf("volume       %s\n", what.c_str());
-  std::printf("image        %s, pixel %g\n", image.c_str(), views[0].pixel_spacing);
-  std::printf("kernel       %s\n", kernel.c_str());
-  std::printf("prepare      %.3f s (split, distributed 3-D transform, exchanges)\n", prepare_s);
-  std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
-              f.median, f.p10, f.p90, a.views, 1e3 / f.median);
-  std::printf("fft 2-D      median %.3f ms (FFTW's %s inverse alone): a view takes %.1fx that\n",
-              fft2d_ms, image.c_str(), f.median / fft2d_ms);
-  if (lit.lighting.active())
-    std::printf("lit          median %.3f ms (%s): %.2fx the plain view\n", l.median,
-                lit.lighting.describe().c_str(), l.median / f.median);
-  if (!raysum_ms.empty())
-    std::printf("raysum       median %.1f ms (%zu views, rank 0)\n", r.median, raysum_ms.size());
-  if (ratio > 0) std::printf("ratio        %.1fx faster than raysum\n", ratio);
-  if (a.batch)
-    std::printf("batch        %.1f views/s, %.1f with pipelined reductions (%d views)\n",
-                batch_views_per_s, pipelined_views_per_s, a.views);
-  std::printf(
-      "memory       slab %.0f MiB per rank at most, %.2f MiB reduced per view, largest "
-      "process %.0f MiB\n",
-      slab_mb, reduced_per_view / 1048576.0, peak_mb);
+  b.peak_mb = peak_rss() / 1048576.0;
+  MPI_Allreduce(MPI_IN_PLACE, &b.peak_mb, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  b.ranks = spectrum.ranks();
+  b.kernel = describe_settings(spectrum.settings(), spectrum.kernel());
+  b.image = std::to_string(width) + "x" + std::to_string(height);
+  b.pixel_spacing = views[0].pixel_spacing;
+  b.lighting = timed.lit.lighting.describe();
+  b.slab_mb = spectrum.max_bytes() / 1048576.0;
+  return b;
 }
 #endif
 
@@ -247,7 +373,6 @@ void run(const BenchArgs& a) {
   // Validate, then load
   if (a.views < 1) throw UsageError("--views: must be at least 1");
   if (a.raysum_views < 0) throw UsageError("--raysum-views: must be 0 or more");
-  check_threads(a.threads);
   if (!(a.pixel_spacing >= 0) || !std::isfinite(a.pixel_spacing))
     throw UsageError("--pixel-spacing: must be positive");
   SpectrumOptions opt = spectrum_options(a.spectrum, a.threads);
@@ -257,148 +382,23 @@ void run(const BenchArgs& a) {
   const Lighting lighting = parse_lighting(a.depth_cue, a.shade);  // before any reading
   if (a.level < 0 || a.level > 8) throw UsageError("--level: must be between 0 and 8");
   if (!a.filter.empty()) parse_filter(a.filter, 1);  // its text, before any reading
+  bool writes = true;
 #ifdef FVR_HAVE_MPI
-  if (mpi_launched()) {
-    Progress progress(a.json || mpi_rank() != 0);
-    bench_distributed(a, opt, width, height, lighting, progress);
-    return;
-  }
+  if (mpi_launched()) writes = mpi_rank() == 0;
 #endif
-  Progress progress(a.json);
-  std::string what;
-  const Volume vol = load_volume(a.source, progress, &what);
-  const VolumeGeometry& geom = vol.geometry();
-  const int threads = a.threads > 0 ? a.threads : hardware_threads();
-  const TimedViews timed = timed_views(a, geom, width, height, lighting);
-  const std::vector<View>& views = timed.views;
-  const ProjectOptions &project = timed.plain, &lit = timed.lit;
-
-  // Preprocessing
-  const FftwPlanCounts plans_before = fftw_plan_counts();
-  auto t0 = std::chrono::steady_clock::now();
-  const Spectrum spectrum(vol, opt);
-  const double prepare_s = ms_since(t0) / 1e3;
-  const FftwPlanCounts plans_after = fftw_plan_counts();
-  // How the 3-D transform was planned: from the cache's wisdom, measured now, or estimated
-  const std::string fftw_plan = plans_after.from_wisdom > plans_before.from_wisdom ? "wisdom"
-                                : plans_after.measured > plans_before.measured     ? "measured"
-                                                                                   : "estimated";
-
-  // Per-view times, one view at a time with all threads (the first view, which makes the 2-D
-  // plan, untimed)
-  const auto time_views = [&](const Spectrum& sp, const ProjectOptions& po, const char* what) {
-    sp.project(views[0], po);
-    std::vector<double> ms;
-    for (const View& v : views) {
-      const auto start = std::chrono::steady_clock::now();
-      sp.project(v, po);
-      ms.push_back(ms_since(start));
-      progress.update(what, ms.size() / double(views.size()));
-    }
-    return ms;
-  };
-  const std::vector<double> fourier_ms = time_views(spectrum, project, "fourier views");
-  // The lit views (depth cueing, shading) on the same views, beside the plain ones
-  const Stats l = lit.lighting.active() ? stats(time_views(spectrum, lit, "lit views")) : Stats{};
-  // Batch throughput: the orbit path, each image handed on and dropped as it is done
-  double batch_views_per_s = 0;
-  if (a.batch) {
-    t0 = std::chrono::steady_clock::now();
-    spectrum.project(
-        views, [](std::size_t, Image&&) {}, project);
-    batch_views_per_s = views.size() / (ms_since(t0) / 1e3);
-  }
-  // The Hartley path on the same views, beside the Fourier one
-  Stats h;
-  double hartley_prepare_s = 0, hartley_mb = 0;
-  if (a.hartley) {
-    SpectrumOptions ho = opt;
-    ho.transform = Transform::hartley;
-    t0 = std::chrono::steady_clock::now();
-    const Spectrum hs(vol, ho);
-    hartley_prepare_s = ms_since(t0) / 1e3;
-    hartley_mb = hs.bytes() / 1048576.0;
-    h = stats(time_views(hs, project, "hartley views"));
-  }
-  // The yardstick in the same run: FFTW's inverse 2-D transform of the image's size alone
-  const double fft2d_ms =
-      inverse_fft_2d_ms(width, height, spectrum.settings().precision, threads, a.views);
-  // The spatial baseline on the first views
-  std::vector<double> raysum_ms;
-  for (int i = 0; i < std::min<int>(a.raysum_views, static_cast<int>(views.size())); ++i) {
-    t0 = std::chrono::steady_clock::now();
-    raysum(vol, views[i], threads);
-    raysum_ms.push_back(ms_since(t0));
-    progress.update("raysum views", (i + 1.0) / a.raysum_views);
-  }
-
-  const Stats f = stats(fourier_ms), r = stats(raysum_ms);
-  const double ratio = r.median > 0 ? r.median / f.median : 0;
-  const std::string kernel = describe_settings(spectrum);
-  const std::string image = std::to_string(width) + "x" + std::to_string(height);
-  const double peak_mb = peak_rss() / 1048576.0, spectrum_mb = spectrum.bytes() / 1048576.0,
-               volume_mb = vol.voxel_count() * 4.0 / 1048576.0;
-  const auto p = spectrum.padded_size();
+  Progress progress(a.json || !writes);
+  std::optional<BenchResult> result;
+#ifdef FVR_HAVE_MPI
+  if (mpi_launched()) result = bench_distributed(a, opt, width, height, lighting, progress);
+#endif
+  if (!result) result = bench_local(a, opt, width, height, lighting, progress);
+  if (!writes) return;
   if (a.json) {
-    const nlohmann::ordered_json j = {
-        {"volume", what},
-        {"image", image},
-        {"kernel", kernel},
-        {"threads", threads},
-        {"cpu", cpu_model()},
-        {"views", a.views},
-        {"prepare_s", rounded(prepare_s, 4)},
-        {"fftw_plan", fftw_plan},
-        {"fourier_ms_median", rounded(f.median, 4)},
-        {"fourier_ms_p10", rounded(f.p10, 4)},
-        {"fourier_ms_p90", rounded(f.p90, 4)},
-        {"raysum_views", raysum_ms.size()},
-        {"raysum_ms_median", rounded(r.median, 3)},
-        {"raysum_ms_p10", rounded(r.p10, 3)},
-        {"raysum_ms_p90", rounded(r.p90, 3)},
-        {"ratio", rounded(ratio, 2)},
-        {"fft2d_ms_median", rounded(fft2d_ms, 4)},
-        {"fft2d_ratio", rounded(f.median / fft2d_ms, 2)},
-        {"views_per_s", rounded(1e3 / f.median, 1)},
-        {"batch_views_per_s", rounded(batch_views_per_s, 1)},
-        {"peak_rss_mb", rounded(peak_mb, 1)},
-        {"spectrum_mb", rounded(spectrum_mb, 1)},
-        {"volume_mb", rounded(volume_mb, 1)},
-        {"hartley_prepare_s", rounded(hartley_prepare_s, 4)},
-        {"hartley_ms_median", rounded(h.median, 4)},
-        {"hartley_spectrum_mb", rounded(hartley_mb, 1)},
-        {"lighting", lit.lighting.describe()},
-        {"lit_ms_median", rounded(l.median, 4)},
-        {"lit_ratio", rounded(l.median > 0 ? l.median / f.median : 0, 3)}};
-    std::printf("%s\n", json_line(j).c_str());
+    print_json(*result, a.views);
     return;
   }
   progress.summary("benchmark done");
-  std::printf("machine      %s, %d threads\n", cpu_model().c_str(), threads);
-  std::printf("volume       %s\n", what.c_str());
-  std::printf("image        %s, pixel %g\n", image.c_str(), views[0].pixel_spacing);
-  std::printf("kernel       %s (padded %lldx%lldx%lld)\n", kernel.c_str(),
-              static_cast<long long>(p[0]), static_cast<long long>(p[1]),
-              static_cast<long long>(p[2]));
-  std::printf("prepare      %.3f s (3-D transform plan: %s)\n", prepare_s, fftw_plan.c_str());
-  std::printf("fourier      median %.3f ms  p10 %.3f  p90 %.3f  (%d views)  %.1f views/s\n",
-              f.median, f.p10, f.p90, a.views, 1e3 / f.median);
-  std::printf("fft 2-D      median %.3f ms (FFTW's %s inverse alone): a view takes %.1fx that\n",
-              fft2d_ms, image.c_str(), f.median / fft2d_ms);
-  if (a.hartley)
-    std::printf(
-        "hartley      median %.3f ms  p10 %.3f  p90 %.3f  prepare %.3f s  spectrum %.0f MiB\n",
-        h.median, h.p10, h.p90, hartley_prepare_s, hartley_mb);
-  if (lit.lighting.active())
-    std::printf("lit          median %.3f ms  p10 %.3f  p90 %.3f  (%s): %.2fx the plain view\n",
-                l.median, l.p10, l.p90, lit.lighting.describe().c_str(), l.median / f.median);
-  if (!raysum_ms.empty())
-    std::printf("raysum       median %.1f ms  p10 %.1f  p90 %.1f  (%zu views)\n", r.median, r.p10,
-                r.p90, raysum_ms.size());
-  if (ratio > 0) std::printf("ratio        %.1fx faster than raysum\n", ratio);
-  if (a.batch) std::printf("batch        %.1f views/s (%d views)\n", batch_views_per_s, a.views);
-  std::printf("memory       peak %.0f MiB (spectrum %.0f MiB, volume %.0f MiB)\n", peak_mb,
-              spectrum_mb, volume_mb);
+  print_text(*result, a);
 }
 
 }  // namespace
