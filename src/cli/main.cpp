@@ -31,23 +31,9 @@ bool prints() {
 #endif
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-#ifndef FVR_HAVE_MPI
-  // Launched by mpiexec, a build without MPI would run R copies of the same work
-  for (const char* size : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
-    if (const char* v = std::getenv(size); v && std::atoi(v) > 1) {
-      const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
-      if (!rank) rank = std::getenv("PMI_RANK");
-      if (!rank || std::atoi(rank) == 0)
-        std::fprintf(stderr,
-                     "fvr: error: this fvr was built without MPI (Debian: libopenmpi-dev "
-                     "libfftw3-mpi-dev); run it as one process\n");
-      return 2;
-    }
-#else
-  const fvr::cli::MpiSession mpi(argc, argv);
+// A launch this fvr cannot run: its exit status (2), with the message printed; 0 otherwise.
+#ifdef FVR_HAVE_MPI
+int refused_launch(const fvr::cli::MpiSession& mpi, int argc, char** argv) {
   if (!mpi.consistent()) {
     if (prints())
       std::fprintf(stderr,
@@ -63,11 +49,29 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "fvr: error: only fvr render and fvr bench run distributed; run %s on one "
                    "process\n",
-                   argc > 1 ? argv[1] : "fvr");
+                   argv[1]);
     return 2;
   }
+  return 0;
+}
+#else
+int refused_launch() {
+  // Launched by mpiexec, a build without MPI would run R copies of the same work
+  for (const char* size : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+    if (const char* v = std::getenv(size); v && std::atoi(v) > 1) {
+      const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
+      if (!rank) rank = std::getenv("PMI_RANK");
+      if (!rank || std::atoi(rank) == 0)
+        std::fprintf(stderr,
+                     "fvr: error: this fvr was built without MPI (Debian: libopenmpi-dev "
+                     "libfftw3-mpi-dev); run it as one process\n");
+      return 2;
+    }
+  return 0;
+}
 #endif
-  CLI::App app{"fvr: Fourier volume rendering (Malzbender 1993): fast, exact X-ray projections"};
+
+void add_commands(CLI::App& app) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "fvr 0.1.0");
   fvr::cli::add_render_command(app);
@@ -79,26 +83,35 @@ int main(int argc, char** argv) {
   fvr::cli::add_backproject_command(app);
   fvr::cli::add_reconstruct_command(app);
   fvr::cli::add_phantom_command(app);
-  try {
-    fvr::cli::load_wisdom();
-    std::optional<fvr::cli::SaveWisdomOnExit> save;
-    if (prints()) save.emplace();  // one writer of the cache
+}
+
+// Parses and runs the command (its callback), with the FFTW wisdom cache loaded and saved.
+void run(CLI::App& app, int argc, char** argv) {
+  fvr::cli::load_wisdom();
+  std::optional<fvr::cli::SaveWisdomOnExit> save;
+  if (prints()) save.emplace();  // one writer of the cache
 #ifdef FVR_HAVE_MPI
-    try {
-      app.parse(argc, argv);
-    } catch (const CLI::Error&) {
-      throw;  // the same on every rank: the same arguments, before any MPI step
-    } catch (...) {
-      // One rank's own error (a check of its files, say): agreed with the others, which are at
-      // their next step's agreement, so that every rank ends with it
-      if (fvr::cli::mpi_launched() && !fvr::error_agreed())
-        fvr::collective(MPI_COMM_WORLD,
-                        [e = std::current_exception()] { std::rethrow_exception(e); });
-      throw;
-    }
-#else
+  try {
     app.parse(argc, argv);
+  } catch (const CLI::Error&) {
+    throw;  // the same on every rank: the same arguments, before any MPI step
+  } catch (...) {
+    // One rank's own error (a check of its files, say): agreed with the others, which are at
+    // their next step's agreement, so that every rank ends with it
+    if (fvr::cli::mpi_launched() && !fvr::error_agreed())
+      fvr::collective(MPI_COMM_WORLD,
+                      [e = std::current_exception()] { std::rethrow_exception(e); });
+    throw;
+  }
+#else
+  app.parse(argc, argv);
 #endif
+}
+
+// The exit status of a failure, its message printed (on rank 0 under mpiexec).
+int exit_status(CLI::App& app, const std::exception_ptr& failure) {
+  try {
+    std::rethrow_exception(failure);
   } catch (const CLI::CallForHelp& e) {
     return prints() ? app.exit(e) : 0;
   } catch (const CLI::CallForAllHelp& e) {
@@ -123,6 +136,24 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     if (prints()) std::fprintf(stderr, "fvr: error: %s\n", e.what());
     return 1;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+#ifdef FVR_HAVE_MPI
+  const fvr::cli::MpiSession mpi(argc, argv);
+  if (const int status = refused_launch(mpi, argc, argv)) return status;
+#else
+  if (const int status = refused_launch()) return status;
+#endif
+  CLI::App app{"fvr: Fourier volume rendering (Malzbender 1993): fast, exact X-ray projections"};
+  add_commands(app);
+  try {
+    run(app, argc, argv);
+  } catch (...) {
+    return exit_status(app, std::current_exception());
   }
   return 0;
 }

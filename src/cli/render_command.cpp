@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "commands.h"
@@ -332,62 +333,81 @@ void warn_unless_tolerance_met(const RenderReport& report) {
                  "band-limited volumes alone (--quadrature gauss bounds it on any)\n");
 }
 
-void run(const RenderArgs& a) {
-  // Validate everything that needs no volume first: the sink's paths, the view, the renderer
+// What a render writes, checked before anything is read: the views' source, the image sink (a
+// frame pattern for several views), the stack and the view list's paths.
+struct OutputPlan {
+  ViewSource views;
+  std::optional<io::ImageSink> sink;
+  bool write_images = false, write_geometry = false;
+};
+
+void plan_outputs(const RenderArgs& a, OutputPlan& plan) {
   if (a.orbit_given && (a.orbit < 1 || a.orbit > kMaxOrbit))
     throw UsageError("--orbit: must be 1 to " + std::to_string(kMaxOrbit) + " views");
   if (a.bit_depth != 8 && a.bit_depth != 16) throw UsageError("--bit-depth: must be 8 or 16");
-  check_threads(a.threads);
   // Nothing the user gave may be overwritten: the volume's files and the option files
   if (!a.source.input.empty()) io::protect_inputs(io::volume_files(a.source.input));
   io::protect_inputs({a.spectrum.kernel_file, a.tf});
-  const ViewSource view_src = view_source(a);
+  plan.views = view_source(a);
   io::OutputOptions out;
   out.invert = a.invert;
   out.bit_depth = a.bit_depth;
   if (a.window != "auto") out.window = parse_pair(a.window, "--window");
   // Images are written unless only a stack is asked for; several views need a frame pattern.
-  const bool write_images = a.output_given || a.stack.empty();
-  const int frames = a.orbit_given ? a.orbit : view_src.count > 1 ? view_src.count : 0;
-  std::optional<io::ImageSink> sink;
-  if (write_images) sink.emplace(a.output, out, frames);  // a pattern's %d field, every path
+  plan.write_images = a.output_given || a.stack.empty();
+  const int frames = a.orbit_given ? a.orbit : plan.views.count > 1 ? plan.views.count : 0;
+  if (plan.write_images) plan.sink.emplace(a.output, out, frames);  // a pattern's %d field
   if (!a.stack.empty()) io::check_stack_output(a.stack);
-  const bool write_geometry = !a.geometry.empty() && !view_src.list;
-  if (write_geometry) check_geometry_output(a.geometry);
-  if (!a.stack.empty() && (a.stack == a.geometry || (write_images && a.stack == a.output)))
+  plan.write_geometry = !a.geometry.empty() && !plan.views.list;
+  if (plan.write_geometry) check_geometry_output(a.geometry);
+  if (!a.stack.empty() && (a.stack == a.geometry || (plan.write_images && a.stack == a.output)))
     throw UsageError("--stack names the same file as " +
                      std::string(a.stack == a.geometry ? "--geometry" : "-o"));
-  const ViewRequest request = view_request(a);
-  RenderOptions options = render_options(a);
+}
 
-  // Source: the channel volumes, and the views
+// Under mpiexec, and whether this process writes (rank 0).
+std::pair<bool, bool> launch() {
+#ifdef FVR_HAVE_MPI
+  if (mpi_launched()) return {true, mpi_rank() == 0};
+#endif
+  return {false, true};
+}
+
+// The one-process session, or the ranks' under mpiexec.
+std::unique_ptr<RenderSession> open_session(const RenderArgs& a, const io::SourceOptions& source,
+                                            const RenderOptions& options, Progress& progress) {
+#ifdef FVR_HAVE_MPI
+  if (launch().first) return distributed_session(source, options, a.reduction, progress);
+#else
+  (void)a;
+#endif
+  return local_session(source, options, progress);
+}
+
+void run(const RenderArgs& a) {
+  // Everything that needs no volume first: the outputs, the view, the options, the source's
+  check_threads(a.threads);
+  OutputPlan plan;
+  plan_outputs(a, plan);
+  const ViewRequest request = view_request(a);
+  const RenderOptions options = render_options(a);
   const io::SourceOptions source_opts = source_options(a);
   if (!a.stack.empty() && io::has_colour(source_opts))
     throw UsageError("--stack holds scalar projections; a colour render has three channels");
-#ifdef FVR_HAVE_MPI
-  const bool distributed = mpi_launched();
-  const bool root = !distributed || mpi_rank() == 0;
-#else
-  const bool distributed = false, root = true;
-#endif
+  const auto [distributed, root] = launch();
   if (a.reduction_given && !distributed)
     throw UsageError("--reduction sums the ranks' slices under mpiexec; this is one process");
 
-  // The session (one process, or the ranks under mpiexec), then the views against its grid
+  // The session, then the views against its grid
   Progress progress(a.quiet || !root);
-  std::unique_ptr<RenderSession> session;
-#ifdef FVR_HAVE_MPI
-  if (distributed) session = distributed_session(source_opts, options, a.reduction, progress);
-#endif
-  if (!session) session = local_session(source_opts, options, progress);
+  const std::unique_ptr<RenderSession> session = open_session(a, source_opts, options, progress);
   std::vector<View> views;
   session->together([&] {
-    views = resolve(a, view_src, request, session->grid());
+    views = resolve(a, plan.views, request, session->grid());
     if (session->writes() && !a.stack.empty()) check_stack_memory(views);
   });
-
   RenderReport report;
-  Outputs outputs(a, sink, write_images, write_geometry, progress);
+  Outputs outputs(a, plan.sink, plan.write_images, plan.write_geometry, progress);
   session->render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
@@ -403,14 +423,13 @@ void run(const RenderArgs& a) {
   warn_unless_tolerance_met(report);
   const View& base = views.front();
   const int rendered = static_cast<int>(views.size());
+  const double threshold = options.method == RenderMethod::fourier ? a.energy_threshold : 0;
   char line[1024];
-  std::snprintf(
-      line, sizeof line, "%d %sview%s %dx%d of %s in %.2f s (prepare %.2f s) -> %s%s", rendered,
-      session->colour() ? "colour " : "", rendered > 1 ? "s" : "", base.width, base.height,
-      session->what(views).c_str(), progress.seconds(), session->prepared_s(),
-      outputs.targets().c_str(),
-      energy_note(options.method == RenderMethod::fourier ? a.energy_threshold : 0, report)
-          .c_str());
+  std::snprintf(line, sizeof line, "%d %sview%s %dx%d of %s in %.2f s (prepare %.2f s) -> %s%s",
+                rendered, session->colour() ? "colour " : "", rendered > 1 ? "s" : "", base.width,
+                base.height, session->what(views).c_str(), progress.seconds(),
+                session->prepared_s(), outputs.targets().c_str(),
+                energy_note(threshold, report).c_str());
   progress.summary(line);
 }
 
