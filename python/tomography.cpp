@@ -108,173 +108,158 @@ py::array apply_checked(const PyProjector& p, const py::array& in, bool adjoint)
   return apply<double>(p, in, adjoint);
 }
 
-}  // namespace
-
-void add_tomography(py::module_& m) {
-  py::class_<PyProjector>(m, "Projector",
-                          R"(The linear projection A of a list of views, and its exact adjoint.
+constexpr const char* kProjectorDoc =
+    R"(The linear projection A of a list of views, and its exact adjoint.
 
 Projector(views, like=None | grid=(nx, ny, nz), spacing=, origin=, direction=, tolerance=0,
-          kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0)
+          kernel=None, kernel_width=0, oversampling=0, precision=None, period=0, threads=0,
+          quadrature='')
 
 forward(x): x a [z, y, x] volume, float32 or float64 -> the (V, H, W) stack A x of that dtype.
 adjoint(y): y a (V, H, W) stack -> the [z, y, x] volume A^T y, so that <A x, y> = <x, A^T y>
-under the plain Euclidean inner products. Every view's period is fixed in advance (unlike
-Spectrum.project), so A is linear.)")
-      .def(py::init([](const py::object& views, const py::object& like, const py::object& grid,
-                       const py::object& spacing, const py::object& origin,
-                       const py::object& direction, double tolerance, const py::object& kernel,
-                       int kernel_width, double oversampling, const py::object& precision,
-                       double period, int threads, const std::string& quadrature) {
-             const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
-             std::vector<View> list = views_from(views, &g);
-             const auto [w, h] = common_size(list);
-             const SpectrumOptions o =
-                 spectrum_options(tolerance, kernel, kernel_width, oversampling, precision, period,
-                                  threads, quadrature);
-             PyProjector p;
-             p.width = w;
-             p.height = h;
-             py::gil_scoped_release release;
-             p.A = std::make_unique<Projector>(g, std::move(list), o);
-             // What any forward or adjoint needs: the spectrum, and a float32 volume and stack.
-             require_memory(Spectrum::estimate_bytes(g.size, p.A->settings()) +
-                                4.0 * static_cast<double>(p.A->volume_size()) +
-                                4.0 * static_cast<double>(p.A->stack_size()),
-                            0, "Projector: its spectrum, volume and stack");
-             return p;
-           }),
-           py::arg("views"), py::kw_only(), FVR_GRID_ARGS, FVR_SPECTRUM_ARGS)
-      .def(
-          "forward",
-          [](const PyProjector& p, const py::array& x) { return apply_checked(p, x, false); },
-          py::arg("volume"), "A x: the (V, H, W) stack of a [z, y, x] volume.")
-      .def(
-          "adjoint",
-          [](const PyProjector& p, const py::array& y) { return apply_checked(p, y, true); },
-          py::arg("stack"), "A^T y: the [z, y, x] volume of a (V, H, W) stack.")
-      .def_property_readonly("volume_shape",
-                             [](const PyProjector& p) {
-                               const auto& n = p.A->geometry().size;
-                               return py::make_tuple(n[2], n[1], n[0]);
-                             })
-      .def_property_readonly("stack_shape",
-                             [](const PyProjector& p) {
-                               return py::make_tuple(p.A->views().size(), p.height, p.width);
-                             })
-      .def_property_readonly("views", [](const PyProjector& p) { return p.A->views(); })
-      .def_property_readonly("geometry",
-                             [](const PyProjector& p) { return geometry_dict(p.A->geometry()); });
+under the plain Euclidean inner products. A is linear and its adjoint exact on the same nodes
+and settings as Spectrum.project (under --quadrature lattice, the lattice at its fixed period).)";
 
-  m.def(
-      "backproject",
-      [](const py::array& images, const py::object& views, const py::object& like,
-         const py::object& grid, const py::object& spacing, const py::object& origin,
-         const py::object& direction, double tolerance, const py::object& kernel, int kernel_width,
-         double oversampling, const py::object& precision, double period, int threads,
-         const std::string& quadrature) {
-        const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
-        const std::vector<View> list = views_from(views, &g);
-        const Dtype dtype = check_stack(images, list);
-        const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width, oversampling,
-                                                   precision, period, threads, quadrature);
-        const void* data = images.data();
-        Volume volume;
-        {
-          py::gil_scoped_release release;
-          Backprojection plan(g, o);
-          std::size_t offset = 0;
-          for (const View& v : list) {
-            const std::size_t n = static_cast<std::size_t>(v.width) * v.height;
-            if (dtype == Dtype::float64) {
-              plan.add(v, static_cast<const double*>(data) + offset);
-            } else {
-              Image img(v.width, v.height, v.pixel_spacing);
-              std::memcpy(img.pixels.data(), static_cast<const float*>(data) + offset,
-                          n * sizeof(float));
-              plan.add(v, img);
-            }
-            offset += n;
-          }
-          volume = plan.finish();
-        }
-        return volume_array(std::move(volume));
-      },
-      py::arg("images"), py::arg("views"), py::kw_only(), FVR_GRID_ARGS, FVR_SPECTRUM_ARGS,
-      R"(The exact adjoint of the projection applied to a stack: A^T images.
+// Projector(views, like=..., ...): the operator, once its spectrum, volume and stack fit.
+PyProjector make_projector(const py::object& views, const py::object& like, const py::object& grid,
+                           const py::object& spacing, const py::object& origin,
+                           const py::object& direction, double tolerance, const py::object& kernel,
+                           int kernel_width, double oversampling, const py::object& precision,
+                           double period, int threads, const std::string& quadrature) {
+  const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
+  std::vector<View> list = views_from(views, &g);
+  const auto [w, h] = common_size(list);
+  const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width, oversampling,
+                                             precision, period, threads, quadrature);
+  PyProjector p;
+  p.width = w;
+  p.height = h;
+  py::gil_scoped_release release;
+  p.A = std::make_unique<Projector>(g, std::move(list), o);
+  // What any forward or adjoint needs: the spectrum, and a float32 volume and stack.
+  require_memory(Spectrum::estimate_bytes(g.size, p.A->settings()) +
+                     4.0 * static_cast<double>(p.A->volume_size()) +
+                     4.0 * static_cast<double>(p.A->stack_size()),
+                 0, "Projector: its spectrum, volume and stack");
+  return p;
+}
+
+py::array forward_volume(const PyProjector& p, const py::array& x) {
+  return apply_checked(p, x, false);
+}
+py::array adjoint_stack(const PyProjector& p, const py::array& y) {
+  return apply_checked(p, y, true);
+}
+
+py::tuple volume_shape(const PyProjector& p) {
+  const auto& n = p.A->geometry().size;
+  return py::make_tuple(n[2], n[1], n[0]);
+}
+
+py::tuple stack_shape(const PyProjector& p) {
+  return py::make_tuple(p.A->views().size(), p.height, p.width);
+}
+
+std::vector<View> projector_views(const PyProjector& p) {
+  return p.A->views();
+}
+py::dict projector_geometry(const PyProjector& p) {
+  return geometry_dict(p.A->geometry());
+}
+
+constexpr const char* kBackprojectDoc =
+    R"(The exact adjoint of the projection applied to a stack: A^T images.
 
 images: (V, H, W) float32 or float64, row 0 the top row; views: a list of fvr.View (or view
 dicts, or a views.json dict) of size (W, H). The grid: like= (a Spectrum or a geometry dict)
 or grid=(nx, ny, nz) with spacing=(x, y, z), origin=, direction=. Returns the [z, y, x] float32
-volume, as fvr backproject writes it.)");
+volume, as fvr backproject writes it.)";
 
-  m.def(
-      "reconstruct",
-      [](const py::array& images, const py::object& views, const py::object& like,
-         const py::object& grid, const py::object& spacing, const py::object& origin,
-         const py::object& direction, const std::string& method, const py::object& iterations,
-         const py::object& tikhonov, bool nonneg, bool precondition, const std::string& gridding,
-         bool report, double tolerance, const py::object& kernel, int kernel_width,
-         double oversampling, const py::object& precision, double period, int threads,
-         const std::string& quadrature) -> py::object {
-        const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
-        const std::vector<View> list = views_from(views, &g);
-        const Dtype dtype = check_stack(images, list);
-        ReconstructionOptions o;
-        if (method == "fourier") {
-          o.method = ReconstructionMethod::fourier;
-          if (!iterations.is_none() || !tikhonov.is_none() || nonneg || !precondition)
-            throw UsageError(
-                "method 'fourier' is one pass; iterations, tikhonov, nonneg and precondition are "
-                "for 'cg'");
-        } else if (method != "cg") {
-          throw UsageError("method: 'fourier' or 'cg', not '" + method + "'");
-        }
-        const std::string iteration_range = "1 to " + std::to_string(kMaxIterations);
-        if (!iterations.is_none()) {
-          const auto n =
-              cast_arg<long long>(iterations, "iterations", "a whole number " + iteration_range);
-          if (n < 1 || n > kMaxIterations)
-            throw UsageError("iterations: must be " + iteration_range);
-          o.iterations = static_cast<int>(n);
-        }
-        if (o.iterations < 1 || o.iterations > kMaxIterations)
-          throw UsageError("iterations: must be " + iteration_range);
-        if (!tikhonov.is_none()) o.tikhonov = cast_arg<double>(tikhonov, "tikhonov", "a number");
-        if (!(o.tikhonov >= 0) || !std::isfinite(o.tikhonov))
-          throw UsageError("tikhonov: must be a finite number >= 0");
-        o.nonnegative = nonneg;
-        o.precondition = precondition;
-        o.gridding = parse_fourier_gridding(gridding);
-        o.spectrum = spectrum_options(tolerance, kernel, kernel_width, oversampling, precision,
-                                      period, threads, quadrature);
-        const void* data = images.data();
-        Volume volume;
-        ReconstructionReport r;
-        {
-          py::gil_scoped_release release;
-          const std::vector<Image> imgs = images_from(data, dtype, list);
-          volume = fvr::reconstruct(g, list, imgs, o, &r);
-        }
-        py::array_t<float> out = volume_array(std::move(volume));
-        if (!report) return out;
-        py::dict d;
-        d["method"] = method;
-        d["iterations"] = r.iterations;
-        d["residuals"] = r.residuals;
-        d["preconditioned"] = r.preconditioned;
-        d["kernel"] = to_string(r.settings.kernel);
-        d["width"] = r.settings.width;
-        d["oversampling"] = r.settings.oversampling;
-        d["precision"] = to_string(r.settings.precision);
-        d["tilt_axis"] = r.tilt_axis < 0 ? py::object(py::none()) : py::int_(r.tilt_axis);
-        return py::make_tuple(out, d);
-      },
-      py::arg("images"), py::arg("views"), py::kw_only(), FVR_GRID_ARGS, py::arg("method") = "cg",
-      py::arg("iterations") = py::none(), py::arg("tikhonov") = py::none(),
-      py::arg("nonneg") = false, py::arg("precondition") = true, py::arg("gridding") = "auto",
-      py::arg("report") = false, FVR_SPECTRUM_ARGS,
-      R"(A volume from its projections: method 'fourier' (direct Fourier inversion, one pass) or
+// backproject(images, views, ...): the stack's views added to one plan, float64 read in place.
+py::array_t<float> backproject_stack(const py::array& images, const py::object& views,
+                                     const py::object& like, const py::object& grid,
+                                     const py::object& spacing, const py::object& origin,
+                                     const py::object& direction, double tolerance,
+                                     const py::object& kernel, int kernel_width,
+                                     double oversampling, const py::object& precision,
+                                     double period, int threads, const std::string& quadrature) {
+  const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
+  const std::vector<View> list = views_from(views, &g);
+  const Dtype dtype = check_stack(images, list);
+  const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width, oversampling,
+                                             precision, period, threads, quadrature);
+  const void* data = images.data();
+  Volume volume;
+  {
+    py::gil_scoped_release release;
+    Backprojection plan(g, o);
+    std::size_t offset = 0;
+    for (const View& v : list) {
+      const std::size_t n = static_cast<std::size_t>(v.width) * v.height;
+      if (dtype == Dtype::float64) {
+        plan.add(v, static_cast<const double*>(data) + offset);
+      } else {
+        Image img(v.width, v.height, v.pixel_spacing);
+        std::memcpy(img.pixels.data(), static_cast<const float*>(data) + offset, n * sizeof(float));
+        plan.add(v, img);
+      }
+      offset += n;
+    }
+    volume = plan.finish();
+  }
+  return volume_array(std::move(volume));
+}
+
+// The method and solver keywords of reconstruct, checked; the spectrum options left default.
+ReconstructionOptions reconstruction_options(const std::string& method,
+                                             const py::object& iterations,
+                                             const py::object& tikhonov, bool nonneg,
+                                             bool precondition, const std::string& gridding) {
+  ReconstructionOptions o;
+  if (method == "fourier") {
+    o.method = ReconstructionMethod::fourier;
+    if (!iterations.is_none() || !tikhonov.is_none() || nonneg || !precondition)
+      throw UsageError(
+          "method 'fourier' is one pass; iterations, tikhonov, nonneg and precondition are "
+          "for 'cg'");
+  } else if (method != "cg") {
+    throw UsageError("method: 'fourier' or 'cg', not '" + method + "'");
+  }
+  const std::string iteration_range = "1 to " + std::to_string(kMaxIterations);
+  if (!iterations.is_none()) {
+    const auto n =
+        cast_arg<long long>(iterations, "iterations", "a whole number " + iteration_range);
+    if (n < 1 || n > kMaxIterations) throw UsageError("iterations: must be " + iteration_range);
+    o.iterations = static_cast<int>(n);
+  }
+  if (o.iterations < 1 || o.iterations > kMaxIterations)
+    throw UsageError("iterations: must be " + iteration_range);
+  if (!tikhonov.is_none()) o.tikhonov = cast_arg<double>(tikhonov, "tikhonov", "a number");
+  if (!(o.tikhonov >= 0) || !std::isfinite(o.tikhonov))
+    throw UsageError("tikhonov: must be a finite number >= 0");
+  o.nonnegative = nonneg;
+  o.precondition = precondition;
+  o.gridding = parse_fourier_gridding(gridding);
+  return o;
+}
+
+// reconstruct's report=True dict.
+py::dict report_dict(const std::string& method, const ReconstructionReport& r) {
+  py::dict d;
+  d["method"] = method;
+  d["iterations"] = r.iterations;
+  d["residuals"] = r.residuals;
+  d["preconditioned"] = r.preconditioned;
+  d["kernel"] = to_string(r.settings.kernel);
+  d["width"] = r.settings.width;
+  d["oversampling"] = r.settings.oversampling;
+  d["precision"] = to_string(r.settings.precision);
+  d["tilt_axis"] = r.tilt_axis < 0 ? py::object(py::none()) : py::int_(r.tilt_axis);
+  return d;
+}
+
+constexpr const char* kReconstructDoc =
+    R"(A volume from its projections: method 'fourier' (direct Fourier inversion, one pass) or
 'cg' (least squares by CGLS started from it, iterations=30, tikhonov=0, nonneg=False: FISTA
 steps keeping x >= 0; precondition=True: conjugate gradients preconditioned by the inverse of
 the views' plane density, the same solution in fewer iterations; False: plain CGLS).
@@ -283,7 +268,61 @@ planes plane by plane in 2-D, anything else in 3-D; '3d' always in 3-D. images, 
 grid as for backproject. Returns the [z, y, x] float32 volume, or (volume, report) with
 report=True: a dict of the method, iterations, residuals |A x - y| / |y| after each
 iteration, preconditioned, the settings, and tilt_axis (0, 1, 2 for x, y, z: plane by plane;
-None: 3-D).)");
+None: 3-D).)";
+
+// reconstruct(images, views, ...): the volume, or (volume, report) with report=True.
+py::object reconstruct_stack(const py::array& images, const py::object& views,
+                             const py::object& like, const py::object& grid,
+                             const py::object& spacing, const py::object& origin,
+                             const py::object& direction, const std::string& method,
+                             const py::object& iterations, const py::object& tikhonov, bool nonneg,
+                             bool precondition, const std::string& gridding, bool report,
+                             double tolerance, const py::object& kernel, int kernel_width,
+                             double oversampling, const py::object& precision, double period,
+                             int threads, const std::string& quadrature) {
+  const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
+  const std::vector<View> list = views_from(views, &g);
+  const Dtype dtype = check_stack(images, list);
+  ReconstructionOptions o =
+      reconstruction_options(method, iterations, tikhonov, nonneg, precondition, gridding);
+  o.spectrum = spectrum_options(tolerance, kernel, kernel_width, oversampling, precision, period,
+                                threads, quadrature);
+  const void* data = images.data();
+  Volume volume;
+  ReconstructionReport r;
+  {
+    py::gil_scoped_release release;
+    const std::vector<Image> imgs = images_from(data, dtype, list);
+    volume = fvr::reconstruct(g, list, imgs, o, &r);
+  }
+  py::array_t<float> out = volume_array(std::move(volume));
+  if (!report) return out;
+  return py::make_tuple(out, report_dict(method, r));
+}
+
+}  // namespace
+
+void add_tomography(py::module_& m) {
+  py::class_<PyProjector>(m, "Projector", kProjectorDoc)
+      .def(py::init(&make_projector), py::arg("views"), py::kw_only(), FVR_GRID_ARGS,
+           FVR_SPECTRUM_ARGS)
+      .def("forward", &forward_volume, py::arg("volume"),
+           "A x: the (V, H, W) stack of a [z, y, x] volume.")
+      .def("adjoint", &adjoint_stack, py::arg("stack"),
+           "A^T y: the [z, y, x] volume of a (V, H, W) stack.")
+      .def_property_readonly("volume_shape", &volume_shape)
+      .def_property_readonly("stack_shape", &stack_shape)
+      .def_property_readonly("views", &projector_views)
+      .def_property_readonly("geometry", &projector_geometry);
+
+  m.def("backproject", &backproject_stack, py::arg("images"), py::arg("views"), py::kw_only(),
+        FVR_GRID_ARGS, FVR_SPECTRUM_ARGS, kBackprojectDoc);
+
+  m.def("reconstruct", &reconstruct_stack, py::arg("images"), py::arg("views"), py::kw_only(),
+        FVR_GRID_ARGS, py::arg("method") = "cg", py::arg("iterations") = py::none(),
+        py::arg("tikhonov") = py::none(), py::arg("nonneg") = false, py::arg("precondition") = true,
+        py::arg("gridding") = "auto", py::arg("report") = false, FVR_SPECTRUM_ARGS,
+        kReconstructDoc);
 }
 
 }  // namespace fvr::python

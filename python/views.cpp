@@ -2,6 +2,7 @@
 // dict, or a file) and back.
 #include <cmath>
 #include <set>
+#include <sstream>
 
 #include "common.h"
 #include "fvr/error.h"
@@ -131,6 +132,72 @@ const VolumeGeometry* grid_of(const py::object& like, VolumeGeometry& storage) {
   return &storage;
 }
 
+constexpr const char* kViewDoc =
+    "A fully specified parallel view (docs/conventions.md: world coordinates x, y, z).\n\n"
+    "View(view_dir=(0, 1, 0), up=(0, 0, 1), center=..., size=(W, H), "
+    "pixel_spacing=...): up is made orthogonal to view_dir, right = view_dir x up. "
+    "Spectrum.view() resolves the defaults (centre, size, pixel spacing) against a "
+    "volume.";
+
+// View(view_dir=..., ...): every centre, size and pixel spacing given, no volume to resolve by.
+View make_view(const py::object& view_dir, const py::object& up, const py::object& center,
+               const py::object& size, const py::object& pixel_spacing, double azimuth,
+               double elevation, double roll) {
+  return resolve(request_from(view_dir, up, size, pixel_spacing, center, azimuth, elevation, roll),
+                 nullptr, "View");
+}
+
+py::tuple view_size(const View& v) {
+  return py::make_tuple(v.width, v.height);
+}
+
+View orbited(const View& v, double degrees) {
+  if (!std::isfinite(degrees)) throw UsageError("orbit: degrees must be finite");
+  return orbit(check_view(v, "orbit"), degrees);
+}
+
+py::dict view_dict(const View& v) {
+  py::dict d;
+  d["view_dir"] = tuple3(v.direction);
+  d["up"] = tuple3(v.up);
+  d["center"] = tuple3(v.center);
+  d["size"] = py::make_tuple(v.width, v.height);
+  d["pixel_spacing"] = v.pixel_spacing;
+  return d;
+}
+
+std::string view_repr(const View& v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << "fvr.View(view_dir=(" << v.direction.x << ", " << v.direction.y << ", " << v.direction.z
+    << "), up=(" << v.up.x << ", " << v.up.y << ", " << v.up.z << "), center=(" << v.center.x
+    << ", " << v.center.y << ", " << v.center.z << "), size=(" << v.width << ", " << v.height
+    << "), pixel_spacing=" << v.pixel_spacing << ")";
+  return s.str();
+}
+
+// views_from_json(obj, like=...): obj the views.json text, or what views_from takes.
+std::vector<View> views_from_json(const py::object& obj, const py::object& like) {
+  VolumeGeometry storage;
+  const VolumeGeometry* grid = grid_of(like, storage);
+  if (py::isinstance<py::str>(obj)) return resolve_list(parse(obj.cast<std::string>()), grid);
+  return views_from(obj, grid);
+}
+
+std::vector<View> read_views(const std::string& path, const py::object& like) {
+  VolumeGeometry storage;
+  const VolumeGeometry* grid = grid_of(like, storage);
+  return resolve_list(io::read_view_list(path), grid);
+}
+
+void write_views(const py::object& views, const std::string& path) {
+  io::write_view_list(views_from(views, nullptr), path);
+}
+
+std::string views_to_json(const py::object& views) {
+  return io::format_view_list(views_from(views, nullptr));
+}
+
 }  // namespace
 
 const View& check_view(const View& v, const std::string& what) {
@@ -174,91 +241,33 @@ std::pair<int, int> common_size(const std::vector<View>& views) {
 }
 
 void add_views(py::module_& m) {
-  py::class_<View>(
-      m, "View",
-      "A fully specified parallel view (docs/conventions.md: world coordinates x, y, z).\n\n"
-      "View(view_dir=(0, 1, 0), up=(0, 0, 1), center=..., size=(W, H), "
-      "pixel_spacing=...): up is made orthogonal to view_dir, right = view_dir x up. "
-      "Spectrum.view() resolves the defaults (centre, size, pixel spacing) against a "
-      "volume.")
-      .def(py::init([](const py::object& view_dir, const py::object& up, const py::object& center,
-                       const py::object& size, const py::object& pixel_spacing, double azimuth,
-                       double elevation, double roll) {
-             return resolve(
-                 request_from(view_dir, up, size, pixel_spacing, center, azimuth, elevation, roll),
-                 nullptr, "View");
-           }),
-           py::kw_only(), py::arg("view_dir") = py::none(), py::arg("up") = py::none(),
-           py::arg("center") = py::none(), py::arg("size") = py::none(),
+  py::class_<View>(m, "View", kViewDoc)
+      .def(py::init(&make_view), py::kw_only(), py::arg("view_dir") = py::none(),
+           py::arg("up") = py::none(), py::arg("center") = py::none(), py::arg("size") = py::none(),
            py::arg("pixel_spacing") = py::none(), py::arg("azimuth") = 0.0,
            py::arg("elevation") = 0.0, py::arg("roll") = 0.0)
       .def_property_readonly("view_dir", [](const View& v) { return tuple3(v.direction); })
       .def_property_readonly("up", [](const View& v) { return tuple3(v.up); })
       .def_property_readonly("right", [](const View& v) { return tuple3(v.right); })
       .def_property_readonly("center", [](const View& v) { return tuple3(v.center); })
-      .def_property_readonly("size",
-                             [](const View& v) { return py::make_tuple(v.width, v.height); })
+      .def_property_readonly("size", &view_size)
       .def_property_readonly("pixel_spacing", [](const View& v) { return v.pixel_spacing; })
-      .def(
-          "orbit",
-          [](const View& v, double degrees) {
-            if (!std::isfinite(degrees)) throw UsageError("orbit: degrees must be finite");
-            return orbit(check_view(v, "orbit"), degrees);
-          },
-          py::arg("degrees"), "This view turned by `degrees` about its up vector (an orbit step).")
-      .def(
-          "to_dict",
-          [](const View& v) {
-            py::dict d;
-            d["view_dir"] = tuple3(v.direction);
-            d["up"] = tuple3(v.up);
-            d["center"] = tuple3(v.center);
-            d["size"] = py::make_tuple(v.width, v.height);
-            d["pixel_spacing"] = v.pixel_spacing;
-            return d;
-          },
-          "The view as a dict (the keys of a views.json entry, with size and pixel_spacing).")
-      .def("__repr__", [](const View& v) {
-        std::ostringstream s;
-        s.precision(6);
-        s << "fvr.View(view_dir=(" << v.direction.x << ", " << v.direction.y << ", "
-          << v.direction.z << "), up=(" << v.up.x << ", " << v.up.y << ", " << v.up.z
-          << "), center=(" << v.center.x << ", " << v.center.y << ", " << v.center.z << "), size=("
-          << v.width << ", " << v.height << "), pixel_spacing=" << v.pixel_spacing << ")";
-        return s.str();
-      });
+      .def("orbit", &orbited, py::arg("degrees"),
+           "This view turned by `degrees` about its up vector (an orbit step).")
+      .def("to_dict", &view_dict,
+           "The view as a dict (the keys of a views.json entry, with size and pixel_spacing).")
+      .def("__repr__", &view_repr);
 
-  m.def(
-      "views_from_json",
-      [](const py::object& obj, const py::object& like) {
-        VolumeGeometry storage;
-        const VolumeGeometry* grid = grid_of(like, storage);
-        if (py::isinstance<py::str>(obj)) return resolve_list(parse(obj.cast<std::string>()), grid);
-        return views_from(obj, grid);
-      },
-      py::arg("obj"), py::kw_only(), py::arg("like") = py::none(),
-      "Views from the views.json format: its text, or the dict json.load gives (or a list of "
-      "view dicts). like= (a Spectrum or a geometry dict) centres views that give no center.");
-  m.def(
-      "read_views",
-      [](const std::string& path, const py::object& like) {
-        VolumeGeometry storage;
-        const VolumeGeometry* grid = grid_of(like, storage);
-        return resolve_list(io::read_view_list(path), grid);
-      },
-      py::arg("path"), py::kw_only(), py::arg("like") = py::none(),
-      "Reads a views.json file into a list of fvr.View (like= as for views_from_json).");
-  m.def(
-      "write_views",
-      [](const py::object& views, const std::string& path) {
-        io::write_view_list(views_from(views, nullptr), path);
-      },
-      py::arg("views"), py::arg("path"),
-      "Writes views (one size and pixel spacing) as a views.json file, atomically.");
-  m.def(
-      "views_to_json",
-      [](const py::object& views) { return io::format_view_list(views_from(views, nullptr)); },
-      py::arg("views"), "The views.json text of views that share one size and pixel spacing.");
+  m.def("views_from_json", &views_from_json, py::arg("obj"), py::kw_only(),
+        py::arg("like") = py::none(),
+        "Views from the views.json format: its text, or the dict json.load gives (or a list of "
+        "view dicts). like= (a Spectrum or a geometry dict) centres views that give no center.");
+  m.def("read_views", &read_views, py::arg("path"), py::kw_only(), py::arg("like") = py::none(),
+        "Reads a views.json file into a list of fvr.View (like= as for views_from_json).");
+  m.def("write_views", &write_views, py::arg("views"), py::arg("path"),
+        "Writes views (one size and pixel spacing) as a views.json file, atomically.");
+  m.def("views_to_json", &views_to_json, py::arg("views"),
+        "The views.json text of views that share one size and pixel spacing.");
 }
 
 ViewRequest view_request(const py::object& view_dir, const py::object& up, const py::object& size,

@@ -160,32 +160,63 @@ std::vector<GaussianBlob> random_blobs(const VolumeGeometry& g, int count, unsig
   return blobs;
 }
 
+namespace {
+
+// Kak & Slaney, Principles of Computerized Tomographic Imaging, table for the 3-D phantom:
+// semi-axes a, b, c; centre x0, y0, z0; rotation about z (degrees); density.
+struct Ellipsoid {
+  double a, b, c, x0, y0, z0, phi, rho;
+};
+constexpr Ellipsoid kSheppLogan[] = {
+    {0.6900, 0.920, 0.900, 0.000, 0.000, 0.000, 0, 2.00},
+    {0.6624, 0.874, 0.880, 0.000, 0.000, 0.000, 0, -0.98},
+    {0.4100, 0.160, 0.210, -0.220, 0.000, -0.250, 108, -0.02},
+    {0.3100, 0.110, 0.220, 0.220, 0.000, -0.250, 72, -0.02},
+    {0.2100, 0.250, 0.500, 0.000, 0.350, -0.250, 0, 0.02},
+    {0.0460, 0.046, 0.046, 0.000, 0.100, -0.250, 0, 0.02},
+    {0.0460, 0.023, 0.020, -0.080, -0.650, -0.250, 0, 0.01},
+    {0.0460, 0.023, 0.020, 0.060, -0.650, -0.250, 90, 0.01},
+    {0.0560, 0.040, 0.100, 0.060, -0.105, 0.625, 90, 0.02},
+    {0.0560, 0.056, 0.100, 0.000, 0.100, 0.625, 0, -0.02},
+};
+// Toft's higher-contrast densities, the usual "modified" phantom
+constexpr double kModifiedRho[] = {1, -0.8, -0.2, -0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1};
+
+// The tent-weighted share of ellipsoid `e` in the voxel centred on (x, y, z) of side `scale`:
+// the tent (1 - |f|) per axis over +-1 voxel (the linear B-spline: partial volumes whose
+// spectrum falls like sinc^2, so that the volume is close to band-limited), by kSub^3 points
+// where the surface is near. Sampled at voxel centres alone the hard edges alias, and the
+// band-limited projection of that staircase rings across the head; the plain partial volume
+// (a box) still left faint rings.
+constexpr int kSub = 8;
+double tent_share(const Ellipsoid& e, double x, double y, double z, double scale, double reach,
+                  const double (&tent)[kSub]) {
+  const double t = e.phi * std::numbers::pi / 180, c = std::cos(t), s = std::sin(t);
+  const auto inside = [&](double px, double py, double pz) {
+    const double dx = px - e.x0, dy = py - e.y0, dz = pz - e.z0;
+    const double xr = c * dx + s * dy, yr = -s * dx + c * dy;
+    return std::pow(xr / e.a, 2) + std::pow(yr / e.b, 2) + std::pow(dz / e.c, 2);
+  };
+  // sqrt of the quadric changes by at most |grad| <= 1 / (shortest semi-axis) per unit length:
+  // a voxel whose centre is further than its reach is wholly in or out
+  const double shortest = std::min({e.a, e.b, e.c});
+  const double r = std::sqrt(inside(x, y, z));
+  if (std::abs(r - 1) > reach / shortest) return r <= 1 ? 1 : 0;
+  double share = 0;
+  for (int a = 0; a < kSub; ++a)
+    for (int b = 0; b < kSub; ++b)
+      for (int d = 0; d < kSub; ++d) {
+        const double fa = 2 * (a + 0.5) / kSub - 1, fb = 2 * (b + 0.5) / kSub - 1,
+                     fd = 2 * (d + 0.5) / kSub - 1;
+        if (inside(x + fa * scale, y + fb * scale, z + fd * scale) <= 1)
+          share += tent[a] * tent[b] * tent[d];
+      }
+  return share;
+}
+
+}  // namespace
+
 Volume shepp_logan(int n, bool modified) {
-  // Kak & Slaney, Principles of Computerized Tomographic Imaging, table for the 3-D phantom:
-  // semi-axes a, b, c; centre x0, y0, z0; rotation about z (degrees); density.
-  struct Ellipsoid {
-    double a, b, c, x0, y0, z0, phi, rho;
-  };
-  static const Ellipsoid table[] = {
-      {0.6900, 0.920, 0.900, 0.000, 0.000, 0.000, 0, 2.00},
-      {0.6624, 0.874, 0.880, 0.000, 0.000, 0.000, 0, -0.98},
-      {0.4100, 0.160, 0.210, -0.220, 0.000, -0.250, 108, -0.02},
-      {0.3100, 0.110, 0.220, 0.220, 0.000, -0.250, 72, -0.02},
-      {0.2100, 0.250, 0.500, 0.000, 0.350, -0.250, 0, 0.02},
-      {0.0460, 0.046, 0.046, 0.000, 0.100, -0.250, 0, 0.02},
-      {0.0460, 0.023, 0.020, -0.080, -0.650, -0.250, 0, 0.01},
-      {0.0460, 0.023, 0.020, 0.060, -0.650, -0.250, 90, 0.01},
-      {0.0560, 0.040, 0.100, 0.060, -0.105, 0.625, 90, 0.02},
-      {0.0560, 0.056, 0.100, 0.000, 0.100, 0.625, 0, -0.02},
-  };
-  // Toft's higher-contrast densities, the usual "modified" phantom
-  static const double modified_rho[] = {1, -0.8, -0.2, -0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1};
-  // Each voxel is the share of each ellipsoid around it, weighted by the tent (1 - |f|) per axis
-  // over +-1 voxel (the linear B-spline: partial volumes whose spectrum falls like sinc^2, so
-  // that the volume is close to band-limited), by 8^3 points where the surface is near. Sampled
-  // at voxel centres alone the hard edges alias, and the band-limited projection of that
-  // staircase rings across the head; the plain partial volume (a box) still left faint rings.
-  constexpr int kSub = 8;
   const double o = -(n - 1) / 2.0, scale = 2.0 / n;
   double tent[kSub], tent_sum = 0;
   for (int a = 0; a < kSub; ++a) tent_sum += tent[a] = 1 - std::abs(2 * (a + 0.5) / kSub - 1);
@@ -200,34 +231,9 @@ Volume shepp_logan(int n, bool modified) {
           const double x = (i + o) * scale, y = (j + o) * scale,
                        z = (static_cast<double>(k) + o) * scale;
           double sum = 0;
-          for (int q = 0; q < 10; ++q) {
-            const Ellipsoid& e = table[q];
-            const double t = e.phi * std::numbers::pi / 180, c = std::cos(t), s = std::sin(t);
-            const auto inside = [&](double px, double py, double pz) {
-              const double dx = px - e.x0, dy = py - e.y0, dz = pz - e.z0;
-              const double xr = c * dx + s * dy, yr = -s * dx + c * dy;
-              return std::pow(xr / e.a, 2) + std::pow(yr / e.b, 2) + std::pow(dz / e.c, 2);
-            };
-            // sqrt of the quadric changes by at most |grad| <= 1 / (shortest semi-axis) per
-            // unit length: a voxel whose centre is further than its reach is wholly in or out
-            const double shortest = std::min({e.a, e.b, e.c});
-            const double r = std::sqrt(inside(x, y, z));
-            double share;
-            if (std::abs(r - 1) > reach / shortest) {
-              share = r <= 1 ? 1 : 0;
-            } else {
-              share = 0;
-              for (int a = 0; a < kSub; ++a)
-                for (int b = 0; b < kSub; ++b)
-                  for (int d = 0; d < kSub; ++d) {
-                    const double fa = 2 * (a + 0.5) / kSub - 1, fb = 2 * (b + 0.5) / kSub - 1,
-                                 fd = 2 * (d + 0.5) / kSub - 1;
-                    if (inside(x + fa * scale, y + fb * scale, z + fd * scale) <= 1)
-                      share += tent[a] * tent[b] * tent[d];
-                  }
-            }
-            sum += share * (modified ? modified_rho[q] : e.rho);
-          }
+          for (int q = 0; q < 10; ++q)
+            sum += tent_share(kSheppLogan[q], x, y, z, scale, reach, tent) *
+                   (modified ? kModifiedRho[q] : kSheppLogan[q].rho);
           v.at(i, j, static_cast<std::int64_t>(k)) = static_cast<float>(sum);
         }
   });

@@ -318,6 +318,44 @@ HartleyTileFn<T> hartley_tile_function(int width) {
 
 }  // namespace
 
+namespace {
+
+// The separable 3-D DHT in G made the true cas transform, shifted to centre on voxel c, one
+// group of the eight reflections (+-m_x, +-m_y, +-m_z) at a time.
+template <typename T>
+void separable_to_centred_cas(HartleyGrid<T>& G, int threads) {
+  const std::array<long, 3>& padded = G.padded;
+  const long Mx = padded[0], My = padded[1], Mz = padded[2];
+  std::array<std::vector<std::complex<double>>, 3> ramp;
+  for (int ax = 0; ax < 3; ++ax) {
+    ramp[ax].resize(padded[ax]);
+    for (long m = 0; m < padded[ax]; ++m)
+      ramp[ax][m] =
+          std::polar(1.0, kPi2 * static_cast<double>((m * G.centre[ax]) % padded[ax]) / padded[ax]);
+  }
+  parallel_for(Mz / 2 + 1, threads, [&](std::int64_t c0, std::int64_t c1) {
+    for (long c = c0; c < c1; ++c)
+      for (long b = 0; b <= My / 2; ++b)
+        for (long a = 0; a <= Mx / 2; ++a) {
+          const long xs[2] = {a, reflect(a, Mx)}, ys[2] = {b, reflect(b, My)},
+                     zs[2] = {c, reflect(c, Mz)};
+          double sep[8], H[8];  // the separable transform's values, the true transform's
+          for (int q = 0; q < 8; ++q) sep[q] = *G.at(xs[q & 1], ys[(q >> 1) & 1], zs[q >> 2]);
+          for (int q = 0; q < 8; ++q)  // q bits: reflected x, y, z
+            H[q] = 0.5 * (sep[q ^ 4] + sep[q ^ 2] + sep[q ^ 1] - sep[q ^ 7]);
+          for (int q = 0; q < 8; ++q) {
+            const long x = xs[q & 1], y = ys[(q >> 1) & 1], z = zs[q >> 2];
+            const double A = 0.5 * (H[q] + H[q ^ 7]), B = 0.5 * (H[q ^ 7] - H[q]);
+            const std::complex<double> Fc =
+                std::complex<double>(A, B) * (ramp[0][x] * ramp[1][y] * ramp[2][z]);
+            *G.at(x, y, z) = static_cast<T>(Fc.real() - Fc.imag());
+          }
+        }
+  });
+}
+
+}  // namespace
+
 template <typename T, typename S>
 std::unique_ptr<HartleyGrid<T>> build_hartley(const TransformPlan& plan, const S* data) {
   const VolumeGeometry& vol = plan.geometry;
@@ -351,34 +389,7 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const TransformPlan& plan, const S
     dht.execute(threads);
   }
 
-  // Separable to true cas transform, and the shift that centres it on voxel c, one group of
-  // the eight reflections (+-m_x, +-m_y, +-m_z) at a time
-  std::array<std::vector<std::complex<double>>, 3> ramp;
-  for (int ax = 0; ax < 3; ++ax) {
-    ramp[ax].resize(padded[ax]);
-    for (long m = 0; m < padded[ax]; ++m)
-      ramp[ax][m] =
-          std::polar(1.0, kPi2 * static_cast<double>((m * G.centre[ax]) % padded[ax]) / padded[ax]);
-  }
-  parallel_for(Mz / 2 + 1, threads, [&](std::int64_t c0, std::int64_t c1) {
-    for (long c = c0; c < c1; ++c)
-      for (long b = 0; b <= My / 2; ++b)
-        for (long a = 0; a <= Mx / 2; ++a) {
-          const long xs[2] = {a, reflect(a, Mx)}, ys[2] = {b, reflect(b, My)},
-                     zs[2] = {c, reflect(c, Mz)};
-          double sep[8], H[8];  // the separable transform's values, the true transform's
-          for (int q = 0; q < 8; ++q) sep[q] = *G.at(xs[q & 1], ys[(q >> 1) & 1], zs[q >> 2]);
-          for (int q = 0; q < 8; ++q)  // q bits: reflected x, y, z
-            H[q] = 0.5 * (sep[q ^ 4] + sep[q ^ 2] + sep[q ^ 1] - sep[q ^ 7]);
-          for (int q = 0; q < 8; ++q) {
-            const long x = xs[q & 1], y = ys[(q >> 1) & 1], z = zs[q >> 2];
-            const double A = 0.5 * (H[q] + H[q ^ 7]), B = 0.5 * (H[q ^ 7] - H[q]);
-            const std::complex<double> Fc =
-                std::complex<double>(A, B) * (ramp[0][x] * ramp[1][y] * ramp[2][z]);
-            *G.at(x, y, z) = static_cast<T>(Fc.real() - Fc.imag());
-          }
-        }
-  });
+  separable_to_centred_cas(G, threads);
 
   // Periodic tail
   parallel_for(Mz, threads, [&](std::int64_t z0, std::int64_t z1) {
