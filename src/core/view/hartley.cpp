@@ -401,20 +401,6 @@ std::unique_ptr<HartleyGrid<T>> build_hartley(const TransformPlan& plan, const S
   return grid;
 }
 
-namespace {
-
-// The grid's 2-D real-to-complex transform of an L2 x L1 plane, planned on first use (on
-// FFTW arrays like the workspaces it executes on: FFTW checks their alignment). Its real
-// minus imaginary part is the plane's true 2-D Hartley (cas) transform: FFTW's own 2-D DHT is
-// the separable one, and slower than this transform whether estimated or measured
-// (bench/results/design-choices.txt).
-template <typename T>
-std::shared_ptr<const Plan<T>> r2c_plan(int L1, int L2) {
-  return fft_plan<T>(FftKind::r2c_2d, L2, L1);
-}
-
-}  // namespace
-
 template <typename T>
 Image project_view(const TransformPlan& plan, const HartleyGrid<T>& G, const View& view,
                    const ProjectOptions& options, ProjectStats* stats) {
@@ -458,7 +444,9 @@ Image project_view(const TransformPlan& plan, const HartleyGrid<T>& G, const Vie
   // True 2-D cas transform: Re - Im of the plane's discrete Fourier transform, whose columns
   // beyond L1/2 are the conjugates of those at -k (Hermitian: the plane is real)
   const std::complex<T>* spectrum = work->slice.data();
-  r2c_plan<T>(s.L1, s.L2)->execute_r2c(slice, work->slice.data(), threads);
+  // (FFTW's own 2-D DHT is the separable one, and slower than this transform whether estimated
+  // or measured: bench/results/design-choices.txt)
+  fft_plan<T>(FftKind::r2c_2d, s.L2, s.L1)->execute_r2c(slice, work->slice.data(), threads);
   Image img(view.width, view.height, view.pixel_spacing);
   const long half = s.L1 / 2 + 1;
   parallel_for(view.height, threads, [&](std::int64_t b0, std::int64_t b1) {

@@ -253,12 +253,6 @@ SliceGrid fourier_slice(const SpectrumGrid<T>& G, const VolumeGeometry& geom, co
   return s;
 }
 
-// The inverse 2-D transform of an L2 x L1 slice.
-template <typename T>
-std::shared_ptr<const Plan<T>> c2r_plan(int L1, int L2) {
-  return fft_plan<T>(FftKind::c2r_2d, L2, L1);
-}
-
 }  // namespace
 
 template <typename T>
@@ -279,7 +273,7 @@ template <typename T>
 Image finish_view(const View& view, const SliceGrid& s, std::complex<T>* slice, T* plane,
                   int threads, ProjectStats* stats) {
   // Inverse 2-D transform and crop to the image
-  c2r_plan<T>(s.L1, s.L2)->execute_c2r(slice, plane, threads);
+  fft_plan<T>(FftKind::c2r_2d, s.L2, s.L1)->execute_c2r(slice, plane, threads);
   Image img(view.width, view.height, view.pixel_spacing);
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)
@@ -342,7 +336,8 @@ void project_linear(const TransformPlan& plan, const SpectrumGrid<T>& G, const V
   work->reserve(static_cast<std::size_t>(s.L2) * (s.L1 / 2 + 1),
                 static_cast<std::size_t>(s.L2) * s.L1);
   resample_slice(G, plan.kernel, s, nullptr, threads, work->slice.data());
-  c2r_plan<T>(s.L1, s.L2)->execute_c2r(work->slice.data(), work->plane.data(), threads);
+  fft_plan<T>(FftKind::c2r_2d, s.L2, s.L1)
+      ->execute_c2r(work->slice.data(), work->plane.data(), threads);
   const T* plane = work->plane.data();
   for (int b = 0; b < view.height; ++b)
     for (int a = 0; a < view.width; ++a)
