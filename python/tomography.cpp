@@ -80,9 +80,9 @@ py::array_t<T> apply(const PyProjector& p, const py::array& in, bool adjoint) {
   {
     py::gil_scoped_release release;
     if (adjoint)
-      p.A->adjoint(src, out.data());
+      p.A->adjoint({src, p.A->stack_size()}, out);
     else
-      p.A->forward(src, out.data());
+      p.A->forward({src, p.A->volume_size()}, out);
   }
   if (adjoint) return owning_array(std::move(out), {g.size[2], g.size[1], g.size[0]});
   return owning_array(std::move(out),
@@ -197,7 +197,7 @@ py::array_t<float> backproject_stack(const py::array& images, const py::object& 
     for (const View& v : list) {
       const std::size_t n = static_cast<std::size_t>(v.width) * v.height;
       if (dtype == Dtype::float64) {
-        plan.add(v, static_cast<const double*>(data) + offset);
+        plan.add(v, {static_cast<const double*>(data) + offset, n});
       } else {
         Image img(v.width, v.height, v.pixel_spacing);
         std::memcpy(img.pixels.data(), static_cast<const float*>(data) + offset, n * sizeof(float));

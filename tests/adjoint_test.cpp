@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -90,8 +91,8 @@ std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r)
     for (auto& v : x) v = static_cast<T>(r.uniform(lo, 1));
     for (auto& v : y) v = static_cast<T>(r.uniform(lo, 1));
     std::vector<T> ax(A.stack_size()), aty(A.volume_size());
-    A.forward(x.data(), ax.data());
-    A.adjoint(y.data(), aty.data());
+    A.forward(x, ax);
+    A.adjoint(y, aty);
     long double lhs = 0, rhs = 0, nax = 0, ny = 0, abs_sum = 0;
     for (std::size_t i = 0; i < y.size(); ++i) {
       lhs += static_cast<long double>(ax[i]) * y[i];
@@ -159,7 +160,7 @@ TEST(Adjoint, ProjectorMatchesSpectrumAndBackprojection) {
   const Spectrum s(vol, opt);
   const Projector A(vol, views, opt);
   std::vector<float> stack(A.stack_size());
-  A.forward(vol.data.data(), stack.data());
+  A.forward(vol.data, stack);
   for (std::size_t i = 0; i < views.size(); ++i) {
     const Image img = s.project(views[i]);
     for (std::size_t p = 0; p < img.pixels.size(); ++p)
@@ -168,11 +169,13 @@ TEST(Adjoint, ProjectorMatchesSpectrumAndBackprojection) {
   Backprojection bp(vol, opt);
   std::vector<double> y(A.stack_size());
   for (auto& v : y) v = r.uniform(-1, 1);
-  for (std::size_t i = 0; i < views.size(); ++i) bp.add(views[i], y.data() + A.offset(i));
+  for (std::size_t i = 0; i < views.size(); ++i)
+    bp.add(views[i], std::span<const double>(y).subspan(
+                         A.offset(i), static_cast<std::size_t>(views[i].width) * views[i].height));
   EXPECT_EQ(bp.views_added(), views.size());
   const std::vector<double> a = bp.finish_double();
   std::vector<double> b(A.volume_size());
-  A.adjoint(y.data(), b.data());
+  A.adjoint(y, b);
   for (std::size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-12 * (1 + std::abs(b[i])));
   EXPECT_THROW(bp.finish(), Error);
 }
@@ -195,4 +198,15 @@ TEST(Adjoint, BadInputIsRefused) {
   SpectrumOptions hartley;
   hartley.transform = Transform::hartley;
   EXPECT_THROW(Backprojection(g, hartley), UsageError);
+  // Arrays whose length is not the grid's or the views' are refused, not read past
+  std::vector<double> short_image(static_cast<std::size_t>(v.width) * v.height - 1);
+  EXPECT_THROW(bp.add(v, short_image), UsageError);
+  const Projector A(g, {v});
+  std::vector<float> volume(A.volume_size()), stack(A.stack_size());
+  std::vector<float> small(A.volume_size() - 1), large(A.stack_size() + 1);
+  EXPECT_THROW(A.forward(small, stack), UsageError);
+  EXPECT_THROW(A.forward(volume, large), UsageError);
+  EXPECT_THROW(A.adjoint(large, volume), UsageError);
+  EXPECT_THROW(A.adjoint(stack, small), UsageError);
+  EXPECT_NO_THROW(A.forward(volume, stack));
 }

@@ -260,8 +260,8 @@ TEST(QuadratureView, DotProductTestOverRandomGeometry) {
     for (double& e : x) e = r.uniform(-1, 1);
     for (double& e : y) e = r.uniform(-1, 1);
     std::vector<double> Ax(y.size()), Aty(x.size());
-    A.forward(x.data(), Ax.data());
-    A.adjoint(y.data(), Aty.data());
+    A.forward(x, Ax);
+    A.adjoint(y, Aty);
     double lhs = 0, rhs = 0, nAx = 0, ny = 0, nx = 0, nAty = 0;
     for (std::size_t i = 0; i < y.size(); ++i) {
       lhs += Ax[i] * y[i];
@@ -294,7 +294,7 @@ TEST(QuadratureView, ProjectorForwardIsTheRenderedImage) {
   const Image img = Spectrum(v, o).project(view);
   const Projector A(v.geometry(), {view}, o);
   std::vector<float> stack(A.stack_size());
-  A.forward(v.data.data(), stack.data());
+  A.forward(v.data, stack);
   for (std::size_t i = 0; i < stack.size(); ++i) ASSERT_EQ(stack[i], img.pixels[i]) << i;
 }
 

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "fvr/image.h"
@@ -31,8 +32,8 @@ class Backprojection {
   // Adds A_view^T image. The image must be view.width x view.height; throws fvr::UsageError
   // otherwise, fvr::Error for non-finite pixels or a finished plan.
   void add(const View& view, const Image& image);
-  // The same from width x height doubles (row 0 at the top).
-  void add(const View& view, const double* pixels);
+  // The same from width x height doubles (row 0 at the top); fvr::UsageError for another count.
+  void add(const View& view, std::span<const double> pixels);
   // Adds every view's image in turn.
   void add(const std::vector<View>& views, const std::vector<Image>& images);
 

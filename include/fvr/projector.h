@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "fvr/spectrum.h"
@@ -31,12 +32,13 @@ class Projector {
   // Offset of view i's first pixel in a stack.
   std::size_t offset(std::size_t view) const;
 
-  // stack = A volume. Throws fvr::Error for non-finite input.
-  void forward(const double* volume, double* stack) const;
-  void forward(const float* volume, float* stack) const;
+  // stack = A volume: volume_size() voxels (x fastest) to stack_size() pixels. Throws
+  // fvr::UsageError for spans of other sizes, fvr::Error for non-finite input.
+  void forward(std::span<const double> volume, std::span<double> stack) const;
+  void forward(std::span<const float> volume, std::span<float> stack) const;
   // volume = A^T stack.
-  void adjoint(const double* stack, double* volume) const;
-  void adjoint(const float* stack, float* volume) const;
+  void adjoint(std::span<const double> stack, std::span<double> volume) const;
+  void adjoint(std::span<const float> stack, std::span<float> volume) const;
 
   const VolumeGeometry& geometry() const;
   const std::vector<View>& views() const;

@@ -18,6 +18,7 @@
 #include "tomography/backprojection_grid.h"
 #include "tomography/spread.h"
 #include "util/fft_plans.h"
+#include "util/instantiate.h"
 #include "view/quadrature/image_transform.h"
 #include "view/quadrature/quadrature_view.h"
 
@@ -195,8 +196,7 @@ void AdjointGrid<T>::finish(Out* out, bool adjoint, bool fold) {
       const SliceGrid&, const View&, const double*, FftwArray<std::complex<T>>&);                  \
   template void AdjointGrid<T>::finish<float>(float*, bool, bool);                                 \
   template void AdjointGrid<T>::finish<double>(double*, bool, bool);
-FVR_ADJOINT_GRID(float)
-FVR_ADJOINT_GRID(double)
+FVR_FOR_EACH_PRECISION(FVR_ADJOINT_GRID)
 #undef FVR_ADJOINT_GRID
 
 }  // namespace detail
@@ -253,11 +253,15 @@ void Backprojection::add(const View& view, const Image& image) {
   ++impl_->added;
 }
 
-void Backprojection::add(const View& view, const double* pixels) {
+void Backprojection::add(const View& view, std::span<const double> pixels) {
   if (impl_->finished) throw Error("the back-projection is finished");
   if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
-  check_pixels(pixels, static_cast<std::size_t>(view.width) * view.height);
-  std::visit([&](auto& g) { g->add_adjoint(view, pixels); }, impl_->grid);
+  const std::size_t n = static_cast<std::size_t>(view.width) * view.height;
+  if (pixels.size() != n)
+    throw UsageError(std::to_string(pixels.size()) + " pixels for a " + std::to_string(view.width) +
+                     "x" + std::to_string(view.height) + " view");
+  check_pixels(pixels.data(), n);
+  std::visit([&](auto& g) { g->add_adjoint(view, pixels.data()); }, impl_->grid);
   ++impl_->added;
 }
 

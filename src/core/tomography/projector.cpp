@@ -112,17 +112,36 @@ void adjoint_any(const Projector::Impl& p, const S* stack, S* volume) {
 
 }  // namespace
 
-void Projector::forward(const double* volume, double* stack) const {
-  forward_any(*impl_, volume, stack);
+namespace {
+
+template <typename S>
+void check_sizes(const Projector& A, std::span<const S> in, std::span<S> out, bool adjoint) {
+  const std::size_t volume = A.volume_size(), stack = A.stack_size();
+  const std::size_t want_in = adjoint ? stack : volume, want_out = adjoint ? volume : stack;
+  const char* what = adjoint ? "adjoint" : "forward";
+  if (in.size() != want_in || out.size() != want_out)
+    throw UsageError(std::string("Projector::") + what + ": " + std::to_string(in.size()) +
+                     " values in and " + std::to_string(out.size()) + " out, for " +
+                     std::to_string(want_in) + " and " + std::to_string(want_out));
 }
-void Projector::forward(const float* volume, float* stack) const {
-  forward_any(*impl_, volume, stack);
+
+}  // namespace
+
+void Projector::forward(std::span<const double> volume, std::span<double> stack) const {
+  check_sizes(*this, volume, stack, false);
+  forward_any(*impl_, volume.data(), stack.data());
 }
-void Projector::adjoint(const double* stack, double* volume) const {
-  adjoint_any(*impl_, stack, volume);
+void Projector::forward(std::span<const float> volume, std::span<float> stack) const {
+  check_sizes(*this, volume, stack, false);
+  forward_any(*impl_, volume.data(), stack.data());
 }
-void Projector::adjoint(const float* stack, float* volume) const {
-  adjoint_any(*impl_, stack, volume);
+void Projector::adjoint(std::span<const double> stack, std::span<double> volume) const {
+  check_sizes(*this, stack, volume, true);
+  adjoint_any(*impl_, stack.data(), volume.data());
+}
+void Projector::adjoint(std::span<const float> stack, std::span<float> volume) const {
+  check_sizes(*this, stack, volume, true);
+  adjoint_any(*impl_, stack.data(), volume.data());
 }
 
 }  // namespace fvr

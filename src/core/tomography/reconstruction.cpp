@@ -214,19 +214,19 @@ std::vector<double> cgls(const Projector& A, const std::vector<double>& b, std::
   // The normal equations' residual s = A^T r - lambda x (the descent direction) and its
   // preconditioned z (s itself without P)
   const auto descent = [&] {
-    A.adjoint(r.data(), s.data());
+    A.adjoint(r, s);
     for (std::size_t i = 0; i < x.size(); ++i) s[i] -= lambda * x[i];
     if (P) P->apply(s, z);
   };
   if (P) z.resize(s.size());
   const std::vector<double>& d = P ? z : s;
-  A.forward(x.data(), r.data());
+  A.forward(x, r);
   for (std::size_t i = 0; i < r.size(); ++i) r[i] = b[i] - r[i];
   descent();
   std::vector<double> p = d;
   double gamma = dot_product(s, d);
   for (int it = 1; it <= opt.iterations && gamma > 0; ++it) {
-    A.forward(p.data(), q.data());
+    A.forward(p, q);
     const double delta = norm2(q) + lambda * norm2(p);
     if (!(delta > 0)) break;
     const double alpha = gamma / delta;
@@ -260,8 +260,8 @@ std::vector<double> projected_gradient(const Projector& A, const std::vector<dou
   for (int k = 0; k < 8; ++k) {
     const double nv = std::sqrt(norm2(v));
     for (auto& e : v) e /= nv;
-    A.forward(v.data(), av.data());
-    A.adjoint(av.data(), atav.data());
+    A.forward(v, av);
+    A.adjoint(av, atav);
     L = std::sqrt(norm2(atav));
     v = atav;
   }
@@ -270,9 +270,9 @@ std::vector<double> projected_gradient(const Projector& A, const std::vector<dou
   std::vector<double> y = x, x_old(n), r(A.stack_size()), g(n);
   double t = 1;
   for (int it = 1; it <= opt.iterations; ++it) {
-    A.forward(y.data(), r.data());
+    A.forward(y, r);
     for (std::size_t i = 0; i < r.size(); ++i) r[i] -= b[i];
-    A.adjoint(r.data(), g.data());
+    A.adjoint(r, g);
     x_old = x;
     for (std::size_t i = 0; i < n; ++i) x[i] = std::max(0.0, y[i] - (g[i] + lambda * y[i]) / L);
     const double t_new = (1 + std::sqrt(1 + 4 * t * t)) / 2;

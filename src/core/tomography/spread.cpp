@@ -10,6 +10,7 @@
 #include "resample/gather.h"
 #include "resample/taps.h"
 #include "resample/width_dispatch.h"
+#include "util/instantiate.h"
 
 namespace fvr::detail {
 
@@ -185,17 +186,13 @@ void fold_ghosts(SpectrumGrid<T>& G, int threads, bool conjugate) {
   });
 }
 
-template void spread<float>(SpectrumGrid<float>&, const Kernel&, const std::vector<SliceSample>&,
-                            const std::complex<float>*, long, long, SpectrumGrid<float>*,
-                            const float*);
-template void spread<double>(SpectrumGrid<double>&, const Kernel&, const std::vector<SliceSample>&,
-                             const std::complex<double>*, long, long, SpectrumGrid<double>*,
-                             const double*);
-template void gather<float>(const SpectrumGrid<float>&, const Kernel&,
-                            const std::vector<SliceSample>&, std::complex<float>*, int);
-template void gather<double>(const SpectrumGrid<double>&, const Kernel&,
-                             const std::vector<SliceSample>&, std::complex<double>*, int);
-template void fold_ghosts<float>(SpectrumGrid<float>&, int, bool);
-template void fold_ghosts<double>(SpectrumGrid<double>&, int, bool);
+#define FVR_SPREAD(T)                                                                          \
+  template void spread(SpectrumGrid<T>&, const Kernel&, const std::vector<SliceSample>&,       \
+                       const std::complex<T>*, long, long, SpectrumGrid<T>*, const T*);        \
+  template void gather(const SpectrumGrid<T>&, const Kernel&, const std::vector<SliceSample>&, \
+                       std::complex<T>*, int);                                                 \
+  template void fold_ghosts(SpectrumGrid<T>&, int, bool);
+FVR_FOR_EACH_PRECISION(FVR_SPREAD)
+#undef FVR_SPREAD
 
 }  // namespace fvr::detail

@@ -4,6 +4,7 @@
 #include <tuple>
 
 #include "util/bounded_cache.h"
+#include "util/instantiate.h"
 
 namespace fvr::detail {
 
@@ -64,7 +65,8 @@ std::size_t fft_plans_cached() {
   return cache<float>().size() + cache<double>().size();
 }
 
-template std::shared_ptr<const Plan<float>> fft_plan<float>(FftKind, int, int);
-template std::shared_ptr<const Plan<double>> fft_plan<double>(FftKind, int, int);
+#define FVR_FFT_PLAN(T) template std::shared_ptr<const Plan<T>> fft_plan<T>(FftKind, int, int);
+FVR_FOR_EACH_PRECISION(FVR_FFT_PLAN)
+#undef FVR_FFT_PLAN
 
 }  // namespace fvr::detail

@@ -80,8 +80,9 @@ const EnergyMap& SpectrumGrid<T>::energy_map() const {
   return energy;
 }
 
-template struct SpectrumGrid<float>;
-template struct SpectrumGrid<double>;
+#define FVR_GRID(T) template struct SpectrumGrid<T>;
+FVR_FOR_EACH_PRECISION(FVR_GRID)
+#undef FVR_GRID
 
 }  // namespace detail
 
@@ -195,10 +196,10 @@ void layout_grid(SpectrumGrid<T>& G, const std::array<std::int64_t, 3>& size,
   G.data = HugeArray<std::complex<T>>(static_cast<std::size_t>(G.padded[2] * G.padded[1] * G.row));
 }
 
-template void layout_grid<float>(SpectrumGrid<float>&, const std::array<std::int64_t, 3>&,
-                                 const Settings&);
-template void layout_grid<double>(SpectrumGrid<double>&, const std::array<std::int64_t, 3>&,
-                                  const Settings&);
+#define FVR_LAYOUT(T) \
+  template void layout_grid(SpectrumGrid<T>&, const std::array<std::int64_t, 3>&, const Settings&);
+FVR_FOR_EACH_PRECISION(FVR_LAYOUT)
+#undef FVR_LAYOUT
 
 std::array<std::vector<std::complex<double>>, 3> centre_ramps(const std::array<long, 3>& padded,
                                                               const std::array<long, 3>& centre) {
@@ -230,8 +231,9 @@ void fill_ghosts(SpectrumGrid<T>& G, int threads) {
   });
 }
 
-template void fill_ghosts<float>(SpectrumGrid<float>&, int);
-template void fill_ghosts<double>(SpectrumGrid<double>&, int);
+#define FVR_GHOSTS(T) template void fill_ghosts(SpectrumGrid<T>&, int);
+FVR_FOR_EACH_PRECISION(FVR_GHOSTS)
+#undef FVR_GHOSTS
 
 template <typename T, typename S>
 std::unique_ptr<SpectrumGrid<T>> build_spectrum_grid(const TransformPlan& p, const S* data,

@@ -10,6 +10,7 @@
 #include "fvr/fftw.h"
 #include "fvr/settings.h"
 #include "fvr/threads.h"
+#include "util/instantiate.h"
 #include "view/quadrature/gauss_legendre.h"
 
 namespace fvr::detail {
@@ -321,17 +322,15 @@ void ImageTransform<T>::adjoint(const P* pixels, const double* t1, const double*
   });
 }
 
-template class ImageTransform<float>;
-template class ImageTransform<double>;
+#define FVR_TRANSFORM(T) template class ImageTransform<T>;
+FVR_FOR_EACH_PRECISION(FVR_TRANSFORM)
+#undef FVR_TRANSFORM
 #define FVR_IMAGE_TRANSFORM(T, P)                                                                \
   template void ImageTransform<T>::forward(const double*, const double*, const std::complex<T>*, \
                                            std::size_t, P*, int) const;                          \
   template void ImageTransform<T>::adjoint(const P*, const double*, const double*, std::size_t,  \
                                            std::complex<T>*, int) const;
-FVR_IMAGE_TRANSFORM(float, float)
-FVR_IMAGE_TRANSFORM(float, double)
-FVR_IMAGE_TRANSFORM(double, float)
-FVR_IMAGE_TRANSFORM(double, double)
+FVR_FOR_EACH_PRECISION_AND_DATA(FVR_IMAGE_TRANSFORM)
 #undef FVR_IMAGE_TRANSFORM
 
 }  // namespace fvr::detail
