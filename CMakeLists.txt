@@ -53,6 +53,7 @@ add_library(fvr_core SHARED
   src/core/view/spectrum.cpp
   src/core/view/view.cpp
   src/core/view/view_sets.cpp
+  src/core/view/relion_geometry.cpp
   src/core/tomography/backprojection.cpp
   src/core/tomography/preconditioner.cpp
   src/core/tomography/projector.cpp
@@ -121,7 +122,7 @@ if(FVR_BUILD_IO)
   # File IO on ITK: volumes in, images out.
   add_library(fvr_io SHARED src/io/volume_read.cpp src/io/volume_write.cpp src/io/file_safety.cpp src/io/image_output.cpp src/io/image_input.cpp src/io/png.cpp
               src/io/filter_file.cpp src/io/source.cpp src/io/sink.cpp src/io/transfer_function.cpp
-              src/io/view_list.cpp src/io/stack.cpp)
+              src/io/view_list.cpp src/io/star.cpp src/io/stack.cpp)
   target_include_directories(fvr_io PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                   PRIVATE src/io)

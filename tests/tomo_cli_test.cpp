@@ -99,6 +99,43 @@ TEST_F(StackCli, OrbitStackAndItsGeometryRenderTheSamePixelsAgain) {
     EXPECT_LT(relative_difference(t[i], s[i]), 1e-6) << "view " << i;
 }
 
+// Views written as RELION particles (poses from the views) render the same pixels again, and
+// a render from particles writes its stack's own STAR file beside it; its STAR needs a stack.
+TEST_F(StackCli, ParticleStarFilesRenderTheSamePixelsAgain) {
+  const Result no_stack =
+      render("--orbit 3 -o " + path("f_%d.png") + " --geometry " + path("p.star"));
+  EXPECT_EQ(no_stack.status, 2);
+  EXPECT_MESSAGE(no_stack, "give --stack");
+  EXPECT_FALSE(exists("p.star"));
+  const Result first = render("--random-views 5 --seed 9 --size 40x40 --stack " + path("s.mrcs") +
+                              " --geometry " + path("p.star"));
+  ASSERT_EQ(first.status, 0) << first.output;
+  const std::string star = text_of(path("p.star"));
+  EXPECT_NE(star.find("data_optics"), std::string::npos);
+  EXPECT_NE(star.find("5@" + path("s.mrcs")), std::string::npos);
+  const Result again = render("--geometry " + path("p.star") + " --stack " + path("t.mrcs"));
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_EQ(text_of(path("p.star")), star);  // read, never written over
+  EXPECT_NE(text_of(path("t.star")).find("1@" + path("t.mrcs")), std::string::npos);
+  const auto s = fvr::io::read_stack(path("s.mrcs"), kGiB);
+  const auto t = fvr::io::read_stack(path("t.mrcs"), kGiB);
+  ASSERT_EQ(s.size(), 5u);
+  ASSERT_EQ(t.size(), 5u);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    EXPECT_LT(relative_difference(t[i], s[i]), 1e-6) << "view " << i;
+  // The stack's STAR file may not be the input
+  const Result clash = render("--geometry " + path("t.star") + " --stack " + path("t.mrcs"));
+  EXPECT_EQ(clash.status, 2) << clash.output;
+  // A particle beyond its stack is refused with its place
+  std::ofstream(path("short.star"))
+      << text_of(path("p.star")) << "6@" << path("s.mrcs") << " 1 2 3 0 0 1\n";
+  const Result beyond =
+      run("backproject --geometry " + path("short.star") + " -o " + path("b.nrrd") + " -q");
+  EXPECT_EQ(beyond.status, 1) << beyond.output;
+  EXPECT_MESSAGE(beyond, "image 6 of");
+  EXPECT_FALSE(exists("b.nrrd"));
+}
+
 TEST_F(StackCli, EachStackViewIsTheSingleViewRenderOfItsFlags) {
   ASSERT_EQ(
       render("--orbit 4 --azimuth 10 --stack " + path("s.nrrd") + " --geometry " + path("v.json"))
@@ -195,7 +232,8 @@ TEST_F(StackCli, ContradictingFlagsAreUsageErrorsAndWriteNothing) {
       {"--tilt-axis 1,0,0 --up 0,1,0" + s, "leave out --up"},
       {"--stack " + path("s.png"), "unsupported extension"},
       {"--colormap hot" + s, "colour"},
-      {"--orbit 2 --geometry " + path("new.txt") + s, "a view list is a .json file"},
+      {"--orbit 2 --geometry " + path("new.txt") + s,
+       "a view list is a .json or a RELION .star file"},
       {"--geometry " + path("v.json") + " -o " + path("one.nrrd") + s, "frame-number field"},
       {"--orbit 2 --stack " + path("v.json"), "unsupported extension"},
       {"-o " + path("s.nrrd") + s, "--stack names the same file as -o"},

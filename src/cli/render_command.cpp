@@ -19,10 +19,12 @@
 #include "fvr/io/sink.h"
 #include "fvr/io/source.h"
 #include "fvr/io/stack.h"
+#include "fvr/io/star.h"
 #include "fvr/io/transfer_function.h"
 #include "fvr/io/view_list.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
+#include "fvr/relion_geometry.h"
 #include "fvr/renderer.h"
 #include "fvr/spectrum.h"
 #include "fvr/view_sets.h"
@@ -88,8 +90,9 @@ bool given(const RenderArgs& a, const std::string& flag) {
 // Where the views come from: flags (an orbit, a tilt axis, random directions, one view) or an
 // existing geometry file. Checks the combinations and reads the file (protecting it).
 struct ViewSource {
-  std::optional<io::ViewList> list;  // read from --geometry
-  int count = 1;                     // views to render
+  std::optional<io::ViewList> list;           // read from --geometry FILE.json
+  std::optional<io::ParticleList> particles;  // read from --geometry FILE.star
+  int count = 1;                              // views to render
 };
 
 ViewSource view_source(const RenderArgs& a) {
@@ -100,8 +103,13 @@ ViewSource view_source(const RenderArgs& a) {
                      a.view_flags.front() + " (or name a new file to write the views to)");
   if (exists) {
     io::protect_inputs({a.geometry});
-    src.list = io::read_view_list(a.geometry);
-    src.count = static_cast<int>(src.list->views.size());
+    if (io::is_star_file(a.geometry)) {
+      src.particles = io::read_particles(a.geometry);
+      src.count = static_cast<int>(src.particles->particles.size());
+    } else {
+      src.list = io::read_view_list(a.geometry);
+      src.count = static_cast<int>(src.list->views.size());
+    }
     return src;
   }
   if (a.random_views != 0 || given(a, "--random-views")) {
@@ -128,10 +136,51 @@ ViewSource view_source(const RenderArgs& a) {
   return src;
 }
 
+// The particles' views of the map: each optics group's box and pixel size (the 3.0 form
+// without them: the map's x size and spacing).
+std::vector<View> particle_views(const io::ParticleList& list, const VolumeGeometry& map) {
+  std::vector<View> views;
+  views.reserve(list.particles.size());
+  for (const io::Particle& p : list.particles) {
+    const io::OpticsGroup& g = list.optics_of(p);
+    const int size = g.image_size > 0 ? g.image_size : static_cast<int>(map.size[0]);
+    views.push_back(
+        relion_view(map, p.pose, size, size, g.pixel_size > 0 ? g.pixel_size : map.spacing.x));
+  }
+  return views;
+}
+
+// The particles of rendered views as a STAR file names them: image i + 1 of `stack`, with the
+// input particles' optics groups and CTFs where the views came from a STAR file, else one
+// optics group of the views' box and pixel size.
+io::ParticleList rendered_particles(const std::vector<View>& views, const VolumeGeometry& map,
+                                    const std::optional<io::ParticleList>& input,
+                                    const std::string& stack) {
+  io::ParticleList out;
+  if (input) {
+    out.optics = input->optics;
+  } else {
+    io::OpticsGroup g;
+    g.pixel_size = views.front().pixel_spacing;
+    g.image_size = views.front().width;
+    out.optics = {g};
+  }
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    io::Particle p = input ? input->particles[i] : io::Particle{};
+    p.stack = stack;
+    p.index = static_cast<int>(i + 1);
+    p.pose = relion_pose(map, views[i]);
+    out.particles.push_back(p);
+  }
+  for (io::OpticsGroup& g : out.optics) g.image_size = views.front().width;
+  return out;
+}
+
 // The views of the flags or the file, against the volume's grid.
 std::vector<View> resolve(const RenderArgs& a, const ViewSource& src, const ViewRequest& request,
                           const VolumeGeometry& grid) {
   if (src.list) return io::resolve_views(*src.list, grid);
+  if (src.particles) return particle_views(*src.particles, grid);
   if (a.random_views > 0) return random_views(a.random_views, a.seed, request, grid);
   const ViewRequest r =
       a.tilt_axis.empty() ? request : tilt_request(request, parse_vec3(a.tilt_axis, "--tilt-axis"));
@@ -142,8 +191,8 @@ std::vector<View> resolve(const RenderArgs& a, const ViewSource& src, const View
 // Refuses a view list output the user gave as an input, or one in a missing folder.
 void check_geometry_output(const std::string& path) {
   io::check_not_an_input(path);
-  if (extension(path) != ".json")
-    throw UsageError("--geometry '" + path + "': a view list is a .json file");
+  if (extension(path) != ".json" && !io::is_star_file(path))
+    throw UsageError("--geometry '" + path + "': a view list is a .json or a RELION .star file");
   const auto parent = std::filesystem::path(path).parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent))
     throw Error("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
@@ -276,11 +325,12 @@ std::string energy_note(double threshold, const RenderReport& report) {
 class Outputs {
  public:
   Outputs(const RenderArgs& a, std::optional<io::ImageSink>& sink, bool write_images,
-          bool write_geometry, Progress& progress)
+          bool write_geometry, const std::optional<io::ParticleList>& particles, Progress& progress)
       : a_(a),
         sink_(sink),
         write_images_(write_images),
         write_geometry_(write_geometry),
+        particles_(particles),
         progress_(progress) {}
 
   void take(std::size_t i, std::vector<Image>&& images, std::size_t count) {
@@ -303,10 +353,21 @@ class Outputs {
     if (count > 1) progress_.update("rendering views", (i + 1.0) / count);
   }
 
-  void finish(const std::vector<View>& views) {
+  // The frames, the stack and the view list; a STAR file of the stack's particles beside a
+  // stack rendered from one (STACK.star) or where --geometry names a new one.
+  void finish(const std::vector<View>& views, const VolumeGeometry& map) {
     if (writer_) writer_->finish();
     if (stack_) stack_->write(a_.stack);
-    if (write_geometry_) io::write_view_list(views, a_.geometry);
+    if (write_geometry_ && !io::is_star_file(a_.geometry))
+      io::write_view_list(views, a_.geometry);
+    else if (write_geometry_)
+      io::write_particles(rendered_particles(views, map, particles_, a_.stack), a_.geometry);
+    if (particles_ && stack_)
+      io::write_particles(rendered_particles(views, map, particles_, a_.stack), star_of_stack());
+  }
+
+  std::string star_of_stack() const {
+    return std::filesystem::path(a_.stack).replace_extension(".star").string();
   }
 
   // "out_%03d.png, stack s.nrrd, views v.json" for the summary line
@@ -314,6 +375,7 @@ class Outputs {
     std::string t = write_images_ ? a_.output : "";
     if (!a_.stack.empty()) t += (t.empty() ? "stack " : ", stack ") + a_.stack;
     if (write_geometry_) t += ", views " + a_.geometry;
+    if (particles_ && stack_) t += ", particles " + star_of_stack();
     return t;
   }
 
@@ -321,6 +383,7 @@ class Outputs {
   const RenderArgs& a_;
   std::optional<io::ImageSink>& sink_;
   bool write_images_, write_geometry_;
+  const std::optional<io::ParticleList>& particles_;
   Progress& progress_;
   std::optional<io::StackBuffer> stack_;
   std::optional<FrameWriter> writer_;
@@ -358,11 +421,19 @@ void plan_outputs(const RenderArgs& a, OutputPlan& plan) {
   const int frames = a.orbit_given ? a.orbit : plan.views.count > 1 ? plan.views.count : 0;
   if (plan.write_images) plan.sink.emplace(a.output, out, frames);  // a pattern's %d field
   if (!a.stack.empty()) io::check_stack_output(a.stack);
-  plan.write_geometry = !a.geometry.empty() && !plan.views.list;
+  plan.write_geometry = !a.geometry.empty() && !plan.views.list && !plan.views.particles;
   if (plan.write_geometry) check_geometry_output(a.geometry);
   if (!a.stack.empty() && (a.stack == a.geometry || (plan.write_images && a.stack == a.output)))
     throw UsageError("--stack names the same file as " +
                      std::string(a.stack == a.geometry ? "--geometry" : "-o"));
+  if (plan.write_geometry && io::is_star_file(a.geometry) && a.stack.empty())
+    throw UsageError("--geometry '" + a.geometry +
+                     "': a STAR file names its particles' images; give --stack FILE.mrcs");
+  if (plan.views.particles && !a.stack.empty()) {
+    const std::string star = std::filesystem::path(a.stack).replace_extension(".star").string();
+    io::check_not_an_input(star);  // the particles' STAR file beside the stack
+    if (star == a.output) throw UsageError("--stack's STAR file '" + star + "' is also -o");
+  }
 }
 
 // Under mpiexec, and whether this process writes (rank 0).
@@ -407,7 +478,8 @@ void run(const RenderArgs& a) {
     if (session->writes() && !a.stack.empty()) check_stack_memory(views);
   });
   RenderReport report;
-  Outputs outputs(a, plan.sink, plan.write_images, plan.write_geometry, progress);
+  Outputs outputs(a, plan.sink, plan.write_images, plan.write_geometry, plan.views.particles,
+                  progress);
   session->render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
@@ -415,7 +487,7 @@ void run(const RenderArgs& a) {
       },
       report);
   session->together([&] {
-    if (session->writes()) outputs.finish(views);
+    if (session->writes()) outputs.finish(views, session->grid());
   });
   if (!session->writes()) return;
 

@@ -3,14 +3,18 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "commands.h"
 #include "fvr/error.h"
 #include "fvr/io/stack.h"
+#include "fvr/io/star.h"
 #include "fvr/io/view_list.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/memory.h"
+#include "fvr/relion_geometry.h"
 #include "parse.h"
 
 namespace fvr::cli {
@@ -81,14 +85,98 @@ bool same_spacing(double a, double b) {
   return std::abs(a - b) <= 1e-6 * std::max(a, b);
 }
 
+// The images of the particles: from `stack` in order, or each from the stack its name gives
+// (every stack read once), with the optics group's pixel size.
+// A stack a STAR file names: as RELION finds it, from the working folder (its project's), else
+// from the STAR file's own folder.
+std::string stack_path(const std::string& name, const std::string& star) {
+  const std::filesystem::path p(name);
+  if (p.is_absolute() || std::filesystem::exists(p)) return name;
+  const std::filesystem::path beside = std::filesystem::path(star).parent_path() / p;
+  return std::filesystem::exists(beside) ? beside.string() : name;
+}
+
+std::vector<Image> particle_images(const io::ParticleList& list, const std::string& stack,
+                                   const std::string& star) {
+  const std::string where = "'" + star + "'";
+  std::map<std::string, std::vector<Image>> stacks;
+  const auto images_of = [&](const std::string& name) -> const std::vector<Image>& {
+    const std::string path = stack.empty() ? stack_path(name, star) : name;
+    auto it = stacks.find(path);
+    if (it == stacks.end()) {
+      io::protect_inputs(io::volume_files(path));
+      it = stacks.emplace(path, io::read_stack(path, available_memory())).first;
+    }
+    return it->second;
+  };
+  const int size = list.optics.front().image_size;
+  std::vector<Image> images;
+  for (std::size_t i = 0; i < list.particles.size(); ++i) {
+    const io::Particle& p = list.particles[i];
+    const std::string& path = stack.empty() ? p.stack : stack;
+    const std::vector<Image>& in = images_of(path);
+    const std::size_t k = stack.empty() ? static_cast<std::size_t>(p.index - 1) : i;
+    if (k >= in.size())
+      throw Error(where + ", particle " + std::to_string(i + 1) + ": image " +
+                  std::to_string(k + 1) + " of '" + path + "', which holds " +
+                  std::to_string(in.size()));
+    if (in[k].width != size || in[k].height != size)
+      throw Error(where + ", particle " + std::to_string(i + 1) + ": '" + path + "' holds " +
+                  std::to_string(in[k].width) + "x" + std::to_string(in[k].height) +
+                  " images, the optics group " + std::to_string(size) + "x" + std::to_string(size));
+    images.push_back(in[k]);
+    images.back().pixel_spacing = list.optics_of(p).pixel_size;
+  }
+  if (!stack.empty() && images_of(stack).size() != list.particles.size())
+    throw Error("the stack '" + stack + "' holds " + std::to_string(images_of(stack).size()) +
+                " images, but " + where + " lists " + std::to_string(list.particles.size()));
+  return images;
+}
+
 }  // namespace
+
+// RELION particles (--geometry FILE.star): the grid --like, --grid, or RELION's own (a cube
+// of the box size at the pixel size, origin 0: its centre of rotation is voxel N/2).
+TomographyInput load_particles(const TomographyArgs& a, Progress& progress) {
+  io::protect_inputs({a.geometry, a.spectrum.kernel_file});
+  if (!a.like.empty()) io::protect_inputs(io::volume_files(a.like));
+  if (!a.grid.empty() && a.spacing.empty()) throw UsageError("--grid needs --spacing S[,S,S]");
+  progress.update("reading particles", 0);
+  const io::ParticleList list = io::read_particles(a.geometry);
+  const io::OpticsGroup& optics = list.optics.front();
+  if (optics.image_size < 1 || !(optics.pixel_size > 0))
+    throw Error("'" + a.geometry +
+                "' gives no image size or pixel size (a RELION 3.0 file without them); write "
+                "it in the 3.1 form with data_optics");
+  TomographyInput in;
+  if (!a.like.empty() || !a.grid.empty()) {
+    in.grid = grid_from_flags(a);
+  } else {
+    in.grid.size = {optics.image_size, optics.image_size, optics.image_size};
+    in.grid.spacing = {optics.pixel_size, optics.pixel_size, optics.pixel_size};
+  }
+  io::check_volume_output(in.grid, a.output);
+  check_grid_memory(in.grid);
+  progress.update("reading stack", 0);
+  if (!a.stack.empty()) io::protect_inputs(io::volume_files(a.stack));
+  in.images = particle_images(list, a.stack, a.geometry);
+  for (const io::Particle& p : list.particles)
+    in.views.push_back(relion_view(in.grid, p.pose, optics.image_size, optics.image_size,
+                                   list.optics_of(p).pixel_size));
+  in.description = std::to_string(in.views.size()) + " particles of " +
+                   std::to_string(optics.image_size) + "x" + std::to_string(optics.image_size) +
+                   " (" + a.geometry + ")";
+  return in;
+}
 
 void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
   cmd.add_option("stack", a.stack,
                  "Projection stack W x H x V (.nrrd .nhdr .mha .mhd .nii .nii.gz .mrc .mrcs "
-                 ".map .rec .tif .tiff)")
+                 ".map .rec .tif .tiff); with a STAR file, optional: its images name their "
+                 "stacks");
+  cmd.add_option("--geometry", a.geometry,
+                 "The stack's views: a view list (.json) or RELION particles (.star)")
       ->required();
-  cmd.add_option("--geometry", a.geometry, "View list JSON of the stack's views")->required();
   cmd.add_option("-o,--output", a.output,
                  "Output volume: .nrrd .nhdr .mha .mhd .nii .nii.gz .vtk .mrc .map .rec .tif")
       ->required();
@@ -108,6 +196,8 @@ SpectrumOptions tomography_spectrum_options(const TomographyArgs& a) {
 }
 
 TomographyInput load_tomography(const TomographyArgs& a, bool grid_required, Progress& progress) {
+  if (io::is_star_file(a.geometry)) return load_particles(a, progress);
+  if (a.stack.empty()) throw UsageError("give the stack: a view list does not name its images");
   // Step 1: inputs protected; the grid and the output checked before anything is read.
   io::protect_inputs(io::volume_files(a.stack));
   io::protect_inputs({a.geometry, a.spectrum.kernel_file});

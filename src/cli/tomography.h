@@ -46,4 +46,10 @@ SpectrumOptions tomography_spectrum_options(const TomographyArgs& args);
 // mean centre (on the origin's side when the list gives no centres: origin 0).
 TomographyInput load_tomography(const TomographyArgs& args, bool grid_required, Progress& progress);
 
+// The same for RELION particles (--geometry FILE.star): their views of the grid (RELION's own
+// without --like or --grid), their images from the stack given or the stacks their names give.
+// fvr::Error for an image beyond its stack, a stack of another image size, a file without
+// image or pixel size.
+TomographyInput load_particles(const TomographyArgs& args, Progress& progress);
+
 }  // namespace fvr::cli

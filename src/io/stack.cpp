@@ -166,7 +166,7 @@ std::vector<Image> read_stack(const std::string& path, std::size_t max_bytes) {
     one.pixel_spacing = info.pixel_spacing;
     images.push_back(std::move(one));
   } else {
-    const Volume v = read_volume(path, max_bytes);
+    const Volume v = read_stack_voxels(path, max_bytes);
     const std::size_t n = static_cast<std::size_t>(info.width) * info.height;
     for (int k = 0; k < info.views; ++k) {
       Image img(info.width, info.height, info.pixel_spacing);

@@ -172,7 +172,9 @@ std::string gib(double bytes) {
 
 // Refuses what fvr cannot render, before any voxel is read: `components` is 1 for scalar
 // volumes, 3 for colour (RGB or 3-vector) volumes read as three channels.
-void check_readable(const VolumeInfo& info, std::size_t max_bytes, int components = 1) {
+// A stack's third axis counts its images: its spacing is not checked (RELION writes 0).
+void check_readable(const VolumeInfo& info, std::size_t max_bytes, int components = 1,
+                    bool stack = false) {
   const std::string where = "'" + info.path + "'";
   if (info.dimensions == 2) throw Error(where + " is a 2-D image; fvr needs a 3-D volume");
   if (info.dimensions != 3) {
@@ -185,7 +187,7 @@ void check_readable(const VolumeInfo& info, std::size_t max_bytes, int component
                                  : " components; fvr needs a scalar volume or 3 components "
                                    "(RGB colour or 3-vector)"));
   }
-  for (int a = 0; a < 3; ++a) {
+  for (int a = 0; a < (stack ? 2 : 3); ++a) {
     if (!(info.spacing[a] > 0) || !std::isfinite(info.spacing[a])) {
       std::ostringstream s;
       s << where << " has voxel spacing " << info.spacing[a] << " on axis " << a
@@ -434,10 +436,10 @@ void convert_plane(const char* bytes, std::size_t count, bool swap, float* out) 
   }
 }
 
-// Planes z_first .. z_first + z_count - 1 of a raw NRRD into `out` (voxels as float).
-void read_raw_nrrd_planes(const std::string& path, const RawNrrd& raw, const itk::ImageIOBase& io,
-                          std::int64_t z_first, std::int64_t z_count, float* out) {
-  using Convert = void (*)(const char*, std::size_t, bool, float*);
+using Convert = void (*)(const char*, std::size_t, bool, float*);
+
+// The conversion of a file's voxel type to float (fvr::Error for one fvr does not read).
+Convert converter(const itk::ImageIOBase& io, const std::string& path) {
   static const std::map<std::string, Convert> by_type = {
       {"uint8", &convert_plane<std::uint8_t>},   {"int8", &convert_plane<std::int8_t>},
       {"uint16", &convert_plane<std::uint16_t>}, {"int16", &convert_plane<std::int16_t>},
@@ -447,6 +449,13 @@ void read_raw_nrrd_planes(const std::string& path, const RawNrrd& raw, const itk
   const auto convert = by_type.find(component_type_name(io));
   if (convert == by_type.end())
     throw Error("cannot read '" + path + "': its voxel type is not supported");
+  return convert->second;
+}
+
+// Planes z_first .. z_first + z_count - 1 of a raw NRRD into `out` (voxels as float).
+void read_raw_nrrd_planes(const std::string& path, const RawNrrd& raw, const itk::ImageIOBase& io,
+                          std::int64_t z_first, std::int64_t z_count, float* out) {
+  const Convert convert = converter(io, path);
   const std::size_t plane = io.GetDimensions(0) * io.GetDimensions(1);
   const std::size_t bytes_per_voxel = io.GetComponentSize();
   require_bytes(path, raw.data, raw.offset + static_cast<std::uintmax_t>(io.GetImageSizeInBytes()));
@@ -458,7 +467,7 @@ void read_raw_nrrd_planes(const std::string& path, const RawNrrd& raw, const itk
   for (std::int64_t z = 0; z < z_count; ++z) {
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     if (!in) throw Error("cannot read '" + path + "': " + raw.data.string() + " ends early");
-    convert->second(buffer.data(), plane, swap, out + z * plane);
+    convert(buffer.data(), plane, swap, out + z * plane);
   }
 }
 
@@ -475,7 +484,26 @@ VolumeInfo read_volume_info(const std::string& path) {
   }
 }
 
-Volume read_volume(const std::string& path, std::size_t max_bytes) {
+namespace {
+
+// A stack whose third axis has no spacing (RELION's): ITK's reader refuses to make an image
+// of it, so its ImageIO reads the voxels (byte order its own) and they are converted here.
+Volume read_through_io(itk::ImageIOBase& io, const VolumeInfo& info, const std::string& path) {
+  const Convert convert = converter(io, path);
+  itk::ImageIORegion region(3);
+  for (unsigned a = 0; a < 3; ++a) {
+    region.SetIndex(a, 0);
+    region.SetSize(a, io.GetDimensions(a));
+  }
+  io.SetIORegion(region);
+  std::vector<char> bytes(static_cast<std::size_t>(io.GetImageSizeInBytes()));
+  io.Read(bytes.data());
+  Volume v(info.size, {info.spacing[0], info.spacing[1], 1.0}, info.origin);
+  convert(bytes.data(), v.data.size(), false, v.data.data());
+  return v;
+}
+
+Volume read_voxels(const std::string& path, std::size_t max_bytes, bool stack) {
   ensure_itk_ready();
   check_exists(path);
   CaptureCerr printed;
@@ -490,8 +518,9 @@ Volume read_volume(const std::string& path, std::size_t max_bytes) {
     }
     itk::ImageIOBase::Pointer io;
     const VolumeInfo info = read_file_info(path, &io);
-    check_readable(info, max_bytes);
+    check_readable(info, max_bytes, 1, stack);
     check_complete(*io, path);
+    if (stack && !(info.spacing[2] > 0)) return read_through_io(*io, info, path);
     // Step 2: the voxels, converted to float by ITK (NIfTI scaling applied).
     auto reader = itk::ImageFileReader<FloatImage3>::New();
     reader->SetImageIO(io);
@@ -505,6 +534,16 @@ Volume read_volume(const std::string& path, std::size_t max_bytes) {
   } catch (const std::bad_alloc&) {
     throw Error("cannot read '" + path + "': out of memory");
   }
+}
+
+}  // namespace
+
+Volume read_volume(const std::string& path, std::size_t max_bytes) {
+  return read_voxels(path, max_bytes, false);
+}
+
+Volume read_stack_voxels(const std::string& path, std::size_t max_bytes) {
+  return read_voxels(path, max_bytes, true);
 }
 
 bool can_read_planes(const std::string& path) {

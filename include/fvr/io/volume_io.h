@@ -35,6 +35,9 @@ VolumeInfo read_volume_info(const std::string& path);
 // negative spacing, and a volume larger than `max_bytes` of float32 (checked before the
 // voxels are allocated; the message says how much it needs).
 Volume read_volume(const std::string& path, std::size_t max_bytes);
+// A stack's voxels, as read_volume reads a volume's, but its third axis counts images: its
+// spacing is not checked (RELION's stacks have 0 there).
+Volume read_stack_voxels(const std::string& path, std::size_t max_bytes);
 
 // Whether read_volume_planes reads a file's planes alone: ITK 5.2 streams them from MetaImage,
 // VTK and MRC files, and a raw NRRD with one data file (attached or detached, a byte skip, no
