@@ -54,6 +54,7 @@ add_library(fvr_core SHARED
   src/core/view/view.cpp
   src/core/view/view_sets.cpp
   src/core/view/relion_geometry.cpp
+  src/core/view/ctf.cpp
   src/core/tomography/backprojection.cpp
   src/core/tomography/preconditioner.cpp
   src/core/tomography/projector.cpp

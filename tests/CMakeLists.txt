@@ -67,6 +67,7 @@ target_link_libraries(threads_test PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f
 fvr_test(thread_safety_test thread_safety_test.cpp)
 fvr_test(fft_plans_test fft_plans_test.cpp)
 fvr_test(relion_test relion_test.cpp)
+fvr_test(ctf_test ctf_test.cpp)
 target_link_libraries(fft_plans_test PRIVATE PkgConfig::FFTW3)
 fvr_test(width_test width_test.cpp)
 fvr_test(tolerance_sweep_test tolerance_sweep_test.cpp)

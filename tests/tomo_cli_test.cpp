@@ -136,6 +136,66 @@ TEST_F(StackCli, ParticleStarFilesRenderTheSamePixelsAgain) {
   EXPECT_FALSE(exists("b.nrrd"));
 }
 
+// --ctf applies each particle's CTF (its defocus with its optics group's microscope), as
+// --defocus and the microscope's flags apply one; the CTF is refused where it cannot act.
+TEST_F(StackCli, ParticleCtfsAreEachViewsOwn) {
+  std::ofstream(path("p.star")) << R"(
+data_optics
+loop_
+_rlnOpticsGroup
+_rlnImagePixelSize
+_rlnImageSize
+_rlnVoltage
+_rlnSphericalAberration
+_rlnAmplitudeContrast
+1 1.0 32 200 2.0 0.07
+data_particles
+loop_
+_rlnImageName
+_rlnAngleRot
+_rlnAngleTilt
+_rlnAnglePsi
+_rlnOriginXAngst
+_rlnOriginYAngst
+_rlnDefocusU
+_rlnDefocusV
+_rlnDefocusAngle
+_rlnOpticsGroup
+1@x.mrcs 10 60 -30 1.5 -0.5 9000 8000 25 1
+2@x.mrcs -70 120 80 0 2 4000 4500 -10 1
+)";
+  ASSERT_EQ(render("--geometry " + path("p.star") + " --ctf --stack " + path("c.mrcs")).status, 0);
+  ASSERT_EQ(render("--geometry " + path("p.star") + " --stack " + path("n.mrcs")).status, 0);
+  const auto c = fvr::io::read_stack(path("c.mrcs"), kGiB);
+  const auto n = fvr::io::read_stack(path("n.mrcs"), kGiB);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_GT(relative_difference(c[0], n[0]), 0.1);  // the CTF changes the image
+  // Particle 2 alone, its CTF from the flags: the same image
+  std::string one = text_of(path("p.star"));
+  one = one.substr(0, one.find("1@x.mrcs")) + "2@x.mrcs -70 120 80 0 2 4000 4500 -10 1\n";
+  std::ofstream(path("one.star")) << one;
+  const Result flags = render("--geometry " + path("one.star") + " --stack " + path("f.mrcs") +
+                              " --defocus 4000,4500,-10 --voltage 200 --cs 2 "
+                              "--amplitude-contrast 0.07");
+  ASSERT_EQ(flags.status, 0) << flags.output;
+  const auto f = fvr::io::read_stack(path("f.mrcs"), kGiB);
+  EXPECT_LT(relative_difference(f[0], c[1]), 1e-6);
+  const std::pair<std::string, std::string> refused[] = {
+      {"--orbit 2 --ctf --stack " + path("e.mrcs"), "--ctf applies the CTFs"},
+      {"--geometry " + path("p.star") + " --ctf --defocus 1000 --stack " + path("e.mrcs"),
+       "not both"},
+      {"--defocus 1000 --quadrature lattice -o " + path("e.png"), "not with --quadrature lattice"},
+      {"--defocus 1000,2000,3,4 -o " + path("e.png"), "--defocus: U[,V[,ANGLE]]"},
+      {"--defocus 1000 --amplitude-contrast 1 -o " + path("e.png"), "amplitude contrast"}};
+  for (const auto& [args, message] : refused) {
+    const Result r = render(args);
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_MESSAGE(r, message);
+  }
+  EXPECT_FALSE(exists("e.mrcs"));
+  EXPECT_FALSE(exists("e.png"));
+}
+
 TEST_F(StackCli, EachStackViewIsTheSingleViewRenderOfItsFlags) {
   ASSERT_EQ(
       render("--orbit 4 --azimuth 10 --stack " + path("s.nrrd") + " --geometry " + path("v.json"))

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 
+#include "fvr/ctf.h"
 #include "fvr/filter.h"
 #include "fvr/lighting.h"
 
@@ -22,6 +23,8 @@ struct ProjectOptions {
   std::size_t memory_limit = 0;
   // Depth cueing and shading (Fourier spectra only; not with energy thresholding).
   Lighting lighting;
+  // The microscope's contrast transfer function on the image (the Gauss rule only).
+  Ctf ctf;
 };
 
 // What a projection did, for energy thresholding.

@@ -186,8 +186,10 @@ class DistributedSession : public RenderSession {
   const VolumeGeometry& grid() const override { return grid_; }
   void together(const std::function<void()>& f) const override { collective(MPI_COMM_WORLD, f); }
 
-  void render(const std::vector<View>& views, const ImagesSink& sink,
-              RenderReport& report) override {
+  void render(const std::vector<View>& views, const ImagesSink& sink, RenderReport& report,
+              const std::vector<Ctf>& ctfs) override {
+    if (!ctfs.empty())
+      throw UsageError("--ctf with a STAR file's CTFs runs on one process; not under mpiexec");
     // (one view has nothing to overlap)
     pipelined_ = views.size() > 1 && (reduction_ == "pipelined" ||
                                       (reduction_ == "auto" && spans_nodes(MPI_COMM_WORLD)));

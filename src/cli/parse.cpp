@@ -49,6 +49,12 @@ Vec3 parse_vec3(const std::string& text, const std::string& flag) {
   return {parse_number(parts[0], flag), parse_number(parts[1], flag), parse_number(parts[2], flag)};
 }
 
+std::vector<double> parse_numbers(const std::string& text, const std::string& flag) {
+  std::vector<double> out;
+  for (const std::string& part : split(text, ',')) out.push_back(parse_number(part, flag));
+  return out;
+}
+
 std::pair<int, int> parse_size(const std::string& text, const std::string& flag) {
   auto parts = split(text, 'x');
   if (parts.size() == 1) parts.push_back(parts[0]);

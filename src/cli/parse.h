@@ -3,6 +3,7 @@
 
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "fvr/error.h"
 #include "fvr/filter.h"
@@ -14,6 +15,7 @@ namespace fvr::cli {
 // not finite.
 double parse_number(const std::string& text, const std::string& flag);
 Vec3 parse_vec3(const std::string& text, const std::string& flag);
+std::vector<double> parse_numbers(const std::string& text, const std::string& flag);  // "a,b,c"
 std::pair<int, int> parse_size(const std::string& text, const std::string& flag);
 std::pair<double, double> parse_pair(const std::string& text, const std::string& flag);
 

@@ -15,6 +15,7 @@
 #include "commands.h"
 #include "frame_writer.h"
 #include "fvr/colour.h"
+#include "fvr/ctf.h"
 #include "fvr/error.h"
 #include "fvr/io/sink.h"
 #include "fvr/io/source.h"
@@ -61,6 +62,10 @@ struct RenderArgs {
   int level = 0;
   double energy_threshold = 0;
   std::string depth_cue, shade;
+  // The CTF: --ctf applies a STAR file's (or, with --defocus, the flags')
+  bool ctf = false;
+  std::string defocus;
+  double voltage = 300, cs = 2.7, amplitude_contrast = 0.1, phase_shift = 0, bfactor = 0;
   std::string window = "auto";
   bool invert = false;
   int bit_depth = 8;
@@ -242,6 +247,54 @@ std::size_t parse_memory_limit(const std::string& text) {
   return static_cast<std::size_t>(bytes);
 }
 
+// --defocus U[,V[,ANGLE]] (Å, degrees) and the microscope's flags as one CTF for every view.
+Ctf ctf_flags(const RenderArgs& a) {
+  Ctf c;
+  c.enabled = true;
+  const std::vector<double> d = parse_numbers(a.defocus, "--defocus");
+  if (d.empty() || d.size() > 3) throw UsageError("--defocus: U[,V[,ANGLE]] in Å and degrees");
+  c.defocus_u = d[0];
+  c.defocus_v = d.size() > 1 ? d[1] : d[0];
+  c.defocus_angle = d.size() > 2 ? d[2] : 0;
+  c.voltage = a.voltage;
+  c.spherical_aberration = a.cs;
+  c.amplitude_contrast = a.amplitude_contrast;
+  c.phase_shift = a.phase_shift;
+  c.bfactor = a.bfactor;
+  try {
+    c.check();
+  } catch (const UsageError& e) {
+    throw UsageError(std::string("--defocus, --voltage, --cs, --amplitude-contrast: ") + e.what());
+  }
+  return c;
+}
+
+// Each particle's CTF: its defocus, phase shift and B-factor, its optics group's voltage, Cs
+// and amplitude contrast (fvr::Error for a particle without defocus columns).
+std::vector<Ctf> particle_ctfs(const io::ParticleList& list, const std::string& where) {
+  std::vector<Ctf> out;
+  for (std::size_t i = 0; i < list.particles.size(); ++i) {
+    const io::Particle& p = list.particles[i];
+    if (!p.ctf.present)
+      throw Error("--ctf: '" + where + "' gives no _rlnDefocusU for particle " +
+                  std::to_string(i + 1));
+    const io::OpticsGroup& g = list.optics_of(p);
+    Ctf c;
+    c.enabled = true;
+    c.defocus_u = p.ctf.defocus_u;
+    c.defocus_v = p.ctf.defocus_v;
+    c.defocus_angle = p.ctf.defocus_angle;
+    c.phase_shift = p.ctf.phase_shift;
+    c.bfactor = p.ctf.bfactor;
+    c.voltage = g.voltage;
+    c.spherical_aberration = g.spherical_aberration;
+    c.amplitude_contrast = g.amplitude_contrast;
+    c.check();
+    out.push_back(c);
+  }
+  return out;
+}
+
 // The renderer's options: method, spectrum settings, projection options.
 RenderOptions render_options(const RenderArgs& a) {
   RenderOptions r;
@@ -268,6 +321,9 @@ RenderOptions render_options(const RenderArgs& a) {
     throw UsageError("--depth-cue and --shade do not combine with --energy-threshold");
   if (r.project.lighting.active() && r.spectrum.transform == Transform::hartley)
     throw UsageError("--depth-cue and --shade need --transform fourier");
+  if (!a.defocus.empty()) r.project.ctf = ctf_flags(a);
+  if (r.project.ctf.enabled && a.method == "raysum")
+    throw UsageError("--defocus needs --method fourier");
   return r;
 }
 
@@ -465,6 +521,10 @@ void run(const RenderArgs& a) {
   const io::SourceOptions source_opts = source_options(a);
   if (!a.stack.empty() && io::has_colour(source_opts))
     throw UsageError("--stack holds scalar projections; a colour render has three channels");
+  if (a.ctf && !a.defocus.empty())
+    throw UsageError("--ctf takes the STAR file's CTFs; --defocus gives one itself: not both");
+  if (a.ctf && !plan.views.particles)
+    throw UsageError("--ctf applies the CTFs of --geometry FILE.star (or give --defocus)");
   const auto [distributed, root] = launch();
   if (a.reduction_given && !distributed)
     throw UsageError("--reduction sums the ranks' slices under mpiexec; this is one process");
@@ -480,12 +540,15 @@ void run(const RenderArgs& a) {
   RenderReport report;
   Outputs outputs(a, plan.sink, plan.write_images, plan.write_geometry, plan.views.particles,
                   progress);
+  const std::vector<Ctf> ctfs = a.ctf && plan.views.particles
+                                    ? particle_ctfs(*plan.views.particles, a.geometry)
+                                    : std::vector<Ctf>{};
   session->render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
         outputs.take(i, std::move(images), views.size());
       },
-      report);
+      report, ctfs);
   session->together([&] {
     if (session->writes()) outputs.finish(views, session->grid());
   });
@@ -555,6 +618,17 @@ void add_render_command(CLI::App& app) {
                   "Progressive refinement level: resample only the central 1/2^L of the band");
   cmd->add_option("--energy-threshold", args->energy_threshold,
                   "Skip the spectrum's lowest-energy bricks holding this fraction of the energy");
+  cmd->add_flag("--ctf", args->ctf,
+                "Apply each particle's CTF from --geometry FILE.star (docs/cryo-em.md)");
+  cmd->add_option("--defocus", args->defocus,
+                  "One CTF for every view: defocus U[,V[,ANGLE]] (Å, underfocus positive; "
+                  "degrees from the image's x axis)");
+  cmd->add_option("--voltage", args->voltage, "The CTF's voltage, kV")->capture_default_str();
+  cmd->add_option("--cs", args->cs, "The CTF's spherical aberration, mm")->capture_default_str();
+  cmd->add_option("--amplitude-contrast", args->amplitude_contrast, "The CTF's amplitude contrast")
+      ->capture_default_str();
+  cmd->add_option("--phase-shift", args->phase_shift, "The CTF's phase shift, degrees");
+  cmd->add_option("--bfactor", args->bfactor, "The CTF's B-factor, Å²");
   cmd->add_option("--depth-cue", args->depth_cue,
                   "Depth cueing K in [0, 1]: each point weighted by 1 - K t / D (t its depth "
                   "behind the image centre's plane, D half the volume's diagonal)");

@@ -29,9 +29,14 @@ class LocalSession : public RenderSession {
   bool writes() const override { return true; }
   const VolumeGeometry& grid() const override { return renderer_->geometry(); }
   void together(const std::function<void()>& f) const override { f(); }
-  void render(const std::vector<View>& views, const ImagesSink& sink,
-              RenderReport& report) override {
-    renderer_->render(views, sink, &report);
+  void render(const std::vector<View>& views, const ImagesSink& sink, RenderReport& report,
+              const std::vector<Ctf>& ctfs) override {
+    if (ctfs.empty()) return renderer_->render(views, sink, &report);
+    ProjectOptions project = renderer_->options().project;
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      project.ctf = ctfs[i];
+      sink(i, renderer_->render(views[i], project, &report));
+    }
   }
   std::string what(const std::vector<View>&) const override {
     const std::string method =

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "fvr/ctf.h"
 #include "fvr/image.h"
 #include "fvr/io/source.h"
 #include "fvr/renderer.h"
@@ -30,9 +31,10 @@ class RenderSession {
   // Runs `f` where every process takes part: under mpiexec an error on any rank is every
   // rank's, so that none is left waiting.
   virtual void together(const std::function<void()>& f) const = 0;
-  // The views' images, handed to `sink` on the writing process in order.
-  virtual void render(const std::vector<View>& views, const ImagesSink& sink,
-                      RenderReport& report) = 0;
+  // The views' images, handed to `sink` on the writing process in order; with `ctfs` (one per
+  // view), each view's image through its own CTF.
+  virtual void render(const std::vector<View>& views, const ImagesSink& sink, RenderReport& report,
+                      const std::vector<Ctf>& ctfs = {}) = 0;
   // The summary's "what": the source and how it was rendered ("blobs phantom 64^3
   // (kaiser-bessel w=5 ..., depth cue 0.5)"), after render().
   virtual std::string what(const std::vector<View>& views) const = 0;

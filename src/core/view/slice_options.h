@@ -36,6 +36,7 @@ inline void check_request(const View& view, const ProjectOptions& opt) {
   check_lighting(opt.lighting);
   if (opt.lighting.active() && opt.energy_threshold > 0)
     throw UsageError("depth cueing and shading do not combine with energy thresholding");
+  if (opt.ctf.enabled) opt.ctf.check();
 }
 
 // Bytes of a view's tables besides the slice itself: phases, tapers, statistics, the image.

@@ -117,6 +117,8 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
     const double cut = f.kind == FrequencyFilter::Kind::bandpass ? std::min(f.f1, f.f2) : f.f1;
     extra += std::sqrt(std::log(2.0) * std::log(1 / budget.rule)) / (std::numbers::pi * cut);
   }
+  // and the CTF's point spread, out to the band's corner
+  if (options.ctf.enabled) extra += options.ctf.reach(std::sqrt(2.0) * band);
   region.band1 += extra;
   region.band2 += extra;
   // A level's taper bends at 0.6 of the band: pieces on which the integrand is smooth
@@ -166,6 +168,7 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
       double w = rule.weight[j] * volume;
       if (level) w *= level_taper(k1 / band) * level_taper(k2 / band);
       if (f.active()) w *= f.response(std::hypot(k1, k2));
+      if (options.ctf.enabled) w *= options.ctf.value(k1, k2);
       nodes.factor[j] = w;
     }
     apply_node_phases(rule.k1.data() + j0, rule.k2.data() + j0, r1, r2,
