@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/tomography/preconditioner.h"
+#include "fvr/ctf.h"
 #include "fvr/error.h"
 #include "fvr/phantom.h"
 #include "fvr/reconstruction.h"
@@ -476,3 +477,51 @@ TEST(Reconstruction, BadInputIsRefused) {
     }
   }
 }
+
+namespace {
+
+// CG with the CTFs inside A recovers blobs from images through random CTFs; ignoring them does
+// not (the images' contrast is the CTF's, not the volume's).
+TEST(Reconstruction, CgWithTheViewsCtfsInsideTheProjection) {
+  Rng r(31);
+  const VolumeGeometry g = random_blob_grid(r);
+  const auto blobs = random_blobs(g, 3, 31, true);
+  const Volume truth = sample_blobs(blobs, g);
+  std::vector<View> views;
+  std::vector<Ctf> ctfs;
+  for (int i = 0; i < 60; ++i) {
+    views.push_back(whole_view(r, g, g.min_spacing()));
+    Ctf c;
+    c.enabled = true;
+    c.defocus_u = r.uniform(800, 2500);
+    c.defocus_v = c.defocus_u * r.uniform(0.9, 1.1);
+    c.defocus_angle = r.uniform(-90, 90);
+    c.spherical_aberration = 0.5;
+    c.amplitude_contrast = 0.1;
+    ctfs.push_back(c);
+  }
+  SpectrumOptions o;
+  o.tolerance = 1e-4;
+  const Spectrum sp(truth, o);
+  std::vector<Image> images;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    ProjectOptions po;
+    po.ctf = ctfs[i];
+    images.push_back(sp.project(views[i], po));
+  }
+  ReconstructionOptions with, without;
+  with.iterations = without.iterations = 15;
+  with.tikhonov = without.tikhonov = 1e-3;
+  with.ctfs = ctfs;
+  ReconstructionReport rw;
+  const double ew = relative_l2(reconstruct(g, views, images, with, &rw), truth);
+  const double eo = relative_l2(reconstruct(g, views, images, without), truth);
+  std::printf("CTFs inside A: %.3e from the truth; ignored: %.3e\n", ew, eo);
+  EXPECT_LT(ew, 0.25 * eo);
+  for (std::size_t i = 1; i < rw.residuals.size(); ++i)
+    EXPECT_LE(rw.residuals[i], rw.residuals[i - 1] * (1 + 1e-9));
+  with.method = ReconstructionMethod::fourier;
+  EXPECT_THROW(reconstruct(g, views, images, with), UsageError);
+}
+
+}  // namespace

@@ -11,6 +11,7 @@
 #include <span>
 #include <vector>
 
+#include "fvr/ctf.h"
 #include "fvr/image.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
@@ -31,9 +32,10 @@ class Backprojection {
 
   // Adds A_view^T image. The image must be view.width x view.height; throws fvr::UsageError
   // otherwise, fvr::Error for non-finite pixels or a finished plan.
-  void add(const View& view, const Image& image);
+  // With `ctf` enabled, the adjoint of the projection through that CTF (the Gauss rule only).
+  void add(const View& view, const Image& image, const Ctf& ctf = {});
   // The same from width x height doubles (row 0 at the top); fvr::UsageError for another count.
-  void add(const View& view, std::span<const double> pixels);
+  void add(const View& view, std::span<const double> pixels, const Ctf& ctf = {});
   // Adds every view's image in turn.
   void add(const std::vector<View>& views, const std::vector<Image>& images);
 

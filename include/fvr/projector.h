@@ -12,6 +12,7 @@
 #include <span>
 #include <vector>
 
+#include "fvr/ctf.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
@@ -20,9 +21,10 @@ namespace fvr {
 
 class Projector {
  public:
-  // Throws fvr::UsageError for an unusable grid or a view of size 0.
+  // Throws fvr::UsageError for an unusable grid or a view of size 0. `ctfs`: none, or one per
+  // view, each view's image through its CTF (the Gauss rule only; disabled ones act as none).
   Projector(const VolumeGeometry& grid, std::vector<View> views,
-            const SpectrumOptions& options = {});
+            const SpectrumOptions& options = {}, std::vector<Ctf> ctfs = {});
   ~Projector();
   Projector(Projector&&) noexcept;
   Projector& operator=(Projector&&) noexcept;

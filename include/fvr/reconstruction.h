@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "fvr/ctf.h"
 #include "fvr/image.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
@@ -49,6 +50,9 @@ struct ReconstructionOptions {
   bool precondition = true;
   SpectrumOptions spectrum;  // kernel, precision, tolerance, threads, memory limit
   FourierGridding gridding = FourierGridding::automatic;  // fourier (and cg's start)
+  // cg: none, or one per view: A projects each view through its CTF, and the iterations start
+  // from zero (the direct Fourier pass knows no CTF). Not with method fourier.
+  std::vector<Ctf> ctfs;
   // cg: called after each iteration with its number (1, 2, ...) and the relative residual
   // |A x - y| / |y|.
   std::function<void(int iteration, double residual)> progress;

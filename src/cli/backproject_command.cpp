@@ -21,7 +21,7 @@ void run(const TomographyArgs& a) {
   // The adjoint, view by view, finished once
   Backprojection plan(in.grid, options);
   for (std::size_t i = 0; i < in.views.size(); ++i) {
-    plan.add(in.views[i], in.images[i]);
+    plan.add(in.views[i], in.images[i], in.ctfs.empty() ? Ctf{} : in.ctfs[i]);
     in.images[i] = Image();  // freed once spread
     progress.update("back-projecting", (i + 1.0) / in.views.size());
   }

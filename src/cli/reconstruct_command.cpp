@@ -80,6 +80,7 @@ void run(const ReconstructArgs& a) {
 
   // The reconstruction, written once complete
   ReconstructionReport report;
+  options.ctfs = in.ctfs;
   const Volume volume = reconstruct(in.grid, in.views, in.images, options, &report);
   io::write_volume(volume, a.tomo.output);
 

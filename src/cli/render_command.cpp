@@ -269,32 +269,6 @@ Ctf ctf_flags(const RenderArgs& a) {
   return c;
 }
 
-// Each particle's CTF: its defocus, phase shift and B-factor, its optics group's voltage, Cs
-// and amplitude contrast (fvr::Error for a particle without defocus columns).
-std::vector<Ctf> particle_ctfs(const io::ParticleList& list, const std::string& where) {
-  std::vector<Ctf> out;
-  for (std::size_t i = 0; i < list.particles.size(); ++i) {
-    const io::Particle& p = list.particles[i];
-    if (!p.ctf.present)
-      throw Error("--ctf: '" + where + "' gives no _rlnDefocusU for particle " +
-                  std::to_string(i + 1));
-    const io::OpticsGroup& g = list.optics_of(p);
-    Ctf c;
-    c.enabled = true;
-    c.defocus_u = p.ctf.defocus_u;
-    c.defocus_v = p.ctf.defocus_v;
-    c.defocus_angle = p.ctf.defocus_angle;
-    c.phase_shift = p.ctf.phase_shift;
-    c.bfactor = p.ctf.bfactor;
-    c.voltage = g.voltage;
-    c.spherical_aberration = g.spherical_aberration;
-    c.amplitude_contrast = g.amplitude_contrast;
-    c.check();
-    out.push_back(c);
-  }
-  return out;
-}
-
 // The renderer's options: method, spectrum settings, projection options.
 RenderOptions render_options(const RenderArgs& a) {
   RenderOptions r;
@@ -541,7 +515,7 @@ void run(const RenderArgs& a) {
   Outputs outputs(a, plan.sink, plan.write_images, plan.write_geometry, plan.views.particles,
                   progress);
   const std::vector<Ctf> ctfs = a.ctf && plan.views.particles
-                                    ? particle_ctfs(*plan.views.particles, a.geometry)
+                                    ? io::particle_ctfs(*plan.views.particles, a.geometry)
                                     : std::vector<Ctf>{};
   session->render(
       views,

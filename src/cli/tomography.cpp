@@ -163,6 +163,7 @@ TomographyInput load_particles(const TomographyArgs& a, Progress& progress) {
   for (const io::Particle& p : list.particles)
     in.views.push_back(relion_view(in.grid, p.pose, optics.image_size, optics.image_size,
                                    list.optics_of(p).pixel_size));
+  if (a.ctf) in.ctfs = io::particle_ctfs(list, a.geometry);
   in.description = std::to_string(in.views.size()) + " particles of " +
                    std::to_string(optics.image_size) + "x" + std::to_string(optics.image_size) +
                    " (" + a.geometry + ")";
@@ -187,6 +188,9 @@ void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
   cmd.add_option("--origin", a.origin, "World position X,Y,Z of voxel 0 for --grid (default 0)")
       ->needs(grid);
   add_spectrum_flags(cmd, a.spectrum);
+  cmd.add_flag("--ctf", a.ctf,
+               "Each particle's CTF from --geometry FILE.star inside the projection "
+               "(backproject; reconstruct --method cg)");
   cmd.add_option("--threads", a.threads, "Threads (default: all cores)");
   cmd.add_flag("-q,--quiet", a.quiet, "No progress or summary on stderr");
 }
@@ -197,6 +201,7 @@ SpectrumOptions tomography_spectrum_options(const TomographyArgs& a) {
 
 TomographyInput load_tomography(const TomographyArgs& a, bool grid_required, Progress& progress) {
   if (io::is_star_file(a.geometry)) return load_particles(a, progress);
+  if (a.ctf) throw UsageError("--ctf applies the CTFs of --geometry FILE.star");
   if (a.stack.empty()) throw UsageError("give the stack: a view list does not name its images");
   // Step 1: inputs protected; the grid and the output checked before anything is read.
   io::protect_inputs(io::volume_files(a.stack));

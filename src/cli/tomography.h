@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "fvr/ctf.h"
 #include "fvr/image.h"
 #include "fvr/spectrum.h"
 #include "fvr/view.h"
@@ -21,6 +22,7 @@ struct TomographyArgs {
   std::string stack, geometry, output;
   std::string like, grid, spacing, origin;
   SpectrumArgs spectrum;
+  bool ctf = false;  // apply the STAR file's CTFs
   int threads = 0;
   bool quiet = false;
 };
@@ -32,6 +34,7 @@ struct TomographyInput {
   VolumeGeometry grid;
   std::vector<View> views;
   std::vector<Image> images;
+  std::vector<Ctf> ctfs;    // --ctf: one per view
   std::string description;  // "180 views of 64x64 (stack.nrrd)"
 };
 

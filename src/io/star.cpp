@@ -224,6 +224,33 @@ const OpticsGroup& ParticleList::optics_of(const Particle& p) const {
   throw Error("optics group " + std::to_string(p.optics_group) + " is not defined");
 }
 
+std::vector<Ctf> particle_ctfs(const ParticleList& list, const std::string& where) {
+  std::vector<Ctf> out;
+  for (std::size_t i = 0; i < list.particles.size(); ++i) {
+    const Particle& p = list.particles[i];
+    const std::string which = "'" + where + "', particle " + std::to_string(i + 1);
+    if (!p.ctf.present) throw Error(which + ": no _rlnDefocusU for its CTF");
+    const OpticsGroup& g = list.optics_of(p);
+    Ctf c;
+    c.enabled = true;
+    c.defocus_u = p.ctf.defocus_u;
+    c.defocus_v = p.ctf.defocus_v;
+    c.defocus_angle = p.ctf.defocus_angle;
+    c.phase_shift = p.ctf.phase_shift;
+    c.bfactor = p.ctf.bfactor;
+    c.voltage = g.voltage;
+    c.spherical_aberration = g.spherical_aberration;
+    c.amplitude_contrast = g.amplitude_contrast;
+    try {
+      c.check();
+    } catch (const Error& e) {
+      throw Error(which + ": " + e.what());
+    }
+    out.push_back(c);
+  }
+  return out;
+}
+
 ParticleList parse_particles(const std::string& text, const std::string& where) {
   const std::vector<Block> blocks = parse_blocks(text, where);
   const auto find = [&](const std::string& name) -> const Block* {

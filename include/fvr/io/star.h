@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "fvr/ctf.h"
 #include "fvr/relion_geometry.h"
 
 namespace fvr::io {
@@ -43,6 +44,11 @@ struct ParticleList {
   // The optics group of a particle (fvr::Error if the file names none such).
   const OpticsGroup& optics_of(const Particle& p) const;
 };
+
+// Each particle's CTF: its defocus, phase shift and B-factor with its optics group's voltage,
+// Cs and amplitude contrast. fvr::Error naming `where` and the particle for one without defocus
+// columns or with a value the CTF refuses.
+std::vector<Ctf> particle_ctfs(const ParticleList& list, const std::string& where);
 
 // Parses a particle STAR file. fvr::Error naming `where`, the block and the row for: no
 // particles block, a missing rlnImageName or angle column, a value that is not a number, an

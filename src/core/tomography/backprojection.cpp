@@ -95,12 +95,16 @@ void AdjointGrid<T>::spread_all(const std::vector<SliceSample>& samples,
 
 template <typename T>
 template <typename S>
-void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels) {
+void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels, const Ctf& ctf) {
+  if (ctf.enabled && plan.settings.quadrature != Quadrature::gauss)
+    throw UsageError("the CTF acts on the Gauss rule's nodes; not with --quadrature lattice");
   if (plan.settings.quadrature == Quadrature::gauss) {
+    ProjectOptions options;
+    options.ctf = ctf;
     // The transpose of quadrature_image on the same nodes
     const QuadratureBudget budget = quadrature_budget(plan.tolerance, sizeof(T) == 4);
     ViewNodes nodes;
-    view_nodes(plan.geometry, grid.centre, view, ProjectOptions{}, budget,
+    view_nodes(plan.geometry, grid.centre, view, options, budget,
                sizeof(std::complex<T>) + sizeof(SliceSample),
                ImageTransform<T>::bytes(view.width, view.height, budget.image, plan.threads),
                plan.memory_limit, plan.threads, nodes);
@@ -188,8 +192,8 @@ void AdjointGrid<T>::finish(Out* out, bool adjoint, bool fold) {
 
 #define FVR_ADJOINT_GRID(T)                                                                        \
   template struct AdjointGrid<T>;                                                                  \
-  template void AdjointGrid<T>::add_adjoint<float>(const View&, const float*);                     \
-  template void AdjointGrid<T>::add_adjoint<double>(const View&, const double*);                   \
+  template void AdjointGrid<T>::add_adjoint<float>(const View&, const float*, const Ctf&);         \
+  template void AdjointGrid<T>::add_adjoint<double>(const View&, const double*, const Ctf&);       \
   template void AdjointGrid<T>::image_spectrum<float>(const SliceGrid&, const View&, const float*, \
                                                       FftwArray<std::complex<T>>&);                \
   template void AdjointGrid<T>::image_spectrum<double>(                                            \
@@ -240,7 +244,7 @@ void check_pixels(const S* pixels, std::size_t n) {
 
 }  // namespace
 
-void Backprojection::add(const View& view, const Image& image) {
+void Backprojection::add(const View& view, const Image& image, const Ctf& ctf) {
   if (image.width != view.width || image.height != view.height)
     throw UsageError("the image is " + std::to_string(image.width) + "x" +
                      std::to_string(image.height) + " but its view is " +
@@ -249,11 +253,11 @@ void Backprojection::add(const View& view, const Image& image) {
     throw UsageError("the image's pixels do not match its size");
   if (impl_->finished) throw Error("the back-projection is finished");
   check_pixels(image.pixels.data(), image.pixels.size());
-  std::visit([&](auto& g) { g->add_adjoint(view, image.pixels.data()); }, impl_->grid);
+  std::visit([&](auto& g) { g->add_adjoint(view, image.pixels.data(), ctf); }, impl_->grid);
   ++impl_->added;
 }
 
-void Backprojection::add(const View& view, std::span<const double> pixels) {
+void Backprojection::add(const View& view, std::span<const double> pixels, const Ctf& ctf) {
   if (impl_->finished) throw Error("the back-projection is finished");
   if (view.width <= 0 || view.height <= 0) throw UsageError("image size must be at least 1x1");
   const std::size_t n = static_cast<std::size_t>(view.width) * view.height;
@@ -261,7 +265,7 @@ void Backprojection::add(const View& view, std::span<const double> pixels) {
     throw UsageError(std::to_string(pixels.size()) + " pixels for a " + std::to_string(view.width) +
                      "x" + std::to_string(view.height) + " view");
   check_pixels(pixels.data(), n);
-  std::visit([&](auto& g) { g->add_adjoint(view, pixels.data()); }, impl_->grid);
+  std::visit([&](auto& g) { g->add_adjoint(view, pixels.data(), ctf); }, impl_->grid);
   ++impl_->added;
 }
 

@@ -18,10 +18,11 @@ struct Projector::Impl {
   std::vector<View> views;
   SpectrumOptions options;
   std::vector<std::size_t> offsets;  // views.size() + 1
+  std::vector<Ctf> ctfs;             // none, or one per view
 };
 
 Projector::Projector(const VolumeGeometry& grid, std::vector<View> views,
-                     const SpectrumOptions& options) {
+                     const SpectrumOptions& options, std::vector<Ctf> ctfs) {
   detail::check_grid(grid);
   if (options.transform != Transform::fourier)
     throw UsageError("the projector works on the Fourier spectrum only");
@@ -33,8 +34,17 @@ Projector::Projector(const VolumeGeometry& grid, std::vector<View> views,
   }
   SpectrumOptions opt = options;
   opt.progress = nullptr;
+  if (!ctfs.empty() && ctfs.size() != views.size())
+    throw UsageError(std::to_string(ctfs.size()) + " CTFs for " + std::to_string(views.size()) +
+                     " views");
+  for (const Ctf& c : ctfs) {
+    if (!c.enabled) continue;
+    c.check();
+    if (plan.settings.quadrature != Quadrature::gauss)
+      throw UsageError("the CTF acts on the Gauss rule's nodes; not with --quadrature lattice");
+  }
   impl_ = std::make_unique<Impl>(
-      Impl{std::move(plan), std::move(views), std::move(opt), std::move(offsets)});
+      Impl{std::move(plan), std::move(views), std::move(opt), std::move(offsets), std::move(ctfs)});
 }
 
 Projector::~Projector() = default;
@@ -77,9 +87,11 @@ void forward_in(const Projector::Impl& p, const S* volume, S* stack) {
                  "the " + to_string(plan.settings.precision) + " spectrum");
   const auto grid = detail::build_spectrum_grid<T, S>(plan, volume, p.options);
   for (std::size_t i = 0; i < p.views.size(); ++i) {
-    if (plan.settings.quadrature == Quadrature::gauss)
-      detail::quadrature_image(plan, *grid, p.views[i], ProjectOptions{}, stack + p.offsets[i]);
-    else
+    if (plan.settings.quadrature == Quadrature::gauss) {
+      ProjectOptions options;
+      if (!p.ctfs.empty()) options.ctf = p.ctfs[i];
+      detail::quadrature_image(plan, *grid, p.views[i], options, stack + p.offsets[i]);
+    } else
       detail::project_linear<T, S>(plan, *grid, p.views[i], stack + p.offsets[i]);
   }
 }
@@ -88,7 +100,7 @@ template <typename T, typename S>
 void adjoint_in(const Projector::Impl& p, const S* stack, S* volume) {
   detail::AdjointGrid<T> grid(p.plan);
   for (std::size_t i = 0; i < p.views.size(); ++i)
-    grid.add_adjoint(p.views[i], stack + p.offsets[i]);
+    grid.add_adjoint(p.views[i], stack + p.offsets[i], p.ctfs.empty() ? Ctf{} : p.ctfs[i]);
   grid.finish(volume, true);
 }
 

@@ -358,7 +358,10 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
     else
       direct_fourier<double>(fourier, views, images, volume);
   };
+  const bool with_ctf =
+      std::any_of(opt.ctfs.begin(), opt.ctfs.end(), [](const Ctf& c) { return c.enabled; });
   if (opt.method == ReconstructionMethod::fourier) {
+    if (with_ctf) throw UsageError("direct Fourier reconstruction takes no CTF yet; use method cg");
     fourier_into(out.data.data());
     return out;
   }
@@ -367,8 +370,11 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   // (A^T A weighs each frequency by the density of the planes, 1 / |eta| for a tilt series) and
   // conjugate gradients from zero spend their first iterations on what that gets in one pass.
   // Its grids are freed before the projector's spectrum is made.
-  fourier_into(out.data.data());
-  const Projector A(grid, views, opt.spectrum);
+  if (with_ctf)
+    std::fill(out.data.begin(), out.data.end(), 0.0f);
+  else
+    fourier_into(out.data.data());
+  const Projector A(grid, views, opt.spectrum, opt.ctfs);
   std::unique_ptr<detail::Preconditioner> P;
   if (preconditioned) P = std::make_unique<detail::Preconditioner>(grid, views, threads);
   rep.preconditioned = preconditioned;
