@@ -34,16 +34,21 @@ def euler(rot, tilt, psi):
 
 
 def truth(blobs, pose):
-    """Line integrals through RELION's pixels: the map's centre voxel N/2 plus the shift plus
-    (i - N/2, j - N/2) along the matrix's first two rows, along its third."""
+    return truth_of(blobs, pose, N)
+
+
+def truth_of(blobs, pose, n):
+    """Line integrals through RELION's pixels of an n x n image of an n^3 map: the map's centre
+    voxel n/2 plus the shift plus (i - n/2, j - n/2) along the matrix's first two rows, along
+    its third."""
     rot, tilt, psi, ox, oy = pose
     a = euler(rot, tilt, psi)
     x, y, d = a[0], a[1], a[2]
-    i = np.arange(N) - N // 2
-    p = (np.full(3, N // 2, dtype=float)[None, None, :]
+    i = np.arange(n) - n // 2
+    p = (np.full(3, n // 2, dtype=float)[None, None, :]
          + (ox + i)[None, :, None] * x[None, None, :]
          + (oy + i)[:, None, None] * y[None, None, :])
-    out = np.zeros((N, N))
+    out = np.zeros((n, n))
     for amp, m, s in blobs.blobs:
         r = p - m
         along = r @ d
@@ -60,7 +65,7 @@ def read_mrc(path):
     return np.frombuffer(data[1024 + extended:], "<f4").reshape(nz, ny, nx).astype(np.float64)
 
 
-def write_star(path, poses):
+def write_star(path, poses, n=N):
     rows = "\n".join(f"{k + 1:06d}@none.mrcs {r} {t} {p} {ox} {oy} 20000 20000 0 1"
                      for k, (r, t, p, ox, oy) in enumerate(poses))
     open(path, "w").write(f"""
@@ -74,7 +79,7 @@ _rlnVoltage #5
 _rlnImagePixelSize #6
 _rlnImageSize #7
 _rlnImageDimensionality #8
-1 opticsGroup1 0.1 2.7 300 1.0 {N} 2
+1 opticsGroup1 0.1 2.7 300 1.0 {n} 2
 
 data_particles
 loop_
