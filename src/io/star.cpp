@@ -7,7 +7,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 
 #include "fvr/error.h"
@@ -287,12 +286,7 @@ ParticleList parse_particles(const std::string& text, const std::string& where) 
 }
 
 ParticleList read_particles(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot read '" + path + "': no such file or not readable");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw Error("cannot read '" + path + "'");
-  return parse_particles(text.str(), "'" + path + "'");
+  return parse_particles(read_text_file(path), "'" + path + "'");
 }
 
 std::string format_particles(const ParticleList& list) {
@@ -337,13 +331,7 @@ std::string format_particles(const ParticleList& list) {
 }
 
 void write_particles(const ParticleList& list, const std::string& path) {
-  const std::string text = format_particles(list);
-  write_atomically(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) throw Error("cannot write '" + path + "'");
-  });
+  write_text_file(path, format_particles(list));
 }
 
 bool is_star_file(const std::string& path) {

@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "fvr/error.h"
+#include "fvr/io/volume_io.h"
 
 namespace fvr::io {
 
@@ -66,12 +66,9 @@ TransferFunction parse_transfer_function(const std::string& json_text) {
 }
 
 TransferFunction read_transfer_function(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot read '" + path + "': no such file or not readable");
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = read_text_file(path);
   try {
-    return parse_transfer_function(text.str());
+    return parse_transfer_function(text);
   } catch (const UsageError& e) {
     throw UsageError("'" + path + "': " + e.what());
   }

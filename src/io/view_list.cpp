@@ -2,7 +2,6 @@
 #include "fvr/io/view_list.h"
 
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -102,12 +101,7 @@ ViewList parse_view_list(const std::string& json_text, const std::string& where)
 }
 
 ViewList read_view_list(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot read '" + path + "': no such file or not readable");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw Error("cannot read '" + path + "'");
-  return parse_view_list(text.str(), "'" + path + "'");
+  return parse_view_list(read_text_file(path), "'" + path + "'");
 }
 
 std::vector<View> resolve_views(const ViewList& list, const VolumeGeometry& volume) {
@@ -139,13 +133,7 @@ std::string format_view_list(const std::vector<View>& views) {
 }
 
 void write_view_list(const std::vector<View>& views, const std::string& path) {
-  const std::string text = format_view_list(views);
-  write_atomically(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) throw Error("cannot write '" + path + "'");
-  });
+  write_text_file(path, format_view_list(views));
 }
 
 }  // namespace fvr::io

@@ -92,4 +92,10 @@ void check_not_an_input(const std::string& path);
 void write_atomically(const std::string& path,
                       const std::function<void(const std::string&)>& write);
 
+// A small text file whole (view lists, STAR files, transfer functions). fvr::Error for a
+// missing or unreadable file.
+std::string read_text_file(const std::string& path);
+// Writes `text` to `path` atomically (write_atomically). fvr::Error for a failed write.
+void write_text_file(const std::string& path, const std::string& text);
+
 }  // namespace fvr::io
