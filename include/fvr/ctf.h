@@ -26,7 +26,15 @@ struct Ctf {
   void check() const;
   double wavelength() const;  // Å
   // The CTF at frequency (kx, ky), cycles per Å.
-  double value(double kx, double ky) const;
+  double value(double kx, double ky) const { return terms().value(kx, ky); }
+
+  // The CTF's constants, worked out once for its values at many frequencies (a view's nodes).
+  struct Terms {
+    double defocus_term = 0, cs_term = 0, offset = 0, damping = 0;
+    double average = 0, deviation = 0, azimuth = 0;  // Å, Å, radians
+    double value(double kx, double ky) const;
+  };
+  Terms terms() const;
   // How far the CTF's point spread reaches (Å) for frequencies up to |k| <= k_max: the largest
   // |d phase / dk| / 2 pi, what it adds to a projection's extent.
   double reach(double k_max) const;

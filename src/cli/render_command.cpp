@@ -348,6 +348,11 @@ std::string energy_note(double threshold, const RenderReport& report) {
   return note;
 }
 
+// The STAR file of a stack rendered from particles: the stack's name with .star.
+std::string star_beside(const std::string& stack) {
+  return std::filesystem::path(stack).replace_extension(".star").string();
+}
+
 // Where a render's images go: each view's files as it is done (several views written on a
 // thread of their own while the next ones render: a frame's file takes longer to write than
 // its view to render), the --stack filled as the views arrive and written at the end, the
@@ -396,9 +401,7 @@ class Outputs {
       io::write_particles(rendered_particles(views, map, particles_, a_.stack), star_of_stack());
   }
 
-  std::string star_of_stack() const {
-    return std::filesystem::path(a_.stack).replace_extension(".star").string();
-  }
+  std::string star_of_stack() const { return star_beside(a_.stack); }
 
   // "out_%03d.png, stack s.nrrd, views v.json" for the summary line
   std::string targets() const {
@@ -460,7 +463,7 @@ void plan_outputs(const RenderArgs& a, OutputPlan& plan) {
     throw UsageError("--geometry '" + a.geometry +
                      "': a STAR file names its particles' images; give --stack FILE.mrcs");
   if (plan.views.particles && !a.stack.empty()) {
-    const std::string star = std::filesystem::path(a.stack).replace_extension(".star").string();
+    const std::string star = star_beside(a.stack);
     io::check_not_an_input(star);  // the particles' STAR file beside the stack
     if (star == a.output) throw UsageError("--stack's STAR file '" + star + "' is also -o");
   }

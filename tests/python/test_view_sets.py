@@ -20,7 +20,10 @@ def unit(v):
 
 
 def angle_deg(a, b):
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(unit(a), unit(b)))))))
+    """The angle between two directions, well conditioned at 0 and 180 degrees (acos of their
+    dot product is not: its rounding alone reads 1e-6 degrees between equal vectors)."""
+    a, b = unit(a), unit(b)
+    return math.degrees(math.atan2(float(np.linalg.norm(np.cross(a, b))), float(np.dot(a, b))))
 
 
 def test_random_geometry_of_orbits():

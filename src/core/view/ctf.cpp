@@ -31,19 +31,26 @@ double Ctf::wavelength() const {
   return 12.2643247 / std::sqrt(v * (1 + v * 0.978466e-6));
 }
 
-double Ctf::value(double kx, double ky) const {
+Ctf::Terms Ctf::terms() const {
   const double lambda = wavelength(), cs = spherical_aberration * 1e7;
+  Terms t;
+  t.defocus_term = -kPi * lambda;
+  t.cs_term = kPi / 2 * cs * lambda * lambda * lambda;
+  t.offset =
+      -std::atan(amplitude_contrast / std::sqrt(1 - amplitude_contrast * amplitude_contrast)) -
+      phase_shift * kDegree;
+  t.damping = -bfactor / 4;
+  t.average = (defocus_u + defocus_v) / 2;
+  t.deviation = (defocus_u - defocus_v) / 2;
+  t.azimuth = defocus_angle * kDegree;
+  return t;
+}
+
+double Ctf::Terms::value(double kx, double ky) const {
   const double u2 = kx * kx + ky * ky;
-  const double average = (defocus_u + defocus_v) / 2, deviation = (defocus_u - defocus_v) / 2;
-  const double df =
-      u2 > 0 ? average + deviation * std::cos(2 * (std::atan2(ky, kx) - defocus_angle * kDegree))
-             : 0;
-  const double k3 =
-      std::atan(amplitude_contrast / std::sqrt(1 - amplitude_contrast * amplitude_contrast));
-  const double phase = -kPi * lambda * df * u2 + kPi / 2 * cs * lambda * lambda * lambda * u2 * u2 -
-                       k3 - phase_shift * kDegree;
-  double c = -std::sin(phase);
-  if (bfactor != 0) c *= std::exp(-bfactor / 4 * u2);
+  const double df = u2 > 0 ? average + deviation * std::cos(2 * (std::atan2(ky, kx) - azimuth)) : 0;
+  double c = -std::sin(defocus_term * df * u2 + cs_term * u2 * u2 + offset);
+  if (damping != 0) c *= std::exp(damping * u2);
   return c;
 }
 

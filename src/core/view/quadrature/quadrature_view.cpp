@@ -5,6 +5,7 @@
 #include <complex>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <type_traits>
@@ -159,6 +160,8 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
   nodes.t1.resize(n);
   nodes.t2.resize(n);
   nodes.factor.resize(n);
+  const std::optional<Ctf::Terms> ctf =
+      options.ctf.enabled ? std::optional(options.ctf.terms()) : std::nullopt;
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
     for (std::int64_t j = j0; j < j1; ++j) {
       const double k1 = rule.k1[j], k2 = rule.k2[j];
@@ -168,7 +171,7 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
       double w = rule.weight[j] * volume;
       if (level) w *= level_taper(k1 / band) * level_taper(k2 / band);
       if (f.active()) w *= f.response(std::hypot(k1, k2));
-      if (options.ctf.enabled) w *= options.ctf.value(k1, k2);
+      if (ctf) w *= ctf->value(k1, k2);
       nodes.factor[j] = w;
     }
     apply_node_phases(rule.k1.data() + j0, rule.k2.data() + j0, r1, r2,
