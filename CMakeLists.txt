@@ -61,6 +61,7 @@ add_library(fvr_core SHARED
   src/core/tomography/reconstruction.cpp
   src/core/tomography/spread.cpp
   src/core/tomography/tilt_series.cpp
+  src/core/tomography/wiener.cpp
   src/core/imaging/colour.cpp
   src/core/imaging/correlate.cpp
   src/core/imaging/lighting.cpp

@@ -41,7 +41,7 @@ def main():
         t_rel = run(["relion_project", "--i", "map.mrc", "--ang", "p.star", "--o", "rel",
                      "--angpix", "1"], d)
         rows = [("relion_project", t_rel, read_mrc(os.path.join(d, "rel.mrcs")))]
-        for tol in ("1e-3", "1e-5"):
+        for tol in ("1e-2", "1e-3", "1e-5"):
             t = run([fvr_cli, "render", "map.mrc", "--geometry", "p.star", "--stack", f"f{tol}.mrcs",
                      "--tolerance", tol, "--threads", "1", "-q"], d)
             rows.append((f"fvr render --tolerance {tol}", t, read_mrc(os.path.join(d, f"f{tol}.mrcs"))))

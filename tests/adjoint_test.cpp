@@ -77,6 +77,7 @@ Case random_case(Rng& r) {
       f.spherical_aberration = r.uniform(0, 0.1);
       f.phase_shift = r.uniform(0, 90);
       f.bfactor = r.uniform(0, 20);
+      f.phase_flipped = r.chance(0.3);
       c.ctfs.push_back(f);
     }
   std::ostringstream s;
@@ -96,11 +97,16 @@ Case random_case(Rng& r) {
 // Cauchy-Schwarz bounds are at most that. Either alone can be far below it: a view of a pixel
 // or two, whose A x of a signed x cancels while A^T y does not (|A x| |y| = 0.12 against
 // |x| |A^T y| = 43 in case 12 of seed 8349).
+// Through CTFs the scales are those of the same projector without them, A0: the CTF multiplies
+// the node values after the spectrum's gather and before the image transform, so the rounding
+// of both is that of A0's values, while A x itself can be far smaller (the CTF is near
+// sin(amplitude contrast) ~ 0.1 at the low frequencies where a positive x has its energy).
 template <typename T>
 std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r) {
   SpectrumOptions opt = c.options;
   opt.precision = precision;
   const Projector A(c.grid, c.views, opt, c.ctfs);
+  const Projector A0(c.grid, c.views, opt);
   std::vector<T> x(A.volume_size()), y(A.stack_size());
   double worst[2] = {0, 0};
   for (int signed_values = 0; signed_values < 2; ++signed_values) {
@@ -110,18 +116,24 @@ std::pair<double, double> dot_errors(const Case& c, Precision precision, Rng& r)
     std::vector<T> ax(A.stack_size()), aty(A.volume_size());
     A.forward(x, ax);
     A.adjoint(y, aty);
+    // The scales' operator: A0 through CTFs
+    std::vector<T> sx = ax, sy = aty;
+    if (!c.ctfs.empty()) {
+      A0.forward(x, sx);
+      A0.adjoint(y, sy);
+    }
     long double lhs = 0, rhs = 0, nax = 0, ny = 0, abs_sum = 0;
     for (std::size_t i = 0; i < y.size(); ++i) {
       lhs += static_cast<long double>(ax[i]) * y[i];
-      abs_sum += std::abs(static_cast<long double>(ax[i]) * y[i]);
-      nax += static_cast<long double>(ax[i]) * ax[i];
+      abs_sum += std::abs(static_cast<long double>(sx[i]) * y[i]);
+      nax += static_cast<long double>(sx[i]) * sx[i];
       ny += static_cast<long double>(y[i]) * y[i];
     }
     long double nx = 0, naty = 0;
     for (std::size_t i = 0; i < x.size(); ++i) {
       rhs += static_cast<long double>(x[i]) * aty[i];
       nx += static_cast<long double>(x[i]) * x[i];
-      naty += static_cast<long double>(aty[i]) * aty[i];
+      naty += static_cast<long double>(sy[i]) * sy[i];
     }
     const double scale = signed_values
                              ? std::sqrt(static_cast<double>(std::max(nax * ny, nx * naty)))
@@ -155,15 +167,13 @@ TEST(Adjoint, DotProductTestOverRandomGeometry) {
     EXPECT_LE(eds, 1e-12);
     worst_double = std::max(worst_double, ed);
     worst_double_signed = std::max(worst_double_signed, eds);
-    if (!c.ctfs.empty()) {
-      // The CTF's oscillation makes the node sums cancel, so float's rounding is not bounded
-      // by these scales (measured up to 2e-4): the adjoint is shown exact in double, and float
-      // reported apart
-      worst_float_ctf = std::max({worst_float_ctf, ef, efs});
-      continue;
-    }
-    EXPECT_LE(ef, float_bound);
-    EXPECT_LE(efs, float_bound);
+    // Through CTFs the rule has more nodes (the CTF's point spread widens what it integrates),
+    // and float's rounding grows with them: the worst of 560 cases over 14 seeds was 1.6e-6
+    // (case 39 of seed 10, default width), the others within 1e-6
+    const double bound = c.ctfs.empty() ? float_bound : std::max(float_bound, 2e-6);
+    if (!c.ctfs.empty()) worst_float_ctf = std::max({worst_float_ctf, ef, efs});
+    EXPECT_LE(ef, bound);
+    EXPECT_LE(efs, bound);
     worst_float = std::max(worst_float, ef);
     worst_float_signed = std::max(worst_float_signed, efs);
   }

@@ -116,6 +116,46 @@ Image truth(const std::vector<GaussianBlob>& blobs, const View& view, const Ctf&
   return img;
 }
 
+// Phase flipping by its definition: the image's discrete Fourier transform on its own box,
+// written out as sums, each coefficient times the sign of RELION's CTF at its frequency (+1 at
+// 0), transformed back. The frequency of a coefficient is taken on the half kx >= 0 with the
+// Nyquist row at +ky, a coefficient of the other half taking its mirror's sign (so that the
+// image stays real: at the Nyquist frequencies an astigmatic CTF differs between +k and -k).
+Image flipped_by_definition(const Image& img, const Ctf& ctf) {
+  const int W = img.width, H = img.height;
+  const double ps = img.pixel_spacing;
+  const auto freq = [](int i, int n) { return (2 * i <= n ? i : i - n) / static_cast<double>(n); };
+  std::vector<std::complex<double>> f(static_cast<std::size_t>(W) * H);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      std::complex<double> sum = 0;
+      for (int b = 0; b < H; ++b)
+        for (int a = 0; a < W; ++a)
+          sum += static_cast<double>(img.at(a, b)) *
+                 std::polar(
+                     1.0,
+                     -2 * kPi * (static_cast<double>(u) * a / W + static_cast<double>(v) * b / H));
+      // The coefficient, or its mirror (-u, -v), on the half 2 u <= W, the Nyquist row +ky
+      const bool kept = 2 * u < W || (2 * u == W && 2 * v <= H) || (u == 0 && 2 * v <= H);
+      const int um = kept ? u : (W - u) % W, vm = kept ? v : (H - v) % H;
+      const double sign = relion_ctf(ctf, freq(um, W) / ps, freq(vm, H) / ps) < 0 ? -1 : 1;
+      f[static_cast<std::size_t>(v) * W + u] = sign * sum;
+    }
+  Image out(W, H, ps);
+  for (int b = 0; b < H; ++b)
+    for (int a = 0; a < W; ++a) {
+      std::complex<double> sum = 0;
+      for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u)
+          sum +=
+              f[static_cast<std::size_t>(v) * W + u] *
+              std::polar(
+                  1.0, 2 * kPi * (static_cast<double>(u) * a / W + static_cast<double>(v) * b / H));
+      out.at(a, b) = static_cast<float>(sum.real() / (W * H));
+    }
+  return out;
+}
+
 double relative(const Image& a, const Image& b) {
   double d = 0, p = 0;
   for (std::size_t i = 0; i < a.pixels.size(); ++i) {
@@ -186,6 +226,12 @@ TEST(Ctf, ProjectionWithACtfIsTheTruthToTheTolerance) {
     const Image t = truth(blobs, view, po.ctf, 320), finer = truth(blobs, view, po.ctf, 400);
     ASSERT_LT(relative(t, finer), 1e-8) << "the truth has not converged; seed " << seed;
     EXPECT_LT(relative(got, finer), 2e-5) << "seed " << seed << " case " << c;
+    // Phase-flipped: the truth flipped by the definition, a direct DFT on the box
+    po.ctf.phase_flipped = true;
+    const Image flipped = sp.project(view, po),
+                flipped_truth = flipped_by_definition(finer, po.ctf);
+    EXPECT_LT(relative(flipped, flipped_truth), 2e-5) << "seed " << seed << " case " << c;
+    EXPECT_GT(relative(flipped, finer), 1e-2) << "flipping changed nothing; case " << c;
   }
 }
 

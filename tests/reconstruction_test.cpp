@@ -520,8 +520,83 @@ TEST(Reconstruction, CgWithTheViewsCtfsInsideTheProjection) {
   EXPECT_LT(ew, 0.25 * eo);
   for (std::size_t i = 1; i < rw.residuals.size(); ++i)
     EXPECT_LE(rw.residuals[i], rw.residuals[i - 1] * (1 + 1e-9));
-  with.method = ReconstructionMethod::fourier;
-  EXPECT_THROW(reconstruct(g, views, images, with), UsageError);
+  // Direct Fourier through the same CTFs, the Wiener term from half-sets: clean data barely
+  // regularised (their FSC near 1 at low frequency), against the same pass ignoring the CTFs
+  ReconstructionOptions fw, fo;
+  fw.method = fo.method = ReconstructionMethod::fourier;
+  fw.ctfs = ctfs;
+  ReconstructionReport rf;
+  const double efw = relative_l2(reconstruct(g, views, images, fw, &rf), truth);
+  const double efo = relative_l2(reconstruct(g, views, images, fo), truth);
+  std::printf("fourier through the CTFs: %.3e from the truth; ignoring them: %.3e\n", efw, efo);
+  EXPECT_LT(efw, 0.25 * efo);
+  ASSERT_GT(rf.fsc.size(), 3u);
+  EXPECT_GT(rf.fsc[1], 0.99);
+  EXPECT_GT(rf.fsc_step, 0);
+  // A stated SNR takes the term from it, and reports no FSC
+  fw.wiener_snr = 1e6;
+  ReconstructionReport rs;
+  EXPECT_LT(relative_l2(reconstruct(g, views, images, fw, &rs), truth), 0.25 * efo);
+  EXPECT_TRUE(rs.fsc.empty());
+  fw.wiener_snr = -1;
+  EXPECT_THROW(reconstruct(g, views, images, fw), UsageError);
+}
+
+// Many noisy views through CTFs (cryo-EM's case): the Wiener term from half-sets against the
+// same pass without one (a stated SNR so large the term vanishes, plain division by the
+// gridded c^2) and against a stated SNR far too small. Random grids, views, defoci and
+// phase-flipped images; FVR_RECON_SEED, FVR_RECON_CASES.
+TEST(Reconstruction, FourierThroughCtfsWienerFromHalfSets) {
+  const unsigned long seed = static_cast<unsigned long>(env_or("FVR_RECON_SEED", 35));
+  const long cases = std::max(1L, env_or("FVR_RECON_CASES", 10) / 5);
+  Rng r(seed);
+  for (long c = 0; c < cases; ++c) {
+    const VolumeGeometry g = random_blob_grid(r);
+    const auto blobs = random_blobs(g, 3, static_cast<unsigned>(seed + c), true);
+    const Volume truth = sample_blobs(blobs, g);
+    SpectrumOptions o;
+    o.tolerance = 1e-3;
+    const Spectrum sp(truth, o);
+    std::vector<View> views;
+    std::vector<Ctf> ctfs;
+    std::vector<Image> images;
+    const bool flipped = r.chance(0.5);
+    double power = 0;
+    for (int i = 0; i < 300; ++i) {
+      views.push_back(whole_view(r, g, g.min_spacing()));
+      Ctf f;
+      f.enabled = true;
+      f.defocus_u = r.uniform(800, 2500);
+      f.defocus_v = f.defocus_u * r.uniform(0.9, 1.1);
+      f.defocus_angle = r.uniform(-90, 90);
+      f.spherical_aberration = 0.5;
+      f.phase_flipped = flipped;
+      ctfs.push_back(f);
+      ProjectOptions po;
+      po.ctf = f;
+      images.push_back(sp.project(views.back(), po));
+      for (float p : images.back().pixels) power += double(p) * p;
+    }
+    // White noise at SNR 1 over the images' mean power
+    std::mt19937_64 gen(seed * 100 + static_cast<unsigned long>(c));
+    double pixels = 0;
+    for (const Image& im : images) pixels += static_cast<double>(im.pixels.size());
+    std::normal_distribution<double> noise(0, std::sqrt(power / pixels));
+    for (Image& im : images)
+      for (float& p : im.pixels) p += static_cast<float>(noise(gen));
+    ReconstructionOptions fit, none, tiny;
+    fit.method = none.method = tiny.method = ReconstructionMethod::fourier;
+    fit.ctfs = none.ctfs = tiny.ctfs = ctfs;
+    none.wiener_snr = 1e12;
+    tiny.wiener_snr = 1e-4;
+    const double e_fit = relative_l2(reconstruct(g, views, images, fit), truth);
+    const double e_none = relative_l2(reconstruct(g, views, images, none), truth);
+    const double e_tiny = relative_l2(reconstruct(g, views, images, tiny), truth);
+    std::printf("case %ld%s: Wiener from half-sets %.3e, none %.3e, SNR 1e-4 %.3e\n", c,
+                flipped ? " (phase-flipped)" : "", e_fit, e_none, e_tiny);
+    EXPECT_LT(e_fit, 0.7 * e_none) << "seed " << seed << " case " << c;
+    EXPECT_LT(e_fit, 0.7 * e_tiny) << "seed " << seed << " case " << c;
+  }
 }
 
 }  // namespace

@@ -76,6 +76,17 @@ TEST(Star, ReadsRelion31AndWritesItBack) {
     EXPECT_EQ(a.optics_group, b.optics_group);
   }
   EXPECT_EQ(again.optics[1].amplitude_contrast, 0.07);
+  EXPECT_FALSE(again.optics[0].phase_flipped);
+  EXPECT_EQ(io::format_particles(list).find("PhaseFlipped"), std::string::npos);
+  // A phase-flipped optics group: read, written back, and its particles' CTFs flipped
+  io::ParticleList flipped = list;
+  flipped.optics[1].phase_flipped = true;
+  const io::ParticleList read = io::parse_particles(io::format_particles(flipped));
+  EXPECT_FALSE(read.optics[0].phase_flipped);
+  EXPECT_TRUE(read.optics[1].phase_flipped);
+  const std::vector<Ctf> ctfs = io::particle_ctfs(read, "test");
+  EXPECT_FALSE(ctfs[0].phase_flipped);
+  EXPECT_TRUE(ctfs[1].phase_flipped);
 }
 
 TEST(Star, ReadsRelion30WithShiftsInPixels) {

@@ -13,16 +13,19 @@
 #include <vector>
 
 #include "cli_support.h"
+#include "fvr/ctf.h"
 #include "fvr/image.h"
 #include "fvr/io/image_input.h"
 #include "fvr/io/image_output.h"
 #include "fvr/io/stack.h"
+#include "fvr/io/star.h"
 #include "fvr/io/view_list.h"
 #include "fvr/io/volume_io.h"
 #include "fvr/view.h"
 #include "fvr/volume.h"
 
 namespace fs = std::filesystem;
+using fvr::Ctf;
 using fvr::Image;
 using fvr::Vec3;
 using fvr::View;
@@ -180,7 +183,28 @@ _rlnOpticsGroup
   ASSERT_EQ(flags.status, 0) << flags.output;
   const auto f = fvr::io::read_stack(path("f.mrcs"), kGiB);
   EXPECT_LT(relative_difference(f[0], c[1]), 1e-6);
+  // Phase-flipped: each image of the CTF's stack flipped on its box, and the STAR file written
+  // beside the stack says so, which a render of it takes up without the flag
+  ASSERT_EQ(
+      render("--geometry " + path("p.star") + " --ctf --phase-flip --stack " + path("pf.mrcs"))
+          .status,
+      0);
+  EXPECT_NE(text_of(path("pf.star")).find("_rlnCtfDataArePhaseFlipped"), std::string::npos);
+  const auto pf = fvr::io::read_stack(path("pf.mrcs"), kGiB);
+  const std::vector<Ctf> cs = fvr::io::particle_ctfs(fvr::io::read_particles(path("p.star")), "p");
+  for (int i = 0; i < 2; ++i) {
+    Image flipped = c[i];
+    fvr::phase_flip(cs[i], flipped.width, flipped.height, flipped.pixel_spacing,
+                    flipped.pixels.data());
+    EXPECT_LT(relative_difference(pf[i], flipped), 1e-6) << i;
+    EXPECT_GT(relative_difference(pf[i], c[i]), 1e-2) << i;
+  }
+  ASSERT_EQ(render("--geometry " + path("pf.star") + " --ctf --stack " + path("again.mrcs")).status,
+            0);
+  const auto again = fvr::io::read_stack(path("again.mrcs"), kGiB);
+  EXPECT_LT(relative_difference(again[1], pf[1]), 1e-6);
   const std::pair<std::string, std::string> refused[] = {
+      {"--orbit 2 --phase-flip --stack " + path("e.mrcs"), "--phase-flip takes the sign off"},
       {"--orbit 2 --ctf --stack " + path("e.mrcs"), "--ctf applies the CTFs"},
       {"--geometry " + path("p.star") + " --ctf --defocus 1000 --stack " + path("e.mrcs"),
        "not both"},
@@ -441,6 +465,9 @@ TEST_F(TomographyInputCli, BadFlagsAreUsageErrors) {
       {in + " --like " + path("s.nrrd") + " --grid 8,8,8 --spacing 1", "excludes"},
       {in + " --kernel trilinear --tolerance 1e-4", "--tolerance"},
       {in + " --threads -1", "--threads"},
+      {in + " --wiener 2", "--wiener weighs the images of --method fourier --ctf"},
+      {in + " --method fourier --ctf --wiener 0", "must be fit or a positive SNR"},
+      {in + " --phase-flip", "--phase-flip requires --ctf"},
   };
   for (const auto& [args, message] : cases) {
     const Result r = reconstruct(args);

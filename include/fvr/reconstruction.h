@@ -50,9 +50,14 @@ struct ReconstructionOptions {
   bool precondition = true;
   SpectrumOptions spectrum;  // kernel, precision, tolerance, threads, memory limit
   FourierGridding gridding = FourierGridding::automatic;  // fourier (and cg's start)
-  // cg: none, or one per view: A projects each view through its CTF, and the iterations start
-  // from zero (the direct Fourier pass knows no CTF). Not with method fourier.
+  // None, or one per view (a disabled one: no CTF). cg: A projects each view through its CTF,
+  // and the iterations start from the fourier pass. fourier: Wiener-filtered through the CTFs
+  // (docs/cryo-em.md), always on the 3-D spectrum.
   std::vector<Ctf> ctfs;
+  // fourier with CTFs: the images' spectral signal-to-noise ratio S / N (> 0, the same at every
+  // frequency) for the Wiener term, or 0: the term per frequency shell from the Fourier shell
+  // correlation of two half-sets (the even and the odd views)
+  double wiener_snr = 0;
   // cg: called after each iteration with its number (1, 2, ...) and the relative residual
   // |A x - y| / |y|.
   std::function<void(int iteration, double residual)> progress;
@@ -65,6 +70,10 @@ struct ReconstructionReport {
   Settings settings;
   // The fourier pass: the grid axis it went plane by plane about, or -1 (the 3-D spectrum)
   int tilt_axis = -1;
+  // fourier with CTFs and the term from half-sets: their Fourier shell correlation, shell i at
+  // |k| = i fsc_step (cycles per world unit; one step of the largest image's transform)
+  std::vector<double> fsc;
+  double fsc_step = 0;
 };
 
 // Throws fvr::UsageError when the images and views disagree in number or size or the options

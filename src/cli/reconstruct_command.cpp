@@ -10,6 +10,7 @@
 #include "fvr/io/volume_io.h"
 #include "fvr/reconstruction.h"
 #include "json_line.h"
+#include "parse.h"
 #include "tomography.h"
 
 namespace fvr::cli {
@@ -28,6 +29,7 @@ struct ReconstructArgs {
   bool nonneg = false;
   bool no_precondition = false;
   std::string gridding = "auto";
+  std::string wiener;  // fourier --ctf: the images' SNR, or empty: fitted
   bool json = false;
 };
 
@@ -52,8 +54,26 @@ ReconstructionOptions reconstruction_options(const ReconstructArgs& a) {
   o.nonnegative = a.nonneg;
   o.precondition = !a.no_precondition;
   o.gridding = parse_fourier_gridding(a.gridding);
+  if (!a.wiener.empty()) {
+    if (o.method != ReconstructionMethod::fourier || !a.tomo.ctf)
+      throw UsageError("--wiener weighs the images of --method fourier --ctf");
+    if (a.wiener != "fit") {
+      o.wiener_snr = parse_number(a.wiener, "--wiener");
+      if (!(o.wiener_snr > 0) || !std::isfinite(o.wiener_snr))
+        throw UsageError("--wiener: '" + a.wiener + "' must be fit or a positive SNR");
+    }
+  }
   o.spectrum = tomography_spectrum_options(a.tomo);
   return o;
+}
+
+// Where the half-sets' Fourier shell correlation first falls below 0.143 (world units; the
+// Nyquist frequency's period if it never does), or 0 without one.
+double fsc_resolution(const ReconstructionReport& r) {
+  if (r.fsc.empty()) return 0;
+  for (std::size_t i = 1; i < r.fsc.size(); ++i)
+    if (r.fsc[i] < 0.143) return 1 / (static_cast<double>(i) * r.fsc_step);
+  return 1 / (static_cast<double>(r.fsc.size() - 1) * r.fsc_step);
 }
 
 // How the fourier pass gridded: "planes about z" (slice by slice in 2-D) or "3-D"
@@ -95,6 +115,7 @@ void run(const ReconstructArgs& a) {
                                       {"seconds", rounded(progress.seconds(), 3)},
                                       {"output", a.tomo.output}};
     if (std::isfinite(residual)) summary["residual"] = residual;
+    if (!report.fsc.empty()) summary["fsc_0.143"] = rounded(fsc_resolution(report), 3);
     std::printf("%s\n", json_line(summary).c_str());
   }
   const Settings& s = report.settings;
@@ -115,6 +136,12 @@ void run(const ReconstructArgs& a) {
                 to_string(s.precision).c_str(), gridding_name(report).c_str(), progress.seconds(),
                 a.tomo.output.c_str());
   progress.summary(line);
+  if (!report.fsc.empty()) {
+    std::snprintf(line, sizeof line,
+                  "half-set FSC below 0.143 from a period of %.3g (Å for particles)",
+                  fsc_resolution(report));
+    progress.summary(line);
+  }
 }
 
 }  // namespace
@@ -140,6 +167,10 @@ void add_reconstruct_command(CLI::App& app) {
                   "about one grid axis and the images' rows lie on its planes, else 3-D; "
                   "default) or 3d")
       ->check(CLI::IsMember({"auto", "3d"}));
+  cmd->add_option("--wiener", args->wiener,
+                  "fourier --ctf: the images' spectral signal-to-noise ratio for the Wiener "
+                  "term, one value for every frequency, or fit (default: per frequency shell "
+                  "from the Fourier shell correlation of the even and the odd particles)");
   cmd->add_flag("--json", args->json,
                 "One JSON line per iteration {\"iteration\": i, \"residual\": r} and a summary "
                 "line on stdout");

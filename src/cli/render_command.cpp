@@ -66,6 +66,7 @@ struct RenderArgs {
   bool ctf = false;
   std::string defocus;
   double voltage = 300, cs = 2.7, amplitude_contrast = 0.1, phase_shift = 0, bfactor = 0;
+  bool phase_flip = false;  // |CTF|: the images a phase-flipped data set holds
   std::string window = "auto";
   bool invert = false;
   int bit_depth = 8;
@@ -160,7 +161,7 @@ std::vector<View> particle_views(const io::ParticleList& list, const VolumeGeome
 // optics group of the views' box and pixel size.
 io::ParticleList rendered_particles(const std::vector<View>& views, const VolumeGeometry& map,
                                     const std::optional<io::ParticleList>& input,
-                                    const std::string& stack) {
+                                    const std::string& stack, bool phase_flipped) {
   io::ParticleList out;
   if (input) {
     out.optics = input->optics;
@@ -177,7 +178,10 @@ io::ParticleList rendered_particles(const std::vector<View>& views, const Volume
     p.pose = relion_pose(map, views[i]);
     out.particles.push_back(p);
   }
-  for (io::OpticsGroup& g : out.optics) g.image_size = views.front().width;
+  for (io::OpticsGroup& g : out.optics) {
+    g.image_size = views.front().width;
+    g.phase_flipped = g.phase_flipped || phase_flipped;
+  }
   return out;
 }
 
@@ -261,6 +265,7 @@ Ctf ctf_flags(const RenderArgs& a) {
   c.amplitude_contrast = a.amplitude_contrast;
   c.phase_shift = a.phase_shift;
   c.bfactor = a.bfactor;
+  c.phase_flipped = a.phase_flip;
   try {
     c.check();
   } catch (const UsageError& e) {
@@ -396,9 +401,11 @@ class Outputs {
     if (write_geometry_ && !io::is_star_file(a_.geometry))
       io::write_view_list(views, a_.geometry);
     else if (write_geometry_)
-      io::write_particles(rendered_particles(views, map, particles_, a_.stack), a_.geometry);
+      io::write_particles(rendered_particles(views, map, particles_, a_.stack, a_.phase_flip),
+                          a_.geometry);
     if (particles_ && stack_)
-      io::write_particles(rendered_particles(views, map, particles_, a_.stack), star_of_stack());
+      io::write_particles(rendered_particles(views, map, particles_, a_.stack, a_.phase_flip),
+                          star_of_stack());
   }
 
   std::string star_of_stack() const { return star_beside(a_.stack); }
@@ -502,6 +509,8 @@ void run(const RenderArgs& a) {
     throw UsageError("--ctf takes the STAR file's CTFs; --defocus gives one itself: not both");
   if (a.ctf && !plan.views.particles)
     throw UsageError("--ctf applies the CTFs of --geometry FILE.star (or give --defocus)");
+  if (a.phase_flip && !a.ctf && a.defocus.empty())
+    throw UsageError("--phase-flip takes the sign off a CTF: give --ctf or --defocus");
   const auto [distributed, root] = launch();
   if (a.reduction_given && !distributed)
     throw UsageError("--reduction sums the ranks' slices under mpiexec; this is one process");
@@ -517,9 +526,11 @@ void run(const RenderArgs& a) {
   RenderReport report;
   Outputs outputs(a, plan.sink, plan.write_images, plan.write_geometry, plan.views.particles,
                   progress);
-  const std::vector<Ctf> ctfs = a.ctf && plan.views.particles
-                                    ? io::particle_ctfs(*plan.views.particles, a.geometry)
-                                    : std::vector<Ctf>{};
+  std::vector<Ctf> ctfs = a.ctf && plan.views.particles
+                              ? io::particle_ctfs(*plan.views.particles, a.geometry)
+                              : std::vector<Ctf>{};
+  if (a.phase_flip)
+    for (Ctf& c : ctfs) c.phase_flipped = true;
   session->render(
       views,
       [&](std::size_t i, std::vector<Image>&& images) {
@@ -606,6 +617,9 @@ void add_render_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--phase-shift", args->phase_shift, "The CTF's phase shift, degrees");
   cmd->add_option("--bfactor", args->bfactor, "The CTF's B-factor, Å²");
+  cmd->add_flag("--phase-flip", args->phase_flip,
+                "With --ctf or --defocus: |CTF|, the images of phase-flipped data (the STAR file "
+                "written beside --stack says so)");
   cmd->add_option("--depth-cue", args->depth_cue,
                   "Depth cueing K in [0, 1]: each point weighted by 1 - K t / D (t its depth "
                   "behind the image centre's plane, D half the volume's diagonal)");

@@ -164,6 +164,8 @@ TomographyInput load_particles(const TomographyArgs& a, Progress& progress) {
     in.views.push_back(relion_view(in.grid, p.pose, optics.image_size, optics.image_size,
                                    list.optics_of(p).pixel_size));
   if (a.ctf) in.ctfs = io::particle_ctfs(list, a.geometry);
+  if (a.phase_flip)
+    for (Ctf& c : in.ctfs) c.phase_flipped = true;
   in.description = std::to_string(in.views.size()) + " particles of " +
                    std::to_string(optics.image_size) + "x" + std::to_string(optics.image_size) +
                    " (" + a.geometry + ")";
@@ -190,7 +192,11 @@ void add_tomography_options(CLI::App& cmd, TomographyArgs& a) {
   add_spectrum_flags(cmd, a.spectrum);
   cmd.add_flag("--ctf", a.ctf,
                "Each particle's CTF from --geometry FILE.star inside the projection "
-               "(backproject; reconstruct --method cg)");
+               "(docs/cryo-em.md)");
+  cmd.add_flag("--phase-flip", a.phase_flip,
+               "With --ctf: the images were phase-flipped, |CTF| (also where the STAR file's "
+               "optics say rlnCtfDataArePhaseFlipped 1)")
+      ->needs("--ctf");
   cmd.add_option("--threads", a.threads, "Threads (default: all cores)");
   cmd.add_flag("-q,--quiet", a.quiet, "No progress or summary on stderr");
 }

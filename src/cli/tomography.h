@@ -22,7 +22,8 @@ struct TomographyArgs {
   std::string stack, geometry, output;
   std::string like, grid, spacing, origin;
   SpectrumArgs spectrum;
-  bool ctf = false;  // apply the STAR file's CTFs
+  bool ctf = false;         // apply the STAR file's CTFs
+  bool phase_flip = false;  // with ctf: the images carry |CTF|
   int threads = 0;
   bool quiet = false;
 };

@@ -150,6 +150,14 @@ void image_name(const Reader& rd, std::size_t r, Particle& p) {
   p.stack = s.substr(at + 1);
 }
 
+// rlnCtfDataArePhaseFlipped: 0 or 1 (absent: 0)
+bool flipped_column(const Reader& rd, std::size_t r) {
+  if (!rd.has("rlnCtfDataArePhaseFlipped")) return false;
+  const double v = rd.number(r, "rlnCtfDataArePhaseFlipped");
+  if (v != 0 && v != 1) throw Error(rd.context(r) + ": _rlnCtfDataArePhaseFlipped must be 0 or 1");
+  return v == 1;
+}
+
 std::vector<OpticsGroup> read_optics(const Block& b, const std::string& where) {
   const Reader rd{b, where};
   std::vector<OpticsGroup> groups;
@@ -162,6 +170,7 @@ std::vector<OpticsGroup> read_optics(const Block& b, const std::string& where) {
     g.voltage = rd.number(r, "rlnVoltage", g.voltage);
     g.spherical_aberration = rd.number(r, "rlnSphericalAberration", g.spherical_aberration);
     g.amplitude_contrast = rd.number(r, "rlnAmplitudeContrast", g.amplitude_contrast);
+    g.phase_flipped = flipped_column(rd, r);
     if (!(g.pixel_size > 0)) throw Error(rd.context(r) + ": _rlnImagePixelSize must be positive");
     groups.push_back(g);
   }
@@ -181,6 +190,7 @@ OpticsGroup optics_30(const Reader& rd) {
   g.voltage = rd.number(0, "rlnVoltage", g.voltage);
   g.spherical_aberration = rd.number(0, "rlnSphericalAberration", g.spherical_aberration);
   g.amplitude_contrast = rd.number(0, "rlnAmplitudeContrast", g.amplitude_contrast);
+  g.phase_flipped = flipped_column(rd, 0);
   if (rd.has("rlnImagePixelSize")) {
     g.pixel_size = rd.number(0, "rlnImagePixelSize");
   } else if (rd.has("rlnDetectorPixelSize") && rd.has("rlnMagnification")) {
@@ -240,6 +250,7 @@ std::vector<Ctf> particle_ctfs(const ParticleList& list, const std::string& wher
     c.voltage = g.voltage;
     c.spherical_aberration = g.spherical_aberration;
     c.amplitude_contrast = g.amplitude_contrast;
+    c.phase_flipped = g.phase_flipped;
     try {
       c.check();
     } catch (const Error& e) {
@@ -301,10 +312,16 @@ std::string format_particles(const ParticleList& list) {
       "rlnOpticsGroup", "rlnOpticsGroupName", "rlnAmplitudeContrast", "rlnSphericalAberration",
       "rlnVoltage",     "rlnImagePixelSize",  "rlnImageSize",         "rlnImageDimensionality"};
   for (int i = 0; i < 8; ++i) s << "_" << optics_labels[i] << " #" << i + 1 << "\n";
-  for (const OpticsGroup& g : list.optics)
+  const bool flipped = std::any_of(list.optics.begin(), list.optics.end(),
+                                   [](const OpticsGroup& g) { return g.phase_flipped; });
+  if (flipped) s << "_rlnCtfDataArePhaseFlipped #9\n";
+  for (const OpticsGroup& g : list.optics) {
     s << g.number << " " << g.name << " " << num(g.amplitude_contrast) << " "
       << num(g.spherical_aberration) << " " << num(g.voltage) << " " << num(g.pixel_size) << " "
-      << g.image_size << " 2\n";
+      << g.image_size << " 2";
+    if (flipped) s << " " << (g.phase_flipped ? 1 : 0);
+    s << "\n";
+  }
   const bool ctf =
       !list.particles.empty() && std::all_of(list.particles.begin(), list.particles.end(),
                                              [](const Particle& p) { return p.ctf.present; });

@@ -20,6 +20,7 @@ struct OpticsGroup {
   double pixel_size = 0;  // Å; 0: not given (the 3.0 form without detector pixel size)
   int image_size = 0;     // pixels; 0: not given (the 3.0 form)
   double voltage = 300, spherical_aberration = 2.7, amplitude_contrast = 0.1;  // kV, mm
+  bool phase_flipped = false;  // rlnCtfDataArePhaseFlipped: the images carry |CTF|
 };
 
 struct ParticleCtf {
@@ -46,8 +47,8 @@ struct ParticleList {
 };
 
 // Each particle's CTF: its defocus, phase shift and B-factor with its optics group's voltage,
-// Cs and amplitude contrast. fvr::Error naming `where` and the particle for one without defocus
-// columns or with a value the CTF refuses.
+// Cs, amplitude contrast and phase flipping. fvr::Error naming `where` and the particle for one
+// without defocus columns or with a value the CTF refuses.
 std::vector<Ctf> particle_ctfs(const ParticleList& list, const std::string& where);
 
 // Parses a particle STAR file. fvr::Error naming `where`, the block and the row for: no

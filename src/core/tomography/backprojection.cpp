@@ -109,6 +109,13 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels, const Ctf& c
                ImageTransform<T>::bytes(view.width, view.height, budget.image, plan.threads),
                plan.memory_limit, plan.threads, nodes);
     std::vector<std::complex<T>> values;
+    // Phase flipping is its own transpose: flipped first, then the CTF's transpose
+    std::vector<S> flipped;
+    if (ctf.enabled && ctf.phase_flipped) {
+      flipped.assign(pixels, pixels + static_cast<std::size_t>(view.width) * view.height);
+      phase_flip(ctf, view.width, view.height, view.pixel_spacing, flipped.data());
+      pixels = flipped.data();
+    }
     quadrature_adjoint<T>(nodes, view, budget, pixels, plan.threads, values);
     std::vector<SliceSample> samples(nodes.size());
     for (std::size_t i = 0; i < samples.size(); ++i) {

@@ -18,6 +18,7 @@
 #include "tomography/plane_ridge.h"
 #include "tomography/preconditioner.h"
 #include "tomography/tilt_series.h"
+#include "tomography/wiener.h"
 #include "view/slice_geometry.h"
 
 namespace fvr {
@@ -65,6 +66,13 @@ void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
     throw UsageError("the Tikhonov weight must be finite and >= 0");
   if (opt.spectrum.transform != Transform::fourier)
     throw UsageError("reconstruction works on the Fourier spectrum only");
+  if (!opt.ctfs.empty() && opt.ctfs.size() != views.size())
+    throw UsageError(std::to_string(opt.ctfs.size()) + " CTFs for " + std::to_string(views.size()) +
+                     " views");
+  for (const Ctf& c : opt.ctfs)
+    if (c.enabled) c.check();
+  if (!(opt.wiener_snr >= 0) || !std::isfinite(opt.wiener_snr))
+    throw OptionError("wiener_snr", "the Wiener SNR must be finite and >= 0");
 }
 
 // The slab a plane's sample stands for is 1 / (kSlabFactor D_u) thick: narrower than the scale
@@ -76,6 +84,10 @@ void check_input(const VolumeGeometry& grid, const std::vector<View>& views,
 // 20% more for 60% more time.
 constexpr double kSlabFactor = 3;
 constexpr int kFourierWidth = 3;
+// Through CTFs, Kaiser-Bessel of width 2: noise and the CTFs' point spread beyond the box bound
+// the error, not the kernel (bench/relion_reconstruct.py, 128^3 from 5000 particles at SNR 0.1:
+// relative L2 0.0837 at width 2, 0.0832 at 3, in 0.85 of the time)
+constexpr int kCtfFourierWidth = 2;
 // Pipe-Menon steps of the plane-by-plane path (its weights are computed once for all planes,
 // so more steps cost nothing that counts)
 constexpr int kPlaneRefinements = 5;
@@ -103,6 +115,56 @@ std::vector<double> plane_density(const detail::SliceGrid& s, const View& v,
     }
   });
   return dens;
+}
+
+// The columns m_x = 0 and M_x/2 of a gridded sum hold what was spread there from kappa_x >= 0
+// only; the value at m is the sum of theirs at m and -m (conjugated for a spectrum), times
+// `scale`. The ghosts folded first.
+template <typename T>
+void pair_edge_columns(detail::SpectrumGrid<T>& G, bool spectrum, double scale, int threads) {
+  detail::fold_ghosts(G, threads, spectrum);
+  for (const long x : {0L, G.padded[0] / 2})
+    for (long z = 0; z < G.padded[2]; ++z)
+      for (long y = 0; y < G.padded[1]; ++y) {
+        const long ym = (G.padded[1] - y) % G.padded[1], zm = (G.padded[2] - z) % G.padded[2];
+        if (std::make_pair(z, y) > std::make_pair(zm, ym)) continue;
+        std::complex<T>& a = *G.at(x, y, z);
+        std::complex<T>& b = *G.at(x, ym, zm);
+        const std::complex<T> u = a, v = b;
+        const auto mate = [&](std::complex<T> w) { return spectrum ? std::conj(w) : w; };
+        a = static_cast<T>(scale) * (u + mate(v));
+        b = static_cast<T>(scale) * (v + mate(u));
+      }
+}
+
+// How many image samples make one independent observation in a stated SNR's Wiener term: the
+// images are transformed at twice their size, so neighbouring samples share their noise.
+// Measured on 64^3 from 1000 particles at SNR 0.1 (bench/relion_reconstruct.py): relative L2
+// 0.118 at 2, against 0.128 at 1, 0.124 at 4, 0.153 at 0.5 and 0.145 at 8.
+constexpr double kWienerSamples = 2;
+
+// The data grid N (sums of K c G) divided, point by point, by the sums grid's C (sums of K c^2)
+// plus the Wiener term: N <- I N / (C + lambda(|k|)), I the kernel's integral (so that where
+// samples are dense the grid holds the spectrum convolved with the kernel, which the
+// premultiplication undoes).
+template <typename T>
+void wiener_divide(const detail::SpectrumGrid<T>& sums, detail::SpectrumGrid<T>& data,
+                   const VolumeGeometry& geom, const Kernel& kernel, const detail::WienerTerm& term,
+                   int threads) {
+  const double integral = std::pow(kernel.spatial(0), 3), floor = 1e-6 * std::pow(kernel(0), 3);
+  const auto& M = data.padded;
+  parallel_for(M[2], threads, [&](std::int64_t z0, std::int64_t z1) {
+    for (long z = z0; z < z1; ++z)
+      for (long y = 0; y < M[1]; ++y)
+        for (long x = 0; x <= M[0] / 2; ++x) {
+          const double den =
+              sums.at(x, y, z)->real() + term.at(detail::grid_frequency(geom, M, x, y, z));
+          std::complex<T>& n = *data.at(x, y, z);
+          n = den > floor && std::isfinite(den)
+                  ? std::complex<T>(std::complex<double>(n) * (integral / den))
+                  : std::complex<T>(0);
+        }
+  });
 }
 
 // Direct Fourier reconstruction. Every view's image transform, divided by the forward's unit
@@ -189,6 +251,117 @@ void direct_fourier(const detail::TransformPlan& plan, const std::vector<View>& 
   density.reset();
   acc.output_scale = 1 / cells;
   acc.finish(out, false);
+}
+
+// Direct Fourier reconstruction through CTFs (wiener.h): every image sample, times its CTF c,
+// gridded with the kernel, and c^2 onto a second grid in the same pass; the first divided by
+// the second plus the Wiener term on the grid, then transformed as direct_fourier's. The ratio
+// evens out the planes' density itself, so the plane-density weights (whose cost grows with
+// the square of the views' number) are not needed: many views through many CTFs is the case
+// this serves.
+// The views i = first, first + stride, ... spread onto one pair of grids, single threaded
+// (the threads share the views, not the samples of one view).
+template <typename T>
+void ctf_views(detail::AdjointGrid<T>& data, detail::AdjointGrid<T>& sums,
+               const std::vector<View>& views, const std::vector<Image>& images,
+               const std::vector<Ctf>& ctfs, std::size_t first, std::size_t stride) {
+  using C = std::complex<T>;
+  for (std::size_t i = first; i < views.size(); i += stride) {
+    const detail::SliceGrid s = data.slice(views[i]);
+    // The samples within the images' Nyquist circle
+    auto samples = detail::slice_sample_list(s, 1);
+    const double band2 = std::pow(0.5 / views[i].pixel_spacing, 2);
+    std::erase_if(samples, [&](const detail::SliceSample& p) {
+      const double k1 = p.k1 * s.d1, k2 = p.k2 * s.d2;
+      return k1 * k1 + k2 * k2 > band2;
+    });
+    const std::optional<Ctf::Terms> t =
+        ctfs[i].enabled ? std::optional(ctfs[i].terms()) : std::nullopt;
+    detail::FftwArray<C> half;
+    data.image_spectrum(s, views[i], images[i].pixels.data(), half);
+    std::vector<C> values(samples.size());
+    std::vector<T> c2(samples.size());
+    const double norm = 1.0 / (static_cast<double>(s.L1) * s.L2);
+    for (std::size_t q = 0; q < samples.size(); ++q) {
+      const detail::SliceSample& p = samples[q];
+      // Phase-flipped images: |c| (exact at the box's own frequencies, every other sample of
+      // the slice's twice-wider period)
+      double c = t ? t->value(p.k1 * s.d1, p.k2 * s.d2) : 1.0;
+      if (ctfs[i].phase_flipped) c = std::abs(c);
+      // The spectrum at the sample: the transform over the forward's unit factor
+      const std::complex<double> g = std::complex<double>(half[p.index]) * std::conj(p.factor) *
+                                     (norm * p.weight * p.density * c / std::norm(p.factor));
+      values[q] = C(p.mirrored ? std::conj(g) : g);
+      c2[q] = static_cast<T>(p.density * c * c);
+    }
+    data.spread_all(samples, values, &sums.grid, &c2);
+  }
+}
+
+// Direct Fourier reconstruction through CTFs (wiener.h): every image sample, times its CTF c,
+// gridded with the kernel, and c^2 onto a second grid in the same pass; the first divided by
+// the second plus the Wiener term on the grid, then transformed as direct_fourier's. The ratio
+// evens out the planes' density itself, so the plane-density weights (whose cost grows with
+// the square of the views' number) are not needed: many views through many CTFs is the case
+// this serves. Each of `pairs` threads spreads every pairs-th view onto a pair of grids of its
+// own; with snr 0 the even and the odd pairs are the two half-sets the term comes from.
+template <typename T>
+void ctf_fourier(const detail::TransformPlan& plan, const std::vector<View>& views,
+                 const std::vector<Image>& images, const std::vector<Ctf>& ctfs, double snr,
+                 int pairs, ReconstructionReport& report, float* out) {
+  detail::TransformPlan own = plan;
+  own.threads = 1;
+  std::vector<std::unique_ptr<detail::AdjointGrid<T>>> data(pairs), sums(pairs);
+  for (int k = 0; k < pairs; ++k) {
+    data[k] = std::make_unique<detail::AdjointGrid<T>>(own);
+    sums[k] = std::make_unique<detail::AdjointGrid<T>>(own);
+  }
+  parallel_for(pairs, std::min(pairs, plan.threads), [&](std::int64_t k0, std::int64_t k1) {
+    for (std::int64_t k = k0; k < k1; ++k)
+      ctf_views(*data[k], *sums[k], views, images, ctfs, static_cast<std::size_t>(k),
+                static_cast<std::size_t>(pairs));
+  });
+  // Into pairs 0 and 1, the two half-sets (or all into 0 for a stated SNR)
+  const std::size_t count = data[0]->grid.data.size();
+  const auto add = [&](detail::AdjointGrid<T>& to, detail::AdjointGrid<T>& from) {
+    std::complex<T>* x = to.grid.data.data();
+    const std::complex<T>* y = from.grid.data.data();
+    parallel_for(static_cast<std::int64_t>(count), plan.threads,
+                 [&](std::int64_t j0, std::int64_t j1) {
+                   for (std::int64_t j = j0; j < j1; ++j) x[j] += y[j];
+                 });
+  };
+  const int halves = snr > 0 ? 1 : 2;
+  for (int k = halves; k < pairs; ++k) {
+    add(*data[k % halves], *data[k]);
+    add(*sums[k % halves], *sums[k]);
+    data[k].reset();
+    sums[k].reset();
+  }
+  for (int h = 0; h < halves; ++h) {
+    pair_edge_columns(data[h]->grid, true, 0.5, plan.threads);
+    pair_edge_columns(sums[h]->grid, false, 1.0, plan.threads);
+  }
+  detail::WienerTerm term{0, {kWienerSamples * std::pow(plan.kernel(0), 3) / snr}};
+  if (snr == 0) {
+    double step = 0;
+    for (const View& v : views)
+      step = std::max(step, 1 / (std::max(v.width, v.height) * v.pixel_spacing));
+    term = detail::half_set_term(data[0]->grid, sums[0]->grid, data[1]->grid, sums[1]->grid,
+                                 plan.geometry, step, plan.threads, report.fsc);
+    report.fsc_step = step;
+    add(*data[0], *data[1]);
+    add(*sums[0], *sums[1]);
+    data[1].reset();
+    sums[1].reset();
+  }
+  double cells = 1;  // grid cells per unit of index frequency cubed
+  for (int a = 0; a < 3; ++a) cells *= static_cast<double>(data[0]->grid.padded[a]);
+  wiener_divide(sums[0]->grid, data[0]->grid, plan.geometry, plan.kernel, term, plan.threads);
+  sums[0].reset();
+  data[0]->plan.threads = plan.threads;
+  data[0]->output_scale = 1 / cells;
+  data[0]->finish(out, false, false);
 }
 
 double dot_product(const std::vector<double>& a, const std::vector<double>& b) {
@@ -299,6 +472,8 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   rep = ReconstructionReport{};
   const detail::TransformPlan plan(grid, opt.spectrum);
   const Settings& settings = plan.settings;
+  const bool any_ctf =
+      std::any_of(opt.ctfs.begin(), opt.ctfs.end(), [](const Ctf& c) { return c.enabled; });
   // The direct Fourier pass, premultiplied always: unless a kernel or tolerance was asked for,
   // Kaiser-Bessel of width 3 (the density of the planes, not the kernel, limits its error:
   // bench/results/design-choices.txt)
@@ -307,7 +482,7 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   const SpectrumOptions& so = opt.spectrum;
   if (!so.kernel && so.kernel_width == 0 && so.tolerance == 0 && !so.custom_kernel) {
     fourier_options.kernel = KernelType::kaiser_bessel;
-    fourier_options.kernel_width = kFourierWidth;
+    fourier_options.kernel_width = any_ctf ? kCtfFourierWidth : kFourierWidth;
   }
   const detail::TransformPlan fourier(grid, fourier_options);
   const Settings& fourier_settings = fourier.settings;
@@ -315,7 +490,9 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   const int threads = plan.threads;
   // The plane-by-plane path where the views separate
   std::optional<detail::TiltAxis> tilt;
-  if (opt.gridding == FourierGridding::automatic) tilt = detail::find_tilt_axis(grid, views);
+  // (not through CTFs: their Wiener weights are the 3-D path's)
+  if (opt.gridding == FourierGridding::automatic && !any_ctf)
+    tilt = detail::find_tilt_axis(grid, views);
   rep.tilt_axis = tilt ? tilt->axis : -1;
   // What it holds at once, before anything is allocated: the fourier pass's grids (two 3-D
   // spectra, the density's and the data's, and the views' first weights; or the planes'
@@ -331,9 +508,27 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   }
   const double voxels = static_cast<double>(grid.voxel_count());
   const bool iterative = opt.method == ReconstructionMethod::cg;
+  // Through CTFs, a pair of grids for each thread that the memory allows (ctf_fourier)
+  const double pair_bytes = 2 * Spectrum::estimate_bytes(grid.size, fourier_settings);
+  int pairs = 1;
+  if (any_ctf) {
+    const double room = static_cast<double>(opt.spectrum.memory_limit ? opt.spectrum.memory_limit
+                                                                      : available_memory());
+    // Two half-sets at least when the Wiener term comes from them
+    const int least = opt.wiener_snr > 0 ? 1 : 2;
+    pairs = std::max(least,
+                     static_cast<int>(std::clamp<double>(std::floor(0.8 * room / pair_bytes), 1,
+                                                         std::min<double>(threads, views.size()))));
+    if (least == 2 && pairs % 2 == 1) --pairs;
+    if (views.size() < 2 && least == 2)
+      throw UsageError(
+          "the Wiener term fitted from two half-sets needs 2 views or more; state "
+          "the SNR");
+  }
   const double fourier_bytes =
-      tilt ? detail::tilt_series_bytes(grid, views, *tilt, fourier_settings, threads)
-           : 2 * Spectrum::estimate_bytes(grid.size, fourier_settings) + first_weights;
+      tilt      ? detail::tilt_series_bytes(grid, views, *tilt, fourier_settings, threads)
+      : any_ctf ? pairs * pair_bytes
+                : pair_bytes + first_weights;
   const bool preconditioned = iterative && opt.precondition && !opt.nonnegative;
   const double cg_bytes =
       iterative
@@ -345,8 +540,15 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
                      std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) + "x" +
                      std::to_string(grid.size[2]) + " grid");
   Volume out(grid.size, grid.spacing, grid.origin, grid.direction);
+  const bool with_ctf =
+      std::any_of(opt.ctfs.begin(), opt.ctfs.end(), [](const Ctf& c) { return c.enabled; });
   const auto fourier_into = [&](float* volume) {
-    if (tilt) {
+    if (with_ctf) {
+      if (fourier.single())
+        ctf_fourier<float>(fourier, views, images, opt.ctfs, opt.wiener_snr, pairs, rep, volume);
+      else
+        ctf_fourier<double>(fourier, views, images, opt.ctfs, opt.wiener_snr, pairs, rep, volume);
+    } else if (tilt) {
       if (fourier.single())
         detail::tilt_series_fourier<float>(fourier, views, images, *tilt, kSlabFactor,
                                            kPlaneRefinements, volume);
@@ -358,10 +560,7 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
     else
       direct_fourier<double>(fourier, views, images, volume);
   };
-  const bool with_ctf =
-      std::any_of(opt.ctfs.begin(), opt.ctfs.end(), [](const Ctf& c) { return c.enabled; });
   if (opt.method == ReconstructionMethod::fourier) {
-    if (with_ctf) throw UsageError("direct Fourier reconstruction takes no CTF yet; use method cg");
     fourier_into(out.data.data());
     return out;
   }
@@ -370,10 +569,9 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
   // (A^T A weighs each frequency by the density of the planes, 1 / |eta| for a tilt series) and
   // conjugate gradients from zero spend their first iterations on what that gets in one pass.
   // Its grids are freed before the projector's spectrum is made.
-  if (with_ctf)
-    std::fill(out.data.begin(), out.data.end(), 0.0f);
-  else
-    fourier_into(out.data.data());
+  // (through CTFs, the Wiener-filtered pass: a start biased towards the regularised map, from
+  // which the iterations go on to the least-squares solution)
+  fourier_into(out.data.data());
   const Projector A(grid, views, opt.spectrum, opt.ctfs);
   std::unique_ptr<detail::Preconditioner> P;
   if (preconditioned) P = std::make_unique<detail::Preconditioner>(grid, views, threads);

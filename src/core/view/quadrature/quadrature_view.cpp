@@ -293,6 +293,8 @@ void quadrature_image(const TransformPlan& plan, const Grid<T>& G, const View& v
   const SkippedNodes skipped = view_values(plan, G, view, options, plan.memory_limit, nodes, c);
   const std::size_t n = nodes.size();
   image_from_values(nodes, view, budget, c.data(), plan.threads, pixels);
+  if (options.ctf.enabled && options.ctf.phase_flipped)
+    phase_flip(options.ctf, view.width, view.height, view.pixel_spacing, pixels);
   trim_kept(nodes, sizeof(std::complex<T>));
   if (nodes.size() == 0) c = std::vector<std::complex<T>>{};
   if (stats) {
