@@ -11,6 +11,7 @@
 // Fourier transform on the box multiplied by the sign of the CTF there, as RELION flips them.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 
 namespace fvr {
@@ -39,6 +40,9 @@ struct Ctf {
     double average = 0, deviation = 0;  // Å
     double cos_2azimuth = 1, sin_2azimuth = 0;
     double value(double kx, double ky) const;
+    // The value is -sin(phase) x envelope
+    double phase(double kx, double ky) const;
+    double envelope(double u2) const { return damping != 0 ? std::exp(damping * u2) : 1.0; }
   };
   Terms terms() const;
   // How far the CTF's point spread reaches (Å) for frequencies up to |k| <= k_max: the largest

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <random>
 #include <string>
@@ -153,12 +154,12 @@ void wiener_divide(const detail::SpectrumGrid<T>& sums, detail::SpectrumGrid<T>&
                    int threads) {
   const double integral = std::pow(kernel.spatial(0), 3), floor = 1e-6 * std::pow(kernel(0), 3);
   const auto& M = data.padded;
+  const detail::GridFrequency frequency(geom, M);
   parallel_for(M[2], threads, [&](std::int64_t z0, std::int64_t z1) {
     for (long z = z0; z < z1; ++z)
       for (long y = 0; y < M[1]; ++y)
         for (long x = 0; x <= M[0] / 2; ++x) {
-          const double den =
-              sums.at(x, y, z)->real() + term.at(detail::grid_frequency(geom, M, x, y, z));
+          const double den = sums.at(x, y, z)->real() + term.at(frequency(x, y, z));
           std::complex<T>& n = *data.at(x, y, z);
           n = den > floor && std::isfinite(den)
                   ? std::complex<T>(std::complex<double>(n) * (integral / den))
@@ -259,6 +260,20 @@ void direct_fourier(const detail::TransformPlan& plan, const std::vector<View>& 
 // evens out the planes' density itself, so the plane-density weights (whose cost grows with
 // the square of the views' number) are not needed: many views through many CTFs is the case
 // this serves.
+// The CTF at a sample, to the precision of the grid it goes onto: for float grids the sine of
+// the phase reduced to [-pi, pi] in double, then taken in float (the phase reaches hundreds of
+// radians at high frequency; the double sine was a tenth of the pass's time)
+template <typename T>
+double ctf_value(const Ctf::Terms& t, double kx, double ky) {
+  if constexpr (sizeof(T) == sizeof(double)) {
+    return t.value(kx, ky);
+  } else {
+    constexpr double kTwoPi = 2 * std::numbers::pi;
+    const double x = t.phase(kx, ky), r = x - kTwoPi * std::nearbyint(x / kTwoPi);
+    return -std::sin(static_cast<float>(r)) * t.envelope(kx * kx + ky * ky);
+  }
+}
+
 // The views i = first, first + stride, ... spread onto one pair of grids, single threaded
 // (the threads share the views, not the samples of one view).
 template <typename T>
@@ -269,12 +284,7 @@ void ctf_views(detail::AdjointGrid<T>& data, detail::AdjointGrid<T>& sums,
   for (std::size_t i = first; i < views.size(); i += stride) {
     const detail::SliceGrid s = data.slice(views[i]);
     // The samples within the images' Nyquist circle
-    auto samples = detail::slice_sample_list(s, 1);
-    const double band2 = std::pow(0.5 / views[i].pixel_spacing, 2);
-    std::erase_if(samples, [&](const detail::SliceSample& p) {
-      const double k1 = p.k1 * s.d1, k2 = p.k2 * s.d2;
-      return k1 * k1 + k2 * k2 > band2;
-    });
+    const auto samples = detail::slice_sample_list(s, 1, 0.5 / views[i].pixel_spacing);
     const std::optional<Ctf::Terms> t =
         ctfs[i].enabled ? std::optional(ctfs[i].terms()) : std::nullopt;
     detail::FftwArray<C> half;
@@ -286,7 +296,7 @@ void ctf_views(detail::AdjointGrid<T>& data, detail::AdjointGrid<T>& sums,
       const detail::SliceSample& p = samples[q];
       // Phase-flipped images: |c| (exact at the box's own frequencies, every other sample of
       // the slice's twice-wider period)
-      double c = t ? t->value(p.k1 * s.d1, p.k2 * s.d2) : 1.0;
+      double c = t ? ctf_value<T>(*t, p.k1 * s.d1, p.k2 * s.d2) : 1.0;
       if (ctfs[i].phase_flipped) c = std::abs(c);
       // The spectrum at the sample: the transform over the forward's unit factor
       const std::complex<double> g = std::complex<double>(half[p.index]) * std::conj(p.factor) *

@@ -14,7 +14,7 @@
 
 namespace fvr::detail {
 
-std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads) {
+std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads, double radius) {
   // The lines (a row j holds one, the Nyquist row two) and their runs of k1, then the samples
   // of each line written in parallel at its offset
   struct Line {
@@ -26,6 +26,10 @@ std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads) {
   const auto add = [&](long j, long k2, std::complex<double> phase, double weight) {
     auto [b, e] = inside_box(static_cast<double>(k2) * s.step2, s.step1, s.L1 / 2);
     e = std::abs(k2) > s.k2_limit ? -1 : std::min(e, s.k1_limit);
+    if (radius < HUGE_VAL) {
+      const double y = static_cast<double>(k2) * s.d2, room = radius * radius - y * y;
+      e = room < 0 ? -1 : std::min(e, static_cast<long>(std::floor(std::sqrt(room) / s.d1)));
+    }
     b = std::max(b, 0L);
     if (b <= e) lines.push_back({j, k2, b, e + 1, phase, weight});
   };
@@ -76,17 +80,26 @@ using SpreadFn = void (*)(SpectrumGrid<T>&, SpectrumGrid<T>*, const TapTables<T>
                           const SliceSample*, const std::complex<T>*, const T*, std::size_t, long,
                           long);
 
-// Each tap row of W x samples is one vector of 2 WP reals (interleaved re, im; the lanes past
-// W weigh 0 and add 0 to columns of the same row, inside its ghost and tail columns): the row's
-// weights times the value, times the row's y and z weights, added in place. With `second`,
-// the real `density[i]` is spread onto it with the same weights.
+// The lanes a spread row of W taps (re, im interleaved) is stored with: the fewest of 4, 8 and
+// 16 that hold them (2 WP for a width chosen at run time). Narrower than the tap tables' 2 WP
+// for small widths: a row's vector touches one cache line or two, and its 64 bytes at an
+// address 8-byte aligned straddle two lines 7 times in 8.
+constexpr int spread_lanes(int W, int WP) {
+  return W == 0 ? 2 * WP : W <= 2 ? 4 : W <= 4 ? 8 : 2 * WP;
+}
+
+// Each tap row of W x samples is one vector of spread_lanes reals (interleaved re, im; the
+// lanes past W weigh 0 and add 0 to columns of the same row, inside its ghost and tail
+// columns): the row's weights times the value, times the row's y and z weights, added in
+// place. With `second`, the real `density[i]` is spread onto it with the same weights.
 template <int W, typename T>
 FVR_TARGET_CLONES void spread_w(SpectrumGrid<T>& G, SpectrumGrid<T>* second,
                                 const TapTables<T>& taps, const SliceSample* samples,
                                 const std::complex<T>* values, const T* density, std::size_t count,
                                 long z0, long z1) {
-  constexpr int WP = padded_width(W);
-  using Row = simd<T, 2 * WP>;
+  constexpr int WP = padded_width(W), L = spread_lanes(W, WP);
+  using Taps = simd<T, 2 * WP>;
+  using Row = simd<T, L>;
   const int w = taps_width<W>(taps);
   const long My = G.padded[1], Mz = G.padded[2];
   for (std::size_t i = 0; i < count; ++i) {
@@ -99,13 +112,15 @@ FVR_TARGET_CLONES void spread_w(SpectrumGrid<T>& G, SpectrumGrid<T>* second,
     for (int t = 0; t < w; ++t) any |= iz[t] >= z0 && iz[t] < z1;
     if (!any) continue;
     long mx, my;
-    const Row wxx = tap_weights<2 * WP>(taps.x.data(), taps.degree, kappa.x * G.padded[0], w, mx);
+    const Taps all = tap_weights<2 * WP>(taps.x.data(), taps.degree, kappa.x * G.padded[0], w, mx);
+    Row wxx;
+    std::memcpy(&wxx, &all, sizeof wxx);
     const auto wy = tap_weights<WP>(taps.yz.data(), taps.degree, kappa.y * My, w, my);
     long iy[WP];
     wrapped(w, my < 0 ? my + My : my, My, iy);
     // (re, im) repeated, and (density, 0), across the row
-    T pair[2 * WP], dens[2 * WP] = {};
-    for (int l = 0; l < WP; ++l) {
+    T pair[L], dens[L] = {};
+    for (int l = 0; l < L / 2; ++l) {
       pair[2 * l] = values[i].real();
       pair[2 * l + 1] = values[i].imag();
       if (second) dens[2 * l] = density[i];

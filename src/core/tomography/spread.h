@@ -4,6 +4,7 @@
 // Fourier reconstruction are built on it. Internal.
 #pragma once
 
+#include <cmath>
 #include <complex>
 #include <cstddef>
 #include <vector>
@@ -28,8 +29,10 @@ struct SliceSample {
   double density;               // its weight among the samples of the whole spectrum (gridding)
 };
 
-// Every line sample of the slice, in the order of the forward (rows j, their lines, k1).
-std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads = 1);
+// Every line sample of the slice, in the order of the forward (rows j, their lines, k1); with
+// a radius, only those whose image frequency (k1 d1, k2 d2) lies within it.
+std::vector<SliceSample> slice_sample_list(const SliceGrid& s, int threads = 1,
+                                           double radius = HUGE_VAL);
 
 // Adds value[i] times the kernel's taps around samples[i].kappa to the grid's stored columns
 // (the ghost columns included), for the taps whose z index is in [z0, z1): threads that own

@@ -19,15 +19,20 @@ double WienerTerm::at(double k) const {
   return lambda[std::min(i, lambda.size() - 1)];
 }
 
-double grid_frequency(const VolumeGeometry& geom, const std::array<long, 3>& M, long x, long y,
-                      long z) {
+GridFrequency::GridFrequency(const VolumeGeometry& geom, const std::array<long, 3>& padded)
+    : padded_(padded) {
+  // eta = D^-T diag(1 / spacing) kappa
+  const Mat3 dual = inverse(geom.direction).transposed();
+  for (int r = 0; r < 3; ++r)
+    for (int a = 0; a < 3; ++a) map_.m[r][a] = dual.m[r][a] / geom.spacing[a];
+}
+
+double GridFrequency::operator()(long x, long y, long z) const {
   const auto signed_index = [](long m, long size) {
     return static_cast<double>(m <= size / 2 ? m : m - size) / static_cast<double>(size);
   };
-  // eta = D^-T diag(1 / spacing) kappa
-  const Vec3 kappa{static_cast<double>(x) / M[0] / geom.spacing.x,
-                   signed_index(y, M[1]) / geom.spacing.y, signed_index(z, M[2]) / geom.spacing.z};
-  return norm(inverse(geom.direction).transposed() * kappa);
+  return norm(map_ * Vec3{static_cast<double>(x) / padded_[0], signed_index(y, padded_[1]),
+                          signed_index(z, padded_[2])});
 }
 
 template <typename T>
@@ -36,6 +41,7 @@ WienerTerm half_set_term(const SpectrumGrid<T>& Na, const SpectrumGrid<T>& Ca,
                          const VolumeGeometry& geom, double step, int threads,
                          std::vector<double>& fsc) {
   const auto& M = Na.padded;
+  const GridFrequency frequency(geom, M);
   double top = 0;
   for (int a = 0; a < 3; ++a) top += 0.25 / (geom.spacing[a] * geom.spacing[a]);
   const auto shells = static_cast<std::size_t>(std::sqrt(top) / step) + 2;
@@ -50,8 +56,7 @@ WienerTerm half_set_term(const SpectrumGrid<T>& Na, const SpectrumGrid<T>& Ca,
       for (long y = 0; y < M[1]; ++y)
         for (long x = 0; x <= M[0] / 2; ++x) {
           const double ca = Ca.at(x, y, z)->real(), cb = Cb.at(x, y, z)->real();
-          const auto s =
-              static_cast<std::size_t>(std::lround(grid_frequency(geom, M, x, y, z) / step));
+          const auto s = static_cast<std::size_t>(std::lround(frequency(x, y, z) / step));
           if (s >= shells) continue;
           const double twice = x == 0 || x == M[0] / 2 ? 1 : 2;
           n_[s] += twice;

@@ -19,6 +19,7 @@
 
 #include <vector>
 
+#include "fvr/geometry.h"
 #include "fvr/volume.h"
 #include "resample/spectrum_grid.h"
 
@@ -40,8 +41,15 @@ WienerTerm half_set_term(const SpectrumGrid<T>& Na, const SpectrumGrid<T>& Ca,
                          const VolumeGeometry& geom, double step, int threads,
                          std::vector<double>& fsc);
 
-// World frequency |eta| of the grid's stored point (x, y, z), x in [0, M_x / 2].
-double grid_frequency(const VolumeGeometry& geom, const std::array<long, 3>& padded, long x, long y,
-                      long z);
+// World frequency |eta| of a grid's stored points (x, y, z), x in [0, M_x / 2].
+class GridFrequency {
+ public:
+  GridFrequency(const VolumeGeometry& geom, const std::array<long, 3>& padded);
+  double operator()(long x, long y, long z) const;
+
+ private:
+  Mat3 map_;  // D^-T diag(1 / spacing): index frequency to world frequency
+  std::array<long, 3> padded_;
+};
 
 }  // namespace fvr::detail

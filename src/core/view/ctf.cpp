@@ -49,15 +49,17 @@ Ctf::Terms Ctf::terms() const {
   return t;
 }
 
-double Ctf::Terms::value(double kx, double ky) const {
+double Ctf::Terms::phase(double kx, double ky) const {
   // df u2 = average u2 + deviation u2 cos(2 (angle(k) - azimuth)), the cosine expanded so
   // that no angle is computed: u2 cos(2 angle(k)) = kx^2 - ky^2, u2 sin(2 angle(k)) = 2 kx ky
   const double u2 = kx * kx + ky * ky;
   const double df_u2 =
       average * u2 + deviation * ((kx * kx - ky * ky) * cos_2azimuth + 2 * kx * ky * sin_2azimuth);
-  double c = -std::sin(defocus_term * df_u2 + cs_term * u2 * u2 + offset);
-  if (damping != 0) c *= std::exp(damping * u2);
-  return c;
+  return defocus_term * df_u2 + cs_term * u2 * u2 + offset;
+}
+
+double Ctf::Terms::value(double kx, double ky) const {
+  return -std::sin(phase(kx, ky)) * envelope(kx * kx + ky * ky);
 }
 
 double Ctf::reach(double k_max) const {
