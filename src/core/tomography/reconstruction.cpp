@@ -87,7 +87,7 @@ constexpr double kSlabFactor = 3;
 constexpr int kFourierWidth = 3;
 // Through CTFs, Kaiser-Bessel of width 2: noise and the CTFs' point spread beyond the box bound
 // the error, not the kernel (bench/relion_reconstruct.py, 128^3 from 5000 particles at SNR 0.1:
-// relative L2 0.0837 at width 2, 0.0832 at 3, in 0.85 of the time)
+// relative L2 0.0814 at width 2, 0.0819 at 3, in 0.87 of the time)
 constexpr int kCtfFourierWidth = 2;
 // Pipe-Menon steps of the plane-by-plane path (its weights are computed once for all planes,
 // so more steps cost nothing that counts)
@@ -139,9 +139,9 @@ void pair_edge_columns(detail::SpectrumGrid<T>& G, bool spectrum, double scale, 
 }
 
 // How many image samples make one independent observation in a stated SNR's Wiener term: the
-// images are transformed at twice their size, so neighbouring samples share their noise.
-// Measured on 64^3 from 1000 particles at SNR 0.1 (bench/relion_reconstruct.py): relative L2
-// 0.118 at 2, against 0.128 at 1, 0.124 at 4, 0.153 at 0.5 and 0.145 at 8.
+// images are transformed at twice their size, so neighbouring samples share their noise. With
+// the SNR fitted per shell from the images' spectra (64^3 from 1000 particles at SNR 0.1), the
+// relative L2 was 0.118 at 2, against 0.128 at 1, 0.124 at 4, 0.153 at 0.5 and 0.145 at 8.
 constexpr double kWienerSamples = 2;
 
 // The data grid N (sums of K c G) divided, point by point, by the sums grid's C (sums of K c^2)
