@@ -235,7 +235,7 @@ elseif(FVR_BUILD_PYTHON)
   else()
     set(FVR_PYTHON_READY ON)
     pybind11_add_module(fvr_python NO_EXTRAS python/module.cpp python/views.cpp python/view_sets.cpp python/spectrum.cpp
-                        python/tomography.cpp python/io.cpp)
+                        python/tomography.cpp python/io.cpp python/ctf.cpp)
     target_link_libraries(fvr_python PRIVATE fvr_io fvr_core)
     set(FVR_PYTHON_BUILD_DIR "${CMAKE_BINARY_DIR}/python")
     set_target_properties(fvr_python PROPERTIES OUTPUT_NAME _fvr

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "fvr/ctf.h"
 #include "fvr/error.h"
 #include "fvr/image.h"
 #include "fvr/spectrum.h"
@@ -94,5 +95,9 @@ void add_view_sets(py::module_& m);
 void add_spectrum(py::module_& m);
 void add_tomography(py::module_& m);
 void add_io(py::module_& m);
+void add_ctf(py::module_& m);
+
+// The ctfs= keyword: None (no CTFs), or a list of fvr.Ctf, one per view (ctf.cpp).
+std::vector<Ctf> ctfs_from(const py::object& ctfs, std::size_t views);
 
 }  // namespace fvr::python

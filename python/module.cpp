@@ -199,4 +199,5 @@ PYBIND11_MODULE(_fvr, m) {
   fvr::python::add_spectrum(m);
   fvr::python::add_tomography(m);
   fvr::python::add_io(m);
+  fvr::python::add_ctf(m);
 }

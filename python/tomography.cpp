@@ -125,9 +125,11 @@ PyProjector make_projector(const py::object& views, const py::object& like, cons
                            const py::object& spacing, const py::object& origin,
                            const py::object& direction, double tolerance, const py::object& kernel,
                            int kernel_width, double oversampling, const py::object& precision,
-                           double period, int threads, const std::string& quadrature) {
+                           double period, int threads, const std::string& quadrature,
+                           const py::object& ctfs) {
   const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
   std::vector<View> list = views_from(views, &g);
+  std::vector<Ctf> c = ctfs_from(ctfs, list.size());
   const auto [w, h] = common_size(list);
   const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width, oversampling,
                                              precision, period, threads, quadrature);
@@ -135,7 +137,7 @@ PyProjector make_projector(const py::object& views, const py::object& like, cons
   p.width = w;
   p.height = h;
   py::gil_scoped_release release;
-  p.A = std::make_unique<Projector>(g, std::move(list), o);
+  p.A = std::make_unique<Projector>(g, std::move(list), o, std::move(c));
   // What any forward or adjoint needs: the spectrum, and a float32 volume and stack.
   require_memory(Spectrum::estimate_bytes(g.size, p.A->settings()) +
                      4.0 * static_cast<double>(p.A->volume_size()) +
@@ -173,7 +175,8 @@ constexpr const char* kBackprojectDoc =
 images: (V, H, W) float32 or float64, row 0 the top row; views: a list of fvr.View (or view
 dicts, or a views.json dict) of size (W, H). The grid: like= (a Spectrum or a geometry dict)
 or grid=(nx, ny, nz) with spacing=(x, y, z), origin=, direction=. Returns the [z, y, x] float32
-volume, as fvr backproject writes it.)";
+volume, as fvr backproject writes it. ctfs=[fvr.Ctf, ...]: the adjoint through each view's
+CTF.)";
 
 // backproject(images, views, ...): the stack's views added to one plan, float64 read in place.
 py::array_t<float> backproject_stack(const py::array& images, const py::object& views,
@@ -182,10 +185,12 @@ py::array_t<float> backproject_stack(const py::array& images, const py::object& 
                                      const py::object& direction, double tolerance,
                                      const py::object& kernel, int kernel_width,
                                      double oversampling, const py::object& precision,
-                                     double period, int threads, const std::string& quadrature) {
+                                     double period, int threads, const std::string& quadrature,
+                                     const py::object& ctfs) {
   const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
   const std::vector<View> list = views_from(views, &g);
   const Dtype dtype = check_stack(images, list);
+  const std::vector<Ctf> c = ctfs_from(ctfs, list.size());
   const SpectrumOptions o = spectrum_options(tolerance, kernel, kernel_width, oversampling,
                                              precision, period, threads, quadrature);
   const void* data = images.data();
@@ -194,14 +199,16 @@ py::array_t<float> backproject_stack(const py::array& images, const py::object& 
     py::gil_scoped_release release;
     Backprojection plan(g, o);
     std::size_t offset = 0;
-    for (const View& v : list) {
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const View& v = list[i];
+      const Ctf ctf = c.empty() ? Ctf{} : c[i];
       const std::size_t n = static_cast<std::size_t>(v.width) * v.height;
       if (dtype == Dtype::float64) {
-        plan.add(v, {static_cast<const double*>(data) + offset, n});
+        plan.add(v, {static_cast<const double*>(data) + offset, n}, ctf);
       } else {
         Image img(v.width, v.height, v.pixel_spacing);
         std::memcpy(img.pixels.data(), static_cast<const float*>(data) + offset, n * sizeof(float));
-        plan.add(v, img);
+        plan.add(v, img, ctf);
       }
       offset += n;
     }
@@ -255,6 +262,10 @@ py::dict report_dict(const std::string& method, const ReconstructionReport& r) {
   d["oversampling"] = r.settings.oversampling;
   d["precision"] = to_string(r.settings.precision);
   d["tilt_axis"] = r.tilt_axis < 0 ? py::object(py::none()) : py::int_(r.tilt_axis);
+  if (!r.fsc.empty()) {
+    d["fsc"] = r.fsc;
+    d["fsc_step"] = r.fsc_step;
+  }
   return d;
 }
 
@@ -268,7 +279,9 @@ planes plane by plane in 2-D, anything else in 3-D; '3d' always in 3-D. images, 
 grid as for backproject. Returns the [z, y, x] float32 volume, or (volume, report) with
 report=True: a dict of the method, iterations, residuals |A x - y| / |y| after each
 iteration, preconditioned, the settings, and tilt_axis (0, 1, 2 for x, y, z: plane by plane;
-None: 3-D).)";
+None: 3-D). ctfs=[fvr.Ctf, ...], one per view: cg projects through them; fourier Wiener-filters
+through them, its term from the half-sets' Fourier shell correlation (report: fsc per shell of
+fsc_step cycles per world unit), or from wiener_snr=, the images' SNR at every frequency.)";
 
 // reconstruct(images, views, ...): the volume, or (volume, report) with report=True.
 py::object reconstruct_stack(const py::array& images, const py::object& views,
@@ -279,12 +292,20 @@ py::object reconstruct_stack(const py::array& images, const py::object& views,
                              bool precondition, const std::string& gridding, bool report,
                              double tolerance, const py::object& kernel, int kernel_width,
                              double oversampling, const py::object& precision, double period,
-                             int threads, const std::string& quadrature) {
+                             int threads, const std::string& quadrature, const py::object& ctfs,
+                             const py::object& wiener_snr) {
   const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
   const std::vector<View> list = views_from(views, &g);
   const Dtype dtype = check_stack(images, list);
   ReconstructionOptions o =
       reconstruction_options(method, iterations, tikhonov, nonneg, precondition, gridding);
+  o.ctfs = ctfs_from(ctfs, list.size());
+  if (!wiener_snr.is_none()) {
+    if (o.method != ReconstructionMethod::fourier || o.ctfs.empty())
+      throw UsageError("wiener_snr: for method 'fourier' with ctfs");
+    o.wiener_snr = cast_arg<double>(wiener_snr, "wiener_snr", "a positive number");
+    if (!(o.wiener_snr > 0)) throw UsageError("wiener_snr: must be a positive number");
+  }
   o.spectrum = spectrum_options(tolerance, kernel, kernel_width, oversampling, precision, period,
                                 threads, quadrature);
   const void* data = images.data();
@@ -305,7 +326,7 @@ py::object reconstruct_stack(const py::array& images, const py::object& views,
 void add_tomography(py::module_& m) {
   py::class_<PyProjector>(m, "Projector", kProjectorDoc)
       .def(py::init(&make_projector), py::arg("views"), py::kw_only(), FVR_GRID_ARGS,
-           FVR_SPECTRUM_ARGS)
+           FVR_SPECTRUM_ARGS, py::arg("ctfs") = py::none())
       .def("forward", &forward_volume, py::arg("volume"),
            "A x: the (V, H, W) stack of a [z, y, x] volume.")
       .def("adjoint", &adjoint_stack, py::arg("stack"),
@@ -316,13 +337,13 @@ void add_tomography(py::module_& m) {
       .def_property_readonly("geometry", &projector_geometry);
 
   m.def("backproject", &backproject_stack, py::arg("images"), py::arg("views"), py::kw_only(),
-        FVR_GRID_ARGS, FVR_SPECTRUM_ARGS, kBackprojectDoc);
+        FVR_GRID_ARGS, FVR_SPECTRUM_ARGS, py::arg("ctfs") = py::none(), kBackprojectDoc);
 
   m.def("reconstruct", &reconstruct_stack, py::arg("images"), py::arg("views"), py::kw_only(),
         FVR_GRID_ARGS, py::arg("method") = "cg", py::arg("iterations") = py::none(),
         py::arg("tikhonov") = py::none(), py::arg("nonneg") = false, py::arg("precondition") = true,
         py::arg("gridding") = "auto", py::arg("report") = false, FVR_SPECTRUM_ARGS,
-        kReconstructDoc);
+        py::arg("ctfs") = py::none(), py::arg("wiener_snr") = py::none(), kReconstructDoc);
 }
 
 }  // namespace fvr::python

@@ -7,12 +7,14 @@ ValueError, other failures RuntimeError. See docs/python.md.
 """
 
 from ._fvr import (  # noqa: F401
+    Ctf,
     Projector,
     Spectrum,
     View,
     backproject,
     orbit_views,
     phantom,
+    phase_flip,
     random_views,
     read_views,
     read_volume,
@@ -24,12 +26,14 @@ from ._fvr import (  # noqa: F401
 )
 
 __all__ = [
+    "Ctf",
     "Projector",
     "Spectrum",
     "View",
     "backproject",
     "orbit_views",
     "phantom",
+    "phase_flip",
     "random_views",
     "read_views",
     "read_volume",
