@@ -64,6 +64,19 @@ VolumeGeometry random_blob_grid(Rng& r) {
   return g;
 }
 
+// A CTF of defocus 0.08 to 0.25 µm (the grids' units as Å), astigmatic, Cs 0.5 mm: several
+// zeros across the band of a grid about 36 units a side.
+Ctf random_ctf(Rng& r) {
+  Ctf c;
+  c.enabled = true;
+  c.defocus_u = r.uniform(800, 2500);
+  c.defocus_v = c.defocus_u * r.uniform(0.9, 1.1);
+  c.defocus_angle = r.uniform(-90, 90);
+  c.spherical_aberration = 0.5;
+  c.amplitude_contrast = 0.1;
+  return c;
+}
+
 }  // namespace
 
 TEST(Reconstruction, TiltSeriesOfBlobsAllMethods) {
@@ -491,14 +504,7 @@ TEST(Reconstruction, CgWithTheViewsCtfsInsideTheProjection) {
   std::vector<Ctf> ctfs;
   for (int i = 0; i < 60; ++i) {
     views.push_back(whole_view(r, g, g.min_spacing()));
-    Ctf c;
-    c.enabled = true;
-    c.defocus_u = r.uniform(800, 2500);
-    c.defocus_v = c.defocus_u * r.uniform(0.9, 1.1);
-    c.defocus_angle = r.uniform(-90, 90);
-    c.spherical_aberration = 0.5;
-    c.amplitude_contrast = 0.1;
-    ctfs.push_back(c);
+    ctfs.push_back(random_ctf(r));
   }
   SpectrumOptions o;
   o.tolerance = 1e-4;
@@ -564,12 +570,7 @@ TEST(Reconstruction, FourierThroughCtfsWienerFromHalfSets) {
     double power = 0;
     for (int i = 0; i < 300; ++i) {
       views.push_back(whole_view(r, g, g.min_spacing()));
-      Ctf f;
-      f.enabled = true;
-      f.defocus_u = r.uniform(800, 2500);
-      f.defocus_v = f.defocus_u * r.uniform(0.9, 1.1);
-      f.defocus_angle = r.uniform(-90, 90);
-      f.spherical_aberration = 0.5;
+      Ctf f = random_ctf(r);
       f.phase_flipped = flipped;
       ctfs.push_back(f);
       ProjectOptions po;

@@ -10,7 +10,18 @@ import numpy as np
 
 import fvr
 from conftest import Blobs
-from test_relion import euler
+
+
+def euler(rot, tilt, psi):
+    """RELION's Euler matrix: Rz(psi) Ry(tilt) Rz(rot), passive rotations."""
+    def rz(a):
+        c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
+        return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
+
+    def ry(a):
+        c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
+        return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+    return rz(psi) @ ry(tilt) @ rz(rot)
 
 
 def ctf(kx, ky, c):
@@ -48,8 +59,10 @@ def particle_image(blobs, pose, c, n, ps, period):
     return image[np.ix_(rows % period, rows % period)]
 
 
-def write_star(path, poses, ctfs, n, ps):
-    rows = "\n".join(f"{k + 1:06d}@particles.mrcs {r} {t} {p} {ox} {oy} {du} {dv} {da} 1"
+def write_star(path, poses, ctfs, n, ps, stack="particles.mrcs"):
+    """A RELION 3.1 STAR file: one optics group (300 kV, Cs 2.7 mm, Q0 0.1) and the particles'
+    poses (rot, tilt, psi, shifts in Å) and defoci (U, V, angle), image k of `stack`."""
+    rows = "\n".join(f"{k + 1:06d}@{stack} {r} {t} {p} {ox} {oy} {du} {dv} {da} 1"
                      for k, ((r, t, p, ox, oy), (du, dv, da, *_)) in enumerate(zip(poses, ctfs)))
     open(path, "w").write(f"""
 data_optics

@@ -13,24 +13,14 @@ import numpy as np
 import pytest
 
 import fvr
+import cryo_particles
 from conftest import Blobs
+from cryo_particles import euler
 
 pytestmark = pytest.mark.skipif(shutil.which("relion_project") is None,
                                 reason="relion_project (Debian package relion) is not installed")
 
 N = 48
-
-
-def euler(rot, tilt, psi):
-    """RELION's Euler matrix: Rz(psi) Ry(tilt) Rz(rot), passive rotations."""
-    def rz(a):
-        c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
-        return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
-
-    def ry(a):
-        c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
-        return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
-    return rz(psi) @ ry(tilt) @ rz(rot)
 
 
 def truth(blobs, pose):
@@ -66,35 +56,8 @@ def read_mrc(path):
 
 
 def write_star(path, poses, n=N):
-    rows = "\n".join(f"{k + 1:06d}@none.mrcs {r} {t} {p} {ox} {oy} 20000 20000 0 1"
-                     for k, (r, t, p, ox, oy) in enumerate(poses))
-    open(path, "w").write(f"""
-data_optics
-loop_
-_rlnOpticsGroup #1
-_rlnOpticsGroupName #2
-_rlnAmplitudeContrast #3
-_rlnSphericalAberration #4
-_rlnVoltage #5
-_rlnImagePixelSize #6
-_rlnImageSize #7
-_rlnImageDimensionality #8
-1 opticsGroup1 0.1 2.7 300 1.0 {n} 2
-
-data_particles
-loop_
-_rlnImageName #1
-_rlnAngleRot #2
-_rlnAngleTilt #3
-_rlnAnglePsi #4
-_rlnOriginXAngst #5
-_rlnOriginYAngst #6
-_rlnDefocusU #7
-_rlnDefocusV #8
-_rlnDefocusAngle #9
-_rlnOpticsGroup #10
-{rows}
-""")
+    cryo_particles.write_star(path, poses, [(20000, 20000, 0)] * len(poses), n, 1.0,
+                              stack="none.mrcs")
 
 
 def relion_project(cwd, star, out):
