@@ -241,6 +241,7 @@ elseif(FVR_BUILD_PYTHON)
     set_target_properties(fvr_python PROPERTIES OUTPUT_NAME _fvr
                           LIBRARY_OUTPUT_DIRECTORY "${FVR_PYTHON_BUILD_DIR}/fvr")
     configure_file(python/fvr/__init__.py "${FVR_PYTHON_BUILD_DIR}/fvr/__init__.py" COPYONLY)
+    configure_file(python/fvr/torch.py "${FVR_PYTHON_BUILD_DIR}/fvr/torch.py" COPYONLY)
     # Where the interpreter looks for packages under the prefix (Debian's site.py):
     # <prefix>/lib/python3/dist-packages for /usr, <prefix>/lib/python3.<minor>/dist-packages
     # otherwise (/usr/local). An empty FVR_PYTHON_INSTALL_DIR chooses it from the prefix.
@@ -273,7 +274,8 @@ elseif(FVR_BUILD_PYTHON)
     set_target_properties(fvr_python PROPERTIES INSTALL_RPATH "$ORIGIN/${fvr_python_rpath}")
     if(FVR_INSTALL)
       install(TARGETS fvr_python LIBRARY DESTINATION "${fvr_python_install_dir}/fvr")
-      install(FILES python/fvr/__init__.py DESTINATION "${fvr_python_install_dir}/fvr")
+      install(FILES python/fvr/__init__.py python/fvr/torch.py
+              DESTINATION "${fvr_python_install_dir}/fvr")
     endif()
     message(STATUS "Python module: ${Python3_EXECUTABLE} (NumPy ${Python3_NumPy_VERSION}, "
                    "pybind11 ${pybind11_VERSION}), installed to <prefix>/${fvr_python_install_dir}")

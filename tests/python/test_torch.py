@@ -1,0 +1,74 @@
+"""fvr.torch: projection as a PyTorch autograd function. gradcheck in double for the volume
+and the images, the volume gradient equal to fvr.backproject, float32 against float64,
+SpectrumModule's two paths, and the errors. Skipped where torch (python3-torch) is missing.
+FVR_PY_SEED."""
+
+import os
+
+import numpy as np
+import pytest
+
+import fvr
+
+torch = pytest.importorskip("torch")
+import fvr.torch as ft  # noqa: E402
+
+
+def setting(n=8, views=3, size=10):
+    r = np.random.default_rng(int(os.environ.get("FVR_PY_SEED", "36")))
+    like = {"size": (n, n, n), "spacing": (1, 1, 1), "origin": (0, 0, 0)}
+    vs = fvr.random_views(like, views, size=(size, size), seed=int(r.integers(1 << 30)))
+    return r, vs, {"grid": (n, n, n), "spacing": (1, 1, 1), "origin": (0, 0, 0)}
+
+
+def test_gradcheck_volume_and_images():
+    r, views, grid = setting()
+    p = ft.Projection(views, **grid, precision="double")
+    x = torch.tensor(r.normal(size=(8, 8, 8)), dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradcheck(lambda v: ft.project(v, p), (x,))
+    y = torch.tensor(r.normal(size=(3, 10, 10)), dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradcheck(lambda s: ft.backproject(s, p), (y,))
+
+
+def test_volume_gradient_is_the_backprojection():
+    r, views, grid = setting(n=12, views=5, size=16)
+    x = torch.tensor(r.normal(size=(12, 12, 12)), dtype=torch.float64, requires_grad=True)
+    w = r.normal(size=(5, 16, 16))
+    (ft.project(x, views, **grid, precision="double") * torch.from_numpy(w)).sum().backward()
+    expected = fvr.Projector(views, **grid, precision="double").adjoint(w)
+    assert np.array_equal(x.grad.numpy(), expected)
+    back = fvr.backproject(w, views, **grid, precision="double")
+    assert np.max(np.abs(x.grad.numpy() - back)) <= 1e-5 * np.max(np.abs(back))
+
+
+def test_float32_against_float64():
+    r, views, grid = setting(n=12, views=4, size=16)
+    v = r.normal(size=(12, 12, 12))
+    single = ft.project(torch.tensor(v, dtype=torch.float32), views, **grid)
+    double = ft.project(torch.tensor(v, dtype=torch.float64), views, **grid, precision="double")
+    assert single.dtype == torch.float32 and double.dtype == torch.float64
+    assert single.shape == (4, 16, 16)
+    assert torch.max(torch.abs(single.double() - double)) <= 1e-5 * torch.max(torch.abs(double))
+
+
+def test_spectrum_module_constant_and_differentiable():
+    r, views, grid = setting(n=12, views=4, size=16)
+    v = torch.tensor(r.normal(size=(12, 12, 12)), dtype=torch.float32)
+    constant = ft.SpectrumModule(v)(views)
+    learnt = ft.SpectrumModule(v.clone().requires_grad_())(views)
+    assert torch.max(torch.abs(constant - learnt)) <= 1e-5 * torch.max(torch.abs(constant))
+    learnt.sum().backward()
+
+
+def test_errors():
+    _, views, grid = setting()
+    with pytest.raises(ValueError, match="float32 or float64"):
+        ft.project(torch.zeros((8, 8, 8), dtype=torch.int32), views, **grid)
+    with pytest.raises(ValueError, match="CPU tensor"):
+        ft.project(torch.zeros((8, 8, 8), device="meta"), views, **grid)
+    with pytest.raises(ValueError, match="3 dimensions"):
+        ft.project(torch.zeros((8, 8)), views, **grid)
+    with pytest.raises(ValueError, match="no keywords"):
+        ft.project(torch.zeros((8, 8, 8)), ft.Projection(views, **grid), tolerance=1e-3)
+    with pytest.raises(ValueError, match="shape"):
+        ft.project(torch.zeros((9, 8, 8)), views, **grid)
