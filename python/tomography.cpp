@@ -117,7 +117,9 @@ Projector(views, like=None | grid=(nx, ny, nz), spacing=, origin=, direction=, t
 
 forward(x): x a [z, y, x] volume, float32 or float64 -> the (V, H, W) stack A x of that dtype.
 adjoint(y): y a (V, H, W) stack -> the [z, y, x] volume A^T y, so that <A x, y> = <x, A^T y>
-under the plain Euclidean inner products. A is linear and its adjoint exact on the same nodes
+under the plain Euclidean inner products. ctfs=[fvr.Ctf, ...]: each view through its CTF.
+derivative=1 or 2: A gives the images' derivatives along x (columns) or y (rows, downwards)
+per world unit instead (the Gauss rule), and adjoint its transpose. A is linear and its adjoint exact on the same nodes
 and settings as Spectrum.project (under --quadrature lattice, the lattice at its fixed period).)";
 
 // Projector(views, like=..., ...): the operator, once its spectrum, volume and stack fit.
@@ -126,7 +128,7 @@ PyProjector make_projector(const py::object& views, const py::object& like, cons
                            const py::object& direction, double tolerance, const py::object& kernel,
                            int kernel_width, double oversampling, const py::object& precision,
                            double period, int threads, const std::string& quadrature,
-                           const py::object& ctfs) {
+                           const py::object& ctfs, int derivative) {
   const VolumeGeometry g = grid_from(like, grid, spacing, origin, direction);
   std::vector<View> list = views_from(views, &g);
   std::vector<Ctf> c = ctfs_from(ctfs, list.size());
@@ -137,7 +139,7 @@ PyProjector make_projector(const py::object& views, const py::object& like, cons
   p.width = w;
   p.height = h;
   py::gil_scoped_release release;
-  p.A = std::make_unique<Projector>(g, std::move(list), o, std::move(c));
+  p.A = std::make_unique<Projector>(g, std::move(list), o, std::move(c), derivative);
   // What any forward or adjoint needs: the spectrum, and a float32 volume and stack.
   require_memory(Spectrum::estimate_bytes(g.size, p.A->settings()) +
                      4.0 * static_cast<double>(p.A->volume_size()) +
@@ -326,7 +328,7 @@ py::object reconstruct_stack(const py::array& images, const py::object& views,
 void add_tomography(py::module_& m) {
   py::class_<PyProjector>(m, "Projector", kProjectorDoc)
       .def(py::init(&make_projector), py::arg("views"), py::kw_only(), FVR_GRID_ARGS,
-           FVR_SPECTRUM_ARGS, py::arg("ctfs") = py::none())
+           FVR_SPECTRUM_ARGS, py::arg("ctfs") = py::none(), py::arg("derivative") = 0)
       .def("forward", &forward_volume, py::arg("volume"),
            "A x: the (V, H, W) stack of a [z, y, x] volume.")
       .def("adjoint", &adjoint_stack, py::arg("stack"),

@@ -247,3 +247,68 @@ TEST(Adjoint, BadInputIsRefused) {
   EXPECT_THROW(A.adjoint(stack, small), UsageError);
   EXPECT_NO_THROW(A.forward(volume, stack));
 }
+
+// Projector's derivative images (the Gauss rule's nodes times 2 pi i k) against central
+// differences of the image in its view's centre moved along each image axis, and the
+// derivative map's own adjoint by the dot-product test, in double over random grids and
+// views. FVR_ADJOINT_SEED, FVR_ADJOINT_CASES.
+TEST(Adjoint, DerivativeImagesAreTheImagesSlopes) {
+  const unsigned long seed = static_cast<unsigned long>(env_or("FVR_ADJOINT_SEED", 20261224));
+  const long cases = std::max(1L, env_or("FVR_ADJOINT_CASES", 40) / 8);
+  Rng r(seed);
+  for (long c = 0; c < cases; ++c) {
+    VolumeGeometry g;
+    g.spacing = {r.uniform(0.8, 1.2), r.uniform(0.8, 1.2), r.uniform(0.8, 1.2)};
+    for (int a = 0; a < 3; ++a) g.size[a] = r.integer(10, 16);
+    g.origin = {r.uniform(-3, 3), r.uniform(-3, 3), r.uniform(-3, 3)};
+    g.direction = random_frame(r);
+    const View v = whole_view(r, g, g.min_spacing() * r.uniform(0.5, 1));
+    std::vector<double> x(static_cast<std::size_t>(g.voxel_count()));
+    for (auto& e : x) e = r.uniform(0, 1);
+    SpectrumOptions o;
+    o.precision = Precision::double_;
+    o.tolerance = 1e-6;
+    // (the two moved images share their nodes, the centre entering only their phases: the
+    // difference quotient is the rule's own slope, to h^2)
+    const double h = 1e-3 * v.pixel_spacing;
+    for (int axis = 1; axis <= 2; ++axis) {
+      SCOPED_TRACE("case " + std::to_string(c) + " (seed " + std::to_string(seed) + "), axis " +
+                   std::to_string(axis));
+      // Moving the centre by +h along the axis moves the image's content by -h
+      const Vec3 e = axis == 1 ? v.right : -v.up;
+      View ahead = v, behind = v;
+      ahead.center = v.center + h * e;
+      behind.center = v.center - h * e;
+      const Projector D(g, {v}, o, {}, axis), A(g, {ahead, behind}, o);
+      std::vector<double> d(D.stack_size()), pair(A.stack_size());
+      D.forward(x, d);
+      A.forward(x, pair);
+      const std::size_t n = d.size();
+      double worst = 0, peak = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        worst = std::max(worst, std::abs(d[i] - (pair[i] - pair[n + i]) / (2 * h)));
+        peak = std::max(peak, std::abs(d[i]));
+      }
+      EXPECT_LT(worst, 1e-4 * peak);
+      // <D x, y> = <x, D^T y>
+      std::vector<double> y(n), dty(x.size());
+      for (auto& e2 : y) e2 = r.uniform(-1, 1);
+      D.adjoint(y, dty);
+      long double lhs = 0, rhs = 0, nd = 0, ny = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        lhs += static_cast<long double>(d[i]) * y[i];
+        nd += static_cast<long double>(d[i]) * d[i];
+        ny += static_cast<long double>(y[i]) * y[i];
+      }
+      for (std::size_t i = 0; i < x.size(); ++i) rhs += static_cast<long double>(x[i]) * dty[i];
+      EXPECT_LE(std::abs(static_cast<double>(lhs - rhs)),
+                1e-12 * std::sqrt(static_cast<double>(nd * ny)));
+    }
+  }
+  // Refused: a derivative out of range, and under the lattice
+  const VolumeGeometry g{{8, 8, 8}, {1, 1, 1}, {0, 0, 0}, Mat3{}};
+  EXPECT_THROW(Projector(g, {}, {}, {}, 3), UsageError);
+  SpectrumOptions lattice;
+  lattice.quadrature = Quadrature::lattice;
+  EXPECT_THROW(Projector(g, {}, lattice, {}, 1), UsageError);
+}

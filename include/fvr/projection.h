@@ -25,6 +25,10 @@ struct ProjectOptions {
   Lighting lighting;
   // The microscope's contrast transfer function on the image (the Gauss rule only).
   Ctf ctf;
+  // 1 or 2: the image's derivative along its x axis (columns) or its y axis (rows, downwards),
+  // per world unit, instead of the image: each node of the Gauss rule times 2 pi i k (the rule
+  // only; not with lighting or phase flipping). 0: the image.
+  int derivative = 0;
 };
 
 // What a projection did, for energy thresholding.

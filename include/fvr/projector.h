@@ -23,8 +23,10 @@ class Projector {
  public:
   // Throws fvr::UsageError for an unusable grid or a view of size 0. `ctfs`: none, or one per
   // view, each view's image through its CTF (the Gauss rule only; disabled ones act as none).
+  // `derivative` 1 or 2: A maps the volume to its images' derivatives along their x or y axis
+  // (ProjectOptions::derivative; the Gauss rule only), and adjoint() is that map's transpose.
   Projector(const VolumeGeometry& grid, std::vector<View> views,
-            const SpectrumOptions& options = {}, std::vector<Ctf> ctfs = {});
+            const SpectrumOptions& options = {}, std::vector<Ctf> ctfs = {}, int derivative = 0);
   ~Projector();
   Projector(Projector&&) noexcept;
   Projector& operator=(Projector&&) noexcept;

@@ -6,8 +6,13 @@ volume is the exact adjoint A^T on the same nodes and settings (fvr.Projector). 
 is A^T with A as its backward. SpectrumModule keeps the spectrum of a constant volume and
 projects views from it. Imported only where torch is installed (Debian's python3-torch).
 
-Not differentiable yet: the views' poses (rotations and shifts) and the depth-cue and shading
-parameters; no GPU path (a CUDA tensor raises ValueError).
+project(volume, views, shifts=...) moves each view's image by an in-plane shift, a (V, 2) tensor
+in world units, and differentiates with respect to it too: the images' exact derivatives along
+their axes come from the same Gauss rule, each node times 2 pi i k (fvr.Projector's
+derivative=), with no finite differences.
+
+Not differentiable yet: the views' rotations, and the depth-cue and shading parameters; no GPU
+path (a CUDA tensor raises ValueError).
 """
 
 import torch
@@ -15,6 +20,8 @@ import torch
 from . import _fvr
 
 __all__ = ["project", "backproject", "Projection", "SpectrumModule"]
+
+import numpy as np
 
 
 def _check(tensor, what, dims):
@@ -71,6 +78,47 @@ class _Backproject(torch.autograd.Function):
         return ctx.projection.forward(grad).to(grad.dtype), None
 
 
+def _shifted(views, shifts):
+    """The views with their images' content moved by shifts (V, 2) in world units: along each
+    image's x axis (right) and its y axis (rows, downwards, -up). Moving the content by s moves
+    the view's centre by -s."""
+    out = []
+    for v, (sx, sy) in zip(views, shifts):
+        c, right, up = (np.array(t) for t in (v.center, v.right, v.up))
+        out.append({"view_dir": v.view_dir, "up": v.up, "size": v.size,
+                    "pixel_spacing": v.pixel_spacing,
+                    "center": tuple(c - sx * right + sy * up)})
+    return out
+
+
+class _ProjectShifted(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, volume, shifts, views, keywords):
+        moved = _shifted(_fvr.Projector(views, **keywords).views, _numpy(shifts).astype(float))
+        ctx.moved, ctx.keywords = moved, keywords
+        ctx.save_for_backward(volume)
+        return torch.from_numpy(_fvr.Projector(moved, **keywords).forward(_numpy(volume))).to(
+            volume.dtype)
+
+    @staticmethod
+    def backward(ctx, grad):
+        (volume,) = ctx.saved_tensors
+        g = _numpy(grad)
+        dvolume = dshifts = None
+        if ctx.needs_input_grad[0]:
+            dvolume = torch.from_numpy(
+                _fvr.Projector(ctx.moved, **ctx.keywords).adjoint(g)).to(grad.dtype)
+        if ctx.needs_input_grad[1]:
+            # I_s(p) = I(p - s): d I_s / d s = -(the image's derivative along that axis)
+            x = _numpy(volume)
+            columns = []
+            for axis in (1, 2):
+                d = _fvr.Projector(ctx.moved, **ctx.keywords, derivative=axis).forward(x)
+                columns.append(-(d * g).sum(axis=(1, 2)))
+            dshifts = torch.from_numpy(np.stack(columns, axis=1)).to(grad.dtype)
+        return dvolume, dshifts, None, None
+
+
 def _projection(views, keywords):
     if isinstance(views, Projection):
         if keywords:
@@ -79,12 +127,22 @@ def _projection(views, keywords):
     return Projection(views, **keywords)
 
 
-def project(volume, views, **keywords):
+def project(volume, views, shifts=None, **keywords):
     """A x: the (V, H, W) projections of a (Z, Y, X) volume tensor, differentiable with respect
     to the volume (the backward is A^T, exact on the same nodes). views: a list of fvr.View (or
-    a Projection, reused across calls); keywords as for fvr.Projector."""
+    a Projection, reused across calls); keywords as for fvr.Projector. shifts: None, or a (V, 2)
+    tensor moving each image's content along its x axis and its y axis (rows, downwards), in
+    world units, differentiable too (views then a list, not a Projection)."""
     _check(volume, "volume", 3)
-    return _Project.apply(volume, _projection(views, keywords))
+    if shifts is None:
+        return _Project.apply(volume, _projection(views, keywords))
+    _check(shifts, "shifts", 2)
+    if isinstance(views, Projection):
+        raise ValueError("shifts move the views: give them as a list, not a Projection")
+    if shifts.shape[0] != len(views) or shifts.shape[1] != 2:
+        raise ValueError(f"shifts: shape ({len(views)}, 2) for {len(views)} views, not "
+                         f"{tuple(shifts.shape)}")
+    return _ProjectShifted.apply(volume, shifts, views, keywords)
 
 
 def backproject(images, views, **keywords):

@@ -30,6 +30,30 @@ def test_gradcheck_volume_and_images():
     assert torch.autograd.gradcheck(lambda s: ft.backproject(s, p), (y,))
 
 
+def test_gradcheck_shifts():
+    # (a small volume: gradcheck projects once per value it perturbs)
+    r, views, grid = setting(n=5, views=2, size=8)
+    keywords = dict(grid, precision="double")
+    x = torch.tensor(r.normal(size=(5, 5, 5)), dtype=torch.float64, requires_grad=True)
+    s = torch.tensor(r.normal(size=(2, 2)) * 0.7, dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradcheck(lambda v, t: ft.project(v, views, t, **keywords), (x, s))
+
+
+def test_a_shift_moves_the_image_content():
+    r, views, grid = setting(n=16, views=2, size=24)
+    ps = views[0].pixel_spacing
+    x = torch.tensor(fvr.phantom("blobs", 32)[0][8:24, 8:24, 8:24].copy(), dtype=torch.float64)
+    plain = ft.project(x, views, **grid, precision="double")
+    moved = ft.project(x, views, torch.tensor([[ps, 0.0], [0.0, 2 * ps]], dtype=torch.float64),
+                       **grid, precision="double")
+    # Image 0's content one pixel right, image 1's two rows down (a shift of whole pixels), to
+    # the tolerance (1e-3; 2e-5 measured): the wrong sign would differ by the image's slope
+    peak = plain.abs().max()
+    assert torch.max(torch.abs(moved[0, :, 1:] - plain[0, :, :-1])) < 1e-3 * peak
+    assert torch.max(torch.abs(moved[1, 2:, :] - plain[1, :-2, :])) < 1e-3 * peak
+    assert torch.max(torch.abs(moved[0] - plain[0])) > 1e-2 * peak
+
+
 def test_volume_gradient_is_the_backprojection():
     r, views, grid = setting(n=12, views=5, size=16)
     x = torch.tensor(r.normal(size=(12, 12, 12)), dtype=torch.float64, requires_grad=True)
@@ -72,3 +96,7 @@ def test_errors():
         ft.project(torch.zeros((8, 8, 8)), ft.Projection(views, **grid), tolerance=1e-3)
     with pytest.raises(ValueError, match="shape"):
         ft.project(torch.zeros((9, 8, 8)), views, **grid)
+    with pytest.raises(ValueError, match="not a Projection"):
+        ft.project(torch.zeros((8, 8, 8)), ft.Projection(views, **grid), torch.zeros((3, 2)))
+    with pytest.raises(ValueError, match=r"shifts: shape \(3, 2\)"):
+        ft.project(torch.zeros((8, 8, 8)), views, torch.zeros((2, 2)), **grid)

@@ -95,12 +95,14 @@ void AdjointGrid<T>::spread_all(const std::vector<SliceSample>& samples,
 
 template <typename T>
 template <typename S>
-void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels, const Ctf& ctf) {
+void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels, const Ctf& ctf,
+                                 int derivative) {
   if (ctf.enabled && plan.settings.quadrature != Quadrature::gauss)
     throw UsageError("the CTF acts on the Gauss rule's nodes; not with --quadrature lattice");
   if (plan.settings.quadrature == Quadrature::gauss) {
     ProjectOptions options;
     options.ctf = ctf;
+    options.derivative = derivative;
     // The transpose of quadrature_image on the same nodes
     const QuadratureBudget budget = quadrature_budget(plan.tolerance, sizeof(T) == 4);
     ViewNodes nodes;
@@ -199,8 +201,8 @@ void AdjointGrid<T>::finish(Out* out, bool adjoint, bool fold) {
 
 #define FVR_ADJOINT_GRID(T)                                                                        \
   template struct AdjointGrid<T>;                                                                  \
-  template void AdjointGrid<T>::add_adjoint<float>(const View&, const float*, const Ctf&);         \
-  template void AdjointGrid<T>::add_adjoint<double>(const View&, const double*, const Ctf&);       \
+  template void AdjointGrid<T>::add_adjoint<float>(const View&, const float*, const Ctf&, int);    \
+  template void AdjointGrid<T>::add_adjoint<double>(const View&, const double*, const Ctf&, int);  \
   template void AdjointGrid<T>::image_spectrum<float>(const SliceGrid&, const View&, const float*, \
                                                       FftwArray<std::complex<T>>&);                \
   template void AdjointGrid<T>::image_spectrum<double>(                                            \

@@ -38,10 +38,10 @@ struct AdjointGrid {
   void spread_all(const std::vector<SliceSample>& samples,
                   const std::vector<std::complex<T>>& values, SpectrumGrid<T>* second = nullptr,
                   const std::vector<T>* density = nullptr);
-  // Adds the adjoint of one view's projection of `pixels` (through its CTF where enabled: the
-  // Gauss rule only).
+  // Adds the adjoint of one view's projection of `pixels` (through its CTF where enabled, of its
+  // derivative along x or y for derivative 1 or 2: the Gauss rule only).
   template <typename S>
-  void add_adjoint(const View& view, const S* pixels, const Ctf& ctf = {});
+  void add_adjoint(const View& view, const S* pixels, const Ctf& ctf = {}, int derivative = 0);
   // Folds the ghosts, undoes the centring phase, inverse transforms, crops, premultiplies and
   // scales by output_scale into out (voxel_count values). `adjoint`: the transpose of the
   // forward transform (columns 0 < m_x < M_x/2 halved); otherwise the unnormalised inverse DFT

@@ -19,10 +19,11 @@ struct Projector::Impl {
   SpectrumOptions options;
   std::vector<std::size_t> offsets;  // views.size() + 1
   std::vector<Ctf> ctfs;             // none, or one per view
+  int derivative = 0;                // ProjectOptions::derivative
 };
 
 Projector::Projector(const VolumeGeometry& grid, std::vector<View> views,
-                     const SpectrumOptions& options, std::vector<Ctf> ctfs) {
+                     const SpectrumOptions& options, std::vector<Ctf> ctfs, int derivative) {
   detail::check_grid(grid);
   if (options.transform != Transform::fourier)
     throw UsageError("the projector works on the Fourier spectrum only");
@@ -43,8 +44,12 @@ Projector::Projector(const VolumeGeometry& grid, std::vector<View> views,
     if (plan.settings.quadrature != Quadrature::gauss)
       throw UsageError("the CTF acts on the Gauss rule's nodes; not with --quadrature lattice");
   }
-  impl_ = std::make_unique<Impl>(
-      Impl{std::move(plan), std::move(views), std::move(opt), std::move(offsets), std::move(ctfs)});
+  if (derivative < 0 || derivative > 2)
+    throw UsageError("derivative must be 0 (none), 1 (along x) or 2 (along y)");
+  if (derivative != 0 && plan.settings.quadrature != Quadrature::gauss)
+    throw UsageError("an image's derivative is the Gauss rule's; not with --quadrature lattice");
+  impl_ = std::make_unique<Impl>(Impl{std::move(plan), std::move(views), std::move(opt),
+                                      std::move(offsets), std::move(ctfs), derivative});
 }
 
 Projector::~Projector() = default;
@@ -90,6 +95,7 @@ void forward_in(const Projector::Impl& p, const S* volume, S* stack) {
     if (plan.settings.quadrature == Quadrature::gauss) {
       ProjectOptions options;
       if (!p.ctfs.empty()) options.ctf = p.ctfs[i];
+      options.derivative = p.derivative;
       detail::quadrature_image(plan, *grid, p.views[i], options, stack + p.offsets[i]);
     } else
       detail::project_linear<T, S>(plan, *grid, p.views[i], stack + p.offsets[i]);
@@ -100,7 +106,8 @@ template <typename T, typename S>
 void adjoint_in(const Projector::Impl& p, const S* stack, S* volume) {
   detail::AdjointGrid<T> grid(p.plan);
   for (std::size_t i = 0; i < p.views.size(); ++i)
-    grid.add_adjoint(p.views[i], stack + p.offsets[i], p.ctfs.empty() ? Ctf{} : p.ctfs[i]);
+    grid.add_adjoint(p.views[i], stack + p.offsets[i], p.ctfs.empty() ? Ctf{} : p.ctfs[i],
+                     p.derivative);
   grid.finish(volume, true);
 }
 

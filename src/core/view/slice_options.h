@@ -37,6 +37,10 @@ inline void check_request(const View& view, const ProjectOptions& opt) {
   if (opt.lighting.active() && opt.energy_threshold > 0)
     throw UsageError("depth cueing and shading do not combine with energy thresholding");
   if (opt.ctf.enabled) opt.ctf.check();
+  if (opt.derivative < 0 || opt.derivative > 2)
+    throw UsageError("derivative must be 0 (none), 1 (along x) or 2 (along y)");
+  if (opt.derivative != 0 && (opt.lighting.active() || opt.ctf.phase_flipped))
+    throw UsageError("an image's derivative is not with depth cueing, shading or phase flipping");
 }
 
 // Bytes of a view's tables besides the slice itself: phases, tapers, statistics, the image.

@@ -35,6 +35,8 @@ SliceGrid view_slice(const VolumeGeometry& geom, const std::array<long, 3>& cent
   check_request(view, options);
   if (options.ctf.enabled)
     throw UsageError("the CTF acts on the Gauss rule's nodes; not with --quadrature lattice");
+  if (options.derivative != 0)
+    throw UsageError("an image's derivative is the Gauss rule's; not with --quadrature lattice");
   const std::size_t limit = options.memory_limit ? options.memory_limit : memory_limit;
   const std::array<int, 2> L = slice_period(slice_period_needed(geom, view, period_factor));
   require_slice_memory(slice_bytes(L) + slice_table_bytes(L, view), limit,

@@ -176,6 +176,11 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
     }
     apply_node_phases(rule.k1.data() + j0, rule.k2.data() + j0, r1, r2,
                       static_cast<std::size_t>(j1 - j0), nodes.factor.data() + j0);
+    // The derivative along e1 or e2 of sum_j factor_j exp(2 pi i (k1 t1 + k2 t2))
+    if (options.derivative != 0)
+      for (std::int64_t j = j0; j < j1; ++j)
+        nodes.factor[j] *= std::complex<double>(
+            0, 2 * std::numbers::pi * (options.derivative == 1 ? rule.k1[j] : rule.k2[j]));
   });
 }
 
