@@ -550,10 +550,8 @@ Volume reconstruct(const VolumeGeometry& grid, const std::vector<View>& views,
                      std::to_string(grid.size[0]) + "x" + std::to_string(grid.size[1]) + "x" +
                      std::to_string(grid.size[2]) + " grid");
   Volume out(grid.size, grid.spacing, grid.origin, grid.direction);
-  const bool with_ctf =
-      std::any_of(opt.ctfs.begin(), opt.ctfs.end(), [](const Ctf& c) { return c.enabled; });
   const auto fourier_into = [&](float* volume) {
-    if (with_ctf) {
+    if (any_ctf) {
       if (fourier.single())
         ctf_fourier<float>(fourier, views, images, opt.ctfs, opt.wiener_snr, pairs, rep, volume);
       else
