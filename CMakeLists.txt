@@ -50,6 +50,7 @@ add_library(fvr_core SHARED
   src/core/view/filter.cpp
   src/core/view/hartley.cpp
   src/core/view/slice.cpp
+  src/core/view/pose.cpp
   src/core/view/spectrum.cpp
   src/core/view/view.cpp
   src/core/view/view_sets.cpp
@@ -76,7 +77,7 @@ set_target_properties(fvr_core PROPERTIES EXPORT_NAME core VERSION ${PROJECT_VER
                                           SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 add_library(fvr::core ALIAS fvr_core)
 # The resampler passes fixed-size SIMD vectors between always-inlined helpers.
-set_source_files_properties(src/core/view/slice.cpp src/core/view/hartley.cpp src/core/tomography/spread.cpp src/core/view/quadrature/quadrature_view.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/core/view/slice.cpp src/core/view/hartley.cpp src/core/view/pose.cpp src/core/tomography/spread.cpp src/core/view/quadrature/quadrature_view.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 target_link_libraries(fvr_core PUBLIC Threads::Threads PRIVATE PkgConfig::FFTW3 fftw3_threads fftw3f_threads)
 # The nodes' phases by glibc's vector cosine and sine (libmvec), which its headers declare
 # under -ffast-math; that file holds that loop alone. Scalar where there is no libmvec.
@@ -235,7 +236,7 @@ elseif(FVR_BUILD_PYTHON)
   else()
     set(FVR_PYTHON_READY ON)
     pybind11_add_module(fvr_python NO_EXTRAS python/module.cpp python/views.cpp python/view_sets.cpp python/spectrum.cpp
-                        python/tomography.cpp python/io.cpp python/ctf.cpp)
+                        python/tomography.cpp python/io.cpp python/ctf.cpp python/pose.cpp)
     target_link_libraries(fvr_python PRIVATE fvr_io fvr_core)
     set(FVR_PYTHON_BUILD_DIR "${CMAKE_BINARY_DIR}/python")
     set_target_properties(fvr_python PROPERTIES OUTPUT_NAME _fvr

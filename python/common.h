@@ -96,6 +96,7 @@ void add_spectrum(py::module_& m);
 void add_tomography(py::module_& m);
 void add_io(py::module_& m);
 void add_ctf(py::module_& m);
+void add_pose(py::module_& m);
 
 // The ctfs= keyword: None (no CTFs), or a list of fvr.Ctf, one per view (ctf.cpp).
 std::vector<Ctf> ctfs_from(const py::object& ctfs, std::size_t views);

@@ -200,4 +200,5 @@ PYBIND11_MODULE(_fvr, m) {
   fvr::python::add_tomography(m);
   fvr::python::add_io(m);
   fvr::python::add_ctf(m);
+  fvr::python::add_pose(m);
 }

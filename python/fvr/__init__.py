@@ -8,6 +8,7 @@ ValueError, other failures RuntimeError. See docs/python.md.
 
 from ._fvr import (  # noqa: F401
     Ctf,
+    PoseProjection,
     Projector,
     Spectrum,
     View,
@@ -27,6 +28,7 @@ from ._fvr import (  # noqa: F401
 
 __all__ = [
     "Ctf",
+    "PoseProjection",
     "Projector",
     "Spectrum",
     "View",

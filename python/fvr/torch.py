@@ -6,20 +6,21 @@ volume is the exact adjoint A^T on the same nodes and settings (fvr.Projector). 
 is A^T with A as its backward. SpectrumModule keeps the spectrum of a constant volume and
 projects views from it. Imported only where torch is installed (Debian's python3-torch).
 
-project(volume, views, shifts=...) moves each view's image by an in-plane shift, a (V, 2) tensor
-in world units, and differentiates with respect to it too: the images' exact derivatives along
-their axes come from the same Gauss rule, each node times 2 pi i k (fvr.Projector's
-derivative=), with no finite differences.
+project(volume, views, rotations=..., shifts=...) turns each view about its centre and moves its
+image's content in its plane, and differentiates with respect to both: from the spectrum's
+gradient at the Gauss rule's nodes, gathered in the same pass as the values, and for rotations
+the motion of the slice's edges on the volume's Nyquist faces (fvr.PoseProjection); nothing is
+differenced.
 
-Not differentiable yet: the views' rotations, and the depth-cue and shading parameters; no GPU
-path (a CUDA tensor raises ValueError).
+Not differentiable: the depth-cue and shading parameters; no GPU path (a CUDA tensor raises
+ValueError).
 """
 
 import torch
 
 from . import _fvr
 
-__all__ = ["project", "backproject", "Projection", "SpectrumModule"]
+__all__ = ["project", "backproject", "rotation_matrices", "Projection", "SpectrumModule"]
 
 import numpy as np
 
@@ -78,45 +79,123 @@ class _Backproject(torch.autograd.Function):
         return ctx.projection.forward(grad).to(grad.dtype), None
 
 
-def _shifted(views, shifts):
-    """The views with their images' content moved by shifts (V, 2) in world units: along each
-    image's x axis (right) and its y axis (rows, downwards, -up). Moving the content by s moves
-    the view's centre by -s."""
+def _views(views):
     out = []
-    for v, (sx, sy) in zip(views, shifts):
+    for v in views:
+        out.append(v if isinstance(v, _fvr.View) else _fvr.View(**v))
+    return out
+
+
+def _orthonormal(matrices):
+    """The rotations nearest to (V, 3, 3) matrices (their polar factors): a step of an optimiser
+    leaves a matrix slightly off the rotations, and the derivative is the rotations'."""
+    u, _, vt = np.linalg.svd(matrices)
+    q = u @ vt
+    if np.any(np.linalg.det(q) < 0):
+        raise ValueError("rotations: matrices with a negative determinant are reflections")
+    return q
+
+
+def _posed(views, rotations, shifts):
+    """Each view turned by its rotation about its centre (its axes R right, R up, R view_dir)
+    and its image's content moved by its shift: along the image's x axis and down its rows, in
+    world units (moving the content by s moves the view's centre by -s)."""
+    out = []
+    for v, q, (sx, sy) in zip(views, rotations, shifts):
         c, right, up = (np.array(t) for t in (v.center, v.right, v.up))
-        out.append({"view_dir": v.view_dir, "up": v.up, "size": v.size,
-                    "pixel_spacing": v.pixel_spacing,
+        right, up = q @ right, q @ up
+        out.append({"view_dir": tuple(q @ np.array(v.view_dir)), "up": tuple(up),
+                    "size": v.size, "pixel_spacing": v.pixel_spacing,
                     "center": tuple(c - sx * right + sy * up)})
     return out
 
 
-class _ProjectShifted(torch.autograd.Function):
+_GRID = ("like", "grid", "spacing", "origin", "direction")
+
+
+def _spectrum(volume, keywords):
+    """The spectrum of a volume tensor with a Projector's keywords (its grid and settings)."""
+    geometry = {}
+    like = keywords.get("like")
+    if like is not None:
+        g = like.geometry if isinstance(like, _fvr.Spectrum) else like
+        geometry = {k: g[k] for k in ("spacing", "origin", "direction") if k in g}
+    for k in ("spacing", "origin", "direction"):
+        if keywords.get(k) is not None:
+            geometry[k] = keywords[k]
+    settings = {k: v for k, v in keywords.items() if k not in _GRID and k != "ctfs"}
+    # (fvr.Projector's default tolerance, not fvr.Spectrum's: the backward's A^T is its)
+    settings.setdefault("tolerance", 0.0)
+    return _fvr.Spectrum(_numpy(volume), **geometry, **settings)
+
+
+class _ProjectPose(torch.autograd.Function):
     @staticmethod
-    def forward(ctx, volume, shifts, views, keywords):
-        moved = _shifted(_fvr.Projector(views, **keywords).views, _numpy(shifts).astype(float))
-        ctx.moved, ctx.keywords = moved, keywords
-        ctx.save_for_backward(volume)
-        return torch.from_numpy(_fvr.Projector(moved, **keywords).forward(_numpy(volume))).to(
-            volume.dtype)
+    def forward(ctx, volume, rotations, shifts, views, keywords, spectrum):
+        q = _orthonormal(_numpy(rotations).astype(float))
+        moved = _posed(views, q, _numpy(shifts).astype(float))
+        if spectrum is None:
+            spectrum = _spectrum(volume, keywords)
+        pose = _fvr.PoseProjection(spectrum, moved, pivots=[v.center for v in views],
+                                   ctfs=keywords.get("ctfs"))
+        ctx.pose, ctx.q, ctx.moved, ctx.keywords = pose, q, moved, keywords
+        return torch.from_numpy(pose.stack).to(volume.dtype)
 
     @staticmethod
     def backward(ctx, grad):
-        (volume,) = ctx.saved_tensors
         g = _numpy(grad)
-        dvolume = dshifts = None
+        dvolume = drotations = dshifts = None
         if ctx.needs_input_grad[0]:
             dvolume = torch.from_numpy(
                 _fvr.Projector(ctx.moved, **ctx.keywords).adjoint(g)).to(grad.dtype)
-        if ctx.needs_input_grad[1]:
-            # I_s(p) = I(p - s): d I_s / d s = -(the image's derivative along that axis)
-            x = _numpy(volume)
-            columns = []
-            for axis in (1, 2):
-                d = _fvr.Projector(ctx.moved, **ctx.keywords, derivative=axis).forward(x)
-                columns.append(-(d * g).sum(axis=(1, 2)))
-            dshifts = torch.from_numpy(np.stack(columns, axis=1)).to(grad.dtype)
-        return dvolume, dshifts, None, None
+        if ctx.needs_input_grad[1] or ctx.needs_input_grad[2]:
+            pose = ctx.pose.gradient(g)
+            # d loss = omega . Omega for R -> exp([omega]x) R: the matrix gradient 1/2 [Omega]x R
+            w = pose[:, :3]
+            skew = np.zeros((len(w), 3, 3))
+            skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+            skew -= skew.transpose(0, 2, 1)
+            drotations = torch.from_numpy(0.5 * skew @ ctx.q).to(grad.dtype)
+            dshifts = torch.from_numpy(np.ascontiguousarray(pose[:, 3:])).to(grad.dtype)
+        return dvolume, drotations, dshifts, None, None, None
+
+
+def rotation_matrices(rotations):
+    """(V, 3, 3) rotation matrices from a (V, 3) axis-angle tensor (the axis times the angle in
+    radians, exp of its cross-product matrix), differentiable; (V, 3, 3) matrices unchanged."""
+    if rotations.dim() == 3:
+        return rotations
+    w = rotations
+    zero = torch.zeros_like(w[:, 0])
+    k = torch.stack([torch.stack([zero, -w[:, 2], w[:, 1]], -1),
+                     torch.stack([w[:, 2], zero, -w[:, 0]], -1),
+                     torch.stack([-w[:, 1], w[:, 0], zero], -1)], -2)
+    return torch.matrix_exp(k)
+
+
+def _project_posed(volume, views, rotations, shifts, keywords, spectrum=None):
+    if isinstance(views, Projection):
+        raise ValueError("rotations and shifts move the views: give them as a list, not a "
+                         "Projection")
+    views = _views(views)
+    n = len(views)
+    like = rotations if rotations is not None else (shifts if shifts is not None else volume)
+    if rotations is None:
+        rotations = torch.eye(3, dtype=like.dtype).expand(n, 3, 3)
+    else:
+        _check(rotations, "rotations", rotations.dim() if rotations.dim() in (2, 3) else 2)
+        if tuple(rotations.shape) not in ((n, 3), (n, 3, 3)):
+            raise ValueError(f"rotations: shape ({n}, 3) (axis-angle) or ({n}, 3, 3) "
+                             f"(matrices) for {n} views, not {tuple(rotations.shape)}")
+        rotations = rotation_matrices(rotations)
+    if shifts is None:
+        shifts = torch.zeros(n, 2, dtype=like.dtype)
+    else:
+        _check(shifts, "shifts", 2)
+        if tuple(shifts.shape) != (n, 2):
+            raise ValueError(f"shifts: shape ({n}, 2) for {n} views, not "
+                             f"{tuple(shifts.shape)}")
+    return _ProjectPose.apply(volume, rotations, shifts, views, keywords, spectrum)
 
 
 def _projection(views, keywords):
@@ -127,22 +206,20 @@ def _projection(views, keywords):
     return Projection(views, **keywords)
 
 
-def project(volume, views, shifts=None, **keywords):
+def project(volume, views, rotations=None, shifts=None, **keywords):
     """A x: the (V, H, W) projections of a (Z, Y, X) volume tensor, differentiable with respect
     to the volume (the backward is A^T, exact on the same nodes). views: a list of fvr.View (or
-    a Projection, reused across calls); keywords as for fvr.Projector. shifts: None, or a (V, 2)
-    tensor moving each image's content along its x axis and its y axis (rows, downwards), in
-    world units, differentiable too (views then a list, not a Projection)."""
+    a Projection, reused across calls); keywords as for fvr.Projector.
+
+    rotations: None, a (V, 3) axis-angle tensor (radians) or (V, 3, 3) rotation matrices, each
+    turning its view's axes about the view's centre (the volume seen turned by R^T about that
+    point). shifts: None, or a (V, 2) tensor moving each image's content along its x axis and
+    down its rows, in world units. Both differentiable, from the spectrum's gradient at the
+    Gauss rule's nodes gathered with the values (fvr.PoseProjection); views then a list."""
     _check(volume, "volume", 3)
-    if shifts is None:
+    if rotations is None and shifts is None:
         return _Project.apply(volume, _projection(views, keywords))
-    _check(shifts, "shifts", 2)
-    if isinstance(views, Projection):
-        raise ValueError("shifts move the views: give them as a list, not a Projection")
-    if shifts.shape[0] != len(views) or shifts.shape[1] != 2:
-        raise ValueError(f"shifts: shape ({len(views)}, 2) for {len(views)} views, not "
-                         f"{tuple(shifts.shape)}")
-    return _ProjectShifted.apply(volume, shifts, views, keywords)
+    return _project_posed(volume, views, rotations, shifts, keywords)
 
 
 def backproject(images, views, **keywords):
@@ -180,11 +257,17 @@ class SpectrumModule(torch.nn.Module):
         if not volume.requires_grad:
             self._spectrum = _fvr.Spectrum(_numpy(volume), **self.keywords)
 
-    def forward(self, views):
-        if self._spectrum is not None:
-            stack = self._spectrum.project_many(views)
-            return torch.from_numpy(stack).to(self._volume.dtype)
+    def forward(self, views, rotations=None, shifts=None):
+        """The (V, H, W) projections of the views, turned and shifted as project()'s
+        rotations= and shifts= (differentiable; the constant volume's spectrum reused)."""
         grid = {k: v for k, v in self.keywords.items() if k in ("spacing", "origin", "direction")}
         z, y, x = self._volume.shape
         settings = {k: v for k, v in self.keywords.items() if k not in grid}
-        return project(self._volume, views, grid=(x, y, z), **grid, **settings)
+        keywords = dict(grid=(x, y, z), **grid, **settings)
+        if rotations is not None or shifts is not None:
+            return _project_posed(self._volume, views, rotations, shifts, keywords,
+                                  self._spectrum)
+        if self._spectrum is not None:
+            stack = self._spectrum.project_many(views)
+            return torch.from_numpy(stack).to(self._volume.dtype)
+        return project(self._volume, views, **keywords)

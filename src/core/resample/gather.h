@@ -123,6 +123,48 @@ template <int W, typename T, bool Deriv, int WP = padded_width(W)>
   return sum_pairs(acc * wxx);
 }
 
+// The kernel-weighted sum around index frequency kappa (kappa_x >= 0, not on a slab) and its
+// three partial derivatives with respect to the grid coordinates u_a = kappa_a M_a (`grad`):
+// the w x w rows loaded once and weighted by the tap weights and by their derivatives (a
+// view's pose gradient). Any width W (0: the tables').
+template <int W, typename T, int WP = padded_width(W)>
+[[gnu::always_inline]] inline std::complex<T> gather_gradient(const SpectrumGrid<T>& G,
+                                                              const TapTables<T>& taps, Vec3 kappa,
+                                                              std::complex<T>* grad) {
+  using Acc = simd<T, 2 * WP>;
+  using Row = simd<T, WP>;
+  const int w = taps_width<W>(taps), degree = taps.degree, ddegree = taps.ddegree;
+  long mx, my, mz;
+  const double ux = kappa.x * G.padded[0], uy = kappa.y * G.padded[1], uz = kappa.z * G.padded[2];
+  const Acc wxx = tap_weights<2 * WP>(taps.x.data(), degree, ux, w, mx);
+  const Acc exx = tap_weights<2 * WP>(taps.dx.data(), ddegree, ux, w, mx);
+  const Row wy = tap_weights<WP>(taps.yz.data(), degree, uy, w, my);
+  const Row ey = tap_weights<WP>(taps.dyz.data(), ddegree, uy, w, my);
+  const Row wz = tap_weights<WP>(taps.yz.data(), degree, uz, w, mz);
+  const Row ez = tap_weights<WP>(taps.dyz.data(), ddegree, uz, w, mz);
+  const long My = G.padded[1], Mz = G.padded[2], row = G.row, plane = My * row;
+  long iy[WP], iz[WP];
+  wrapped(w, my, My, iy);
+  wrapped(w, mz, Mz, iz);
+  const std::complex<T>* base = G.data.data() + G.ghost + mx;
+  Acc acc = {}, accy = {}, accz = {};
+  for (int tz = 0; tz < w; ++tz) {
+    Acc inner = {}, dinner = {};
+    for (int ty = 0; ty < w; ++ty) {
+      const Acc r = load<Acc>(base + iz[tz] * plane + iy[ty] * row);
+      inner += wy[ty] * r;
+      dinner += ey[ty] * r;
+    }
+    acc += wz[tz] * inner;
+    accy += wz[tz] * dinner;
+    accz += ez[tz] * inner;
+  }
+  grad[0] = sum_pairs(acc * exx);
+  grad[1] = sum_pairs(accy * wxx);
+  grad[2] = sum_pairs(accz * wxx);
+  return sum_pairs(acc * wxx);
+}
+
 // A sample's gather worked out ahead of its loads (prepare_run, then gather_prepared): the x
 // weights (each twice, for re and im), the three axes' packed weights (packed_tap_weights) and
 // the first row's offset in the grid's data.

@@ -18,6 +18,7 @@
 #include "view/period.h"
 #include "view/quadrature/quadrature_view.h"
 #include "view/slice_probe.h"
+#include "view/spectrum_access.h"
 #include "view/view_slice.h"
 
 namespace fvr {
@@ -413,6 +414,19 @@ namespace detail {
 struct SpectrumAccess {
   static const Spectrum::Impl& impl(const Spectrum& s) { return *s.impl_; }
 };
+
+const TransformPlan& spectrum_plan(const Spectrum& spectrum) {
+  return SpectrumAccess::impl(spectrum).plan;
+}
+
+template <typename T>
+const SpectrumGrid<T>* fourier_grid(const Spectrum& spectrum) {
+  const auto* grid =
+      std::get_if<std::unique_ptr<SpectrumGrid<T>>>(&SpectrumAccess::impl(spectrum).grid);
+  return grid ? grid->get() : nullptr;
+}
+template const SpectrumGrid<float>* fourier_grid(const Spectrum&);
+template const SpectrumGrid<double>* fourier_grid(const Spectrum&);
 
 SliceSamples slice_samples(const Spectrum& spectrum, const View& view,
                            const ProjectOptions& options) {

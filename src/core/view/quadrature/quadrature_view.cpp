@@ -107,7 +107,7 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
   check_request(view, options);
   const double ps = view.pixel_spacing;
   const bool level = options.level > 0;
-  const double band = level ? 1.0 / (2 * ps * std::ldexp(1.0, options.level)) : 0.5 / ps;
+  const double band = view_band(view, options);
   SliceRegion region = slice_region(geom, view, band);
   // What the options' weights add to the integrand's bandwidths: the taper's cosine,
   // cos(pi (k / band - 0.6) / 0.4), and the filter's Gaussians, whose spatial kernels reach
@@ -122,6 +122,7 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
   if (options.ctf.enabled) extra += options.ctf.reach(std::sqrt(2.0) * band);
   region.band1 += extra;
   region.band2 += extra;
+  nodes.region = region;
   // A level's taper bends at 0.6 of the band: pieces on which the integrand is smooth
   std::vector<SliceRegion> pieces{region};
   if (level) {
@@ -152,36 +153,52 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
   for (const SliceRegion& r : pieces) append_slice_rule(r, budget.rule, rule);
   const std::size_t n = rule.size();
 
-  const Vec3 e1 = view.right, e2 = -view.up;
-  const Vec3 r = view.pixel_center(view.width / 2, view.height / 2) - centre_world(geom, centre);
-  const double volume = voxel_volume(geom), r1 = dot(e1, r), r2 = dot(e2, r);
-  const Vec3 u = index_frequency(geom, e1), v = index_frequency(geom, e2);
+  const Vec3 u = index_frequency(geom, view.right), v = index_frequency(geom, -view.up);
   nodes.kappa.resize(n);
   nodes.t1.resize(n);
   nodes.t2.resize(n);
   nodes.factor.resize(n);
-  const std::optional<Ctf::Terms> ctf =
-      options.ctf.enabled ? std::optional(options.ctf.terms()) : std::nullopt;
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
     for (std::int64_t j = j0; j < j1; ++j) {
       const double k1 = rule.k1[j], k2 = rule.k2[j];
       nodes.kappa[j] = k1 * u + k2 * v;
       nodes.t1[j] = k1 * ps;
       nodes.t2[j] = k2 * ps;
-      double w = rule.weight[j] * volume;
-      if (level) w *= level_taper(k1 / band) * level_taper(k2 / band);
-      if (f.active()) w *= f.response(std::hypot(k1, k2));
-      if (ctf) w *= ctf->value(k1, k2);
-      nodes.factor[j] = w;
     }
-    apply_node_phases(rule.k1.data() + j0, rule.k2.data() + j0, r1, r2,
-                      static_cast<std::size_t>(j1 - j0), nodes.factor.data() + j0);
-    // The derivative along e1 or e2 of sum_j factor_j exp(2 pi i (k1 t1 + k2 t2))
-    if (options.derivative != 0)
-      for (std::int64_t j = j0; j < j1; ++j)
-        nodes.factor[j] *= std::complex<double>(
-            0, 2 * std::numbers::pi * (options.derivative == 1 ? rule.k1[j] : rule.k2[j]));
+    node_factors(geom, centre, view, options, rule.k1.data() + j0, rule.k2.data() + j0,
+                 rule.weight.data() + j0, static_cast<std::size_t>(j1 - j0),
+                 nodes.factor.data() + j0);
   });
+}
+
+double view_band(const View& view, const ProjectOptions& options) {
+  const double ps = view.pixel_spacing;
+  return options.level > 0 ? 1.0 / (2 * ps * std::ldexp(1.0, options.level)) : 0.5 / ps;
+}
+
+void node_factors(const VolumeGeometry& geom, const std::array<long, 3>& centre, const View& view,
+                  const ProjectOptions& options, const double* k1, const double* k2,
+                  const double* weight, std::size_t n, std::complex<double>* factor) {
+  const bool level = options.level > 0;
+  const double band = view_band(view, options);
+  const Vec3 r = view.pixel_center(view.width / 2, view.height / 2) - centre_world(geom, centre);
+  const double volume = voxel_volume(geom), r1 = dot(view.right, r), r2 = -dot(view.up, r);
+  const FrequencyFilter& f = options.filter;
+  const std::optional<Ctf::Terms> ctf =
+      options.ctf.enabled ? std::optional(options.ctf.terms()) : std::nullopt;
+  for (std::size_t j = 0; j < n; ++j) {
+    double w = weight[j] * volume;
+    if (level) w *= level_taper(k1[j] / band) * level_taper(k2[j] / band);
+    if (f.active()) w *= f.response(std::hypot(k1[j], k2[j]));
+    if (ctf) w *= ctf->value(k1[j], k2[j]);
+    factor[j] = w;
+  }
+  apply_node_phases(k1, k2, r1, r2, n, factor);
+  // The derivative along e1 or e2 of sum_j factor_j exp(2 pi i (k1 t1 + k2 t2))
+  if (options.derivative != 0)
+    for (std::size_t j = 0; j < n; ++j)
+      factor[j] *=
+          std::complex<double>(0, 2 * std::numbers::pi * (options.derivative == 1 ? k1[j] : k2[j]));
 }
 
 namespace {
@@ -316,12 +333,18 @@ void quadrature_image(const TransformPlan& plan, const Grid<T>& G, const View& v
 }
 
 template <typename T, typename P>
+void image_adjoint(const View& view, const QuadratureBudget& budget, const P* pixels,
+                   const double* t1, const double* t2, std::size_t n, int threads,
+                   std::complex<T>* d) {
+  image_transform<T>(view.width, view.height, budget.image)->adjoint(pixels, t1, t2, n, d, threads);
+}
+
+template <typename T, typename P>
 void quadrature_adjoint(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
                         const P* pixels, int threads, std::vector<std::complex<T>>& values) {
   const std::size_t n = nodes.size();
   std::vector<std::complex<T>> d(n);
-  image_transform<T>(view.width, view.height, budget.image)
-      ->adjoint(pixels, nodes.t1.data(), nodes.t2.data(), n, d.data(), threads);
+  image_adjoint(view, budget, pixels, nodes.t1.data(), nodes.t2.data(), n, threads, d.data());
   values.resize(n);
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
     for (std::int64_t j = j0; j < j1; ++j) {
@@ -344,13 +367,15 @@ Image project_by_quadrature(const TransformPlan& plan, const Grid<T>& G, const V
   return img;
 }
 
-#define FVR_QUADRATURE(T, P)                                                                \
-  template void quadrature_image(const TransformPlan&, const SpectrumGrid<T>&, const View&, \
-                                 const ProjectOptions&, P*, ProjectStats*);                 \
-  template void quadrature_adjoint(const ViewNodes&, const View&, const QuadratureBudget&,  \
-                                   const P*, int, std::vector<std::complex<T>>&);           \
-  template void image_from_values(const ViewNodes&, const View&, const QuadratureBudget&,   \
-                                  const std::complex<T>*, int, P*);
+#define FVR_QUADRATURE(T, P)                                                                 \
+  template void quadrature_image(const TransformPlan&, const SpectrumGrid<T>&, const View&,  \
+                                 const ProjectOptions&, P*, ProjectStats*);                  \
+  template void quadrature_adjoint(const ViewNodes&, const View&, const QuadratureBudget&,   \
+                                   const P*, int, std::vector<std::complex<T>>&);            \
+  template void image_from_values(const ViewNodes&, const View&, const QuadratureBudget&,    \
+                                  const std::complex<T>*, int, P*);                          \
+  template void image_adjoint(const View&, const QuadratureBudget&, const P*, const double*, \
+                              const double*, std::size_t, int, std::complex<T>*);
 FVR_FOR_EACH_PRECISION_AND_DATA(FVR_QUADRATURE)
 #undef FVR_QUADRATURE
 

@@ -43,6 +43,7 @@ QuadratureBudget quadrature_budget(const TransformPlan& plan) {
 // reach of its spatial kernel. Checks the memory `bytes_per_node` more per node would take (and
 // the image transform's) against `memory_limit` before making them.
 struct ViewNodes {
+  SliceRegion region;                        // its outline and bandwidths (the options' included)
   SliceRule rule;                            // world frequency along e1, e2 (and the weights)
   std::vector<Vec3> kappa;                   // index frequency, either sign of kappa_x
   std::vector<double> t1, t2;                // cycles per pixel along e1, e2
@@ -54,6 +55,16 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
                 const ProjectOptions& options, const QuadratureBudget& budget,
                 double bytes_per_node, double transform_bytes, std::size_t memory_limit,
                 int threads, ViewNodes& nodes);
+
+// The half-width of the square of image frequencies a view keeps: its band, or a level's core.
+double view_band(const View& view, const ProjectOptions& options);
+
+// The factors of n nodes at world frequencies (k1, k2) along e1, e2 of quadrature weights
+// `weight` (view_nodes's): weight x voxel volume x the options' weights x the phase that moves
+// the origin from the centre voxel to the image's centre pixel.
+void node_factors(const VolumeGeometry& geom, const std::array<long, 3>& centre, const View& view,
+                  const ProjectOptions& options, const double* k1, const double* k2,
+                  const double* weight, std::size_t n, std::complex<double>* factor);
 
 // What energy thresholding skipped: the nodes left zero, and the most they could have held (the
 // sum of their largest possible magnitudes).
@@ -83,6 +94,14 @@ void image_from_values(const ViewNodes& nodes, const View& view, const Quadratur
 template <template <typename> class Grid, typename T, typename P>
 void quadrature_image(const TransformPlan& plan, const Grid<T>& grid, const View& view,
                       const ProjectOptions& options, P* pixels, ProjectStats* stats = nullptr);
+
+// The image transform's adjoint at n frequencies (t1, t2) in cycles per pixel (|t| <= 1/2):
+// d_j = 2 sum_m pixels(m) conj(exp(2 pi i t_j . (m - centre))), so that the image's inner
+// product with `pixels` is Re sum_j conj(d_j) c_j for the image of values c.
+template <typename T, typename P>
+void image_adjoint(const View& view, const QuadratureBudget& budget, const P* pixels,
+                   const double* t1, const double* t2, std::size_t n, int threads,
+                   std::complex<T>* d);
 
 // Its transpose: adds to `values` (one per node, to be spread at |kappa|) conj(factor) times the
 // image transform's adjoint, conjugated for mirrored nodes.
