@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <mutex>
 #include <numbers>
 #include <string>
 #include <variant>
@@ -30,31 +31,64 @@ namespace fvr {
 namespace detail {
 namespace {
 
-using Vec3c = std::array<std::complex<double>, 3>;
-
 // What one view keeps for its gradient: its points' frequencies in cycles per pixel (the rule's
 // nodes, then points on the region's edges that a rotation moves), at each point the complex
 // vector q whose real inner product with conj(d) is the point's share of the rotation
 // gradient (d the image transform's adjoint of the loss's gradient there), and the nodes'
 // values c (the shift's shares).
+template <typename T>
 struct PosePoints {
   std::vector<double> t1, t2;
-  std::vector<Vec3c> q;
-  std::vector<std::complex<double>> value;
+  std::vector<std::array<std::complex<T>, 3>> q;
+  std::vector<std::complex<T>> value;
 };
 
 constexpr double kTwoPi = 2 * std::numbers::pi;
+
+// The points of projections released, for the next ones to reuse: an optimiser makes one
+// projection per step, and fresh pages for each cost more than its gather. A few views' worth
+// are kept, none over 64 MiB.
+template <typename T>
+class PointsPool {
+ public:
+  PosePoints<T> take() {
+    std::lock_guard lock(mutex_);
+    if (kept_.empty()) return {};
+    PosePoints<T> p = std::move(kept_.back());
+    kept_.pop_back();
+    return p;
+  }
+  void give(PosePoints<T>&& p) {
+    const std::size_t bytes = p.t1.capacity() * 2 * sizeof(double) +
+                              p.q.capacity() * sizeof(p.q[0]) +
+                              p.value.capacity() * sizeof(p.value[0]);
+    std::lock_guard lock(mutex_);
+    if (kept_.size() < 8 && bytes <= (64u << 20)) kept_.push_back(std::move(p));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<PosePoints<T>> kept_;
+};
+
+template <typename T>
+PointsPool<T>& points_pool() {
+  static auto* pool = new PointsPool<T>;
+  return *pool;
+}
 
 template <typename T>
 using GradientFn = void (*)(const SpectrumGrid<T>&, const TapTables<T>&, const Vec3*, std::size_t,
                             std::size_t, std::complex<T>*, std::array<std::complex<T>, 3>*);
 
 // The spectrum and its gradient in grid units at nodes [j0, j1) of either sign of kappa_x (the
-// mirrored half's value is the conjugate, its gradient the negated conjugate).
+// mirrored half's value is the conjugate, its gradient the negated conjugate): value[j] and
+// grad[j - j0].
 template <int W, typename T>
-void gather_gradients(const SpectrumGrid<T>& G, const TapTables<T>& taps, const Vec3* kappa,
-                      std::size_t j0, std::size_t j1, std::complex<T>* value,
-                      std::array<std::complex<T>, 3>* grad) {
+FVR_TARGET_CLONES void gather_gradients(const SpectrumGrid<T>& G, const TapTables<T>& taps,
+                                        const Vec3* kappa, std::size_t j0, std::size_t j1,
+                                        std::complex<T>* value,
+                                        std::array<std::complex<T>, 3>* grad) {
   constexpr std::size_t kAhead = 8;
   for (std::size_t j = j0; j < j1; ++j) {
     if (j + kAhead < j1) prefetch_taps(G, taps_width<W>(taps), kappa[j + kAhead]);
@@ -66,13 +100,15 @@ void gather_gradients(const SpectrumGrid<T>& G, const TapTables<T>& taps, const 
       for (auto& c : g) c = -std::conj(c);
     }
     value[j] = v;
-    grad[j] = {g[0], g[1], g[2]};
+    grad[j - j0] = {g[0], g[1], g[2]};
   }
 }
 
 // a x b for a real a and a complex b.
-Vec3c cross(Vec3 a, const Vec3c& b) {
-  return {a.y * b[2] - a.z * b[1], a.z * b[0] - a.x * b[2], a.x * b[1] - a.y * b[0]};
+template <typename T>
+std::array<std::complex<T>, 3> cross(Vec3 a, const std::array<std::complex<double>, 3>& b) {
+  return {std::complex<T>(a.y * b[2] - a.z * b[1]), std::complex<T>(a.z * b[0] - a.x * b[2]),
+          std::complex<T>(a.x * b[1] - a.y * b[0])};
 }
 
 // The points on the region's edges that lie on a Nyquist face of the volume: as the view
@@ -82,35 +118,34 @@ Vec3c cross(Vec3 a, const Vec3c& b) {
 // frequency's row (kappa_a = b_a . eta): each point's q is -sigma h (eta x b_a) / |grad_k
 // kappa_a| ds, h the integrand's density. An edge that is the image band's edge too moves
 // only one way (the band stays); it takes half, the mean of the two one-sided derivatives.
-template <typename T>
-void edge_points(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& view,
-                 const ProjectOptions& options, const ViewNodes& nodes, double eps,
-                 PosePoints& out) {
-  const VolumeGeometry& geom = plan.geometry;
-  const SliceRegion& region = nodes.region;
-  const Vec3 e1 = view.right, e2 = -view.up;
-  const Vec3 u = index_frequency(geom, e1), v = index_frequency(geom, e2);
-  const double h = view_band(view, options), ps = view.pixel_spacing;
+struct EdgePoints {
   std::vector<double> k1, k2, ds;
-  std::vector<Vec3> edge;  // -sigma b_a / |grad_k kappa_a|, per point
+  std::vector<Vec3> edge;  // -sigma b_a / |grad_k kappa_a| (halved on the band's edges)
+  std::size_t size() const { return k1.size(); }
+};
+
+EdgePoints edge_points(const VolumeGeometry& geom, const View& view, const ProjectOptions& options,
+                       const SliceRegion& region, double eps) {
+  const Vec3 u = index_frequency(geom, view.right), v = index_frequency(geom, -view.up);
+  const double h = view_band(view, options), tol = 1e-9;
+  EdgePoints e;
   const std::size_t nv = region.vertices.size();
   for (std::size_t i = 0; i < nv; ++i) {
     const Point2 p = region.vertices[i], q = region.vertices[(i + 1) % nv];
     const double length = std::hypot(q.k1 - p.k1, q.k2 - p.k2);
     if (!(length > 1e-12 * h)) continue;
-    const double tol = 1e-9;
-    const bool band_edge =
-        (std::abs(p.k1 - q.k1) < tol * h && std::abs(std::abs(p.k1) - h) < tol * h) ||
-        (std::abs(p.k2 - q.k2) < tol * h && std::abs(std::abs(p.k2) - h) < tol * h);
+    const auto band_side = [&](double a, double b) {
+      return std::abs(a - b) < tol * h && std::abs(std::abs(a) - h) < tol * h;
+    };
+    const bool band_edge = band_side(p.k1, q.k1) || band_side(p.k2, q.k2);
     for (int a = 0; a < 3; ++a)
       for (const double sigma : {1.0, -1.0}) {
         const auto on = [&](Point2 r) {
           return std::abs(sigma * (u[a] * r.k1 + v[a] * r.k2) - 0.5) < tol;
         };
         if (!on(p) || !on(q)) continue;
-        const double gn = std::hypot(u[a], v[a]);
         const Vec3 b = geom.spacing[a] * geom.direction.column(a);
-        const Vec3 scaled = (-sigma * (band_edge ? 0.5 : 1.0) / gn) * b;
+        const Vec3 scaled = (-sigma * (band_edge ? 0.5 : 1.0) / std::hypot(u[a], v[a])) * b;
         // Gauss-Legendre along the edge for the integrand's frequencies along it
         const double d1 = (q.k1 - p.k1) / length, d2 = (q.k2 - p.k2) / length;
         const double freq = std::abs(d1) * region.band1 + std::abs(d2) * region.band2;
@@ -118,25 +153,40 @@ void edge_points(const TransformPlan& plan, const SpectrumGrid<T>& G, const View
             gauss_legendre(gauss_count(std::numbers::pi * freq * length, eps));
         for (std::size_t j = 0; j < rule.nodes.size(); ++j) {
           const double s = 0.5 * length * rule.nodes[j];
-          k1.push_back(0.5 * (p.k1 + q.k1) + s * d1);
-          k2.push_back(0.5 * (p.k2 + q.k2) + s * d2);
-          ds.push_back(0.5 * length * rule.weights[j]);
-          edge.push_back(scaled);
+          e.k1.push_back(0.5 * (p.k1 + q.k1) + s * d1);
+          e.k2.push_back(0.5 * (p.k2 + q.k2) + s * d2);
+          e.ds.push_back(0.5 * length * rule.weights[j]);
+          e.edge.push_back(scaled);
         }
       }
   }
-  const std::size_t m = k1.size();
+  return e;
+}
+
+// The edge points' frequencies and q into `out` from index `first` on.
+template <typename T>
+void fill_edge_points(const TransformPlan& plan, const SpectrumGrid<T>& G, const TapTables<T>& taps,
+                      GradientFn<T> gather, const View& view, const ProjectOptions& options,
+                      const EdgePoints& e, std::size_t first, PosePoints<T>& out) {
+  const VolumeGeometry& geom = plan.geometry;
+  const std::size_t m = e.size();
+  const Vec3 e1 = view.right, e2 = -view.up;
+  const Vec3 u = index_frequency(geom, e1), v = index_frequency(geom, e2);
   std::vector<std::complex<double>> factor(m);
-  node_factors(geom, G.centre, view, options, k1.data(), k2.data(), ds.data(), m, factor.data());
+  node_factors(geom, G.centre, view, options, e.k1.data(), e.k2.data(), e.ds.data(), m,
+               factor.data());
+  std::vector<Vec3> kappa(m);
+  for (std::size_t j = 0; j < m; ++j) kappa[j] = e.k1[j] * u + e.k2[j] * v;
+  std::vector<std::complex<T>> value(m);
+  std::vector<std::array<std::complex<T>, 3>> unused(m);
+  gather(G, taps, kappa.data(), 0, m, value.data(), unused.data());
   for (std::size_t j = 0; j < m; ++j) {
-    const Vec3 kappa = k1[j] * u + k2[j] * v;
-    std::complex<double> value(interpolate(G, plan.kernel, kappa.x < 0 ? -kappa : kappa));
-    if (kappa.x < 0) value = std::conj(value);
-    const std::complex<double> density = factor[j] * value;
-    const Vec3 eta = k1[j] * e1 + k2[j] * e2, c = fvr::cross(eta, edge[j]);
-    out.t1.push_back(k1[j] * ps);
-    out.t2.push_back(k2[j] * ps);
-    out.q.push_back({density * c.x, density * c.y, density * c.z});
+    const std::complex<double> density = factor[j] * std::complex<double>(value[j]);
+    const Vec3 c = fvr::cross(e.k1[j] * e1 + e.k2[j] * e2, e.edge[j]);
+    out.t1[first + j] = e.k1[j] * view.pixel_spacing;
+    out.t2[first + j] = e.k2[j] * view.pixel_spacing;
+    out.q[first + j] = {std::complex<T>(density * c.x), std::complex<T>(density * c.y),
+                        std::complex<T>(density * c.z)};
   }
 }
 
@@ -154,22 +204,22 @@ void check_pose_request(const ProjectOptions& options) {
 // One view's image into `pixels` and its points into `out`.
 template <typename T>
 void pose_view(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& view, Vec3 pivot,
-               const ProjectOptions& options, double* pixels, PosePoints& out) {
+               const ProjectOptions& options, double* pixels, PosePoints<T>& out) {
   check_request(view, options);
   check_pose_request(options);
   const VolumeGeometry& geom = plan.geometry;
   const int threads = plan.threads;
   const QuadratureBudget budget = quadrature_budget<T>(plan);
-  // Per node: the gather's value and gradient, and what is kept (t, q, the value)
-  const double kept = 2 * sizeof(double) + sizeof(Vec3c) + sizeof(std::complex<double>);
-  const double per_node = 4 * sizeof(std::complex<T>) + kept;
-  ViewNodes nodes;
+  // What is kept per node (t, q, the value)
+  const double per_node = 2 * sizeof(double) + 4 * sizeof(std::complex<T>);
+  // The nodes kept by each thread that projects, as quadrature_image's (named by reference: a
+  // lambda run by another thread would find that thread's own)
+  thread_local ViewNodes kept_nodes;
+  ViewNodes& nodes = kept_nodes;
   view_nodes(geom, G.centre, view, options, budget, per_node,
              ImageTransform<T>::bytes(view.width, view.height, budget.image, threads),
              plan.limit(options.memory_limit), threads, nodes);
   const std::size_t n = nodes.size();
-  std::vector<std::complex<T>> value(n);
-  std::vector<std::array<std::complex<T>, 3>> grad(n);
   const TapTables<T> taps(plan.kernel);
   const GradientFn<T> gather = dispatch_resampler_width(
       plan.kernel.width(),
@@ -181,43 +231,58 @@ void pose_view(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& 
   // The phase that puts the origin at the pivot, which a rotation about it leaves in place
   const Vec3 rp = pivot - centre_world(geom, G.centre);
   const Vec3 e1 = view.right, e2 = -view.up;
+  const EdgePoints edges = edge_points(geom, view, options, nodes.region, budget.rule);
   out.value.resize(n);
-  out.q.resize(n);
+  out.q.resize(n + edges.size());
+  std::vector<std::complex<T>>& value = out.value;
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
-    gather(G, taps, nodes.kappa.data(), static_cast<std::size_t>(j0), static_cast<std::size_t>(j1),
-           value.data(), grad.data());
-    for (std::int64_t j = j0; j < j1; ++j) {
-      const std::complex<double> f = nodes.factor[j], v(value[j]);
-      const Vec3 re = D * Vec3{scale.x * grad[j][0].real(), scale.y * grad[j][1].real(),
-                               scale.z * grad[j][2].real()};
-      const Vec3 im = D * Vec3{scale.x * grad[j][0].imag(), scale.y * grad[j][1].imag(),
-                               scale.z * grad[j][2].imag()};
-      Vec3c fh;
-      for (int a = 0; a < 3; ++a)
-        fh[a] =
-            f * (std::complex<double>(re[a], im[a]) + std::complex<double>(0, kTwoPi * rp[a]) * v);
-      const Vec3 eta = nodes.rule.k1[j] * e1 + nodes.rule.k2[j] * e2;
-      out.q[j] = cross(eta, fh);
-      out.value[j] = f * v;
-      value[j] = std::complex<T>(out.value[j]);
+    // (in chunks, so that the gradients gathered stay in cache)
+    constexpr std::int64_t kChunk = 256;
+    std::array<std::complex<T>, 3> grad[kChunk];
+    for (std::int64_t c0 = j0; c0 < j1; c0 += kChunk) {
+      const std::int64_t c1 = std::min(j1, c0 + kChunk);
+      gather(G, taps, nodes.kappa.data(), static_cast<std::size_t>(c0),
+             static_cast<std::size_t>(c1), value.data(), grad);
+      for (std::int64_t j = c0; j < c1; ++j) {
+        const std::array<std::complex<T>, 3>& g = grad[j - c0];
+        const std::complex<double> f = nodes.factor[j], v(value[j]);
+        const Vec3 re =
+            D * Vec3{scale.x * g[0].real(), scale.y * g[1].real(), scale.z * g[2].real()};
+        const Vec3 im =
+            D * Vec3{scale.x * g[0].imag(), scale.y * g[1].imag(), scale.z * g[2].imag()};
+        std::array<std::complex<double>, 3> fh;
+        for (int a = 0; a < 3; ++a)
+          fh[a] = f * (std::complex<double>(re[a], im[a]) +
+                       std::complex<double>(0, kTwoPi * rp[a]) * v);
+        out.q[j] = cross<T>(nodes.rule.k1[j] * e1 + nodes.rule.k2[j] * e2, fh);
+        value[j] = std::complex<T>(f * v);
+      }
     }
   });
   image_from_values(nodes, view, budget, value.data(), threads, pixels);
-  out.t1 = std::move(nodes.t1);
-  out.t2 = std::move(nodes.t2);
-  edge_points(plan, G, view, options, nodes, budget.rule, out);
+  out.t1.resize(n + edges.size());
+  out.t2.resize(n + edges.size());
+  std::copy(nodes.t1.begin(), nodes.t1.end(), out.t1.begin());
+  std::copy(nodes.t2.begin(), nodes.t2.end(), out.t2.begin());
+  fill_edge_points(plan, G, taps, gather, view, options, edges, n, out);
+  if (n * (sizeof(Vec3) + 5 * sizeof(double) + 16) > (64u << 20)) nodes = ViewNodes{};
 }
 
 }  // namespace
 }  // namespace detail
 
 struct PoseProjection::Impl {
+  ~Impl() {
+    for (auto& p : single_points) detail::points_pool<float>().give(std::move(p));
+    for (auto& p : double_points) detail::points_pool<double>().give(std::move(p));
+  }
   detail::TransformPlan plan;
   bool single = false;
   std::vector<View> views;
   std::vector<std::size_t> offsets;
   std::vector<double> stack;
-  std::vector<detail::PosePoints> points;
+  std::vector<detail::PosePoints<float>> single_points;
+  std::vector<detail::PosePoints<double>> double_points;
 };
 
 PoseProjection::PoseProjection(const Spectrum& spectrum, std::vector<View> views,
@@ -235,7 +300,7 @@ PoseProjection::PoseProjection(const Spectrum& spectrum, std::vector<View> views
   if (!ctfs.empty() && ctfs.size() != views.size())
     throw UsageError("one CTF per view or none: " + std::to_string(ctfs.size()) + " for " +
                      std::to_string(views.size()) + " views");
-  impl_ = std::make_unique<Impl>(Impl{plan, single != nullptr, {}, {}, {}, {}});
+  impl_ = std::make_unique<Impl>(Impl{plan, single != nullptr, {}, {}, {}, {}, {}});
   Impl& s = *impl_;
   s.offsets.push_back(0);
   for (const View& v : views) {
@@ -245,15 +310,19 @@ PoseProjection::PoseProjection(const Spectrum& spectrum, std::vector<View> views
   require_memory(static_cast<double>(s.offsets.back()) * sizeof(double),
                  plan.limit(options.memory_limit), "the pose projections' images");
   s.stack.assign(s.offsets.back(), 0.0);
-  s.points.resize(views.size());
+  for (std::size_t i = 0; i < views.size(); ++i)
+    if (single)
+      s.single_points.push_back(detail::points_pool<float>().take());
+    else
+      s.double_points.push_back(detail::points_pool<double>().take());
   for (std::size_t i = 0; i < views.size(); ++i) {
     ProjectOptions o = options;
     if (!ctfs.empty()) o.ctf = ctfs[i];
     double* pixels = s.stack.data() + s.offsets[i];
     if (single)
-      detail::pose_view(plan, *single, views[i], pivots[i], o, pixels, s.points[i]);
+      detail::pose_view(plan, *single, views[i], pivots[i], o, pixels, s.single_points[i]);
     else
-      detail::pose_view(plan, *dbl, views[i], pivots[i], o, pixels, s.points[i]);
+      detail::pose_view(plan, *dbl, views[i], pivots[i], o, pixels, s.double_points[i]);
   }
   s.views = std::move(views);
 }
@@ -274,9 +343,13 @@ const std::vector<double>& PoseProjection::stack() const {
 
 std::size_t PoseProjection::bytes() const {
   std::size_t b = impl_->stack.size() * sizeof(double);
-  for (const auto& p : impl_->points)
-    b += p.t1.size() * 2 * sizeof(double) + p.q.size() * sizeof(p.q[0]) +
-         p.value.size() * sizeof(p.value[0]);
+  const auto add = [&b](const auto& points) {
+    for (const auto& p : points)
+      b += p.t1.size() * 2 * sizeof(double) + p.q.size() * sizeof(p.q[0]) +
+           p.value.size() * sizeof(p.value[0]);
+  };
+  add(impl_->single_points);
+  add(impl_->double_points);
   return b;
 }
 
@@ -284,7 +357,7 @@ namespace {
 
 template <typename T>
 PoseGradient view_gradient(const detail::TransformPlan& plan, const View& view,
-                           const detail::PosePoints& p, const double* grad) {
+                           const detail::PosePoints<T>& p, const double* grad) {
   const std::size_t m = p.t1.size();
   std::vector<std::complex<T>> d(m);
   detail::image_adjoint(view, detail::quadrature_budget<T>(plan), grad, p.t1.data(), p.t2.data(), m,
@@ -319,8 +392,8 @@ std::vector<PoseGradient> PoseProjection::gradient(std::span<const double> grad)
   std::vector<PoseGradient> out(s.views.size());
   for (std::size_t i = 0; i < s.views.size(); ++i) {
     const double* g = grad.data() + s.offsets[i];
-    out[i] = s.single ? view_gradient<float>(s.plan, s.views[i], s.points[i], g)
-                      : view_gradient<double>(s.plan, s.views[i], s.points[i], g);
+    out[i] = s.single ? view_gradient<float>(s.plan, s.views[i], s.single_points[i], g)
+                      : view_gradient<double>(s.plan, s.views[i], s.double_points[i], g);
   }
   return out;
 }
