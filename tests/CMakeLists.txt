@@ -74,6 +74,7 @@ fvr_test(tolerance_sweep_test tolerance_sweep_test.cpp)
 fvr_test(lattice_test lattice_test.cpp)
 target_link_libraries(lattice_test PRIVATE PkgConfig::FFTW3)
 fvr_test(adjoint_test adjoint_test.cpp)
+fvr_test(pose_test pose_test.cpp)
 fvr_test(reconstruction_test reconstruction_test.cpp)
 target_link_libraries(reconstruction_test PRIVATE PkgConfig::FFTW3)
 
