@@ -16,6 +16,7 @@
 #include "fvr/error.h"
 #include "fvr/image.h"
 #include "fvr/io/image_output.h"
+#include "fvr/io/sink.h"
 
 namespace {
 
@@ -155,6 +156,56 @@ TEST(Png, WriteImageWritesTheEncodedBytes) {
     std::ifstream in(path, std::ios::binary);
     const std::string file((std::istreambuf_iterator<char>(in)), {});
     EXPECT_EQ(file, fvr::io::encode_png(img, fvr::io::auto_window(img), opt.invert, bits)) << bits;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// A smooth image (what a projection looks like), on which zlib's effort shows.
+Image smooth_image(int w, int h) {
+  Image img(w, h, 1.0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      img.pixels[static_cast<std::size_t>(y) * w + x] = static_cast<float>(std::exp(
+          -((x - 0.4 * w) * (x - 0.4 * w) + (y - 0.6 * h) * (y - 0.6 * h)) / (0.05 * w * h)));
+  return img;
+}
+
+TEST(Png, FastCompressionHoldsTheSameLevels) {
+  for (const Image& img : {random_image(64, 48, 5), smooth_image(256, 200)})
+    for (int bits : {8, 16}) {
+      const auto window = fvr::io::auto_window(img);
+      const std::string small = fvr::io::encode_png(img, window, false, bits);
+      const std::string fast =
+          fvr::io::encode_png(img, window, false, bits, fvr::io::PngCompression::fast);
+      EXPECT_EQ(decode(fast, bits).samples, decode(small, bits).samples) << bits;
+      EXPECT_NE(fast, small) << bits;  // another encoding of the same samples
+    }
+}
+
+TEST(Png, AFrameSequenceSharesItsFirstFramesWindow) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("fvr-png-seq-" + std::to_string(std::random_device{}()));
+  std::filesystem::create_directories(dir);
+  const auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const Image a = smooth_image(40, 30);
+  Image b = a;
+  for (float& p : b.pixels) p *= 2;  // the same picture, twice as dense
+  for (bool per_frame : {false, true}) {
+    fvr::io::OutputOptions opt;
+    opt.window_per_frame = per_frame;
+    const std::string pattern = (dir / (per_frame ? "p_%d.png" : "s_%d.png")).string();
+    const fvr::io::ImageSink sink(pattern, opt, 2);
+    sink.write(0, {a});
+    sink.write(1, {b});
+    const std::string second = read(sink.path(1));
+    // Each frame's own window maps b to a's levels; the sequence's keeps a's window, so b is
+    // darker (denser)
+    const auto own = fvr::io::auto_window(b), first = fvr::io::auto_window(a);
+    EXPECT_EQ(second, fvr::io::encode_png(b, per_frame ? own : first, false, 8)) << per_frame;
+    EXPECT_EQ(decode(second, 8).samples == decode(read(sink.path(0)), 8).samples, per_frame);
   }
   std::filesystem::remove_all(dir);
 }

@@ -68,6 +68,7 @@ struct RenderArgs {
   double voltage = 300, cs = 2.7, amplitude_contrast = 0.1, phase_shift = 0, bfactor = 0;
   bool phase_flip = false;  // |CTF|: the images a phase-flipped data set holds
   std::string window = "auto";
+  std::string png_compression;  // empty: fast for frame sequences, small for one image
   bool invert = false;
   int bit_depth = 8;
   int threads = 0;
@@ -455,10 +456,17 @@ void plan_outputs(const RenderArgs& a, OutputPlan& plan) {
   io::OutputOptions out;
   out.invert = a.invert;
   out.bit_depth = a.bit_depth;
-  if (a.window != "auto") out.window = parse_pair(a.window, "--window");
+  if (a.window == "per-frame")
+    out.window_per_frame = true;
+  else if (a.window != "auto")
+    out.window = parse_pair(a.window, "--window");
   // Images are written unless only a stack is asked for; several views need a frame pattern.
   plan.write_images = a.output_given || a.stack.empty();
   const int frames = a.orbit_given ? a.orbit : plan.views.count > 1 ? plan.views.count : 0;
+  if (!a.png_compression.empty() && a.png_compression != "fast" && a.png_compression != "small")
+    throw UsageError("--png-compression: fast or small, not '" + a.png_compression + "'");
+  const bool fast = a.png_compression.empty() ? frames > 0 : a.png_compression == "fast";
+  out.png_compression = fast ? io::PngCompression::fast : io::PngCompression::small;
   if (plan.write_images) plan.sink.emplace(a.output, out, frames);  // a pattern's %d field
   if (!a.stack.empty()) io::check_stack_output(a.stack);
   plan.write_geometry = !a.geometry.empty() && !plan.views.list && !plan.views.particles;
@@ -626,8 +634,13 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--shade", args->shade,
                   "Directional shading LX,LY,LZ[,AMBIENT]: A f - (1 - A) h l.grad f, l towards "
                   "the light, A = 0.1 unless given (linear, frequency-domain)");
-  cmd->add_option("--window", args->window, "PNG window: auto (0.5-99.5 percentiles) or LO,HI")
+  cmd->add_option("--window", args->window,
+                  "PNG window: auto (0.5-99.5 percentiles; a frame sequence takes its first "
+                  "frame's for every frame), per-frame (each frame's own) or LO,HI")
       ->capture_default_str();
+  cmd->add_option("--png-compression", args->png_compression,
+                  "PNG: fast (unfiltered, low zlib level; the default for frame sequences) or "
+                  "small (zlib's default with adaptive filters; the default for one image)");
   cmd->add_flag("--invert", args->invert, "PNG: dense = white (the radiograph look)");
   cmd->add_option("--bit-depth", args->bit_depth, "PNG bit depth, 8 or 16")->capture_default_str();
   cmd->add_option("--threads", args->threads,

@@ -95,8 +95,8 @@ std::vector<Pixel> grey_levels(const Image& img, std::pair<double, double> windo
 
 // Encoded in memory (encode_png), then written.
 void write_png(const Image& img, const std::string& path, const OutputOptions& opt) {
-  const std::string png =
-      encode_png(img, opt.window ? *opt.window : auto_window(img), opt.invert, opt.bit_depth);
+  const std::string png = encode_png(img, opt.window ? *opt.window : auto_window(img), opt.invert,
+                                     opt.bit_depth, opt.png_compression);
   write_atomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     out.write(png.data(), static_cast<std::streamsize>(png.size()));

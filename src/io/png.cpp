@@ -16,9 +16,11 @@ namespace {
 
 // 8 bit: libpng's simplified API, straight into a buffer of the largest size it can need. It
 // marks the samples as sRGB, which is what display grey levels are.
-std::string encode_grey8(const std::vector<std::uint8_t>& grey, int width, int height) {
+std::string encode_grey8(const std::vector<std::uint8_t>& grey, int width, int height,
+                         PngCompression compression) {
   png_image image{};
   image.version = PNG_IMAGE_VERSION;
+  if (compression == PngCompression::fast) image.flags |= PNG_IMAGE_FLAG_FAST;
   image.width = static_cast<png_uint_32>(width);
   image.height = static_cast<png_uint_32>(height);
   image.format = PNG_FORMAT_GRAY;
@@ -53,7 +55,8 @@ void on_warning(png_structp, png_const_charp) {}
 // (gAMA 1.0), so that viewers would show them brighter than the same window at 8 bit; this
 // writes the samples with no colour-space chunk, as display values like the 8-bit ones.
 // Nothing with a destructor is created between setjmp and the calls that may jump back.
-std::string encode_grey16(const std::vector<std::uint16_t>& grey, int width, int height) {
+std::string encode_grey16(const std::vector<std::uint16_t>& grey, int width, int height,
+                          PngCompression compression) {
   std::string png, message;
   std::vector<png_bytep> rows(static_cast<std::size_t>(height));
   for (int y = 0; y < height; ++y)
@@ -71,6 +74,10 @@ std::string encode_grey16(const std::vector<std::uint16_t>& grey, int width, int
     throw Error("cannot encode the PNG: " + message);
   }
   png_set_write_fn(p, &png, append, flush);
+  if (compression == PngCompression::fast) {  // what PNG_IMAGE_FLAG_FAST sets at 8 bit
+    png_set_filter(p, PNG_FILTER_TYPE_BASE, PNG_NO_FILTERS);
+    png_set_compression_level(p, 3);
+  }
   png_set_IHDR(p, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 16,
                PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
@@ -85,14 +92,15 @@ std::string encode_grey16(const std::vector<std::uint16_t>& grey, int width, int
 }  // namespace
 
 std::string encode_png(const Image& img, std::pair<double, double> window, bool invert,
-                       int bit_depth) {
+                       int bit_depth, PngCompression compression) {
   if (bit_depth != 8 && bit_depth != 16)
     throw UsageError("PNG bit depth must be 8 or 16, not " + std::to_string(bit_depth));
   if (img.width <= 0 || img.height <= 0 ||
       img.pixels.size() != static_cast<std::size_t>(img.width) * img.height)
     throw UsageError("cannot encode a PNG of an empty or inconsistent image");
-  if (bit_depth == 8) return encode_grey8(grey8(img, window, invert), img.width, img.height);
-  return encode_grey16(grey16(img, window, invert), img.width, img.height);
+  if (bit_depth == 8)
+    return encode_grey8(grey8(img, window, invert), img.width, img.height, compression);
+  return encode_grey16(grey16(img, window, invert), img.width, img.height, compression);
 }
 
 }  // namespace fvr::io

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
+#include <optional>
 #include <regex>
 
 #include "fvr/error.h"
@@ -57,8 +59,16 @@ void check_finite(const Image& image) {
                 " NaN or infinite pixels; nothing was written");
 }
 
+struct ImageSink::SequenceWindow {
+  std::mutex mutex;
+  std::optional<std::pair<double, double>> window;
+};
+
 ImageSink::ImageSink(std::string path, const OutputOptions& options, int frames)
-    : path_(std::move(path)), options_(options), frames_(std::max(0, frames)) {
+    : path_(std::move(path)),
+      options_(options),
+      frames_(std::max(0, frames)),
+      window_(std::make_shared<SequenceWindow>()) {
   if (frames_ > 0) frame_path(path_, 0);  // throws without a frame field
   for (int i = 0; i < std::max(1, frames_); ++i) check_output(this->path(i));
 }
@@ -69,11 +79,21 @@ std::string ImageSink::path(std::size_t index) const {
 
 void ImageSink::write(std::size_t index, std::vector<Image> channels) const {
   for (const Image& c : channels) check_finite(c);
-  if (channels.size() == 1) return write_image(channels[0], path(index), options_);
-  if (channels.size() != 3)
+  if (channels.size() != 1 && channels.size() != 3)
     throw UsageError("an image has one channel or three, not " + std::to_string(channels.size()));
+  OutputOptions o = options_;
+  if (frames_ > 0 && !o.window && !o.window_per_frame) {
+    std::lock_guard lock(window_->mutex);
+    if (!window_->window)
+      window_->window =
+          channels.size() == 1
+              ? auto_window(channels[0])
+              : auto_window(std::array<Image, 3>{channels[0], channels[1], channels[2]});
+    o.window = window_->window;
+  }
+  if (channels.size() == 1) return write_image(channels[0], path(index), o);
   write_colour_image({std::move(channels[0]), std::move(channels[1]), std::move(channels[2])},
-                     path(index), options_);
+                     path(index), o);
 }
 
 }  // namespace fvr::io

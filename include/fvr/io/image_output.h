@@ -12,12 +12,21 @@
 
 namespace fvr::io {
 
+// zlib's effort on a PNG: `small` its default level with libpng's adaptive filters, `fast`
+// unfiltered rows at a low level (libpng's own fast setting), larger files in a fraction of the
+// time, for frame sequences.
+enum class PngCompression { small, fast };
+
 struct OutputOptions {
   // PNG only. Window [lo, hi] of line-integral values mapped to black..white; empty = auto
   // (the 0.5 and 99.5 percentiles of the image).
   std::optional<std::pair<double, double>> window;
   bool invert = false;  // false: transmission look (dense = dark); true: dense = white
   int bit_depth = 8;    // 8 or 16
+  PngCompression png_compression = PngCompression::small;
+  // A frame sequence's auto window: the first frame's for every frame (one set of grey levels
+  // for an orbit), or each frame's own.
+  bool window_per_frame = false;
 };
 
 // True when the extension is one write_image() accepts: .png .nrrd .nhdr .mha .mhd .nii
@@ -54,6 +63,6 @@ std::vector<std::uint16_t> grey16(const Image& img, std::pair<double, double> wi
 // bit (bit_depth), the levels of grey8 or grey16. Throws fvr::UsageError for another bit depth,
 // an empty or inconsistent image or an empty window; fvr::Error if libpng fails.
 std::string encode_png(const Image& img, std::pair<double, double> window, bool invert,
-                       int bit_depth = 8);
+                       int bit_depth = 8, PngCompression compression = PngCompression::small);
 
 }  // namespace fvr::io

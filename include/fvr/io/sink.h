@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -36,12 +37,16 @@ class ImageSink {
 
   // Writes view `index`: one channel with write_image, three (red, green, blue) with
   // write_colour_image. fvr::Error for non-finite pixels (nothing written) or a failed write.
+  // A frame sequence's PNGs share the first frame written's auto window unless the options
+  // ask for a window or for each frame's own.
   void write(std::size_t index, std::vector<Image> channels) const;
 
  private:
+  struct SequenceWindow;  // a frame sequence's auto window, set by its first frame
   std::string path_;
   OutputOptions options_;
   int frames_;
+  std::shared_ptr<SequenceWindow> window_;
 };
 
 }  // namespace fvr::io
