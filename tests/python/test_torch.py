@@ -101,7 +101,8 @@ def test_volume_gradient_is_the_backprojection():
     expected = fvr.Projector(views, **grid, precision="double").adjoint(w)
     assert np.array_equal(x.grad.numpy(), expected)
     back = fvr.backproject(w, views, **grid, precision="double")
-    assert np.max(np.abs(x.grad.numpy() - back)) <= 1e-5 * np.max(np.abs(back))
+    # (fvr.backproject returns float32: the same numbers, rounded; 5e-8 measured)
+    assert np.max(np.abs(x.grad.numpy() - back)) <= 5e-7 * np.max(np.abs(back))
 
 
 def test_float32_against_float64():
