@@ -105,12 +105,17 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels, const Ctf& c
     options.derivative = derivative;
     // The transpose of quadrature_image on the same nodes
     const QuadratureBudget budget = quadrature_budget(plan.tolerance, sizeof(T) == 4);
-    ViewNodes nodes;
+    // The nodes, values and samples kept between views (fresh pages for each view cost more
+    // than filling them), by reference: a lambda run by another thread would find its own
+    thread_local ViewNodes kept_nodes;
+    thread_local std::vector<std::complex<T>> kept_values;
+    thread_local std::vector<SliceSample> kept_samples;
+    ViewNodes& nodes = kept_nodes;
     view_nodes(plan.geometry, grid.centre, view, options, budget,
                sizeof(std::complex<T>) + sizeof(SliceSample),
                ImageTransform<T>::bytes(view.width, view.height, budget.image, plan.threads),
                plan.memory_limit, plan.threads, nodes);
-    std::vector<std::complex<T>> values;
+    std::vector<std::complex<T>>& values = kept_values;
     // Phase flipping is its own transpose: flipped first, then the CTF's transpose
     std::vector<S> flipped;
     if (ctf.enabled && ctf.phase_flipped) {
@@ -119,13 +124,20 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels, const Ctf& c
       pixels = flipped.data();
     }
     quadrature_adjoint<T>(nodes, view, budget, pixels, plan.threads, values);
-    std::vector<SliceSample> samples(nodes.size());
+    std::vector<SliceSample>& samples = kept_samples;
+    samples.resize(nodes.size());
     for (std::size_t i = 0; i < samples.size(); ++i) {
       const bool mirrored = nodes.kappa[i].x < 0;
       samples[i] = SliceSample{
           mirrored ? -nodes.kappa[i] : nodes.kappa[i], mirrored, 0, 0, 0, nodes.factor[i], 1, 1};
     }
     spread_all(samples, values);
+    // A thread that back-projected a large view once keeps no more than 64 MiB of it
+    if (samples.size() * (sizeof(SliceSample) + sizeof(Vec3) + 8 * sizeof(double)) > (64u << 20)) {
+      nodes = ViewNodes{};
+      values = {};
+      samples = {};
+    }
     return;
   }
   const SliceGrid s = slice(view);

@@ -343,12 +343,11 @@ template <typename T, typename P>
 void quadrature_adjoint(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
                         const P* pixels, int threads, std::vector<std::complex<T>>& values) {
   const std::size_t n = nodes.size();
-  std::vector<std::complex<T>> d(n);
-  image_adjoint(view, budget, pixels, nodes.t1.data(), nodes.t2.data(), n, threads, d.data());
   values.resize(n);
+  image_adjoint(view, budget, pixels, nodes.t1.data(), nodes.t2.data(), n, threads, values.data());
   parallel_for(static_cast<std::int64_t>(n), threads, [&](std::int64_t j0, std::int64_t j1) {
     for (std::int64_t j = j0; j < j1; ++j) {
-      const std::complex<T> v = std::conj(std::complex<T>(nodes.factor[j])) * d[j];
+      const std::complex<T> v = std::conj(std::complex<T>(nodes.factor[j])) * values[j];
       values[j] = nodes.kappa[j].x < 0 ? std::conj(v) : v;
     }
   });

@@ -103,8 +103,8 @@ void image_adjoint(const View& view, const QuadratureBudget& budget, const P* pi
                    const double* t1, const double* t2, std::size_t n, int threads,
                    std::complex<T>* d);
 
-// Its transpose: adds to `values` (one per node, to be spread at |kappa|) conj(factor) times the
-// image transform's adjoint, conjugated for mirrored nodes.
+// quadrature_image's transpose: `values` (one per node, to be spread at |kappa|) is conj(factor)
+// times the image transform's adjoint, conjugated for mirrored nodes.
 template <typename T, typename P>
 void quadrature_adjoint(const ViewNodes& nodes, const View& view, const QuadratureBudget& budget,
                         const P* pixels, int threads, std::vector<std::complex<T>>& values);
