@@ -10,7 +10,6 @@
 #include <mutex>
 #include <numbers>
 #include <string>
-#include <variant>
 
 #include "fvr/error.h"
 #include "fvr/memory.h"
