@@ -2,6 +2,7 @@
 // gradient of a loss with respect to each view's rotation and in-plane shift (fvr/pose.h); the
 // pose path of fvr.torch stands on it.
 #include <memory>
+#include <span>
 #include <string>
 
 #include "common.h"
@@ -57,13 +58,15 @@ py::array_t<double> pose_gradient(const PyPose& p, const py::array& grad) {
     throw UsageError("grad: shape (" + std::to_string(n) + ", " + std::to_string(p.height) + ", " +
                      std::to_string(p.width) + ")");
   check_finite(grad, "grad");
-  std::vector<double> g(static_cast<std::size_t>(grad.size()));
+  // (float64 read in place; float32 widened)
+  std::vector<double> widened;
+  std::span<const double> g;
   if (dtype == Dtype::float64) {
-    const double* d = static_cast<const double*>(grad.data());
-    std::copy(d, d + g.size(), g.begin());
+    g = {static_cast<const double*>(grad.data()), static_cast<std::size_t>(grad.size())};
   } else {
     const float* d = static_cast<const float*>(grad.data());
-    std::copy(d, d + g.size(), g.begin());
+    widened.assign(d, d + grad.size());
+    g = widened;
   }
   std::vector<double> out;
   {

@@ -57,26 +57,19 @@ class Projection:
         return torch.from_numpy(self.projector.adjoint(_numpy(stack)))
 
 
-class _Project(torch.autograd.Function):
+class _Linear(torch.autograd.Function):
+    """A x (transpose False) or A^T x (True), its backward the other one."""
+
     @staticmethod
-    def forward(ctx, volume, projection):
-        ctx.projection = projection
-        return projection.forward(volume).to(volume.dtype)
+    def forward(ctx, x, projection, transpose):
+        ctx.projection, ctx.transpose = projection, transpose
+        apply = projection.adjoint if transpose else projection.forward
+        return apply(x).to(x.dtype)
 
     @staticmethod
     def backward(ctx, grad):
-        return ctx.projection.adjoint(grad.to(grad.dtype)).to(grad.dtype), None
-
-
-class _Backproject(torch.autograd.Function):
-    @staticmethod
-    def forward(ctx, images, projection):
-        ctx.projection = projection
-        return projection.adjoint(images).to(images.dtype)
-
-    @staticmethod
-    def backward(ctx, grad):
-        return ctx.projection.forward(grad).to(grad.dtype), None
+        p = ctx.projection
+        return (p.forward if ctx.transpose else p.adjoint)(grad).to(grad.dtype), None, None
 
 
 def _views(views):
@@ -183,7 +176,7 @@ def _project_posed(volume, views, rotations, shifts, keywords, spectrum=None):
     if rotations is None:
         rotations = torch.eye(3, dtype=like.dtype).expand(n, 3, 3)
     else:
-        _check(rotations, "rotations", rotations.dim() if rotations.dim() in (2, 3) else 2)
+        _check(rotations, "rotations", 3 if rotations.dim() == 3 else 2)
         if tuple(rotations.shape) not in ((n, 3), (n, 3, 3)):
             raise ValueError(f"rotations: shape ({n}, 3) (axis-angle) or ({n}, 3, 3) "
                              f"(matrices) for {n} views, not {tuple(rotations.shape)}")
@@ -218,7 +211,7 @@ def project(volume, views, rotations=None, shifts=None, **keywords):
     Gauss rule's nodes gathered with the values (fvr.PoseProjection); views then a list."""
     _check(volume, "volume", 3)
     if rotations is None and shifts is None:
-        return _Project.apply(volume, _projection(views, keywords))
+        return _Linear.apply(volume, _projection(views, keywords), False)
     return _project_posed(volume, views, rotations, shifts, keywords)
 
 
@@ -226,7 +219,7 @@ def backproject(images, views, **keywords):
     """A^T y: the (Z, Y, X) back-projection of a (V, H, W) stack tensor, differentiable with
     respect to the images (the backward is A)."""
     _check(images, "images", 3)
-    return _Backproject.apply(images, _projection(views, keywords))
+    return _Linear.apply(images, _projection(views, keywords), True)
 
 
 class SpectrumModule(torch.nn.Module):

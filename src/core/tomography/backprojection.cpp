@@ -132,9 +132,7 @@ void AdjointGrid<T>::add_adjoint(const View& view, const S* pixels, const Ctf& c
           mirrored ? -nodes.kappa[i] : nodes.kappa[i], mirrored, 0, 0, 0, nodes.factor[i], 1, 1};
     }
     spread_all(samples, values);
-    // A thread that back-projected a large view once keeps no more than 64 MiB of it
-    if (samples.size() * (sizeof(SliceSample) + sizeof(Vec3) + 8 * sizeof(double)) > (64u << 20)) {
-      nodes = ViewNodes{};
+    if (trim_kept(nodes, sizeof(SliceSample) + sizeof(std::complex<T>))) {
       values = {};
       samples = {};
     }

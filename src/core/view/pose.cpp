@@ -264,7 +264,7 @@ void pose_view(const TransformPlan& plan, const SpectrumGrid<T>& G, const View& 
   std::copy(nodes.t1.begin(), nodes.t1.end(), out.t1.begin());
   std::copy(nodes.t2.begin(), nodes.t2.end(), out.t2.begin());
   fill_edge_points(plan, G, taps, gather, view, options, edges, n, out);
-  if (n * (sizeof(Vec3) + 5 * sizeof(double) + 16) > (64u << 20)) nodes = ViewNodes{};
+  trim_kept(nodes, 0);
 }
 
 }  // namespace

@@ -291,15 +291,12 @@ void image_from_values(const ViewNodes& nodes, const View& view, const Quadratur
       ->forward(nodes.t1.data(), nodes.t2.data(), values, nodes.size(), pixels, threads);
 }
 
-namespace {
-
-// A thread that rendered a large view once keeps no more than 64 MiB of it.
-void trim_kept(ViewNodes& nodes, std::size_t value_bytes) {
-  if (nodes.size() * (sizeof(Vec3) + 5 * sizeof(double) + value_bytes + 16) > (64u << 20))
-    nodes = ViewNodes{};
+bool trim_kept(ViewNodes& nodes, std::size_t value_bytes) {
+  if (nodes.size() * (sizeof(Vec3) + 5 * sizeof(double) + value_bytes + 16) <= (64u << 20))
+    return false;
+  nodes = ViewNodes{};
+  return true;
 }
-
-}  // namespace
 
 template <template <typename> class Grid, typename T, typename P>
 void quadrature_image(const TransformPlan& plan, const Grid<T>& G, const View& view,
@@ -317,8 +314,7 @@ void quadrature_image(const TransformPlan& plan, const Grid<T>& G, const View& v
   image_from_values(nodes, view, budget, c.data(), plan.threads, pixels);
   if (options.ctf.enabled && options.ctf.phase_flipped)
     phase_flip(options.ctf, view.width, view.height, view.pixel_spacing, pixels);
-  trim_kept(nodes, sizeof(std::complex<T>));
-  if (nodes.size() == 0) c = std::vector<std::complex<T>>{};
+  if (trim_kept(nodes, sizeof(std::complex<T>))) c = std::vector<std::complex<T>>{};
   if (stats) {
     *stats = ProjectStats{};
     stats->nodes = n;

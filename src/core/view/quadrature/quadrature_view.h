@@ -56,6 +56,10 @@ void view_nodes(const VolumeGeometry& geom, const std::array<long, 3>& centre, c
                 double bytes_per_node, double transform_bytes, std::size_t memory_limit,
                 int threads, ViewNodes& nodes);
 
+// A thread that projected a large view once keeps no more than 64 MiB of its nodes (with
+// `value_bytes` more per node beside them): true when they were dropped.
+bool trim_kept(ViewNodes& nodes, std::size_t value_bytes);
+
 // The half-width of the square of image frequencies a view keeps: its band, or a level's core.
 double view_band(const View& view, const ProjectOptions& options);
 
